@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(vkface VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+    set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(VKFACE_BUILD_TESTS "Build the test suite" ON)
+option(VKFACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VKFACE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(Warnings)
+include(Shaders)
+
+if(VKFACE_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Vulkan 1.3 REQUIRED COMPONENTS glslc)
+find_program(SPIRV_VAL spirv-val REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+
+# volk loads the Vulkan loader at run time, so a machine without one gets an error message instead of a
+# dynamic-linker failure. Debian ships it as a header plus a single C file that we compile here.
+find_path(VOLK_INCLUDE_DIR volk.h REQUIRED)
+add_library(vkface_volk STATIC ${VOLK_INCLUDE_DIR}/volk.c)
+target_include_directories(vkface_volk SYSTEM PUBLIC ${VOLK_INCLUDE_DIR})
+target_compile_definitions(vkface_volk PUBLIC VK_NO_PROTOTYPES)
+target_link_libraries(vkface_volk PUBLIC Vulkan::Headers ${CMAKE_DL_LIBS})
+set_target_properties(vkface_volk PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Modules, in dependency order (ARCHITECTURE.md: who may use whom). tools/ links whichever exist.
+set(VKFACE_MODULES rig kernels engine face renderer capture align)
+foreach(module IN LISTS VKFACE_MODULES)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+        add_subdirectory(${module})
+    endif()
+endforeach()
+add_subdirectory(tools)
+
+if(VKFACE_BUILD_TESTS)
+    enable_testing()
+    find_package(GTest REQUIRED)
+    include(GoogleTest)
+    add_subdirectory(tests)
+endif()

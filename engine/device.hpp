@@ -1,0 +1,179 @@
+// DeviceContext: the one Vulkan instance, physical device, device, queue and pipeline cache of a process.
+// The application creates it and lends it by reference to the engine and the renderer; neither owns it and
+// there is no global device. It outlives every object created from it.
+//
+// Thread safety: the queue is shared by compute and graphics; submissions go through queueSubmit(), which
+// serialises them. submitAndWait() uses one internal command pool and is for one thread at a time.
+#pragma once
+
+#include "engine/device_select.hpp"
+#include "engine/handle.hpp"
+#include "engine/result.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace vkface {
+
+enum class Validation {
+    Off,
+    On,              // Khronos validation layer, core checks
+    Synchronization, // core checks plus synchronization validation
+};
+
+struct ValidationMessage {
+    VkDebugUtilsMessageSeverityFlagBitsEXT severity;
+    std::string text;
+};
+
+struct DeviceOptions {
+    std::string applicationName = "vkface";
+    // --device: an index or part of a name. Empty: VKFACE_DEVICE, else the best device (device_select.hpp).
+    std::string deviceSelector;
+    // Off here can be raised by VKFACE_VALIDATION=1 (or =sync) in the environment.
+    Validation validation = Validation::Off;
+    // Enables 16-bit storage (fp16 weights) when the device has it.
+    bool enableFp16 = true;
+    // The Vulkan loader library. Empty: VKFACE_VULKAN_LOADER, else the system's libvulkan.so.1.
+    std::string loaderPath;
+    // Where the pipeline cache persists. Empty: VKFACE_CACHE_DIR, $XDG_CACHE_HOME/vkface or ~/.cache/vkface.
+    // "none" keeps it in memory only.
+    std::filesystem::path pipelineCacheDir;
+    // Device memory the context may allocate in all; 0 means the size of the device-local heap.
+    std::uint64_t memoryBudgetBytes = 0;
+    // Extra extensions, e.g. surface and swapchain for a window.
+    std::vector<std::string> instanceExtensions;
+    std::vector<std::string> deviceExtensions;
+    // Receives each validation warning and error; the default prints it to stderr.
+    std::function<void(const ValidationMessage&)> onValidationMessage;
+};
+
+struct DeviceFeatures {
+    bool fp16Storage = false;    // storageBuffer16BitAccess enabled
+    bool fp16Arithmetic = false; // shaderFloat16 enabled
+    bool int8Storage = false;    // storageBuffer8BitAccess enabled
+    bool int8Arithmetic = false; // shaderInt8 enabled
+    bool timestamps = false;     // timestamps valid on the compute/graphics queue
+    bool hostQueryReset = false;
+    bool debugUtils = false;
+    bool synchronization2 = false;
+};
+
+struct DeviceLimits {
+    std::uint64_t maxStorageBufferRange = 0;
+    std::uint64_t minStorageBufferOffsetAlignment = 0;
+    std::uint32_t maxComputeWorkGroupCount[3] = {};
+    std::uint32_t maxComputeWorkGroupInvocations = 0;
+    std::uint32_t maxComputeSharedMemorySize = 0;
+    std::uint32_t maxPushConstantsSize = 0;
+    std::uint32_t subgroupSize = 0;
+    double timestampPeriodNs = 0;
+    std::uint64_t deviceLocalHeapBytes = 0;
+};
+
+struct MemoryStats {
+    std::uint64_t currentBytes = 0;
+    std::uint64_t peakBytes = 0;
+    std::uint64_t allocations = 0;
+};
+
+class DeviceContext {
+public:
+    static Result<std::unique_ptr<DeviceContext>> create(const DeviceOptions& options = {});
+
+    DeviceContext(const DeviceContext&) = delete;
+    DeviceContext& operator=(const DeviceContext&) = delete;
+    ~DeviceContext();
+
+    VkInstance instance() const { return instance_; }
+    VkPhysicalDevice physicalDevice() const { return physicalDevice_; }
+    VkDevice device() const { return device_; }
+    VkQueue queue() const { return queue_; }
+    std::uint32_t queueFamily() const { return queueFamily_; }
+    VkPipelineCache pipelineCache() const { return pipelineCache_.get(); }
+
+    const PhysicalDeviceInfo& info() const { return info_; }
+    const DeviceFeatures& features() const { return features_; }
+    const DeviceLimits& limits() const { return limits_; }
+    Validation validation() const { return validation_; }
+    // "llvmpipe (LLVM 15.0.6, 256 bits), CPU, Vulkan 1.3, Mesa 22.3.6"
+    std::string describe() const;
+    // A file-name-safe key for per-device caches (pipeline cache, roofline).
+    std::string cacheKey() const;
+    std::filesystem::path cacheDir() const { return cacheDir_; }
+
+    // Serialised vkQueueSubmit on the shared queue.
+    Result<void> queueSubmit(const VkSubmitInfo& submit, VkFence fence, std::string_view what);
+    // Records with `record` into a one-time command buffer, submits it and waits for it to finish.
+    Result<void> submitAndWait(const std::function<void(VkCommandBuffer)>& record, std::string_view what);
+    // Waits for a fence, turning a lost device or a hang into an Error.
+    Result<void> waitFence(VkFence fence, std::string_view what);
+
+    void setName(VkObjectType type, std::uint64_t handle, std::string_view name) const;
+    template <class Handle>
+    void setName(Handle handle, VkObjectType type, std::string_view name) const {
+        setName(type, reinterpret_cast<std::uint64_t>(handle), name);
+    }
+
+    // Device-memory accounting against the budget (memory.cpp allocates through these).
+    Result<void> reserveMemory(std::uint64_t bytes, std::string_view what);
+    void releaseMemory(std::uint64_t bytes);
+    MemoryStats memoryStats() const;
+    std::uint64_t memoryBudget() const { return memoryBudget_; }
+
+    std::uint64_t validationMessageCount() const { return validationMessages_.load(); }
+
+    // Writes the pipeline cache to disk (also done on destruction). Disk errors are reported, not fatal.
+    Result<void> savePipelineCache();
+
+private:
+    DeviceContext() = default;
+    Result<void> createInstance(const DeviceOptions& options);
+    Result<void> choosePhysicalDevice(const DeviceOptions& options);
+    Result<void> createDevice(const DeviceOptions& options);
+    Result<void> createPipelineCache(const DeviceOptions& options);
+    static VKAPI_ATTR VkBool32 VKAPI_CALL onDebugMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                         VkDebugUtilsMessageTypeFlagsEXT types,
+                                                         const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                         void* self);
+
+    std::function<void(const ValidationMessage&)> onValidationMessage_;
+    std::atomic<std::uint64_t> validationMessages_{0};
+    Validation validation_ = Validation::Off;
+
+    VkInstance instance_ = VK_NULL_HANDLE;
+    VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+    VkPhysicalDevice physicalDevice_ = VK_NULL_HANDLE;
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkQueue queue_ = VK_NULL_HANDLE;
+    std::uint32_t queueFamily_ = 0;
+    PhysicalDeviceInfo info_;
+    std::string driverName_;
+    std::uint8_t pipelineCacheUuid_[VK_UUID_SIZE] = {};
+    std::uint32_t vendorId_ = 0;
+    std::uint32_t deviceId_ = 0;
+    DeviceFeatures features_;
+    DeviceLimits limits_;
+
+    std::filesystem::path cacheDir_;
+    std::filesystem::path pipelineCachePath_;
+
+    std::mutex queueMutex_;
+    std::uint64_t memoryBudget_ = 0;
+    std::atomic<std::uint64_t> memoryCurrent_{0};
+    std::atomic<std::uint64_t> memoryPeak_{0};
+    std::atomic<std::uint64_t> memoryAllocations_{0};
+
+    // Destroyed (in ~DeviceContext, before the device) in reverse order of declaration.
+    UniquePipelineCache pipelineCache_;
+    UniqueCommandPool commandPool_;
+    UniqueFence fence_;
+};
+
+} // namespace vkface

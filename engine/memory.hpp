@@ -1,0 +1,108 @@
+// Device buffers and their memory. Every Buffer owns one VkBuffer and its own VkDeviceMemory, counted
+// against the DeviceContext's memory budget. A logical buffer larger than one storage-buffer binding may
+// address (maxStorageBufferRange; 128 MiB on lavapipe) is a SplitBuffer: chunks that each fit one binding.
+#pragma once
+
+#include "engine/device.hpp"
+#include "engine/handle.hpp"
+
+#include <cstddef>
+#include <span>
+#include <string_view>
+#include <vector>
+
+namespace vkface {
+
+enum class MemoryUse {
+    Device,   // read and written by kernels; host-visible too where the device offers it (UMA, lavapipe)
+    Upload,   // staging for host writes
+    Readback, // staging for host reads, cached where possible
+};
+
+constexpr VkBufferUsageFlags kStorageUsage =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+
+class Buffer {
+public:
+    static Result<Buffer> create(DeviceContext& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,
+                                 std::string_view name);
+
+    Buffer() = default;
+    Buffer(Buffer&&) noexcept = default;
+    Buffer& operator=(Buffer&&) noexcept = default;
+
+    VkBuffer handle() const { return buffer_.get(); }
+    VkDeviceSize size() const { return size_; }
+    // Non-null when the memory is host-visible: persistently mapped for the life of the buffer.
+    void* mapped() const { return mapped_; }
+    bool hostCoherent() const { return coherent_; }
+    explicit operator bool() const { return static_cast<bool>(buffer_); }
+
+private:
+    // Returns its bytes to the device's budget when the buffer goes (declared first: destroyed last).
+    class Reservation {
+    public:
+        Reservation() = default;
+        Reservation(DeviceContext* device, std::uint64_t bytes) : device_(device), bytes_(bytes) {}
+        Reservation(Reservation&& o) noexcept : device_(std::exchange(o.device_, nullptr)), bytes_(o.bytes_) {}
+        Reservation& operator=(Reservation&& o) noexcept {
+            if (this != &o) {
+                release();
+                device_ = std::exchange(o.device_, nullptr);
+                bytes_ = o.bytes_;
+            }
+            return *this;
+        }
+        ~Reservation() { release(); }
+
+    private:
+        void release() {
+            if (device_) {
+                device_->releaseMemory(bytes_);
+                device_ = nullptr;
+            }
+        }
+        DeviceContext* device_ = nullptr;
+        std::uint64_t bytes_ = 0;
+    };
+
+    Reservation reservation_;
+    VkDeviceSize size_ = 0;
+    void* mapped_ = nullptr;
+    bool coherent_ = false;
+    UniqueMemory memory_;
+    UniqueBuffer buffer_;
+};
+
+// One logical buffer held as chunks that each fit a storage-buffer binding. Chunk boundaries fall on
+// multiples of `granularity` bytes, so an op can give each chunk whole rows (or whole column groups).
+class SplitBuffer {
+public:
+    // maxChunkBytes 0 means the device's maxStorageBufferRange.
+    static Result<SplitBuffer> create(DeviceContext& device, VkDeviceSize size, VkDeviceSize granularity,
+                                      VkBufferUsageFlags usage, MemoryUse use, std::string_view name,
+                                      VkDeviceSize maxChunkBytes = 0);
+
+    std::size_t chunkCount() const { return chunks_.size(); }
+    const Buffer& chunk(std::size_t i) const { return chunks_[i]; }
+    // Byte offset of chunk i within the logical buffer.
+    VkDeviceSize chunkOffset(std::size_t i) const { return offsets_[i]; }
+    VkDeviceSize size() const { return size_; }
+
+private:
+    std::vector<Buffer> chunks_;
+    std::vector<VkDeviceSize> offsets_;
+    VkDeviceSize size_ = 0;
+};
+
+// Host → device and device → host copies. Both wait for the transfer; call them outside recorded work
+// (before a graph runs, or after it finished). Writes go straight into host-visible coherent memory; other
+// memory goes through a staging buffer.
+Result<void> uploadBytes(DeviceContext& device, const Buffer& dst, VkDeviceSize dstOffset,
+                         std::span<const std::byte> bytes);
+Result<void> downloadBytes(DeviceContext& device, const Buffer& src, VkDeviceSize srcOffset, std::span<std::byte> out);
+// Sets every 32-bit word of [offset, offset + size) to `word` (e.g. the bits of a quiet NaN, to poison outputs).
+Result<void> fillWords(DeviceContext& device, const Buffer& dst, VkDeviceSize offset, VkDeviceSize size,
+                       std::uint32_t word);
+
+} // namespace vkface

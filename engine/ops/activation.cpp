@@ -1,0 +1,39 @@
+#include "engine/ops/activation.hpp"
+
+#include "kernels/config.h"
+
+#include <fmt/format.h>
+
+namespace vkface::ops {
+
+const char* activationName(ActivationKind kind) { return kind == ActivationKind::Relu ? "relu" : "sigmoid"; }
+
+Result<Activation> Activation::create(DeviceContext& device, ActivationKind kind, std::uint32_t perItem,
+                                      std::string_view name) {
+    VKFACE_CHECK(perItem > 0);
+    Activation op;
+    op.kind_ = kind;
+    op.perItem_ = perItem;
+    op.name_ = name;
+    VKFACE_ASSIGN(op.pipeline_,
+                  ComputePipeline::create(device, {"activation",
+                                                   {perItem, static_cast<std::uint32_t>(kind)},
+                                                   2,
+                                                   sizeof(kernels::ActivationParams),
+                                                   fmt::format("{} ({})", name, activationName(kind))}));
+    return op;
+}
+
+void Activation::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {
+    VKFACE_CHECK(input.shape.perItem() == perItem_ && output.shape.perItem() == perItem_);
+    VKFACE_CHECK(input.shape.n == output.shape.n && input.fitsBuffer() && output.fitsBuffer());
+    const kernels::ActivationParams params{input.shape.n, input.offset, input.batchStride, output.offset,
+                                           output.batchStride};
+    const BufferBinding buffers[] = {bind(input), bind(output)};
+    const std::uint64_t elements = input.shape.elements();
+    const std::uint64_t flops = elements * (kind_ == ActivationKind::Relu ? 1 : 4);
+    recorder.dispatch(pipeline_, buffers, params, groupsFor(perItem_, VKFACE_WG_ELEMENTWISE, input.shape.n),
+                      {name_, "activation", toString(input.shape), flops, elements * 8});
+}
+
+} // namespace vkface::ops

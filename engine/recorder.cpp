@@ -1,0 +1,138 @@
+#include "engine/recorder.hpp"
+
+#include "kernels/config.h"
+
+#include <fmt/format.h>
+
+namespace vkface {
+
+namespace {
+constexpr std::uint32_t kSetsPerPool = 256;
+constexpr std::uint32_t kBuffersPerPool = kSetsPerPool * 8;
+} // namespace
+
+Result<DescriptorArena> DescriptorArena::create(DeviceContext& device, std::string_view name) {
+    DescriptorArena arena;
+    arena.device_ = &device;
+    arena.name_ = name;
+    VKFACE_TRY(arena.grow());
+    return arena;
+}
+
+Result<void> DescriptorArena::grow() {
+    VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBuffersPerPool};
+    VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+    info.maxSets = kSetsPerPool;
+    info.poolSizeCount = 1;
+    info.pPoolSizes = &size;
+    VkDescriptorPool pool = VK_NULL_HANDLE;
+    VK_TRY(vkCreateDescriptorPool(device_->device(), &info, nullptr, &pool),
+           fmt::format("creating a descriptor pool for '{}'", name_));
+    device_->setName(pool, VK_OBJECT_TYPE_DESCRIPTOR_POOL, fmt::format("{} [{}]", name_, pools_.size()));
+    pools_.emplace_back(device_->device(), pool);
+    return {};
+}
+
+Result<VkDescriptorSet> DescriptorArena::allocate(VkDescriptorSetLayout layout) {
+    VkDescriptorSetAllocateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+    info.descriptorPool = pools_.back().get();
+    info.descriptorSetCount = 1;
+    info.pSetLayouts = &layout;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VkResult r = vkAllocateDescriptorSets(device_->device(), &info, &set);
+    if (r == VK_ERROR_OUT_OF_POOL_MEMORY || r == VK_ERROR_FRAGMENTED_POOL) {
+        VKFACE_TRY(grow());
+        info.descriptorPool = pools_.back().get();
+        r = vkAllocateDescriptorSets(device_->device(), &info, &set);
+    }
+    VK_TRY(r, fmt::format("allocating a descriptor set for '{}'", name_));
+    ++allocated_;
+    return set;
+}
+
+void DescriptorArena::reset() {
+    for (const UniqueDescriptorPool& pool : pools_) {
+        vkResetDescriptorPool(device_->device(), pool.get(), 0);
+    }
+    allocated_ = 0;
+}
+
+Groups groupsFor(std::uint64_t items, std::uint32_t perGroup, std::uint32_t z) {
+    const std::uint64_t groups = (items + perGroup - 1) / perGroup;
+    Groups g;
+    g.z = z;
+    if (groups <= VKFACE_MAX_GROUPS_X) {
+        g.x = static_cast<std::uint32_t>(std::max<std::uint64_t>(groups, 1));
+        return g;
+    }
+    g.x = VKFACE_MAX_GROUPS_X;
+    g.y = static_cast<std::uint32_t>((groups + VKFACE_MAX_GROUPS_X - 1) / VKFACE_MAX_GROUPS_X);
+    return g;
+}
+
+void Recorder::dispatch(const ComputePipeline& pipeline, std::span<const BufferBinding> buffers,
+                        std::span<const std::byte> push, Groups groups, const DispatchInfo& info) {
+    VKFACE_CHECK(buffers.size() == pipeline.bindings());
+    VKFACE_CHECK(push.size() == pipeline.pushBytes());
+    const std::uint32_t* maxGroups = device_->limits().maxComputeWorkGroupCount;
+    VKFACE_CHECK(groups.x <= maxGroups[0] && groups.y <= maxGroups[1] && groups.z <= maxGroups[2]);
+    if (error_) {
+        return;
+    }
+    Result<VkDescriptorSet> set = arena_->allocate(pipeline.setLayout());
+    if (!set) {
+        error_ = std::move(set).error();
+        return;
+    }
+    std::vector<VkDescriptorBufferInfo> infos(buffers.size());
+    std::vector<VkWriteDescriptorSet> writes(buffers.size());
+    for (std::size_t i = 0; i < buffers.size(); ++i) {
+        VKFACE_CHECK(buffers[i].buffer != VK_NULL_HANDLE);
+        infos[i] = {buffers[i].buffer, buffers[i].offset, buffers[i].range};
+        writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+        writes[i].dstSet = set.value();
+        writes[i].dstBinding = static_cast<std::uint32_t>(i);
+        writes[i].descriptorCount = 1;
+        writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(device_->device(), static_cast<std::uint32_t>(writes.size()), writes.data(), 0, nullptr);
+
+    if (observer_) {
+        observer_->beforeDispatch(cmd_, info);
+    }
+    vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.pipeline());
+    VkDescriptorSet vkSet = set.value();
+    vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.layout(), 0, 1, &vkSet, 0, nullptr);
+    if (!push.empty()) {
+        vkCmdPushConstants(cmd_, pipeline.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+                           static_cast<std::uint32_t>(push.size()), push.data());
+    }
+    vkCmdDispatch(cmd_, groups.x, groups.y, groups.z);
+    if (observer_) {
+        observer_->afterDispatch(cmd_, info);
+    }
+    ++dispatches_;
+}
+
+void Recorder::barrier(VkPipelineStageFlags srcStages, VkAccessFlags srcAccess, VkPipelineStageFlags dstStages,
+                       VkAccessFlags dstAccess) {
+    VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    b.srcAccessMask = srcAccess;
+    b.dstAccessMask = dstAccess;
+    vkCmdPipelineBarrier(cmd_, srcStages, dstStages, 0, 1, &b, 0, nullptr, 0, nullptr);
+}
+
+void Recorder::computeBarrier() {
+    barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+            VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
+}
+
+Result<void> Recorder::finish() {
+    if (error_) {
+        return *error_;
+    }
+    return {};
+}
+
+} // namespace vkface

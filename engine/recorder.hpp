@@ -1,0 +1,108 @@
+// Recording of kernel dispatches into a command buffer. Every dispatch of every op goes through
+// Recorder::dispatch, which binds its buffers, pushes its parameters and, when a profiler is attached,
+// brackets it with timestamps; with none attached it adds nothing.
+//
+// Descriptor sets come from a DescriptorArena that lives as long as the recorded command buffer (a graph
+// records once and replays many times). Recording does not return errors call by call: the first failure
+// (a descriptor pool that cannot grow) is kept and reported by finish().
+#pragma once
+
+#include "engine/pipeline.hpp"
+#include "engine/tensor.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace vkface {
+
+class DescriptorArena {
+public:
+    static Result<DescriptorArena> create(DeviceContext& device, std::string_view name);
+    DescriptorArena() = default;
+    DescriptorArena(DescriptorArena&&) noexcept = default;
+    DescriptorArena& operator=(DescriptorArena&&) noexcept = default;
+
+    Result<VkDescriptorSet> allocate(VkDescriptorSetLayout layout);
+    // Frees every set at once; only when no command buffer that uses them is pending.
+    void reset();
+    std::size_t setsAllocated() const { return allocated_; }
+
+private:
+    Result<void> grow();
+
+    DeviceContext* device_ = nullptr;
+    std::string name_;
+    std::size_t allocated_ = 0;
+    std::vector<UniqueDescriptorPool> pools_;
+};
+
+struct BufferBinding {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceSize offset = 0;
+    VkDeviceSize range = VK_WHOLE_SIZE;
+};
+
+inline BufferBinding bind(const Buffer& b) { return {b.handle(), 0, VK_WHOLE_SIZE}; }
+inline BufferBinding bind(const TensorView& v) { return {v.buffer, 0, VK_WHOLE_SIZE}; }
+
+struct Groups {
+    std::uint32_t x = 1, y = 1, z = 1;
+};
+// Workgroups for `items` work items at `perGroup` per workgroup, folded into y past VKFACE_MAX_GROUPS_X.
+Groups groupsFor(std::uint64_t items, std::uint32_t perGroup, std::uint32_t z = 1);
+
+// What a dispatch is, for profiles: its node name, shapes, and the op's own count of its work.
+struct DispatchInfo {
+    std::string label;  // the node or op name
+    std::string kernel; // the kernel it runs
+    std::string shapes; // "1x3x58x65 -> 1x32x53x60"
+    std::uint64_t flops = 0;
+    std::uint64_t bytes = 0; // bytes read and written by the kernel (its minimum traffic)
+};
+
+class DispatchObserver {
+public:
+    virtual ~DispatchObserver() = default;
+    virtual void beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) = 0;
+    virtual void afterDispatch(VkCommandBuffer cmd, const DispatchInfo& info) = 0;
+};
+
+class Recorder {
+public:
+    Recorder(DeviceContext& device, VkCommandBuffer cmd, DescriptorArena& arena, DispatchObserver* observer = nullptr)
+        : device_(&device), cmd_(cmd), arena_(&arena), observer_(observer) {}
+
+    void dispatch(const ComputePipeline& pipeline, std::span<const BufferBinding> buffers,
+                  std::span<const std::byte> push, Groups groups, const DispatchInfo& info);
+    template <class Params>
+    void dispatch(const ComputePipeline& pipeline, std::span<const BufferBinding> buffers, const Params& params,
+                  Groups groups, const DispatchInfo& info) {
+        dispatch(pipeline, buffers, std::as_bytes(std::span(&params, 1)), groups, info);
+    }
+
+    // Makes every earlier compute write visible to later compute reads and writes.
+    void computeBarrier();
+    // A general memory barrier, e.g. compute writes → vertex-shader reads for the renderer.
+    void barrier(VkPipelineStageFlags srcStages, VkAccessFlags srcAccess, VkPipelineStageFlags dstStages,
+                 VkAccessFlags dstAccess);
+
+    VkCommandBuffer commandBuffer() const { return cmd_; }
+    DeviceContext& device() const { return *device_; }
+    std::size_t dispatchCount() const { return dispatches_; }
+    // The first error met while recording, if any.
+    Result<void> finish();
+
+private:
+    DeviceContext* device_;
+    VkCommandBuffer cmd_;
+    DescriptorArena* arena_;
+    DispatchObserver* observer_;
+    std::size_t dispatches_ = 0;
+    std::optional<Error> error_;
+};
+
+} // namespace vkface

@@ -1,0 +1,98 @@
+// Tensors: device buffers with a shape, a layout and a precision named in their type. Activations are NCHW
+// float32 ("NC" is NCHW with H = W = 1); weights may be stored as fp16, which each op converts to at upload.
+// Nothing moves between host and device unless upload() or download() is called.
+#pragma once
+
+#include "engine/memory.hpp"
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace vkface {
+
+enum class DType : std::uint32_t { F32, F16 };
+enum class Layout : std::uint32_t { NCHW };
+
+// Weight storage precision; arithmetic is fp32 either way. The one table that maps a precision to its
+// storage type and to the kernel variant that reads it.
+enum class Precision : std::uint32_t { Fp32, Fp16 };
+struct PrecisionInfo {
+    const char* name;     // "fp32", as on the command line
+    DType storage;        // how weights are stored
+    const char* suffix;   // kernel name suffix of the variant that reads this storage
+    double relTolerance;  // expected max relative error against a double-precision reference
+};
+const PrecisionInfo& precisionInfo(Precision p);
+Result<Precision> parsePrecision(std::string_view name);
+// An error that names the missing feature when the device cannot store weights in `p`.
+Result<void> checkPrecisionSupported(const DeviceContext& device, Precision p);
+
+std::size_t dtypeBytes(DType t);
+
+struct Shape {
+    std::uint32_t n = 1, c = 1, h = 1, w = 1;
+
+    std::uint64_t perItem() const { return std::uint64_t(c) * h * w; }
+    std::uint64_t elements() const { return perItem() * n; }
+    bool operator==(const Shape&) const = default;
+};
+std::string toString(const Shape& s); // "1x3x58x65"
+
+struct TensorDesc {
+    Shape shape;
+    DType dtype = DType::F32;
+    Layout layout = Layout::NCHW;
+
+    std::uint64_t bytes() const { return shape.elements() * dtypeBytes(dtype); }
+};
+
+// A window onto a buffer as a tensor of `shape`: item n, element i is buffer element offset + n*batchStride + i.
+// A view with batchStride > shape.perItem() is one slice of a wider tensor, e.g. one input of a concatenation.
+struct TensorView {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceSize bufferBytes = 0;
+    std::uint32_t offset = 0;
+    std::uint32_t batchStride = 0;
+    Shape shape;
+    DType dtype = DType::F32;
+
+    // Features [begin, begin + count) of each item, seen as an N×count×1×1 tensor.
+    TensorView features(std::uint32_t begin, std::uint32_t count) const;
+    // The same elements as another shape with the same per-item count (Flatten, Reshape).
+    TensorView reshaped(Shape s) const;
+    // Checks that every element the view addresses lies inside its buffer.
+    bool fitsBuffer() const;
+};
+
+class Tensor {
+public:
+    static Result<Tensor> create(DeviceContext& device, const TensorDesc& desc, std::string_view name);
+
+    Tensor() = default;
+    Tensor(Tensor&&) noexcept = default;
+    Tensor& operator=(Tensor&&) noexcept = default;
+
+    const TensorDesc& desc() const { return desc_; }
+    const Shape& shape() const { return desc_.shape; }
+    const Buffer& buffer() const { return buffer_; }
+    TensorView view() const;
+
+    // Float32 tensors only; values.size() must equal the element count.
+    Result<void> upload(std::span<const float> values);
+    Result<std::vector<float>> download() const;
+    // Fills every element with a quiet NaN, so that an element a kernel fails to write is caught by a test.
+    Result<void> poison();
+
+private:
+    DeviceContext* device_ = nullptr;
+    TensorDesc desc_;
+    Buffer buffer_;
+};
+
+// Host-side fp16 conversion (round to nearest; overflow gives infinity), for weight uploads and references.
+std::uint16_t toHalf(float v);
+float fromHalf(std::uint16_t h);
+
+} // namespace vkface

@@ -1,0 +1,32 @@
+#version 460
+// Elementwise activation, out = f(in), in place or not.
+// Bindings: 0 input, 1 output (float). Views per config.h; ACT_COUNT elements per batch item.
+// Dispatch: one invocation per element, groupsFor(count, WG) in x/y, batch items in z.
+#include "config.h"
+#include "common.glsl"
+
+layout(local_size_x = VKFACE_WG_ELEMENTWISE) in;
+
+layout(constant_id = 0) const uint ACT_COUNT = 1;
+layout(constant_id = 1) const uint ACT_KIND = 0; // 0 ReLU, 1 sigmoid
+
+layout(std430, binding = 0) readonly buffer Input { float src[]; };
+layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
+layout(push_constant) uniform Push { ActivationParams p; };
+
+void main() {
+    const uint i = linearGroup() * VKFACE_WG_ELEMENTWISE + gl_LocalInvocationID.x;
+    const uint n = gl_WorkGroupID.z;
+    if (i >= ACT_COUNT || n >= p.batch) {
+        return;
+    }
+    const float x = src[p.inOffset + n * p.inBatchStride + i];
+    float y;
+    if (ACT_KIND == 0) {
+        // max(x, 0) would turn NaN into 0 on some drivers; NaN must stay NaN.
+        y = x > 0.0 ? x : (isnan(x) ? x : 0.0);
+    } else {
+        y = 1.0 / (1.0 + exp(-x));
+    }
+    dst[p.outOffset + n * p.outBatchStride + i] = y;
+}

@@ -1,0 +1,120 @@
+// Shared by GLSL and C++: workgroup sizes and the push-constant block of every kernel, so each exists in one
+// place. Members are 4-byte scalars only, so std430 (GLSL push constants) and C++ agree on every offset.
+//
+// Tensors are NCHW float32 unless a kernel says otherwise. Every tensor a kernel reads or writes is a view:
+// element `offset` of its buffer is element 0 of batch item 0, and batch item n starts `batchStride` elements
+// later. Producers of a concatenation write straight into their slice of the consumer's input this way.
+#ifndef VKFACE_KERNELS_CONFIG_H
+#define VKFACE_KERNELS_CONFIG_H
+
+#ifdef __cplusplus
+#include <cstdint>
+namespace vkface::kernels {
+using uint = std::uint32_t;
+#define VKFACE_KERNEL_STRUCT(name) struct name
+#else
+#define VKFACE_KERNEL_STRUCT(name) struct name
+#endif
+
+// Workgroup sizes (1-D). Lavapipe runs a workgroup as a loop over 8-wide SIMD subgroups on one thread;
+// GPUs want at least a full wave. 64 serves both.
+#define VKFACE_WG_CONV2D 64
+#define VKFACE_WG_MAXPOOL2D 64
+#define VKFACE_WG_FC 64
+#define VKFACE_WG_ELEMENTWISE 64
+#define VKFACE_WG_PREPROCESS 64
+
+// A grid larger than maxComputeWorkGroupCount.x (65535 is the guaranteed minimum) is folded into y;
+// a kernel computes its linear workgroup index as y * gl_NumWorkGroups.x + x and returns past the end.
+#define VKFACE_MAX_GROUPS_X 65535
+
+VKFACE_KERNEL_STRUCT(TensorViewParams) {
+    uint offset;
+    uint batchStride;
+};
+
+VKFACE_KERNEL_STRUCT(Conv2dParams) {
+    uint batch;
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;
+    uint outBatchStride;
+};
+
+VKFACE_KERNEL_STRUCT(MaxPool2dParams) {
+    uint batch;
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;
+    uint outBatchStride;
+};
+
+VKFACE_KERNEL_STRUCT(FullyConnectedParams) {
+    uint batch;
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;      // where output feature 0 of this weight chunk goes
+    uint outBatchStride;
+    uint scratchOffset;  // split-K partial sums
+};
+
+VKFACE_KERNEL_STRUCT(ActivationParams) {
+    uint batch;
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;
+    uint outBatchStride;
+};
+
+VKFACE_KERNEL_STRUCT(GateParams) {
+    uint batch;
+    float alpha;
+    float beta;
+    uint logitOffset;
+    uint logitBatchStride;
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;
+    uint outBatchStride;
+};
+
+VKFACE_KERNEL_STRUCT(ConcatParams) {
+    uint batch;
+    uint count; // elements per batch item copied
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;
+    uint outBatchStride;
+};
+
+// Input frame formats of the preprocess kernel.
+#define VKFACE_PIXELS_GRAY8 0
+#define VKFACE_PIXELS_RGB8 1
+#define VKFACE_PIXELS_BGR8 2
+#define VKFACE_PIXELS_RGBA8 3
+#define VKFACE_PIXELS_BGRA8 4
+
+VKFACE_KERNEL_STRUCT(PreprocessParams) {
+    uint frameByteOffset;
+    uint frameWidth;
+    uint frameHeight;
+    uint frameRowBytes;
+    float cropX;
+    float cropY;
+    float cropWidth;
+    float cropHeight;
+    float mean0;
+    float mean1;
+    float mean2;
+    float invStd0;
+    float invStd1;
+    float invStd2;
+    uint outOffset;
+};
+
+#undef VKFACE_KERNEL_STRUCT
+#ifdef __cplusplus
+} // namespace vkface::kernels
+#endif
+
+#endif

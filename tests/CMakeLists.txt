@@ -1,0 +1,31 @@
+# Tests mirror the module folders: tests/<module>/ holds that module's tests, with a CMakeLists.txt that
+# calls vkface_test_binary. ctest runs every test case in its own process (gtest_discover_tests), so one
+# crash fails one test and the summary counts cases.
+add_library(vkface_test_support STATIC
+    support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp)
+target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vkface_test_support PUBLIC vkface_engine GTest::gtest GTest::gmock)
+vkface_warnings(vkface_test_support)
+
+# Tests run with the pipeline cache under the build folder, so they never touch a user's cache.
+set(VKFACE_TEST_ENV "VKFACE_TEST_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")
+
+#   vkface_test_binary(name SOURCES files... [LIBS libs...] [ENVIRONMENT VAR=value...])
+function(vkface_test_binary name)
+    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
+    add_executable(${name} ${ARG_SOURCES})
+    target_link_libraries(${name} PRIVATE vkface_test_support GTest::gtest_main ${ARG_LIBS})
+    vkface_warnings(${name})
+    gtest_discover_tests(${name}
+        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+        PROPERTIES ENVIRONMENT "${VKFACE_TEST_ENV};${ARG_ENVIRONMENT}"
+        DISCOVERY_TIMEOUT 60
+        NO_PRETTY_VALUES)
+endfunction()
+
+file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir IN LISTS test_dirs)
+    if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+        add_subdirectory(${dir})
+    endif()
+endforeach()

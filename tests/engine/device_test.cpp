@@ -1,0 +1,184 @@
+#include "engine/device.hpp"
+#include "engine/memory.hpp"
+#include "engine/pipeline.hpp"
+#include "tests/support/device_fixture.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+
+namespace vkface {
+namespace {
+
+using testing::DeviceTest;
+
+TEST_F(DeviceTest, DescribesTheDeviceAndItsLimits) {
+    EXPECT_FALSE(device().describe().empty());
+    EXPECT_GE(device().limits().maxStorageBufferRange, 1u << 27);
+    EXPECT_GT(device().limits().subgroupSize, 0u);
+    EXPECT_NE(device().validation(), Validation::Off);
+}
+
+TEST_F(DeviceTest, AllocationsAreCountedAndReturned) {
+    const MemoryStats before = device().memoryStats();
+    {
+        auto a = Buffer::create(device(), 1 << 20, kStorageUsage, MemoryUse::Device, "counted");
+        ASSERT_TRUE(a) << a.error().message;
+        EXPECT_GE(device().memoryStats().currentBytes, before.currentBytes + (1 << 20));
+        Buffer moved = std::move(a).value();
+        EXPECT_EQ(device().memoryStats().allocations, before.allocations + 1);
+    }
+    EXPECT_EQ(device().memoryStats().currentBytes, before.currentBytes);
+    EXPECT_EQ(device().memoryStats().allocations, before.allocations);
+}
+
+TEST_F(DeviceTest, AllocationLargerThanTheDeviceIsAClearError) {
+    const VkDeviceSize huge = device().limits().deviceLocalHeapBytes + (1ull << 30);
+    auto b = Buffer::create(device(), huge, kStorageUsage, MemoryUse::Device, "too big");
+    ASSERT_FALSE(b);
+    EXPECT_EQ(b.error().vkResult, VK_ERROR_OUT_OF_DEVICE_MEMORY);
+    EXPECT_NE(b.error().message.find("'too big'"), std::string::npos) << b.error().message;
+    EXPECT_NE(b.error().message.find("out of memory"), std::string::npos) << b.error().message;
+}
+
+TEST_F(DeviceTest, SplitBufferChunksFitOneBindingAndEndOnWholeUnits) {
+    // A 1000-byte unit and a 4500-byte chunk limit: chunks of 4000 bytes, the last one shorter.
+    auto split = SplitBuffer::create(device(), 13'000, 1000, kStorageUsage, MemoryUse::Device, "split", 4500);
+    ASSERT_TRUE(split) << split.error().message;
+    ASSERT_EQ(split->chunkCount(), 4u);
+    EXPECT_EQ(split->chunk(0).size(), 4000u);
+    EXPECT_EQ(split->chunkOffset(1), 4000u);
+    EXPECT_EQ(split->chunk(3).size(), 1000u);
+    auto impossible = SplitBuffer::create(device(), 10'000, 5000, kStorageUsage, MemoryUse::Device, "unsplittable", 4500);
+    ASSERT_FALSE(impossible);
+    EXPECT_NE(impossible.error().message.find("cannot be split"), std::string::npos);
+}
+
+TEST_F(DeviceTest, SplitBufferBeyondTheStorageBufferRange) {
+    // The real case: more than maxStorageBufferRange (128 MiB on lavapipe) in one logical buffer.
+    const VkDeviceSize range = device().limits().maxStorageBufferRange;
+    auto split = SplitBuffer::create(device(), range + (16 << 20), 1 << 20, kStorageUsage, MemoryUse::Device,
+                                     "bigger than one binding");
+    ASSERT_TRUE(split) << split.error().message;
+    EXPECT_EQ(split->chunkCount(), 2u);
+    for (std::size_t i = 0; i < split->chunkCount(); ++i) {
+        EXPECT_LE(split->chunk(i).size(), range);
+    }
+}
+
+TEST_F(DeviceTest, UploadAndDownloadRoundTrip) {
+    auto b = Buffer::create(device(), 4096, kStorageUsage, MemoryUse::Device, "round trip");
+    ASSERT_TRUE(b) << b.error().message;
+    std::vector<std::uint32_t> words(1024);
+    for (std::uint32_t i = 0; i < words.size(); ++i) {
+        words[i] = i * 2654435761u;
+    }
+    ASSERT_TRUE(uploadBytes(device(), *b, 0, std::as_bytes(std::span(words))));
+    std::vector<std::uint32_t> back(1000);
+    ASSERT_TRUE(downloadBytes(device(), *b, 96, std::as_writable_bytes(std::span(back))));
+    for (std::size_t i = 0; i < back.size(); ++i) {
+        ASSERT_EQ(back[i], words[i + 24]);
+    }
+}
+
+TEST_F(DeviceTest, BadShaderBinaryIsAClearError) {
+    const std::vector<std::uint32_t> notSpirv = {1, 2, 3, 4, 5, 6, 7, 8};
+    auto a = ComputePipeline::createFromSpirv(device(), notSpirv, {"bad", {}, 1, 0, "garbage"});
+    ASSERT_FALSE(a);
+    EXPECT_NE(a.error().message.find("not SPIR-V"), std::string::npos) << a.error().message;
+
+    // A real header followed by nonsense.
+    std::vector<std::uint32_t> truncated = {0x07230203u, 0x00010500u, 0, 20, 0, 0x00020011u};
+    auto b = ComputePipeline::createFromSpirv(device(), truncated, {"bad", {}, 1, 0, "truncated"});
+    ASSERT_FALSE(b);
+    EXPECT_NE(b.error().message.find("not valid SPIR-V"), std::string::npos) << b.error().message;
+
+    EXPECT_FALSE(ComputePipeline::create(device(), {"no_such_kernel", {}, 1, 0, "missing"}));
+}
+
+TEST_F(DeviceTest, OneTimeSubmissionRuns) {
+    auto b = Buffer::create(device(), 256, kStorageUsage, MemoryUse::Device, "fill");
+    ASSERT_TRUE(b);
+    ASSERT_TRUE(fillWords(device(), *b, 0, 256, 0xdeadbeefu));
+    std::vector<std::uint32_t> back(64);
+    ASSERT_TRUE(downloadBytes(device(), *b, 0, std::as_writable_bytes(std::span(back))));
+    for (std::uint32_t w : back) {
+        ASSERT_EQ(w, 0xdeadbeefu);
+    }
+}
+
+// Contexts of their own: these change options the shared device cannot.
+
+TEST(DeviceContextTest, MemoryBudgetTurnsExcessIntoOutOfMemory) {
+    DeviceOptions options = testing::testDeviceOptions();
+    options.memoryBudgetBytes = 4 << 20;
+    auto device = DeviceContext::create(options);
+    ASSERT_TRUE(device) << device.error().message;
+    auto fits = Buffer::create(**device, 2 << 20, kStorageUsage, MemoryUse::Device, "fits");
+    ASSERT_TRUE(fits) << fits.error().message;
+    auto over = Buffer::create(**device, 3 << 20, kStorageUsage, MemoryUse::Device, "over budget");
+    ASSERT_FALSE(over);
+    EXPECT_EQ(over.error().vkResult, VK_ERROR_OUT_OF_DEVICE_MEMORY);
+    EXPECT_NE(over.error().message.find("budget"), std::string::npos);
+    // The failed allocation returned what it reserved.
+    EXPECT_EQ((*device)->memoryStats().allocations, 1u);
+    EXPECT_EQ((*device)->validationMessageCount(), 0u);
+}
+
+TEST(DeviceContextTest, MissingLoaderIsAClearError) {
+    DeviceOptions options = testing::testDeviceOptions();
+    options.loaderPath = "/nonexistent/libvulkan.so.1";
+    auto device = DeviceContext::create(options);
+    ASSERT_FALSE(device);
+    EXPECT_NE(device.error().message.find("install libvulkan1"), std::string::npos) << device.error().message;
+}
+
+TEST(DeviceContextTest, UnknownDeviceSelectorListsDevices) {
+    DeviceOptions options = testing::testDeviceOptions();
+    options.deviceSelector = "no-such-gpu-anywhere";
+    auto device = DeviceContext::create(options);
+    ASSERT_FALSE(device);
+    EXPECT_NE(device.error().message.find("'no-such-gpu-anywhere'"), std::string::npos) << device.error().message;
+    EXPECT_NE(device.error().message.find("0: "), std::string::npos) << device.error().message;
+}
+
+TEST(DeviceContextTest, WithoutFp16TheFeatureIsReportedMissing) {
+    DeviceOptions options = testing::testDeviceOptions();
+    options.enableFp16 = false;
+    auto device = DeviceContext::create(options);
+    ASSERT_TRUE(device) << device.error().message;
+    EXPECT_FALSE((*device)->features().fp16Storage);
+}
+
+TEST(DeviceContextTest, PipelineCachePersistsBetweenRuns) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "vkface-cache-test";
+    std::filesystem::remove_all(dir);
+    DeviceOptions options = testing::testDeviceOptions();
+    options.pipelineCacheDir = dir;
+    std::string key;
+    {
+        auto device = DeviceContext::create(options);
+        ASSERT_TRUE(device) << device.error().message;
+        auto p = ComputePipeline::create(**device, {"activation", {16, 0}, 2, 20, "cache test"});
+        ASSERT_TRUE(p) << p.error().message;
+        key = (*device)->cacheKey();
+    }
+    const std::filesystem::path file = dir / ("pipelines-" + key + ".bin");
+    ASSERT_TRUE(std::filesystem::exists(file));
+    // Lavapipe keeps no pipeline binaries, so its cache may be the header alone; the header must be whole.
+    ASSERT_GE(std::filesystem::file_size(file), sizeof(VkPipelineCacheHeaderVersionOne));
+    VkPipelineCacheHeaderVersionOne header{};
+    std::ifstream(file, std::ios::binary).read(reinterpret_cast<char*>(&header), sizeof(header));
+    EXPECT_EQ(header.headerVersion, VK_PIPELINE_CACHE_HEADER_VERSION_ONE);
+    // A torn or foreign cache file is ignored, not passed to the driver.
+    { std::ofstream(file, std::ios::binary | std::ios::trunc) << "not a pipeline cache"; }
+    auto again = DeviceContext::create(options);
+    ASSERT_TRUE(again) << again.error().message;
+    EXPECT_EQ((*again)->validationMessageCount(), 0u);
+    again.value().reset();
+    std::filesystem::remove_all(dir);
+}
+
+} // namespace
+} // namespace vkface

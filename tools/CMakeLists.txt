@@ -1,0 +1,11 @@
+# The vkface command line. Every tools/*.cpp is part of it; subcommands register themselves (commands.hpp).
+find_package(CLI11 REQUIRED)
+file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(vkface ${tool_sources})
+target_link_libraries(vkface PRIVATE vkface_engine CLI11::CLI11)
+foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align)
+    if(TARGET ${lib})
+        target_link_libraries(vkface PRIVATE ${lib})
+    endif()
+endforeach()
+vkface_warnings(vkface)
