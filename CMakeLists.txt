@@ -37,7 +37,7 @@ target_link_libraries(vkface_volk PUBLIC Vulkan::Headers ${CMAKE_DL_LIBS})
 set_target_properties(vkface_volk PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Modules, in dependency order (ARCHITECTURE.md: who may use whom). tools/ links whichever exist.
-set(VKFACE_MODULES rig kernels engine face renderer capture align)
+set(VKFACE_MODULES core rig kernels engine face renderer capture align)
 foreach(module IN LISTS VKFACE_MODULES)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
         add_subdirectory(${module})

@@ -4,7 +4,7 @@ add_library(vkface_engine STATIC ${engine_sources})
 target_include_directories(vkface_engine PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(SPIRV-Tools REQUIRED)
 target_link_libraries(vkface_engine
-    PUBLIC vkface_volk vkface_kernels fmt::fmt Threads::Threads
+    PUBLIC vkface_core vkface_volk vkface_kernels fmt::fmt Threads::Threads
     PRIVATE SPIRV-Tools-static)
 target_include_directories(vkface_engine SYSTEM PRIVATE /usr/include/glm)
 vkface_warnings(vkface_engine)

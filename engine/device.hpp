@@ -8,7 +8,7 @@
 
 #include "engine/device_select.hpp"
 #include "engine/handle.hpp"
-#include "engine/result.hpp"
+#include "core/result.hpp"
 
 #include <atomic>
 #include <cstdint>

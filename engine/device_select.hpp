@@ -4,7 +4,9 @@
 // overrides the order: a decimal index into the driver's list, or a case-insensitive part of the name.
 #pragma once
 
-#include "engine/result.hpp"
+#include "core/result.hpp"
+
+#include <vulkan/vulkan_core.h>
 
 #include <cstdint>
 #include <span>

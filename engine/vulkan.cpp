@@ -83,7 +83,7 @@ Error vkError(VkResult result, std::string_view what) {
         message += advice;
         message += ")";
     }
-    return Error{std::move(message), result};
+    return Error{std::move(message), static_cast<std::int32_t>(result)};
 }
 
 void vkCheckFailed(VkResult result, const char* expression, const char* file, int line) {

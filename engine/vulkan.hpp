@@ -3,7 +3,7 @@
 // codes, and the conversion of a failed call into an Error a user can act on.
 #pragma once
 
-#include "engine/result.hpp"
+#include "core/result.hpp"
 
 #include <volk.h>
 

@@ -1,4 +1,4 @@
-#include "engine/check.hpp"
+#include "core/check.hpp"
 
 #include <cstdio>
 #include <cstdlib>

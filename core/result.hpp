@@ -1,21 +1,22 @@
 // Result<T>: the return type of everything that can fail for reasons outside the program (no device, a bad
-// model file, out of memory). It carries either a value or an Error with a message a user can act on and,
-// where Vulkan was involved, the VkResult behind it. Broken invariants do not use this: see check.hpp.
+// model file, a camera unplugged, out of memory). It carries either a value or an Error with a message a user
+// can act on and, where Vulkan was involved, the VkResult behind it (as an integer, so that modules without
+// Vulkan use the same type). Broken invariants do not use this: see check.hpp.
 #pragma once
 
-#include "engine/check.hpp"
+#include "core/check.hpp"
 
+#include <cstdint>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
-
-#include <vulkan/vulkan_core.h>
 
 namespace vkface {
 
 struct Error {
     std::string message;
-    VkResult vkResult = VK_SUCCESS;
+    std::int32_t vkResult = 0; // a VkResult; 0 (VK_SUCCESS) when the error did not come from Vulkan
 
     // Prefixes what was being attempted: "loading model.onnx: " + message.
     Error context(std::string_view what) && {
@@ -85,9 +86,7 @@ private:
     bool failed_ = false;
 };
 
-inline Error makeError(std::string message, VkResult vkResult = VK_SUCCESS) {
-    return Error{std::move(message), vkResult};
-}
+inline Error makeError(std::string message, std::int32_t vkResult = 0) { return Error{std::move(message), vkResult}; }
 
 } // namespace vkface
 
