@@ -7,5 +7,5 @@ namespace vkface {
 } // namespace vkface
 
 #define VKFACE_CHECK(expr) ((expr) ? static_cast<void>(0) : ::vkface::checkFailed(#expr, __FILE__, __LINE__, nullptr))
-#define VKFACE_CHECK_MSG(expr, msg)                                                                                   \
+#define VKFACE_CHECK_MSG(expr, msg)                                                                                    \
     ((expr) ? static_cast<void>(0) : ::vkface::checkFailed(#expr, __FILE__, __LINE__, (msg)))

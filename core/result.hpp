@@ -28,8 +28,10 @@ struct Error {
 template <class T>
 class [[nodiscard]] Result {
 public:
-    Result(T value) : state_(std::in_place_index<0>, std::move(value)) {}
-    Result(Error error) : state_(std::in_place_index<1>, std::move(error)) {}
+    Result(T value)
+        : state_(std::in_place_index<0>, std::move(value)) {}
+    Result(Error error)
+        : state_(std::in_place_index<1>, std::move(error)) {}
 
     bool ok() const { return state_.index() == 0; }
     explicit operator bool() const { return ok(); }
@@ -67,7 +69,9 @@ template <>
 class [[nodiscard]] Result<void> {
 public:
     Result() = default;
-    Result(Error error) : error_(std::move(error)), failed_(true) {}
+    Result(Error error)
+        : error_(std::move(error))
+        , failed_(true) {}
 
     bool ok() const { return !failed_; }
     explicit operator bool() const { return ok(); }
@@ -86,7 +90,9 @@ private:
     bool failed_ = false;
 };
 
-inline Error makeError(std::string message, std::int32_t vkResult = 0) { return Error{std::move(message), vkResult}; }
+inline Error makeError(std::string message, std::int32_t vkResult = 0) {
+    return Error{std::move(message), vkResult};
+}
 
 } // namespace vkface
 
@@ -94,7 +100,7 @@ inline Error makeError(std::string message, std::int32_t vkResult = 0) { return 
 #define VKFACE_CONCAT(a, b) VKFACE_CONCAT_INNER(a, b)
 
 // Returns the error of a failed Result<...> from the enclosing function.
-#define VKFACE_TRY(expr)                                                                                              \
+#define VKFACE_TRY(expr)                                                                                               \
     do {                                                                                                               \
         auto&& vkfaceTryResult = (expr);                                                                               \
         if (!vkfaceTryResult.ok()) {                                                                                   \
@@ -104,7 +110,7 @@ inline Error makeError(std::string message, std::int32_t vkResult = 0) { return 
 
 // `VKFACE_ASSIGN(auto x, makeX());` declares x from the value, or returns the error.
 #define VKFACE_ASSIGN(lhs, expr) VKFACE_ASSIGN_IMPL(VKFACE_CONCAT(vkfaceAssign, __LINE__), lhs, expr)
-#define VKFACE_ASSIGN_IMPL(tmp, lhs, expr)                                                                            \
+#define VKFACE_ASSIGN_IMPL(tmp, lhs, expr)                                                                             \
     auto tmp = (expr);                                                                                                 \
     if (!tmp.ok()) {                                                                                                   \
         return std::move(tmp).error();                                                                                 \

@@ -182,9 +182,8 @@ Result<void> DeviceContext::createInstance(const DeviceOptions& options) {
         vkEnumerateInstanceLayerProperties(&layerCount, nullptr);
         std::vector<VkLayerProperties> available_layers(layerCount);
         vkEnumerateInstanceLayerProperties(&layerCount, available_layers.data());
-        const bool found = std::any_of(available_layers.begin(), available_layers.end(), [](const auto& l) {
-            return std::strcmp(l.layerName, kValidationLayer) == 0;
-        });
+        const bool found = std::any_of(available_layers.begin(), available_layers.end(),
+                                       [](const auto& l) { return std::strcmp(l.layerName, kValidationLayer) == 0; });
         if (!found) {
             return makeError("validation was asked for, but the Khronos validation layer is not installed; install "
                              "vulkan-validationlayers, or run without validation",
@@ -468,15 +467,15 @@ Result<void> DeviceContext::savePipelineCache() {
         if (!out) {
             out.close();
             std::filesystem::remove(temp, ec);
-            return makeError(fmt::format("could not write the pipeline cache {} (disk full or not writable?)",
-                                         temp.string()));
+            return makeError(
+                fmt::format("could not write the pipeline cache {} (disk full or not writable?)", temp.string()));
         }
     }
     std::filesystem::rename(temp, pipelineCachePath_, ec);
     if (ec) {
         std::filesystem::remove(temp, ec);
-        return makeError(fmt::format("could not replace the pipeline cache {}: {}", pipelineCachePath_.string(),
-                                     ec.message()));
+        return makeError(
+            fmt::format("could not replace the pipeline cache {}: {}", pipelineCachePath_.string(), ec.message()));
     }
     return {};
 }
@@ -527,9 +526,9 @@ Result<void> DeviceContext::queueSubmit(const VkSubmitInfo& submit, VkFence fenc
 Result<void> DeviceContext::waitFence(VkFence fence, std::string_view what) {
     VkResult r = vkWaitForFences(device_, 1, &fence, VK_TRUE, kFenceTimeoutNs);
     if (r == VK_TIMEOUT) {
-        return makeError(fmt::format("{} did not finish within {} s; the device may be hung", what,
-                                     kFenceTimeoutNs / 1000000000ull),
-                         VK_TIMEOUT);
+        return makeError(
+            fmt::format("{} did not finish within {} s; the device may be hung", what, kFenceTimeoutNs / 1000000000ull),
+            VK_TIMEOUT);
     }
     VK_TRY(r, fmt::format("waiting for {}", what));
     return {};

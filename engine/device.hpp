@@ -6,9 +6,9 @@
 // serialises them. submitAndWait() uses one internal command pool and is for one thread at a time.
 #pragma once
 
+#include "core/result.hpp"
 #include "engine/device_select.hpp"
 #include "engine/handle.hpp"
-#include "core/result.hpp"
 
 #include <atomic>
 #include <cstdint>
@@ -140,8 +140,7 @@ private:
     Result<void> createPipelineCache(const DeviceOptions& options);
     static VKAPI_ATTR VkBool32 VKAPI_CALL onDebugMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                          VkDebugUtilsMessageTypeFlagsEXT types,
-                                                         const VkDebugUtilsMessengerCallbackDataEXT* data,
-                                                         void* self);
+                                                         const VkDebugUtilsMessengerCallbackDataEXT* data, void* self);
 
     std::function<void(const ValidationMessage&)> onValidationMessage_;
     std::atomic<std::uint64_t> validationMessages_{0};

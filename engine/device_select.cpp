@@ -86,9 +86,9 @@ Result<std::size_t> selectPhysicalDevice(std::span<const PhysicalDeviceInfo> dev
         std::vector<std::size_t> matches;
         if (isIndex) {
             if (index >= devices.size()) {
-                return makeError(fmt::format("there is no Vulkan device {}; the devices are:\n{}", index,
-                                             describeDevices(devices)),
-                                 VK_ERROR_INITIALIZATION_FAILED);
+                return makeError(
+                    fmt::format("there is no Vulkan device {}; the devices are:\n{}", index, describeDevices(devices)),
+                    VK_ERROR_INITIALIZATION_FAILED);
             }
             matches.push_back(index);
         } else {

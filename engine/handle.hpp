@@ -13,9 +13,12 @@ template <class Handle, auto& Destroy>
 class Unique {
 public:
     Unique() = default;
-    Unique(VkDevice device, Handle handle) : device_(device), handle_(handle) {}
+    Unique(VkDevice device, Handle handle)
+        : device_(device)
+        , handle_(handle) {}
     Unique(Unique&& other) noexcept
-        : device_(std::exchange(other.device_, VK_NULL_HANDLE)), handle_(std::exchange(other.handle_, VK_NULL_HANDLE)) {}
+        : device_(std::exchange(other.device_, VK_NULL_HANDLE))
+        , handle_(std::exchange(other.handle_, VK_NULL_HANDLE)) {}
     Unique& operator=(Unique&& other) noexcept {
         if (this != &other) {
             reset();

@@ -43,8 +43,12 @@ private:
     class Reservation {
     public:
         Reservation() = default;
-        Reservation(DeviceContext* device, std::uint64_t bytes) : device_(device), bytes_(bytes) {}
-        Reservation(Reservation&& o) noexcept : device_(std::exchange(o.device_, nullptr)), bytes_(o.bytes_) {}
+        Reservation(DeviceContext* device, std::uint64_t bytes)
+            : device_(device)
+            , bytes_(bytes) {}
+        Reservation(Reservation&& o) noexcept
+            : device_(std::exchange(o.device_, nullptr))
+            , bytes_(o.bytes_) {}
         Reservation& operator=(Reservation&& o) noexcept {
             if (this != &o) {
                 release();

@@ -14,11 +14,11 @@
 namespace vkface {
 
 struct PipelineDesc {
-    std::string kernel;                    // kernels/<kernel>.comp
-    std::vector<std::uint32_t> constants;  // constant_id i takes constants[i] (4-byte values; floats as bits)
-    std::uint32_t bindings = 0;            // storage buffers at bindings 0..bindings-1
+    std::string kernel;                   // kernels/<kernel>.comp
+    std::vector<std::uint32_t> constants; // constant_id i takes constants[i] (4-byte values; floats as bits)
+    std::uint32_t bindings = 0;           // storage buffers at bindings 0..bindings-1
     std::uint32_t pushBytes = 0;
-    std::string name;                      // debug name; also the label in profiles
+    std::string name; // debug name; also the label in profiles
 };
 
 class ComputePipeline {

@@ -46,8 +46,12 @@ struct BufferBinding {
     VkDeviceSize range = VK_WHOLE_SIZE;
 };
 
-inline BufferBinding bind(const Buffer& b) { return {b.handle(), 0, VK_WHOLE_SIZE}; }
-inline BufferBinding bind(const TensorView& v) { return {v.buffer, 0, VK_WHOLE_SIZE}; }
+inline BufferBinding bind(const Buffer& b) {
+    return {b.handle(), 0, VK_WHOLE_SIZE};
+}
+inline BufferBinding bind(const TensorView& v) {
+    return {v.buffer, 0, VK_WHOLE_SIZE};
+}
 
 struct Groups {
     std::uint32_t x = 1, y = 1, z = 1;
@@ -74,7 +78,10 @@ public:
 class Recorder {
 public:
     Recorder(DeviceContext& device, VkCommandBuffer cmd, DescriptorArena& arena, DispatchObserver* observer = nullptr)
-        : device_(&device), cmd_(cmd), arena_(&arena), observer_(observer) {}
+        : device_(&device)
+        , cmd_(cmd)
+        , arena_(&arena)
+        , observer_(observer) {}
 
     void dispatch(const ComputePipeline& pipeline, std::span<const BufferBinding> buffers,
                   std::span<const std::byte> push, Groups groups, const DispatchInfo& info);

@@ -13,7 +13,9 @@ const PrecisionInfo kPrecisions[] = {
 };
 } // namespace
 
-const PrecisionInfo& precisionInfo(Precision p) { return kPrecisions[static_cast<std::uint32_t>(p)]; }
+const PrecisionInfo& precisionInfo(Precision p) {
+    return kPrecisions[static_cast<std::uint32_t>(p)];
+}
 
 Result<Precision> parsePrecision(std::string_view name) {
     if (name == "fp32") {
@@ -36,9 +38,13 @@ Result<void> checkPrecisionSupported(const DeviceContext& device, Precision p) {
     return {};
 }
 
-std::size_t dtypeBytes(DType t) { return t == DType::F16 ? 2 : 4; }
+std::size_t dtypeBytes(DType t) {
+    return t == DType::F16 ? 2 : 4;
+}
 
-std::string toString(const Shape& s) { return fmt::format("{}x{}x{}x{}", s.n, s.c, s.h, s.w); }
+std::string toString(const Shape& s) {
+    return fmt::format("{}x{}x{}x{}", s.n, s.c, s.h, s.w);
+}
 
 TensorView TensorView::features(std::uint32_t begin, std::uint32_t count) const {
     VKFACE_CHECK(std::uint64_t(begin) + count <= shape.perItem());
@@ -68,7 +74,8 @@ Result<Tensor> Tensor::create(DeviceContext& device, const TensorDesc& desc, std
         return makeError(fmt::format("tensor '{}' has an empty shape {}", name, toString(desc.shape)));
     }
     if (desc.shape.elements() > std::numeric_limits<std::uint32_t>::max()) {
-        return makeError(fmt::format("tensor '{}' of shape {} has more than 2^32 elements", name, toString(desc.shape)));
+        return makeError(
+            fmt::format("tensor '{}' of shape {} has more than 2^32 elements", name, toString(desc.shape)));
     }
     if (desc.bytes() > device.limits().maxStorageBufferRange) {
         return makeError(fmt::format("tensor '{}' of shape {} needs {:.1f} MiB, more than one storage-buffer binding "
@@ -114,7 +121,11 @@ Result<void> Tensor::poison() {
     return fillWords(*device_, buffer_, 0, bytes, kQuietNaN);
 }
 
-std::uint16_t toHalf(float v) { return glm::packHalf1x16(v); }
-float fromHalf(std::uint16_t h) { return glm::unpackHalf1x16(h); }
+std::uint16_t toHalf(float v) {
+    return glm::packHalf1x16(v);
+}
+float fromHalf(std::uint16_t h) {
+    return glm::unpackHalf1x16(h);
+}
 
 } // namespace vkface

@@ -19,10 +19,10 @@ enum class Layout : std::uint32_t { NCHW };
 // storage type and to the kernel variant that reads it.
 enum class Precision : std::uint32_t { Fp32, Fp16 };
 struct PrecisionInfo {
-    const char* name;     // "fp32", as on the command line
-    DType storage;        // how weights are stored
-    const char* suffix;   // kernel name suffix of the variant that reads this storage
-    double relTolerance;  // expected max relative error against a double-precision reference
+    const char* name;    // "fp32", as on the command line
+    DType storage;       // how weights are stored
+    const char* suffix;  // kernel name suffix of the variant that reads this storage
+    double relTolerance; // expected max relative error against a double-precision reference
 };
 const PrecisionInfo& precisionInfo(Precision p);
 Result<Precision> parsePrecision(std::string_view name);

@@ -23,8 +23,7 @@ void main() {
     const float x = src[p.inOffset + n * p.inBatchStride + i];
     float y;
     if (ACT_KIND == 0) {
-        // max(x, 0) would turn NaN into 0 on some drivers; NaN must stay NaN.
-        y = x > 0.0 ? x : (isnan(x) ? x : 0.0);
+        y = relu(x);
     } else {
         y = 1.0 / (1.0 + exp(-x));
     }

@@ -7,4 +7,12 @@ uint linearGroup() {
     return gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
 }
 
+// ReLU that keeps NaN: max(x, 0.0) may return 0 for NaN on some drivers, which would hide a bad input.
+float relu(float x) {
+    return x > 0.0 ? x : (isnan(x) ? x : 0.0);
+}
+vec4 relu(vec4 x) {
+    return mix(max(x, vec4(0.0)), x, bvec4(isnan(x)));
+}
+
 #endif

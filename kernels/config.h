@@ -53,9 +53,9 @@ VKFACE_KERNEL_STRUCT(FullyConnectedParams) {
     uint batch;
     uint inOffset;
     uint inBatchStride;
-    uint outOffset;      // where output feature 0 of this weight chunk goes
+    uint outOffset;
     uint outBatchStride;
-    uint scratchOffset;  // split-K partial sums
+    uint featureBegin; // the first output feature this weight chunk computes
 };
 
 VKFACE_KERNEL_STRUCT(ActivationParams) {
@@ -68,8 +68,6 @@ VKFACE_KERNEL_STRUCT(ActivationParams) {
 
 VKFACE_KERNEL_STRUCT(GateParams) {
     uint batch;
-    float alpha;
-    float beta;
     uint logitOffset;
     uint logitBatchStride;
     uint inOffset;
@@ -87,6 +85,13 @@ VKFACE_KERNEL_STRUCT(ConcatParams) {
     uint outBatchStride;
 };
 
+// The gate's alpha and beta live in a buffer, not in push constants, so that a recorded network picks up
+// new values on its next run.
+VKFACE_KERNEL_STRUCT(GateControls) {
+    float alpha;
+    float beta;
+};
+
 // Input frame formats of the preprocess kernel.
 #define VKFACE_PIXELS_GRAY8 0
 #define VKFACE_PIXELS_RGB8 1
@@ -99,10 +104,10 @@ VKFACE_KERNEL_STRUCT(PreprocessParams) {
     uint frameWidth;
     uint frameHeight;
     uint frameRowBytes;
-    float cropX;
-    float cropY;
-    float cropWidth;
-    float cropHeight;
+    uint cropX; // the crop rectangle, in whole frame pixels
+    uint cropY;
+    uint cropWidth;
+    uint cropHeight;
     float mean0;
     float mean1;
     float mean2;

@@ -86,9 +86,15 @@ static_assert(countGroup(G::Eye) == kEyeCount);
 
 } // namespace
 
-std::span<const Blendshape> shapes() { return kShapes; }
-std::span<const Blendshape> lowerFace() { return std::span(kShapes).first(kLowerFaceCount); }
-std::span<const Blendshape> eyeRegion() { return std::span(kShapes).subspan(kLowerFaceCount); }
+std::span<const Blendshape> shapes() {
+    return kShapes;
+}
+std::span<const Blendshape> lowerFace() {
+    return std::span(kShapes).first(kLowerFaceCount);
+}
+std::span<const Blendshape> eyeRegion() {
+    return std::span(kShapes).subspan(kLowerFaceCount);
+}
 
 std::optional<std::size_t> indexOf(std::string_view name) {
     for (std::size_t i = 0; i < kShapeCount; ++i) {

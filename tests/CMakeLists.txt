@@ -2,7 +2,7 @@
 # calls vkface_test_binary. ctest runs every test case in its own process (gtest_discover_tests), so one
 # crash fails one test and the summary counts cases.
 add_library(vkface_test_support STATIC
-    support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp)
+    support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp)
 target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_test_support PUBLIC vkface_engine GTest::gtest GTest::gmock)
 vkface_warnings(vkface_test_support)
@@ -25,7 +25,8 @@ endfunction()
 
 file(GLOB test_dirs LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)
-    if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    get_filename_component(module ${dir} NAME)
+    if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT module IN_LIST VKFACE_SKIP_MODULES)
         add_subdirectory(${dir})
     endif()
 endforeach()

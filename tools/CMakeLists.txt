@@ -1,6 +1,11 @@
 # The vkface command line. Every tools/*.cpp is part of it; subcommands register themselves (commands.hpp).
 find_package(CLI11 REQUIRED)
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# Commands of left-out modules (VKFACE_SKIP_MODULES) are listed in VKFACE_SKIP_TOOLS, by file name.
+set(VKFACE_SKIP_TOOLS "" CACHE STRING "tools/*.cpp files to leave out of this build (developer setting)")
+foreach(skipped IN LISTS VKFACE_SKIP_TOOLS)
+    list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/${skipped})
+endforeach()
 add_executable(vkface ${tool_sources})
 target_link_libraries(vkface PRIVATE vkface_engine CLI11::CLI11)
 foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align)

@@ -36,8 +36,12 @@ void addRegisteredCommands(CLI::App& app, GlobalOptions& global) {
     }
 }
 
-int exitCode() { return gExitCode; }
-void setExitCode(int code) { gExitCode = code; }
+int exitCode() {
+    return gExitCode;
+}
+void setExitCode(int code) {
+    gExitCode = code;
+}
 
 void fail(const std::string& message) {
     std::fprintf(stderr, "vkface: error: %s\n", message.c_str());

@@ -39,5 +39,4 @@ void fail(const std::string& message);
 
 } // namespace vkface::tools
 
-#define VKFACE_COMMAND(name, setup)                                                                                    \
-    static const ::vkface::tools::CommandRegistration vkfaceCommand_##name(#name, setup)
+#define VKFACE_COMMAND(name, setup) static const ::vkface::tools::CommandRegistration vkfaceCommand_##name(#name, setup)

@@ -6,7 +6,9 @@
 
 namespace vkface::ops {
 
-const char* activationName(ActivationKind kind) { return kind == ActivationKind::Relu ? "relu" : "sigmoid"; }
+const char* activationName(ActivationKind kind) {
+    return kind == ActivationKind::Relu ? "relu" : "sigmoid";
+}
 
 Result<Activation> Activation::create(DeviceContext& device, ActivationKind kind, std::uint32_t perItem,
                                       std::string_view name) {
@@ -15,12 +17,11 @@ Result<Activation> Activation::create(DeviceContext& device, ActivationKind kind
     op.kind_ = kind;
     op.perItem_ = perItem;
     op.name_ = name;
-    VKFACE_ASSIGN(op.pipeline_,
-                  ComputePipeline::create(device, {"activation",
-                                                   {perItem, static_cast<std::uint32_t>(kind)},
-                                                   2,
-                                                   sizeof(kernels::ActivationParams),
-                                                   fmt::format("{} ({})", name, activationName(kind))}));
+    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"activation",
+                                                                 {perItem, static_cast<std::uint32_t>(kind)},
+                                                                 2,
+                                                                 sizeof(kernels::ActivationParams),
+                                                                 fmt::format("{} ({})", name, activationName(kind))}));
     return op;
 }
 

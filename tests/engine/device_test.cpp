@@ -50,7 +50,8 @@ TEST_F(DeviceTest, SplitBufferChunksFitOneBindingAndEndOnWholeUnits) {
     EXPECT_EQ(split->chunk(0).size(), 4000u);
     EXPECT_EQ(split->chunkOffset(1), 4000u);
     EXPECT_EQ(split->chunk(3).size(), 1000u);
-    auto impossible = SplitBuffer::create(device(), 10'000, 5000, kStorageUsage, MemoryUse::Device, "unsplittable", 4500);
+    auto impossible =
+        SplitBuffer::create(device(), 10'000, 5000, kStorageUsage, MemoryUse::Device, "unsplittable", 4500);
     ASSERT_FALSE(impossible);
     EXPECT_NE(impossible.error().message.find("cannot be split"), std::string::npos);
 }
@@ -178,6 +179,64 @@ TEST(DeviceContextTest, PipelineCachePersistsBetweenRuns) {
     EXPECT_EQ((*again)->validationMessageCount(), 0u);
     again.value().reset();
     std::filesystem::remove_all(dir);
+}
+
+} // namespace
+} // namespace vkface
+
+namespace vkface {
+namespace {
+
+// The suite's guarantee that "no validation messages" means something: a deliberate misuse is reported.
+TEST(ValidationLayer, ReportsMisuseToTheMessenger) {
+    std::vector<std::string> messages;
+    DeviceOptions options = testing::testDeviceOptions();
+    options.onValidationMessage = [&](const ValidationMessage& m) { messages.push_back(m.text); };
+    auto device = DeviceContext::create(options);
+    ASSERT_TRUE(device) << device.error().message;
+    VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    info.size = 0; // invalid: a buffer must have a size
+    info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+    VkBuffer buffer = VK_NULL_HANDLE;
+    const VkResult r = vkCreateBuffer((*device)->device(), &info, nullptr, &buffer);
+    if (r == VK_SUCCESS && buffer != VK_NULL_HANDLE) {
+        vkDestroyBuffer((*device)->device(), buffer, nullptr);
+    }
+    ASSERT_FALSE(messages.empty());
+    EXPECT_NE(messages.front().find("size"), std::string::npos) << messages.front();
+    EXPECT_EQ((*device)->validationMessageCount(), messages.size());
+}
+
+} // namespace
+} // namespace vkface
+
+#include "engine/ops/activation.hpp"
+#include "tests/support/ops_harness.hpp"
+
+namespace vkface {
+namespace {
+
+// Synchronization validation is on: a kernel reading what the previous one wrote, with no barrier between
+// them, is reported as a hazard.
+TEST(ValidationLayer, ReportsAMissingBarrier) {
+    std::vector<std::string> messages;
+    DeviceOptions options = testing::testDeviceOptions();
+    options.onValidationMessage = [&](const ValidationMessage& m) { messages.push_back(m.text); };
+    auto created = DeviceContext::create(options);
+    ASSERT_TRUE(created) << created.error().message;
+    DeviceContext& device = **created;
+    auto relu = ops::Activation::create(device, ops::ActivationKind::Relu, 64, "relu");
+    ASSERT_TRUE(relu);
+    const std::vector<float> x(64, 1.0f);
+    Tensor a = testing::makeTensor(device, {1, 64, 1, 1}, x);
+    Tensor b = testing::makeTensor(device, {1, 64, 1, 1}, x);
+    Tensor c = testing::makeTensor(device, {1, 64, 1, 1}, x);
+    ASSERT_TRUE(testing::runRecorded(device, [&](Recorder& r) {
+        relu->record(r, a.view(), b.view());
+        relu->record(r, b.view(), c.view()); // reads b with no barrier after the write
+    }));
+    ASSERT_FALSE(messages.empty()) << "synchronization validation did not report the hazard";
+    EXPECT_NE(messages.front().find("HAZARD"), std::string::npos) << messages.front();
 }
 
 } // namespace

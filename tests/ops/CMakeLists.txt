@@ -1,2 +1,3 @@
 file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-vkface_test_binary(ops_tests SOURCES ${sources})
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+vkface_test_binary(ops_tests SOURCES ${sources} LIBS opencv_core opencv_imgproc)

@@ -90,9 +90,8 @@ void DeviceTest::SetUp() {
 }
 
 void DeviceTest::TearDown() {
-    EXPECT_EQ(validationLog().size(), messagesAtStart_)
-        << "validation messages during this test:\n"
-        << validationLog().since(messagesAtStart_);
+    EXPECT_EQ(validationLog().size(), messagesAtStart_) << "validation messages during this test:\n"
+                                                        << validationLog().since(messagesAtStart_);
 }
 
 } // namespace vkface::testing

@@ -37,7 +37,9 @@ Tensor makePoisoned(DeviceContext& device, Shape shape) {
     return t;
 }
 
-std::vector<float> download(const Tensor& tensor) { return orDie(tensor.download(), "downloading a test tensor"); }
+std::vector<float> download(const Tensor& tensor) {
+    return orDie(tensor.download(), "downloading a test tensor");
+}
 
 bool runRecorded(DeviceContext& device, const std::function<void(Recorder&)>& record) {
     Result<DescriptorArena> arena = DescriptorArena::create(device, "test");

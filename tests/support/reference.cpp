@@ -40,8 +40,8 @@ std::string Comparison::describe(std::span<const float> gpu, const Reference& re
     const std::size_t i = worstIndex;
     return fmt::format("{} non-finite outputs; max relative error {:.3g} at element {} (got {}, expected {}, "
                        "magnitude {})",
-                       nonFinite, maxRelError, i, gpu.empty() ? 0.0f : gpu[i],
-                       ref.value.empty() ? 0.0 : ref.value[i], ref.magnitude.empty() ? 0.0 : ref.magnitude[i]);
+                       nonFinite, maxRelError, i, gpu.empty() ? 0.0f : gpu[i], ref.value.empty() ? 0.0 : ref.value[i],
+                       ref.magnitude.empty() ? 0.0 : ref.magnitude[i]);
 }
 
 std::vector<float> randomUniform(std::size_t count, float lo, float hi, std::uint32_t seed) {

@@ -1,0 +1,124 @@
+#include "engine/ops/conv2d.hpp"
+
+#include "kernels/config.h"
+
+#include <fmt/format.h>
+
+namespace vkface::ops {
+
+namespace {
+std::uint32_t outSize(std::uint32_t in, std::uint32_t padA, std::uint32_t padB, std::uint32_t kernel,
+                      std::uint32_t dilation, std::uint32_t stride) {
+    const std::int64_t span = std::int64_t(dilation) * (kernel - 1) + 1;
+    const std::int64_t padded = std::int64_t(in) + padA + padB;
+    return padded < span ? 0 : static_cast<std::uint32_t>((padded - span) / stride + 1);
+}
+} // namespace
+
+std::uint32_t Conv2dConfig::outHeight() const {
+    return outSize(inHeight, padTop, padBottom, kernelH, dilationH, strideH);
+}
+std::uint32_t Conv2dConfig::outWidth() const {
+    return outSize(inWidth, padLeft, padRight, kernelW, dilationW, strideW);
+}
+
+Result<void> validate(const Conv2dConfig& c) {
+    if (c.inChannels == 0 || c.outChannels == 0 || c.inHeight == 0 || c.inWidth == 0 || c.kernelH == 0 ||
+        c.kernelW == 0 || c.strideH == 0 || c.strideW == 0 || c.dilationH == 0 || c.dilationW == 0) {
+        return makeError("a convolution's channels, input size, kernel, stride and dilation must all be positive");
+    }
+    if (c.outHeight() == 0 || c.outWidth() == 0) {
+        return makeError(fmt::format("a {}x{} kernel does not fit a {}x{} input with this padding", c.kernelH,
+                                     c.kernelW, c.inHeight, c.inWidth));
+    }
+    return {};
+}
+
+Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
+    Conv2dTiling t;
+    t.outputsPerRow = std::min<std::uint32_t>(4, config.outWidth());
+    t.channelVec4s = config.outChannels > 4 ? 2 : 1;
+    return t;
+}
+
+Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config, std::string_view name) {
+    return create(device, config, conv2dTiling(config, device), name);
+}
+
+Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config, const Conv2dTiling& tiling,
+                              std::string_view name) {
+    if (Result<void> valid = validate(config); !valid) {
+        return std::move(valid).error().context(name);
+    }
+    VKFACE_CHECK(tiling.outputsPerRow > 0 && tiling.channelVec4s > 0);
+    Conv2d op;
+    op.device_ = &device;
+    op.config_ = config;
+    op.tiling_ = tiling;
+    op.name_ = name;
+    const Conv2dConfig& c = config;
+    const std::vector<std::uint32_t> constants = {
+        c.inChannels,       c.inHeight,   c.inWidth,        c.outChannels,
+        c.outHeight(),      c.outWidth(), c.kernelH,        c.kernelW,
+        c.strideH,          c.strideW,    c.padTop,         c.padLeft,
+        c.dilationH,        c.dilationW,  c.relu ? 1u : 0u, tiling.outputsPerRow,
+        tiling.channelVec4s};
+    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 4, sizeof(kernels::Conv2dParams),
+                                                                 fmt::format("{} (conv2d)", name)}));
+    return op;
+}
+
+Result<void> Conv2d::upload(std::span<const float> weights, std::span<const float> bias) {
+    const Conv2dConfig& c = config_;
+    const std::size_t taps = std::size_t(c.inChannels) * c.kernelH * c.kernelW;
+    if (weights.size() != std::size_t(c.outChannels) * taps) {
+        return makeError(fmt::format("'{}': {} weights given, {} expected ({}x{}x{}x{})", name_, weights.size(),
+                                     std::size_t(c.outChannels) * taps, c.outChannels, c.inChannels, c.kernelH,
+                                     c.kernelW));
+    }
+    if (!bias.empty() && bias.size() != c.outChannels) {
+        return makeError(fmt::format("'{}': {} bias values given, {} expected", name_, bias.size(), c.outChannels));
+    }
+    // [Cout/4][Cin][KH][KW][4]: the four output channels of a vec4 side by side, padded to whole groups.
+    const std::uint32_t perGroup = 4 * tiling_.channelVec4s;
+    const std::uint32_t paddedOut = (c.outChannels + perGroup - 1) / perGroup * perGroup;
+    std::vector<float> packed(std::size_t(paddedOut) * taps, 0.0f);
+    for (std::uint32_t o = 0; o < c.outChannels; ++o) {
+        for (std::size_t t = 0; t < taps; ++t) {
+            packed[((o / 4) * taps + t) * 4 + o % 4] = weights[o * taps + t];
+        }
+    }
+    std::vector<float> paddedBias(paddedOut, 0.0f);
+    std::copy(bias.begin(), bias.end(), paddedBias.begin());
+
+    VKFACE_ASSIGN(weights_, Buffer::create(*device_, packed.size() * 4, kStorageUsage, MemoryUse::Device,
+                                           fmt::format("{} weights", name_)));
+    VKFACE_ASSIGN(bias_, Buffer::create(*device_, paddedBias.size() * 4, kStorageUsage, MemoryUse::Device,
+                                        fmt::format("{} bias", name_)));
+    VKFACE_TRY(uploadBytes(*device_, weights_, 0, std::as_bytes(std::span(packed))));
+    return uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(paddedBias)));
+}
+
+std::uint64_t Conv2d::flops(std::uint32_t batch) const {
+    const Conv2dConfig& c = config_;
+    return 2ull * batch * c.outChannels * c.outHeight() * c.outWidth() * c.inChannels * c.kernelH * c.kernelW;
+}
+
+void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {
+    VKFACE_CHECK_MSG(weights_, "Conv2d::record before upload");
+    const Conv2dConfig& c = config_;
+    const std::uint32_t batch = input.shape.n;
+    VKFACE_CHECK(input.shape == c.inputShape(batch));
+    VKFACE_CHECK(output.shape == c.outputShape(batch));
+    VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
+    const kernels::Conv2dParams params{batch, input.offset, input.batchStride, output.offset, output.batchStride};
+    const BufferBinding buffers[] = {bind(input), bind(weights_), bind(bias_), bind(output)};
+    const std::uint32_t groups = (c.outChannels + 4 * tiling_.channelVec4s - 1) / (4 * tiling_.channelVec4s);
+    const std::uint64_t items =
+        std::uint64_t((c.outWidth() + tiling_.outputsPerRow - 1) / tiling_.outputsPerRow) * c.outHeight();
+    const std::uint64_t bytes = (input.shape.elements() + output.shape.elements()) * 4 + weights_.size() + bias_.size();
+    recorder.dispatch(pipeline_, buffers, params, groupsFor(items, VKFACE_WG_CONV2D, batch * groups),
+                      {name_, "conv2d", toString(input.shape) + " -> " + toString(output.shape), flops(batch), bytes});
+}
+
+} // namespace vkface::ops

@@ -1,0 +1,62 @@
+// 2-D convolution (ONNX Conv with group 1): NCHW float input and output, OIHW weights, optional bias and
+// fused ReLU. Phases: create (pipeline specialised for the shapes), upload (weights repacked for the
+// kernel), record.
+#pragma once
+
+#include "engine/recorder.hpp"
+
+#include <span>
+
+namespace vkface::ops {
+
+struct Conv2dConfig {
+    std::uint32_t inChannels = 1, inHeight = 1, inWidth = 1;
+    std::uint32_t outChannels = 1;
+    std::uint32_t kernelH = 1, kernelW = 1;
+    std::uint32_t strideH = 1, strideW = 1;
+    std::uint32_t padTop = 0, padLeft = 0, padBottom = 0, padRight = 0;
+    std::uint32_t dilationH = 1, dilationW = 1;
+    bool relu = false;
+
+    std::uint32_t outHeight() const;
+    std::uint32_t outWidth() const;
+    Shape outputShape(std::uint32_t batch) const { return {batch, outChannels, outHeight(), outWidth()}; }
+    Shape inputShape(std::uint32_t batch) const { return {batch, inChannels, inHeight, inWidth}; }
+};
+
+// Work per invocation; chosen per shape and device (conv2dTiling), overridable for tuning.
+struct Conv2dTiling {
+    std::uint32_t outputsPerRow = 4; // consecutive output columns per invocation
+    std::uint32_t channelVec4s = 1;  // output channels per invocation, in fours
+};
+Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext& device);
+
+class Conv2d {
+public:
+    static Result<Conv2d> create(DeviceContext& device, const Conv2dConfig& config, std::string_view name);
+    static Result<Conv2d> create(DeviceContext& device, const Conv2dConfig& config, const Conv2dTiling& tiling,
+                                 std::string_view name);
+
+    // weights: OIHW (outChannels x inChannels x kernelH x kernelW); bias: outChannels values, or empty for none.
+    Result<void> upload(std::span<const float> weights, std::span<const float> bias);
+    void record(Recorder& recorder, const TensorView& input, const TensorView& output) const;
+
+    const Conv2dConfig& config() const { return config_; }
+    const Conv2dTiling& tiling() const { return tiling_; }
+    std::uint64_t flops(std::uint32_t batch) const;
+    std::uint64_t weightBytes() const { return weights_.size() + bias_.size(); }
+
+private:
+    DeviceContext* device_ = nullptr;
+    Conv2dConfig config_;
+    Conv2dTiling tiling_;
+    std::string name_;
+    ComputePipeline pipeline_;
+    Buffer weights_;
+    Buffer bias_;
+};
+
+// Checks a configuration (sizes positive, the output non-empty); the error names the problem.
+Result<void> validate(const Conv2dConfig& config);
+
+} // namespace vkface::ops

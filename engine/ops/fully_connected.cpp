@@ -1,0 +1,191 @@
+#include "engine/ops/fully_connected.hpp"
+
+#include "kernels/config.h"
+
+#include <cstring>
+#include <fmt/format.h>
+
+namespace vkface::ops {
+
+namespace {
+
+std::uint32_t ceilDiv(std::uint64_t a, std::uint64_t b) {
+    return static_cast<std::uint32_t>((a + b - 1) / b);
+}
+
+// Bytes of the weights of one group of tiling.outVec4s * 4 output features, over all input features.
+std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTiling& t) {
+    return std::uint64_t(c.inFeatures) * t.outVec4s * 4 * dtypeBytes(precisionInfo(c.precision).storage);
+}
+
+} // namespace
+
+FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext&) {
+    FullyConnectedTiling t;
+    t.batchTile = c.maxBatch >= 4 ? 4 : c.maxBatch;
+    // Enough workgroups for every core or compute unit: split the input features when the outputs alone
+    // give too few, keeping at least 64 features per slice.
+    const std::uint32_t groupsX = ceilDiv(ceilDiv(c.outFeatures, 4 * t.outVec4s), VKFACE_WG_FC);
+    const std::uint32_t wanted = ceilDiv(32, groupsX);
+    t.kSplit = std::max<std::uint32_t>(1, std::min(wanted, c.inFeatures / 64));
+    return t;
+}
+
+Result<FullyConnected> FullyConnected::create(DeviceContext& device, const FullyConnectedConfig& config,
+                                              std::string_view name) {
+    return create(device, config, fullyConnectedTiling(config, device), name);
+}
+
+Result<FullyConnected> FullyConnected::create(DeviceContext& device, const FullyConnectedConfig& config,
+                                              const FullyConnectedTiling& tiling, std::string_view name) {
+    if (config.inFeatures == 0 || config.outFeatures == 0 || config.maxBatch == 0) {
+        return makeError(fmt::format("'{}': a fully connected layer needs positive input and output features and "
+                                     "batch",
+                                     name));
+    }
+    VKFACE_CHECK(tiling.kSplit > 0 && tiling.outVec4s > 0 && tiling.batchTile > 0);
+    VKFACE_TRY(checkPrecisionSupported(device, config.precision));
+    FullyConnected op;
+    op.device_ = &device;
+    op.config_ = config;
+    op.tiling_ = tiling;
+    op.name_ = name;
+
+    const std::uint64_t limit = config.maxChunkBytes ? config.maxChunkBytes : device.limits().maxStorageBufferRange;
+    const std::uint64_t perGroup = groupBytes(config, tiling);
+    const std::uint32_t groupsPerChunk = static_cast<std::uint32_t>(limit / perGroup);
+    if (groupsPerChunk == 0) {
+        return makeError(fmt::format("'{}': one output feature's {} input weights exceed the device's largest "
+                                     "storage-buffer binding ({} bytes)",
+                                     name, config.inFeatures, limit),
+                         VK_ERROR_FEATURE_NOT_PRESENT);
+    }
+    const std::uint32_t featuresPerChunk = groupsPerChunk * tiling.outVec4s * 4;
+    const std::string kernel = std::string("fully_connected") + precisionInfo(config.precision).suffix;
+    for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
+        Chunk chunk;
+        chunk.featureBegin = begin;
+        chunk.features = std::min(featuresPerChunk, config.outFeatures - begin);
+        const std::vector<std::uint32_t> constants = {
+            config.inFeatures, chunk.features,  config.outFeatures, config.relu ? 1u : 0u,
+            tiling.kSplit,     tiling.outVec4s, tiling.batchTile,   0u};
+        const std::string label =
+            op.chunks_.empty() ? fmt::format("{} (fully_connected)", name) : fmt::format("{} (part {})", name, begin);
+        VKFACE_ASSIGN(chunk.pipeline, ComputePipeline::create(device, {kernel, constants, 5,
+                                                                       sizeof(kernels::FullyConnectedParams), label}));
+        op.chunks_.push_back(std::move(chunk));
+    }
+    if (tiling.kSplit > 1) {
+        const std::vector<std::uint32_t> constants = {
+            config.inFeatures, config.outFeatures, config.outFeatures, config.relu ? 1u : 0u,
+            tiling.kSplit,     tiling.outVec4s,    tiling.batchTile,   1u};
+        VKFACE_ASSIGN(op.reduce_,
+                      ComputePipeline::create(device, {kernel, constants, 5, sizeof(kernels::FullyConnectedParams),
+                                                       fmt::format("{} (split-K sum)", name)}));
+        VKFACE_ASSIGN(op.scratch_,
+                      Buffer::create(device, std::uint64_t(tiling.kSplit) * config.maxBatch * config.outFeatures * 4,
+                                     kStorageUsage, MemoryUse::Device, fmt::format("{} partial sums", name)));
+    }
+    return op;
+}
+
+Result<void> FullyConnected::upload(std::span<const float> weights, std::span<const float> bias) {
+    const FullyConnectedConfig& c = config_;
+    const std::uint32_t K = c.inFeatures;
+    if (weights.size() != std::size_t(c.outFeatures) * K) {
+        return makeError(fmt::format("'{}': {} weights given, {} expected ({}x{})", name_, weights.size(),
+                                     std::size_t(c.outFeatures) * K, c.outFeatures, K));
+    }
+    if (!bias.empty() && bias.size() != c.outFeatures) {
+        return makeError(fmt::format("'{}': {} bias values given, {} expected", name_, bias.size(), c.outFeatures));
+    }
+    const DType storage = precisionInfo(c.precision).storage;
+    const std::size_t elementBytes = dtypeBytes(storage);
+    const std::uint32_t groupWidth = tiling_.outVec4s * 4;
+
+    // Chunk sizes as packed: each chunk holds [K][its features, padded to whole groups].
+    std::vector<std::uint64_t> chunkBytes;
+    std::uint64_t total = 0;
+    for (const Chunk& chunk : chunks_) {
+        const std::uint64_t padded = std::uint64_t(ceilDiv(chunk.features, groupWidth)) * groupWidth;
+        chunkBytes.push_back(padded * K * elementBytes);
+        total += chunkBytes.back();
+    }
+    const std::uint64_t fullChunk = chunkBytes.front();
+    VKFACE_ASSIGN(weights_, SplitBuffer::create(*device_, total, fullChunk, kStorageUsage, MemoryUse::Device,
+                                                fmt::format("{} weights", name_), fullChunk));
+    VKFACE_CHECK(weights_.chunkCount() == chunks_.size());
+
+    std::vector<std::byte> packed;
+    for (std::size_t i = 0; i < chunks_.size(); ++i) {
+        const Chunk& chunk = chunks_[i];
+        const std::uint32_t width = static_cast<std::uint32_t>(chunkBytes[i] / (K * elementBytes));
+        packed.assign(chunkBytes[i], std::byte{0});
+        for (std::uint32_t k = 0; k < K; ++k) {
+            for (std::uint32_t o = 0; o < chunk.features; ++o) {
+                const float w = weights[std::size_t(chunk.featureBegin + o) * K + k];
+                std::byte* dst = packed.data() + (std::size_t(k) * width + o) * elementBytes;
+                if (storage == DType::F16) {
+                    const std::uint16_t h = toHalf(w);
+                    std::memcpy(dst, &h, 2);
+                } else {
+                    std::memcpy(dst, &w, 4);
+                }
+            }
+        }
+        VKFACE_TRY(uploadBytes(*device_, weights_.chunk(i), 0, packed));
+    }
+
+    std::vector<float> b(c.outFeatures, 0.0f);
+    std::copy(bias.begin(), bias.end(), b.begin());
+    VKFACE_ASSIGN(
+        bias_, Buffer::create(*device_, b.size() * 4, kStorageUsage, MemoryUse::Device, fmt::format("{} bias", name_)));
+    return uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(b)));
+}
+
+std::uint64_t FullyConnected::flops(std::uint32_t batch) const {
+    return 2ull * batch * config_.inFeatures * config_.outFeatures;
+}
+
+std::uint64_t FullyConnected::weightBytes() const {
+    return weights_.size() + bias_.size();
+}
+
+void FullyConnected::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {
+    VKFACE_CHECK_MSG(bias_, "FullyConnected::record before upload");
+    const std::uint32_t batch = input.shape.n;
+    VKFACE_CHECK(batch <= config_.maxBatch && output.shape.n == batch);
+    VKFACE_CHECK(input.shape.perItem() == config_.inFeatures && output.shape.perItem() == config_.outFeatures);
+    VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
+    // Split-K needs somewhere to put partial sums; without it the output itself is bound there, unused.
+    const VkBuffer scratch = scratch_ ? scratch_.handle() : output.buffer;
+    const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
+    for (std::size_t i = 0; i < chunks_.size(); ++i) {
+        const Chunk& chunk = chunks_[i];
+        const kernels::FullyConnectedParams params{batch,         input.offset,       input.batchStride,
+                                                   output.offset, output.batchStride, chunk.featureBegin};
+        const BufferBinding buffers[] = {
+            bind(input), bind(weights_.chunk(i)), bind(bias_), bind(output), {scratch, 0, VK_WHOLE_SIZE}};
+        const std::uint32_t groups = ceilDiv(chunk.features, 4 * tiling_.outVec4s);
+        const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(batch) * config_.inFeatures * 4 +
+                                    std::uint64_t(batch) * chunk.features * 4;
+        recorder.dispatch(chunk.pipeline, buffers, params,
+                          Groups{ceilDiv(groups, VKFACE_WG_FC), tiling_.kSplit, ceilDiv(batch, tiling_.batchTile)},
+                          {chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i),
+                           "fully_connected" + std::string(precisionInfo(config_.precision).suffix), shapes,
+                           2ull * batch * config_.inFeatures * chunk.features, bytes});
+    }
+    if (tiling_.kSplit > 1) {
+        recorder.computeBarrier();
+        const kernels::FullyConnectedParams params{batch,         input.offset,       input.batchStride,
+                                                   output.offset, output.batchStride, 0};
+        const BufferBinding buffers[] = {bind(input), bind(weights_.chunk(0)), bind(bias_), bind(output),
+                                         bind(scratch_)};
+        recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, batch),
+                          {name_ + " (sum)", "fully_connected (split-K sum)", shapes,
+                           std::uint64_t(batch) * config_.outFeatures * tiling_.kSplit,
+                           std::uint64_t(batch) * config_.outFeatures * (tiling_.kSplit + 2) * 4});
+    }
+}
+
+} // namespace vkface::ops

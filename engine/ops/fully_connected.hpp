@@ -1,0 +1,67 @@
+// Fully connected layer (ONNX Gemm with a weight matrix, MatMul + Add): y = act(W x + b) for each of up to
+// maxBatch input rows. Weights are given as [outFeatures][inFeatures] (PyTorch's Linear layout) and stored
+// K-major in fp32 or fp16 (Precision); arithmetic is fp32. A weight matrix larger than one storage-buffer
+// binding (128 MiB on lavapipe: the paper network's first layer is 150 MB in fp32) is split by output
+// features into chunks that each fit, one dispatch per chunk.
+#pragma once
+
+#include "engine/recorder.hpp"
+
+#include <span>
+
+namespace vkface::ops {
+
+struct FullyConnectedConfig {
+    std::uint32_t inFeatures = 1;
+    std::uint32_t outFeatures = 1;
+    bool relu = false;
+    Precision precision = Precision::Fp32;
+    std::uint32_t maxBatch = 1;      // the largest batch record() will be given
+    std::uint64_t maxChunkBytes = 0; // 0: the device's maxStorageBufferRange
+};
+
+// Work split; chosen per shape and device (fullyConnectedTiling), overridable for tuning.
+struct FullyConnectedTiling {
+    std::uint32_t kSplit = 1;    // slices of the input features summed in parallel, then reduced
+    std::uint32_t outVec4s = 1;  // output features per invocation, in fours
+    std::uint32_t batchTile = 1; // batch items per invocation (weights loaded once for all of them)
+};
+FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
+
+class FullyConnected {
+public:
+    static Result<FullyConnected> create(DeviceContext& device, const FullyConnectedConfig& config,
+                                         std::string_view name);
+    static Result<FullyConnected> create(DeviceContext& device, const FullyConnectedConfig& config,
+                                         const FullyConnectedTiling& tiling, std::string_view name);
+
+    // weights: [outFeatures][inFeatures]; bias: outFeatures values or empty for none.
+    Result<void> upload(std::span<const float> weights, std::span<const float> bias);
+    // input: N x inFeatures (any shape with that many features per item); output: N x outFeatures.
+    void record(Recorder& recorder, const TensorView& input, const TensorView& output) const;
+
+    const FullyConnectedConfig& config() const { return config_; }
+    const FullyConnectedTiling& tiling() const { return tiling_; }
+    std::size_t chunkCount() const { return chunks_.size(); }
+    std::uint64_t flops(std::uint32_t batch) const;
+    std::uint64_t weightBytes() const;
+
+private:
+    struct Chunk {
+        std::uint32_t featureBegin = 0;
+        std::uint32_t features = 0;
+        ComputePipeline pipeline;
+    };
+
+    DeviceContext* device_ = nullptr;
+    FullyConnectedConfig config_;
+    FullyConnectedTiling tiling_;
+    std::string name_;
+    std::vector<Chunk> chunks_;
+    ComputePipeline reduce_;
+    SplitBuffer weights_;
+    Buffer bias_;
+    Buffer scratch_;
+};
+
+} // namespace vkface::ops

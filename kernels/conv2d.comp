@@ -1,0 +1,100 @@
+#version 460
+// 2-D convolution as ONNX Conv (cross-correlation; group 1), with bias and an optional fused ReLU.
+// Bindings: 0 input NCHW; 1 weights, packed by the host op as [Cout/4][Cin][KH][KW] vec4 (four output
+// channels per vec4, zero-padded to a whole number of OC_VEC4 groups); 2 bias vec4[Cout/4]; 3 output NCHW.
+// Each invocation computes OX_BLOCK consecutive outputs of one row for OC_VEC4*4 output channels, so every
+// input value loaded feeds OC_VEC4*4*K_W multiply-adds and every weight vec4 OX_BLOCK of them.
+// Dispatch: x/y fold over ceil(Wout/OX_BLOCK)*Hout items; z = batch * channel groups.
+#include "config.h"
+#include "common.glsl"
+
+layout(local_size_x = VKFACE_WG_CONV2D) in;
+
+layout(constant_id = 0) const uint C_IN = 1;
+layout(constant_id = 1) const uint H_IN = 1;
+layout(constant_id = 2) const uint W_IN = 1;
+layout(constant_id = 3) const uint C_OUT = 1;
+layout(constant_id = 4) const uint H_OUT = 1;
+layout(constant_id = 5) const uint W_OUT = 1;
+layout(constant_id = 6) const uint K_H = 1;
+layout(constant_id = 7) const uint K_W = 1;
+layout(constant_id = 8) const uint STRIDE_H = 1;
+layout(constant_id = 9) const uint STRIDE_W = 1;
+layout(constant_id = 10) const int PAD_TOP = 0;
+layout(constant_id = 11) const int PAD_LEFT = 0;
+layout(constant_id = 12) const uint DIL_H = 1;
+layout(constant_id = 13) const uint DIL_W = 1;
+layout(constant_id = 14) const bool RELU = false;
+layout(constant_id = 15) const uint OX_BLOCK = 4;
+layout(constant_id = 16) const uint OC_VEC4 = 1;
+
+const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
+const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
+const uint OC_GROUPS = (C_OUT + 4 * OC_VEC4 - 1) / (4 * OC_VEC4);
+
+layout(std430, binding = 0) readonly buffer Input { float src[]; };
+layout(std430, binding = 1) readonly buffer Weights { vec4 weights[]; };
+layout(std430, binding = 2) readonly buffer Bias { vec4 bias[]; };
+layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
+layout(push_constant) uniform Push { Conv2dParams p; };
+
+void main() {
+    const uint item = linearGroup() * VKFACE_WG_CONV2D + gl_LocalInvocationID.x;
+    const uint n = gl_WorkGroupID.z / OC_GROUPS;
+    const uint group = gl_WorkGroupID.z % OC_GROUPS;
+    if (item >= X_BLOCKS * H_OUT || n >= p.batch) {
+        return;
+    }
+    const uint oy = item / X_BLOCKS;
+    const uint ox0 = (item % X_BLOCKS) * OX_BLOCK;
+
+    vec4 acc[OC_VEC4][OX_BLOCK];
+    for (uint v = 0; v < OC_VEC4; ++v) {
+        const vec4 b = bias[group * OC_VEC4 + v];
+        for (uint x = 0; x < OX_BLOCK; ++x) {
+            acc[v][x] = b;
+        }
+    }
+
+    const int iy0 = int(oy * STRIDE_H) - PAD_TOP;
+    const int ix0 = int(ox0 * STRIDE_W) - PAD_LEFT;
+    const uint inBase = p.inOffset + n * p.inBatchStride;
+    for (uint ci = 0; ci < C_IN; ++ci) {
+        for (uint kh = 0; kh < K_H; ++kh) {
+            const int iy = iy0 + int(kh * DIL_H);
+            if (iy < 0 || iy >= int(H_IN)) {
+                continue;
+            }
+            const uint rowBase = inBase + (ci * H_IN + uint(iy)) * W_IN;
+            // The input span this row of outputs needs; reads are clamped into the row, padding masked to 0.
+            float row[IN_SPAN];
+            for (uint j = 0; j < IN_SPAN; ++j) {
+                const int ix = ix0 + int(j);
+                const float v = src[rowBase + uint(clamp(ix, 0, int(W_IN) - 1))];
+                row[j] = (ix >= 0 && ix < int(W_IN)) ? v : 0.0;
+            }
+            for (uint kw = 0; kw < K_W; ++kw) {
+                for (uint v = 0; v < OC_VEC4; ++v) {
+                    const vec4 w = weights[(((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw];
+                    for (uint x = 0; x < OX_BLOCK; ++x) {
+                        acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;
+                    }
+                }
+            }
+        }
+    }
+
+    const uint outBase = p.outOffset + n * p.outBatchStride + oy * W_OUT;
+    for (uint v = 0; v < OC_VEC4; ++v) {
+        for (uint x = 0; x < OX_BLOCK; ++x) {
+            const uint ox = ox0 + x;
+            const vec4 r = RELU ? relu(acc[v][x]) : acc[v][x];
+            for (uint c = 0; c < 4; ++c) {
+                const uint oc = (group * OC_VEC4 + v) * 4 + c;
+                if (ox < W_OUT && oc < C_OUT) {
+                    dst[outBase + oc * H_OUT * W_OUT + ox] = r[c];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,126 @@
+#version 460
+// Camera frame -> network input: 8-bit gray or colour pixels, cropped to a rectangle, resized bilinearly to
+// OUT_W x OUT_H (pixel centres aligned as OpenCV's INTER_LINEAR and PyTorch's align_corners=false; samples
+// clamped to the crop), then normalised, out = (value / 255 - mean[c]) * invStd[c], as planar float (NCHW).
+// With ANTIALIAS, a downscale uses a triangle filter widened by the scale factor (as PIL's bilinear), so a
+// 640-pixel row shrunk to 65 averages every input pixel instead of skipping nine in ten.
+// Bindings: 0 the frame as 32-bit words (bytes in memory order), 1 output. Colour outputs are RGB; a gray
+// output from colour input is BT.601 luma.
+// Dispatch: x/y fold over OUT_W*OUT_H; one invocation writes every channel of its pixel.
+#include "config.h"
+#include "common.glsl"
+
+layout(local_size_x = VKFACE_WG_PREPROCESS) in;
+
+layout(constant_id = 0) const uint OUT_W = 1;
+layout(constant_id = 1) const uint OUT_H = 1;
+layout(constant_id = 2) const uint OUT_C = 3;
+layout(constant_id = 3) const uint FORMAT = VKFACE_PIXELS_RGB8;
+layout(constant_id = 4) const bool ANTIALIAS = false;
+
+layout(std430, binding = 0) readonly buffer Frame { uint words[]; };
+layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
+layout(push_constant) uniform Push { PreprocessParams p; };
+
+const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);
+const bool BGR_ORDER = FORMAT == VKFACE_PIXELS_BGR8 || FORMAT == VKFACE_PIXELS_BGRA8;
+
+uint byteAt(uint address) {
+    return (words[address >> 2] >> ((address & 3u) * 8u)) & 0xffu;
+}
+
+// The pixel at integer (x, y) of the frame, as RGB in [0, 255] (gray repeated).
+vec3 pixel(uint x, uint y) {
+    const uint a = p.frameByteOffset + y * p.frameRowBytes + x * BYTES_PER_PIXEL;
+    if (BYTES_PER_PIXEL == 1) {
+        return vec3(float(byteAt(a)));
+    }
+    const vec3 c = vec3(float(byteAt(a)), float(byteAt(a + 1)), float(byteAt(a + 2)));
+    return BGR_ORDER ? c.bgr : c;
+}
+
+// Taps of a 1-D resampling at output coordinate `o`: first source index and weights, clamped to [lo, hi].
+// Bilinear: two taps. Antialiased: a triangle of half-width `support` source pixels.
+void sampleAxis(float o, float scale, float cropBegin, uint lo, uint hi, out int first, out int last, out float center,
+                out float support) {
+    center = cropBegin + (o + 0.5) * scale - 0.5;
+    support = (ANTIALIAS && scale > 1.0) ? scale : 1.0;
+    first = int(floor(center - support)) + 1;
+    last = int(ceil(center + support)) - 1;
+    first = clamp(first, int(lo), int(hi));
+    last = clamp(last, int(lo), int(hi));
+}
+
+void main() {
+    const uint i = linearGroup() * VKFACE_WG_PREPROCESS + gl_LocalInvocationID.x;
+    if (i >= OUT_W * OUT_H) {
+        return;
+    }
+    const uint ox = i % OUT_W;
+    const uint oy = i / OUT_W;
+    const float scaleX = float(p.cropWidth) / float(OUT_W);
+    const float scaleY = float(p.cropHeight) / float(OUT_H);
+    const uint x0 = p.cropX;
+    const uint y0 = p.cropY;
+    const uint x1 = p.cropX + p.cropWidth - 1u;
+    const uint y1 = p.cropY + p.cropHeight - 1u;
+
+    vec3 rgb = vec3(0.0);
+    if (!ANTIALIAS || (scaleX <= 1.0 && scaleY <= 1.0)) {
+        // Bilinear: with the sample position clamped into the crop, as a resize of the cropped image does.
+        // The position (o + 0.5) * crop / out - 0.5 is split into whole and fractional parts in integers: a
+        // float coordinate near 640 would carry only 1/16000 of a pixel of precision.
+        uint ix = 0, iy = 0;
+        float fx = 0.0, fy = 0.0;
+        const int nx = int((2u * ox + 1u) * p.cropWidth) - int(OUT_W);
+        const int ny = int((2u * oy + 1u) * p.cropHeight) - int(OUT_H);
+        if (nx > 0) {
+            ix = uint(nx) / (2u * OUT_W);
+            fx = float(uint(nx) % (2u * OUT_W)) / float(2u * OUT_W);
+        }
+        if (ny > 0) {
+            iy = uint(ny) / (2u * OUT_H);
+            fy = float(uint(ny) % (2u * OUT_H)) / float(2u * OUT_H);
+        }
+        if (ix >= p.cropWidth - 1u) {
+            ix = p.cropWidth - 1u;
+            fx = 0.0;
+        }
+        if (iy >= p.cropHeight - 1u) {
+            iy = p.cropHeight - 1u;
+            fy = 0.0;
+        }
+        ix += x0;
+        iy += y0;
+        const uint ix1 = min(ix + 1u, x1);
+        const uint iy1 = min(iy + 1u, y1);
+        const vec3 top = mix(pixel(ix, iy), pixel(ix1, iy), fx);
+        const vec3 bottom = mix(pixel(ix, iy1), pixel(ix1, iy1), fx);
+        rgb = mix(top, bottom, fy);
+    } else {
+        int fx0, fx1, fy0, fy1;
+        float cx, cy, supportX, supportY;
+        sampleAxis(float(ox), scaleX, float(p.cropX), x0, x1, fx0, fx1, cx, supportX);
+        sampleAxis(float(oy), scaleY, float(p.cropY), y0, y1, fy0, fy1, cy, supportY);
+        float total = 0.0;
+        for (int y = fy0; y <= fy1; ++y) {
+            const float wy = max(0.0, 1.0 - abs(float(y) - cy) / supportY);
+            for (int x = fx0; x <= fx1; ++x) {
+                const float w = wy * max(0.0, 1.0 - abs(float(x) - cx) / supportX);
+                rgb += w * pixel(uint(x), uint(y));
+                total += w;
+            }
+        }
+        rgb /= max(total, 1e-20);
+    }
+
+    const uint plane = OUT_W * OUT_H;
+    if (OUT_C == 1) {
+        const float v = BYTES_PER_PIXEL == 1 ? rgb.r : dot(rgb, vec3(0.299, 0.587, 0.114));
+        dst[p.outOffset + i] = (v / 255.0 - p.mean0) * p.invStd0;
+    } else {
+        dst[p.outOffset + i] = (rgb.r / 255.0 - p.mean0) * p.invStd0;
+        dst[p.outOffset + plane + i] = (rgb.g / 255.0 - p.mean1) * p.invStd1;
+        dst[p.outOffset + 2 * plane + i] = (rgb.b / 255.0 - p.mean2) * p.invStd2;
+    }
+}

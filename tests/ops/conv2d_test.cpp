@@ -1,0 +1,116 @@
+#include "engine/ops/conv2d.hpp"
+#include "tests/support/cpu_reference.hpp"
+#include "tests/support/device_fixture.hpp"
+#include "tests/support/ops_harness.hpp"
+
+#include <fmt/format.h>
+
+namespace vkface {
+namespace {
+
+using ops::Conv2d;
+using ops::Conv2dConfig;
+using ops::Conv2dTiling;
+
+struct ConvCase {
+    std::string name;
+    Conv2dConfig config;
+    std::uint32_t batch;
+    Conv2dTiling tiling{0, 0}; // 0: the op's own choice
+};
+
+class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
+
+TEST_P(Conv2dTest, MatchesReference) {
+    const ConvCase& tc = GetParam();
+    const Conv2dConfig& c = tc.config;
+    const Shape in = c.inputShape(tc.batch);
+    const Shape out = c.outputShape(tc.batch);
+    const auto x = testing::randomUniform(in.elements(), -1.0f, 1.0f, 21);
+    const auto w =
+        testing::randomUniform(std::size_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW, -0.5f, 0.5f, 22);
+    const auto b = testing::randomUniform(c.outChannels, -0.5f, 0.5f, 23);
+    auto op = tc.tiling.outputsPerRow ? Conv2d::create(device(), c, tc.tiling, tc.name)
+                                      : Conv2d::create(device(), c, tc.name);
+    ASSERT_TRUE(op) << op.error().message;
+    ASSERT_TRUE(op->upload(w, b));
+    auto input = testing::makeTensor(device(), in, x);
+    auto output = testing::makePoisoned(device(), out);
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+    EXPECT_MATCHES_REFERENCE(testing::download(output), testing::conv2dReference(c, tc.batch, x, w, b), 1e-5);
+}
+
+Conv2dConfig conv(std::uint32_t ci, std::uint32_t h, std::uint32_t w, std::uint32_t co, std::uint32_t k,
+                  bool relu = false) {
+    Conv2dConfig c;
+    c.inChannels = ci, c.inHeight = h, c.inWidth = w, c.outChannels = co, c.kernelH = k, c.kernelW = k;
+    c.relu = relu;
+    return c;
+}
+
+std::vector<ConvCase> cases() {
+    std::vector<ConvCase> v;
+    // The paper's two convolutions at both scales (65x58 and 33x29 inputs, 6x6 kernels).
+    v.push_back({"paper_first_65x58", conv(3, 58, 65, 32, 6, true), 1});
+    v.push_back({"paper_second_30x26", conv(32, 26, 30, 32, 6, true), 1});
+    v.push_back({"paper_small_scale", conv(3, 29, 33, 32, 6, true), 2});
+    // Odd shapes: channels not a multiple of 4 or 8, kernels that are not square, a 127-channel input.
+    v.push_back({"odd_13x17", conv(5, 13, 17, 7, 3), 3});
+    v.push_back({"wide_127_channels", conv(127, 9, 11, 13, 3, true), 1});
+    Conv2dConfig rect = conv(3, 17, 13, 9, 1);
+    rect.kernelH = 5, rect.kernelW = 2;
+    v.push_back({"rect_kernel", rect, 2});
+    Conv2dConfig strided = conv(4, 19, 23, 6, 3);
+    strided.strideH = 2, strided.strideW = 3, strided.padTop = 1, strided.padLeft = 2, strided.padBottom = 2,
+    strided.padRight = 0;
+    v.push_back({"stride_pad", strided, 2});
+    Conv2dConfig dilated = conv(3, 15, 16, 5, 3, true);
+    dilated.dilationH = 2, dilated.dilationW = 3, dilated.padTop = dilated.padBottom = 2;
+    dilated.padLeft = dilated.padRight = 3;
+    v.push_back({"dilated_same", dilated, 1});
+    v.push_back({"one_by_one", conv(1, 1, 1, 1, 1), 5});
+    // Explicit tilings, so every blocking the tuner may pick is checked on an awkward shape.
+    for (std::uint32_t ox : {1u, 3u, 8u}) {
+        for (std::uint32_t ocv : {1u, 2u, 3u}) {
+            v.push_back({fmt::format("tiling_{}x{}", ox, ocv), conv(6, 11, 21, 13, 4, true), 2, {ox, ocv}});
+        }
+    }
+    return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, Conv2dTest, ::testing::ValuesIn(cases()), [](const auto& p) { return p.param.name; });
+
+class Conv2dErrors : public testing::DeviceTest {};
+
+TEST_F(Conv2dErrors, KernelLargerThanInputIsAnError) {
+    auto op = Conv2d::create(device(), conv(3, 4, 4, 8, 6), "too small");
+    ASSERT_FALSE(op);
+    EXPECT_NE(op.error().message.find("does not fit"), std::string::npos) << op.error().message;
+}
+
+TEST_F(Conv2dErrors, WrongWeightCountIsAnError) {
+    auto op = Conv2d::create(device(), conv(3, 8, 8, 4, 3), "conv");
+    ASSERT_TRUE(op);
+    const std::vector<float> w(10, 0.0f);
+    auto r = op->upload(w, {});
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("expected (4x3x3x3)"), std::string::npos) << r.error().message;
+}
+
+TEST_F(Conv2dErrors, NaNInputReachesTheOutput) {
+    // A NaN must show, not vanish into a ReLU: the network's output would otherwise look valid.
+    const Conv2dConfig c = conv(2, 5, 5, 4, 3, true);
+    auto op = Conv2d::create(device(), c, "nan");
+    ASSERT_TRUE(op);
+    ASSERT_TRUE(op->upload(std::vector<float>(4 * 2 * 9, 0.25f), std::vector<float>(4, 0.0f)));
+    std::vector<float> x(2 * 25, 1.0f);
+    x[12] = std::nanf("");
+    auto input = testing::makeTensor(device(), c.inputShape(1), x);
+    auto output = testing::makePoisoned(device(), c.outputShape(1));
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+    const auto y = testing::download(output);
+    EXPECT_TRUE(std::isnan(y[4])) << "the centre output sees the NaN";
+}
+
+} // namespace
+} // namespace vkface

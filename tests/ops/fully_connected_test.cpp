@@ -1,0 +1,143 @@
+#include "engine/ops/fully_connected.hpp"
+#include "tests/support/cpu_reference.hpp"
+#include "tests/support/device_fixture.hpp"
+#include "tests/support/ops_harness.hpp"
+
+#include <fmt/format.h>
+
+namespace vkface {
+namespace {
+
+using ops::FullyConnected;
+using ops::FullyConnectedConfig;
+using ops::FullyConnectedTiling;
+
+struct FcCase {
+    std::string name;
+    std::uint32_t in, out, batch;
+    bool relu = false;
+    bool bias = true;
+    std::uint64_t maxChunkBytes = 0;
+    FullyConnectedTiling tiling{0, 0, 0}; // 0: the op's own choice
+};
+
+class FullyConnectedTest : public testing::DeviceTest,
+                           public ::testing::WithParamInterface<std::tuple<FcCase, Precision>> {};
+
+TEST_P(FullyConnectedTest, MatchesReference) {
+    const auto& [tc, precision] = GetParam();
+    FullyConnectedConfig c;
+    c.inFeatures = tc.in, c.outFeatures = tc.out, c.relu = tc.relu, c.precision = precision, c.maxBatch = tc.batch,
+    c.maxChunkBytes = tc.maxChunkBytes;
+    const auto x = testing::randomUniform(std::size_t(tc.batch) * tc.in, -1.0f, 1.0f, 41);
+    const auto w = testing::randomUniform(std::size_t(tc.in) * tc.out, -0.1f, 0.1f, 42);
+    const auto b = tc.bias ? testing::randomUniform(tc.out, -0.5f, 0.5f, 43) : std::vector<float>{};
+    auto op = tc.tiling.kSplit ? FullyConnected::create(device(), c, tc.tiling, tc.name)
+                               : FullyConnected::create(device(), c, tc.name);
+    ASSERT_TRUE(op) << op.error().message;
+    ASSERT_TRUE(op->upload(w, b));
+    if (tc.maxChunkBytes) {
+        EXPECT_GT(op->chunkCount(), 1u) << "the case is meant to split the weights";
+    }
+    auto input = testing::makeTensor(device(), {tc.batch, tc.in, 1, 1}, x);
+    auto output = testing::makePoisoned(device(), {tc.batch, tc.out, 1, 1});
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+    // The reference uses the fp32 weights, so the fp16 tolerance covers the rounding of the stored weights.
+    EXPECT_MATCHES_REFERENCE(testing::download(output),
+                             testing::fullyConnectedReference(tc.in, tc.out, tc.relu, tc.batch, x, w, b),
+                             precisionInfo(precision).relTolerance);
+}
+
+std::vector<FcCase> cases() {
+    std::vector<FcCase> v;
+    v.push_back({"gemv_odd", 1001, 57, 1, true});
+    v.push_back({"gemm_batch5", 127, 13, 5});
+    v.push_back({"gemm_batch13_relu", 333, 50, 13, true});
+    v.push_back({"no_bias", 77, 9, 2, false, false});
+    v.push_back({"tiny", 1, 1, 1});
+    v.push_back({"paper_fc2", 1000, 1000, 1, true});
+    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 129 * 16 * 3});
+    for (std::uint32_t ks : {1u, 3u, 7u}) {
+        for (std::uint32_t ov : {1u, 2u}) {
+            for (std::uint32_t bt : {1u, 3u}) {
+                v.push_back({fmt::format("tiling_k{}_o{}_b{}", ks, ov, bt), 301, 23, 5, true, true, 0, {ks, ov, bt}});
+            }
+        }
+    }
+    return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, FullyConnectedTest,
+                         ::testing::Combine(::testing::ValuesIn(cases()),
+                                            ::testing::Values(Precision::Fp32, Precision::Fp16)),
+                         [](const auto& p) {
+                             return std::get<0>(p.param).name + "_" + precisionInfo(std::get<1>(p.param)).name;
+                         });
+
+class FullyConnectedLarge : public testing::DeviceTest {};
+
+// The paper network's first layer: 37632 inputs (two frames' towers at two scales) to 1000 outputs.
+// In fp32 its weights are 150 MB, more than one storage-buffer binding on lavapipe (128 MiB), so they split.
+TEST_F(FullyConnectedLarge, PaperFirstLayerSplitsAcrossBindings) {
+    FullyConnectedConfig c;
+    c.inFeatures = 37632, c.outFeatures = 1000, c.relu = true;
+    const auto x = testing::randomUniform(c.inFeatures, 0.0f, 1.0f, 51);
+    const auto w = testing::randomUniform(std::size_t(c.inFeatures) * c.outFeatures, -0.01f, 0.01f, 52);
+    const auto b = testing::randomUniform(c.outFeatures, -0.1f, 0.1f, 53);
+    auto op = FullyConnected::create(device(), c, "fc1");
+    ASSERT_TRUE(op) << op.error().message;
+    ASSERT_TRUE(op->upload(w, b));
+    if (device().limits().maxStorageBufferRange < std::uint64_t(c.inFeatures) * c.outFeatures * 4) {
+        EXPECT_GE(op->chunkCount(), 2u);
+    }
+    auto input = testing::makeTensor(device(), {1, c.inFeatures, 1, 1}, x);
+    auto output = testing::makePoisoned(device(), {1, c.outFeatures, 1, 1});
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+    EXPECT_MATCHES_REFERENCE(testing::download(output),
+                             testing::fullyConnectedReference(c.inFeatures, c.outFeatures, true, 1, x, w, b), 1e-5);
+}
+
+TEST_F(FullyConnectedLarge, WritesIntoASliceOfAWiderOutput) {
+    // The gate's input is 50 mouth weights and the eye network's 7 sit beside them in one 57-wide buffer.
+    FullyConnectedConfig c;
+    c.inFeatures = 31, c.outFeatures = 7, c.maxBatch = 3;
+    const auto x = testing::randomUniform(3 * 31, -1.0f, 1.0f, 61);
+    const auto w = testing::randomUniform(31 * 7, -1.0f, 1.0f, 62);
+    auto op = FullyConnected::create(device(), c, "eye fc");
+    ASSERT_TRUE(op);
+    ASSERT_TRUE(op->upload(w, {}));
+    auto input = testing::makeTensor(device(), {3, 31, 1, 1}, x);
+    std::vector<float> sentinel(3 * 57, 7.0f);
+    auto wide = testing::makeTensor(device(), {3, 57, 1, 1}, sentinel);
+    ASSERT_TRUE(
+        testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), wide.view().features(50, 7)); }));
+    const auto y = testing::download(wide);
+    const auto ref = testing::fullyConnectedReference(31, 7, false, 3, x, w, {});
+    std::vector<float> got;
+    for (std::uint32_t n = 0; n < 3; ++n) {
+        for (std::uint32_t i = 0; i < 57; ++i) {
+            if (i < 50) {
+                ASSERT_EQ(y[n * 57 + i], 7.0f) << "wrote outside its slice";
+            } else {
+                got.push_back(y[n * 57 + i]);
+            }
+        }
+    }
+    EXPECT_MATCHES_REFERENCE(got, ref, 1e-5);
+}
+
+TEST(FullyConnectedFeatures, Fp16WithoutTheFeatureIsAClearError) {
+    DeviceOptions options = testing::testDeviceOptions();
+    options.enableFp16 = false;
+    auto device = DeviceContext::create(options);
+    ASSERT_TRUE(device) << device.error().message;
+    FullyConnectedConfig c;
+    c.inFeatures = 8, c.outFeatures = 8, c.precision = Precision::Fp16;
+    auto op = FullyConnected::create(**device, c, "fp16 fc");
+    ASSERT_FALSE(op);
+    EXPECT_NE(op.error().message.find("storageBuffer16BitAccess"), std::string::npos) << op.error().message;
+    EXPECT_NE(op.error().message.find("--precision fp32"), std::string::npos);
+}
+
+} // namespace
+} // namespace vkface

@@ -1,0 +1,136 @@
+#include "engine/ops/preprocess.hpp"
+#include "tests/support/cpu_reference.hpp"
+#include "tests/support/device_fixture.hpp"
+#include "tests/support/ops_harness.hpp"
+
+#include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+namespace vkface {
+namespace {
+
+using ops::Crop;
+using ops::FrameLayout;
+using ops::Normalization;
+using ops::PixelFormat;
+using ops::Preprocess;
+using ops::PreprocessConfig;
+
+struct Frame {
+    FrameLayout layout;
+    std::vector<std::uint8_t> bytes;
+};
+
+// A frame of smooth structure plus noise, so that interpolation errors would show.
+Frame makeFrame(PixelFormat format, std::uint32_t w, std::uint32_t h, std::uint32_t padding, std::uint32_t offset,
+                std::uint32_t seed) {
+    Frame f;
+    f.layout.format = format, f.layout.width = w, f.layout.height = h, f.layout.byteOffset = offset;
+    f.layout.rowBytes = w * ops::bytesPerPixel(format) + padding;
+    f.bytes.assign((offset + f.layout.bytes() + 3) / 4 * 4, 0);
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> noise(-20, 20);
+    for (std::uint32_t y = 0; y < h; ++y) {
+        for (std::uint32_t x = 0; x < w; ++x) {
+            for (std::uint32_t c = 0; c < ops::bytesPerPixel(format); ++c) {
+                const int v = int(127 + 100 * std::sin(0.07 * x * (c + 1) + 0.05 * y)) + noise(rng);
+                f.bytes[offset + y * f.layout.rowBytes + x * ops::bytesPerPixel(format) + c] =
+                    static_cast<std::uint8_t>(std::clamp(v, 0, 255));
+            }
+        }
+    }
+    return f;
+}
+
+std::vector<float> runPreprocess(DeviceContext& device, const PreprocessConfig& c, const Frame& f, const Crop& crop,
+                                 const Normalization& norm) {
+    auto op = Preprocess::create(device, c, "preprocess");
+    EXPECT_TRUE(op) << op.error().message;
+    auto frame = Buffer::create(device, f.bytes.size(), kStorageUsage, MemoryUse::Device, "frame");
+    EXPECT_TRUE(frame);
+    EXPECT_TRUE(uploadBytes(device, *frame, 0, std::as_bytes(std::span(f.bytes))));
+    auto check = op->check(f.layout, crop, frame->size());
+    EXPECT_TRUE(check) << check.error().message;
+    auto out = testing::makePoisoned(device, op->outputShape());
+    EXPECT_TRUE(testing::runRecorded(
+        device, [&](Recorder& r) { op->record(r, frame->handle(), f.layout, crop, norm, out.view()); }));
+    return testing::download(out);
+}
+
+struct PreCase {
+    std::string name;
+    PixelFormat format;
+    std::uint32_t width, height, padding, offset;
+    Crop crop;
+    std::uint32_t outW, outH, outC;
+    bool antialias;
+};
+
+class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamInterface<PreCase> {};
+
+TEST_P(PreprocessTest, MatchesReference) {
+    const PreCase& tc = GetParam();
+    const Frame f = makeFrame(tc.format, tc.width, tc.height, tc.padding, tc.offset, 101);
+    const PreprocessConfig c{tc.format, tc.outW, tc.outH, tc.outC, tc.antialias};
+    const Normalization norm{{0.485f, 0.456f, 0.406f}, {0.229f, 0.224f, 0.225f}};
+    const auto y = runPreprocess(device(), c, f, tc.crop, norm);
+    EXPECT_MATCHES_REFERENCE(y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5);
+}
+
+std::vector<PreCase> cases() {
+    return {
+        // The paper's two input scales from a 640x480 mouth frame and a 320x240 eye frame.
+        {"mouth_65x58", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 65, 58, 3, false},
+        {"mouth_33x29_antialias", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 33, 29, 3, true},
+        {"eye_gray_65x58", PixelFormat::Gray8, 320, 240, 0, 0, {}, 65, 58, 1, true},
+        // Odd frames: padded rows, an offset into the buffer, a crop, BGR and 4-channel layouts.
+        {"bgr_crop_odd", PixelFormat::Bgr8, 97, 61, 3, 8, {5, 7, 81, 43}, 13, 17, 3, false},
+        {"bgra_to_gray", PixelFormat::Bgra8, 45, 39, 4, 0, {3, 2, 40, 30}, 11, 9, 1, true},
+        {"rgba_upscale", PixelFormat::Rgba8, 9, 7, 0, 4, {}, 31, 23, 3, true},
+        {"gray_odd_crop", PixelFormat::Gray8, 101, 77, 1, 1, {10, 20, 57, 33}, 19, 11, 1, false},
+    };
+}
+
+INSTANTIATE_TEST_SUITE_P(Frames, PreprocessTest, ::testing::ValuesIn(cases()),
+                         [](const auto& p) { return p.param.name; });
+
+class PreprocessChecks : public testing::DeviceTest {};
+
+// OpenCV's resize on a float image is an independent implementation of the same bilinear sampling.
+TEST_F(PreprocessChecks, BilinearAgreesWithOpenCV) {
+    const Frame f = makeFrame(PixelFormat::Rgb8, 640, 480, 0, 0, 102);
+    const Crop crop{100, 60, 400, 300};
+    const PreprocessConfig c{PixelFormat::Rgb8, 65, 58, 3, false};
+    const auto y = runPreprocess(device(), c, f, crop, Normalization{});
+    cv::Mat image(480, 640, CV_8UC3, const_cast<std::uint8_t*>(f.bytes.data()));
+    cv::Mat asFloat;
+    image(cv::Rect(crop.x, crop.y, crop.width, crop.height)).convertTo(asFloat, CV_32FC3, 1.0 / 255.0);
+    cv::Mat resized;
+    cv::resize(asFloat, resized, cv::Size(65, 58), 0, 0, cv::INTER_LINEAR);
+    double worst = 0;
+    for (int yy = 0; yy < 58; ++yy) {
+        for (int xx = 0; xx < 65; ++xx) {
+            const cv::Vec3f v = resized.at<cv::Vec3f>(yy, xx);
+            for (int k = 0; k < 3; ++k) {
+                worst = std::max(worst, double(std::abs(v[k] - y[(k * 58 + yy) * 65 + xx])));
+            }
+        }
+    }
+    EXPECT_LT(worst, 1e-5) << "largest difference from cv::resize";
+}
+
+TEST_F(PreprocessChecks, CropOutsideTheFrameIsAnError) {
+    auto op = Preprocess::create(device(), {PixelFormat::Rgb8, 8, 8, 3, false}, "pre");
+    ASSERT_TRUE(op);
+    FrameLayout f{PixelFormat::Rgb8, 64, 48, 0, 0};
+    auto r = op->check(f, {40, 0, 30, 10}, 64 * 48 * 3);
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("does not lie inside"), std::string::npos) << r.error().message;
+    EXPECT_FALSE(op->check(f, {}, 100)) << "a buffer too small for the frame";
+    EXPECT_FALSE(op->check({PixelFormat::Gray8, 64, 48, 0, 0}, {}, 1 << 20)) << "wrong pixel format";
+    EXPECT_TRUE(op->check(f, {}, 64 * 48 * 3));
+}
+
+} // namespace
+} // namespace vkface
