@@ -76,6 +76,22 @@ VKFACE_KERNEL_STRUCT(GateParams) {
     uint outBatchStride;
 };
 
+VKFACE_KERNEL_STRUCT(ElementwiseParams) {
+    uint batch;
+    uint aOffset;
+    uint aBatchStride;
+    uint bOffset;
+    uint bBatchStride;
+    uint outOffset;
+    uint outBatchStride;
+};
+
+// How the second operand of an elementwise op is indexed.
+#define VKFACE_BROADCAST_SAME 0     // b has a's shape
+#define VKFACE_BROADCAST_SCALAR 1   // one value for everything
+#define VKFACE_BROADCAST_PER_ITEM 2 // one item's worth, shared by every batch item
+#define VKFACE_BROADCAST_PER_BATCH 3 // one value per batch item
+
 VKFACE_KERNEL_STRUCT(ConcatParams) {
     uint batch;
     uint count; // elements per batch item copied

@@ -2,7 +2,8 @@
 # calls vkface_test_binary. ctest runs every test case in its own process (gtest_discover_tests), so one
 # crash fails one test and the summary counts cases.
 add_library(vkface_test_support STATIC
-    support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp)
+    support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp
+    support/graph_reference.cpp support/graph_builder.cpp)
 target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_test_support PUBLIC vkface_engine GTest::gtest GTest::gmock)
 vkface_warnings(vkface_test_support)

@@ -1,0 +1,351 @@
+#include "engine/network.hpp"
+
+#include <fmt/format.h>
+
+namespace vkface {
+
+namespace {
+
+// The byte range a view touches in its buffer, for deciding where barriers go.
+struct Range {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    std::uint64_t begin = 0, end = 0;
+    bool overlaps(const Range& o) const { return buffer == o.buffer && begin < o.end && o.begin < end; }
+};
+
+Range rangeOf(const TensorView& v) {
+    const std::uint64_t first = v.offset;
+    const std::uint64_t last = v.offset + std::uint64_t(v.shape.n - 1) * v.batchStride + v.shape.perItem();
+    return {v.buffer, first * 4, last * 4};
+}
+
+const graph::TensorData& constant(const graph::Graph& g, const std::string& name) {
+    auto it = g.initializers.find(name);
+    VKFACE_CHECK(it != g.initializers.end());
+    return it->second;
+}
+
+} // namespace
+
+Network::~Network() {
+    if (device_ && runCommands_) {
+        vkDeviceWaitIdle(device_->device());
+    }
+}
+
+Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::Graph graph,
+                                                 const NetworkOptions& options) {
+    VKFACE_TRY(graph.validate());
+    std::unique_ptr<Network> net(new Network());
+    net->device_ = &device;
+    net->options_ = options;
+    VKFACE_ASSIGN(net->plan_, plan::planNetwork(graph, options.batch));
+    net->graph_ = std::move(graph);
+    VKFACE_TRY(net->instantiate());
+    return net;
+}
+
+Result<Network::Op> Network::makeOp(const plan::Step& step) {
+    DeviceContext& device = *device_;
+    const std::string name = step.name;
+    const graph::Graph& g = graph_;
+    switch (step.kind) {
+    case plan::StepKind::Conv2d: {
+        VKFACE_ASSIGN(ops::Conv2d op, ops::Conv2d::create(device, step.conv, name));
+        const std::vector<float>& bias = step.bias.empty() ? std::vector<float>{} : constant(g, step.bias).values;
+        VKFACE_TRY(op.upload(constant(g, step.weights).values, bias));
+        return Op(std::move(op));
+    }
+    case plan::StepKind::MaxPool2d: {
+        VKFACE_ASSIGN(ops::MaxPool2d op, ops::MaxPool2d::create(device, step.pool, name));
+        return Op(std::move(op));
+    }
+    case plan::StepKind::FullyConnected: {
+        ops::FullyConnectedConfig c;
+        c.inFeatures = step.inFeatures, c.outFeatures = step.outFeatures, c.relu = step.relu;
+        c.precision = options_.precision, c.maxBatch = plan_.batch;
+        VKFACE_ASSIGN(ops::FullyConnected op, ops::FullyConnected::create(device, c, name));
+        const std::vector<float>& src = constant(g, step.weights).values;
+        std::vector<float> w(std::size_t(c.inFeatures) * c.outFeatures);
+        for (std::uint32_t o = 0; o < c.outFeatures; ++o) {
+            for (std::uint32_t k = 0; k < c.inFeatures; ++k) {
+                const float v = step.transposeWeights ? src[std::size_t(k) * c.outFeatures + o]
+                                                      : src[std::size_t(o) * c.inFeatures + k];
+                w[std::size_t(o) * c.inFeatures + k] = v * step.weightScale;
+            }
+        }
+        std::vector<float> b;
+        if (!step.bias.empty()) {
+            const std::vector<float>& bv = constant(g, step.bias).values;
+            b.resize(c.outFeatures);
+            for (std::uint32_t o = 0; o < c.outFeatures; ++o) {
+                b[o] = (bv.size() == 1 ? bv[0] : bv[o]) * step.biasScale;
+            }
+        }
+        VKFACE_TRY(op.upload(w, b));
+        return Op(std::move(op));
+    }
+    case plan::StepKind::Activation: {
+        const std::uint32_t perItem = static_cast<std::uint32_t>(plan_.values[step.inputs[0]].shape.perItem());
+        VKFACE_ASSIGN(ops::Activation op, ops::Activation::create(device, step.activation, perItem, name));
+        return Op(std::move(op));
+    }
+    case plan::StepKind::Elementwise: {
+        const std::uint32_t perItem = static_cast<std::uint32_t>(plan_.values[step.inputs[0]].shape.perItem());
+        VKFACE_ASSIGN(ops::Elementwise op,
+                      ops::Elementwise::create(device, step.binary, step.broadcast, perItem, name));
+        if (!step.constant.empty()) {
+            VKFACE_TRY(op.uploadConstant(constant(g, step.constant).values));
+        }
+        return Op(std::move(op));
+    }
+    case plan::StepKind::Copy: {
+        VKFACE_ASSIGN(ops::Concat op, ops::Concat::create(device, name));
+        return Op(std::move(op));
+    }
+    }
+    return makeError("unknown step");
+}
+
+Result<void> Network::instantiate() {
+    const MemoryStats before = device_->memoryStats();
+    for (const plan::Step& step : plan_.steps) {
+        Result<Op> op = makeOp(step);
+        if (!op) {
+            return std::move(op).error().context(fmt::format("{}: node '{}'", options_.name, step.name));
+        }
+        ops_.push_back(std::move(op).value());
+    }
+    const std::uint64_t weightsEnd = device_->memoryStats().currentBytes;
+    if (plan_.arenaElements > 0) {
+        VKFACE_ASSIGN(arena_, Tensor::create(*device_, {{1, static_cast<std::uint32_t>(plan_.arenaElements), 1, 1}},
+                                             options_.name + " activations"));
+    }
+    const std::uint64_t arenaEnd = device_->memoryStats().currentBytes;
+    for (int v : plan_.inputValues) {
+        VKFACE_ASSIGN(Tensor t, Tensor::create(*device_, {plan_.values[v].shape}, plan_.values[v].name));
+        inputs_.push_back(std::move(t));
+    }
+    for (int v : plan_.outputValues) {
+        VKFACE_ASSIGN(Tensor t, Tensor::create(*device_, {plan_.values[v].shape}, plan_.values[v].name));
+        outputs_.push_back(std::move(t));
+    }
+    const std::uint64_t end = device_->memoryStats().currentBytes;
+    memory_.weights = weightsEnd - before.currentBytes;
+    memory_.activations = arenaEnd - weightsEnd;
+    memory_.io = end - arenaEnd;
+    return {};
+}
+
+Result<std::size_t> Network::inputIndex(std::string_view name) const {
+    for (std::size_t i = 0; i < graph_.inputs.size(); ++i) {
+        if (graph_.inputs[i].name == name) {
+            return i;
+        }
+    }
+    return makeError(fmt::format("{} has no input named '{}'", options_.name, name));
+}
+
+Result<std::size_t> Network::outputIndex(std::string_view name) const {
+    for (std::size_t i = 0; i < graph_.outputs.size(); ++i) {
+        if (graph_.outputs[i].name == name) {
+            return i;
+        }
+    }
+    return makeError(fmt::format("{} has no output named '{}'", options_.name, name));
+}
+
+Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding> bindings) const {
+    std::vector<TensorView> roots(plan_.roots.size());
+    for (std::size_t r = 0; r < plan_.roots.size(); ++r) {
+        const plan::Root& root = plan_.roots[r];
+        if (root.kind == plan::RootKind::Arena) {
+            roots[r] = arena_.view();
+            roots[r].offset = static_cast<std::uint32_t>(root.arenaOffset);
+            roots[r].batchStride = root.perItem;
+            roots[r].shape = {plan_.batch, root.perItem, 1, 1};
+        } else {
+            roots[r] = (root.kind == plan::RootKind::Input ? inputs_ : outputs_)[root.io].view();
+        }
+    }
+    for (const NetworkBinding& b : bindings) {
+        bool found = false;
+        for (std::size_t r = 0; r < plan_.roots.size(); ++r) {
+            const plan::Root& root = plan_.roots[r];
+            const std::vector<graph::ValueInfo>& io =
+                root.kind == plan::RootKind::Input ? graph_.inputs : graph_.outputs;
+            if (root.kind == plan::RootKind::Arena || io[root.io].name != b.tensor) {
+                continue;
+            }
+            const Shape expected = (root.kind == plan::RootKind::Input ? inputs_ : outputs_)[root.io].shape();
+            if (b.view.shape != expected || !b.view.fitsBuffer()) {
+                return makeError(fmt::format("{}: the view bound to '{}' has shape {} (or does not fit its buffer); "
+                                             "the network needs {}",
+                                             options_.name, b.tensor, toString(b.view.shape), toString(expected)));
+            }
+            roots[r] = b.view;
+            found = true;
+        }
+        if (!found) {
+            return makeError(fmt::format("{} has no input or output named '{}'", options_.name, b.tensor));
+        }
+    }
+    auto viewOf = [&](int id) {
+        const plan::Value& v = plan_.values[id];
+        TensorView out = roots[v.root];
+        out.offset += v.itemOffset;
+        out.shape = v.shape;
+        return out;
+    };
+
+    recorder.computeBarrier();
+    std::vector<Range> written, read;
+    for (std::size_t s = 0; s < plan_.steps.size(); ++s) {
+        const plan::Step& step = plan_.steps[s];
+        std::vector<TensorView> in;
+        for (int v : step.inputs) {
+            in.push_back(viewOf(v));
+        }
+        const TensorView out = viewOf(step.output);
+        bool hazard = false;
+        for (const TensorView& v : in) {
+            for (const Range& w : written) {
+                hazard = hazard || w.overlaps(rangeOf(v));
+            }
+        }
+        for (const Range& r : written) {
+            hazard = hazard || r.overlaps(rangeOf(out));
+        }
+        for (const Range& r : read) {
+            hazard = hazard || r.overlaps(rangeOf(out));
+        }
+        if (hazard) {
+            recorder.computeBarrier();
+            written.clear();
+            read.clear();
+        }
+        for (const TensorView& v : in) {
+            read.push_back(rangeOf(v));
+        }
+        written.push_back(rangeOf(out));
+
+        std::visit(
+            [&](const auto& op) {
+                using T = std::decay_t<decltype(op)>;
+                if constexpr (std::is_same_v<T, ops::Elementwise>) {
+                    if (in.size() == 1) {
+                        op.record(recorder, in[0], out);
+                    } else {
+                        op.record(recorder, in[0], in[1], out);
+                    }
+                } else {
+                    op.record(recorder, in[0], out);
+                }
+            },
+            ops_[s]);
+    }
+    return {};
+}
+
+Result<void> Network::run() {
+    if (!runCommands_) {
+        VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, options_.name));
+        runDescriptors_ = std::make_unique<DescriptorArena>(std::move(arena));
+        VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+        poolInfo.queueFamilyIndex = device_->queueFamily();
+        VkCommandPool pool = VK_NULL_HANDLE;
+        VK_TRY(vkCreateCommandPool(device_->device(), &poolInfo, nullptr, &pool), "creating a command pool");
+        runPool_ = UniqueCommandPool(device_->device(), pool);
+        device_->setName(pool, VK_OBJECT_TYPE_COMMAND_POOL, options_.name);
+        VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+        VkFence fence = VK_NULL_HANDLE;
+        VK_TRY(vkCreateFence(device_->device(), &fenceInfo, nullptr, &fence), "creating a fence");
+        runFence_ = UniqueFence(device_->device(), fence);
+        device_->setName(fence, VK_OBJECT_TYPE_FENCE, options_.name);
+
+        VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        alloc.commandPool = pool;
+        alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        alloc.commandBufferCount = 1;
+        VkCommandBuffer cmd = VK_NULL_HANDLE;
+        VK_TRY(vkAllocateCommandBuffers(device_->device(), &alloc, &cmd), "allocating a command buffer");
+        device_->setName(cmd, VK_OBJECT_TYPE_COMMAND_BUFFER, options_.name);
+        VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+        VK_TRY(vkBeginCommandBuffer(cmd, &begin), "beginning a command buffer");
+        Recorder recorder(*device_, cmd, *runDescriptors_);
+        VKFACE_TRY(record(recorder));
+        VKFACE_TRY(recorder.finish());
+        VK_TRY(vkEndCommandBuffer(cmd), fmt::format("recording {}", options_.name));
+        runCommands_ = cmd;
+    }
+    VkFence fence = runFence_.get();
+    VK_TRY(vkResetFences(device_->device(), 1, &fence), "resetting a fence");
+    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    submit.commandBufferCount = 1;
+    submit.pCommandBuffers = &runCommands_;
+    VKFACE_TRY(device_->queueSubmit(submit, fence, options_.name));
+    return device_->waitFence(fence, options_.name);
+}
+
+Result<void> Network::setInput(std::string_view name, std::span<const float> values) {
+    VKFACE_ASSIGN(std::size_t i, inputIndex(name));
+    if (values.size() != inputs_[i].shape().elements()) {
+        return makeError(fmt::format("{}: input '{}' takes {} values ({}), not {}", options_.name, name,
+                                     inputs_[i].shape().elements(), toString(inputs_[i].shape()), values.size()));
+    }
+    return inputs_[i].upload(values);
+}
+
+Result<std::vector<float>> Network::readOutput(std::string_view name) const {
+    VKFACE_ASSIGN(std::size_t i, outputIndex(name));
+    return outputs_[i].download();
+}
+
+std::vector<StepInfo> Network::steps() const {
+    std::vector<StepInfo> out;
+    for (std::size_t s = 0; s < plan_.steps.size(); ++s) {
+        const plan::Step& step = plan_.steps[s];
+        StepInfo info;
+        info.name = step.name;
+        info.fused = step.fused;
+        Shape in = plan_.values[step.inputs[0]].shape;
+        info.shapes = toString(in) + " -> " + toString(plan_.values[step.output].shape);
+        std::visit(
+            [&](const auto& op) {
+                using T = std::decay_t<decltype(op)>;
+                if constexpr (std::is_same_v<T, ops::Conv2d>) {
+                    info.kernel = "conv2d";
+                    info.flops = op.flops(plan_.batch);
+                    info.weightBytes = op.weightBytes();
+                } else if constexpr (std::is_same_v<T, ops::FullyConnected>) {
+                    info.kernel = std::string("fully_connected") + precisionInfo(options_.precision).suffix;
+                    info.flops = op.flops(plan_.batch);
+                    info.weightBytes = op.weightBytes();
+                } else if constexpr (std::is_same_v<T, ops::MaxPool2d>) {
+                    info.kernel = "maxpool2d";
+                    info.flops = plan_.values[step.output].shape.elements() * op.config().kernelH * op.config().kernelW;
+                } else if constexpr (std::is_same_v<T, ops::Activation>) {
+                    info.kernel = ops::activationName(op.kind());
+                    info.flops = in.elements();
+                } else if constexpr (std::is_same_v<T, ops::Elementwise>) {
+                    info.kernel = "elementwise";
+                    info.flops = in.elements();
+                } else {
+                    info.kernel = "concat (copy)";
+                }
+            },
+            ops_[s]);
+        out.push_back(std::move(info));
+    }
+    return out;
+}
+
+std::uint64_t Network::flops() const {
+    std::uint64_t total = 0;
+    for (const StepInfo& s : steps()) {
+        total += s.flops;
+    }
+    return total;
+}
+
+} // namespace vkface

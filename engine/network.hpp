@@ -1,0 +1,112 @@
+// A Graph compiled for a device: one op per step of its plan (network_plan.hpp), weights uploaded in the
+// layouts the kernels want, intermediates in one arena buffer reused by lifetime. It is recorded into a
+// command buffer once and run many times; the whole network is one submission.
+//
+// Inputs and outputs are the network's own tensors unless record() is given bindings, which make the
+// network read from and write into views the caller owns (a ring of preprocessed frames, a slice of the
+// renderer's weight buffer). Recording begins with a barrier, so work recorded before it (preprocessing)
+// is visible; work recorded after it must add its own barrier before reading the outputs.
+//
+// Runs of one Network must not overlap: they share the arena.
+#pragma once
+
+#include "engine/graph.hpp"
+#include "engine/network_plan.hpp"
+#include "engine/ops/activation.hpp"
+#include "engine/ops/concat.hpp"
+#include "engine/ops/conv2d.hpp"
+#include "engine/ops/elementwise.hpp"
+#include "engine/ops/fully_connected.hpp"
+#include "engine/ops/maxpool2d.hpp"
+
+#include <memory>
+#include <span>
+#include <variant>
+
+namespace vkface {
+
+struct NetworkOptions {
+    std::uint32_t batch = 1;
+    Precision precision = Precision::Fp32; // storage of fully connected weights
+    std::string name = "network";          // prefix of debug names
+};
+
+struct NetworkBinding {
+    std::string tensor; // a graph input or output name
+    TensorView view;
+};
+
+struct NetworkMemory {
+    std::uint64_t weights = 0;     // weights, biases, constants and split-K scratch
+    std::uint64_t activations = 0; // the arena of intermediates
+    std::uint64_t io = 0;          // the network's own input and output tensors
+    std::uint64_t total() const { return weights + activations + io; }
+};
+
+struct StepInfo {
+    std::string name; // the graph node's name (fused nodes listed in `fused`)
+    std::string fused;
+    std::string kernel;
+    std::string shapes;
+    std::uint64_t flops = 0;
+    std::uint64_t weightBytes = 0;
+};
+
+class Network {
+public:
+    static Result<std::unique_ptr<Network>> create(DeviceContext& device, graph::Graph graph,
+                                                   const NetworkOptions& options);
+    Network(const Network&) = delete;
+    Network& operator=(const Network&) = delete;
+    ~Network();
+
+    const graph::Graph& graph() const { return graph_; }
+    const plan::Plan& plan() const { return plan_; }
+    const NetworkOptions& options() const { return options_; }
+
+    std::size_t inputCount() const { return inputs_.size(); }
+    std::size_t outputCount() const { return outputs_.size(); }
+    const std::string& inputName(std::size_t i) const { return graph_.inputs[i].name; }
+    const std::string& outputName(std::size_t i) const { return graph_.outputs[i].name; }
+    const Tensor& input(std::size_t i) const { return inputs_[i]; }
+    const Tensor& output(std::size_t i) const { return outputs_[i]; }
+    Result<std::size_t> inputIndex(std::string_view name) const;
+    Result<std::size_t> outputIndex(std::string_view name) const;
+
+    // Records every step; the error says which binding does not fit.
+    Result<void> record(Recorder& recorder, std::span<const NetworkBinding> bindings = {}) const;
+
+    // Runs once on the network's own tensors (recorded on the first call), waiting for the result.
+    Result<void> run();
+    Result<void> setInput(std::string_view name, std::span<const float> values);
+    Result<std::vector<float>> readOutput(std::string_view name) const;
+
+    NetworkMemory memory() const { return memory_; }
+    std::vector<StepInfo> steps() const;
+    std::uint64_t flops() const;
+
+private:
+    using Op =
+        std::variant<ops::Conv2d, ops::MaxPool2d, ops::FullyConnected, ops::Activation, ops::Elementwise, ops::Concat>;
+    Network() = default;
+    Result<void> instantiate();
+    Result<Op> makeOp(const plan::Step& step);
+
+    DeviceContext* device_ = nullptr;
+    graph::Graph graph_;
+    NetworkOptions options_;
+    plan::Plan plan_;
+    std::vector<Op> ops_;
+    Tensor arena_;
+    std::vector<Tensor> inputs_;
+    std::vector<Tensor> outputs_;
+    NetworkMemory memory_;
+
+    // For run(): recorded once.
+    std::unique_ptr<DescriptorArena> runDescriptors_;
+    UniqueCommandPool runPool_;
+    VkCommandBuffer runCommands_ = VK_NULL_HANDLE;
+    UniqueFence runFence_;
+};
+
+} // namespace vkface

@@ -1,0 +1,309 @@
+#include "engine/plan_builder.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+
+namespace vkface::plan {
+
+namespace detail {
+
+namespace {
+constexpr std::uint64_t kArenaAlignment = 16; // elements
+
+// Numpy-style: does constant `c` broadcast over one item of `dims` (batch first) exactly, with only
+// leading ones added?
+bool broadcastsOverItem(const Dims& c, const Dims& dims) {
+    Dims trimmed = c;
+    while (!trimmed.empty() && trimmed.front() == 1 && trimmed.size() > dims.size() - 1) {
+        trimmed.erase(trimmed.begin());
+    }
+    while (trimmed.size() < dims.size() - 1) {
+        trimmed.insert(trimmed.begin(), 1);
+    }
+    return std::equal(trimmed.begin(), trimmed.end(), dims.begin() + 1);
+}
+} // namespace
+
+Result<void> Builder::lowerBinary(const Node& n) {
+    if (n.inputs.size() != 2) {
+        return nodeError(n, "needs two inputs");
+    }
+    Step s;
+    s.kind = StepKind::Elementwise;
+    s.name = n.name;
+    s.binary = n.op == "Add" ? ops::BinaryOp::Add : ops::BinaryOp::Mul;
+    const bool firstConst = initializer(n.inputs[0]) != nullptr;
+    const bool secondConst = initializer(n.inputs[1]) != nullptr;
+    if (firstConst && secondConst) {
+        return nodeError(n, "both operands are constants (fold them before export)");
+    }
+    int a = -1;
+    if (firstConst || secondConst) {
+        // Add and Mul commute: the computed tensor is operand a, the constant operand b.
+        const std::string& constName = firstConst ? n.inputs[0] : n.inputs[1];
+        VKFACE_ASSIGN(a, valueOf(n, firstConst ? 1 : 0));
+        const TensorData* c = initializer(constName);
+        if (c->isInteger) {
+            return nodeError(n, "an integer constant operand is not supported");
+        }
+        if (c->elements() == 1) {
+            s.broadcast = ops::Broadcast::Scalar;
+        } else if (broadcastsOverItem(c->dims, value(a).dims)) {
+            s.broadcast = ops::Broadcast::PerItem;
+        } else {
+            return nodeError(n, fmt::format("broadcasting a constant of shape {} over {} is not supported",
+                                            dimsText(c->dims), dimsText(value(a).dims)));
+        }
+        s.constant = constName;
+        s.inputs = {a};
+    } else {
+        VKFACE_ASSIGN(int x, valueOf(n, 0));
+        VKFACE_ASSIGN(int y, valueOf(n, 1));
+        if (value(x).dims == value(y).dims) {
+            s.broadcast = ops::Broadcast::Same;
+        } else if (value(y).shape.perItem() == 1 && value(y).shape.n == value(x).shape.n) {
+            s.broadcast = ops::Broadcast::PerBatch;
+        } else if (value(x).shape.perItem() == 1 && value(y).shape.n == value(x).shape.n) {
+            s.broadcast = ops::Broadcast::PerBatch;
+            std::swap(x, y);
+        } else {
+            return nodeError(n, fmt::format("broadcasting {} with {} is not supported", dimsText(value(x).dims),
+                                            dimsText(value(y).dims)));
+        }
+        a = x;
+        s.inputs = {x, y};
+    }
+    const std::string& aName = value(a).name;
+    const bool inPlace = soleConsumer(aName) == &n && plan_.roots[value(a).root].kind == RootKind::Arena &&
+                         (s.inputs.size() == 1 || value(s.inputs[1]).root != value(a).root);
+    VKFACE_ASSIGN(s.output, addValue(n.outputs[0], value(a).dims, inPlace ? value(a).root : -1,
+                                     inPlace ? value(a).itemOffset : 0));
+    pushStep(std::move(s));
+    lowered_.insert(n.name);
+    return {};
+}
+
+Result<void> Builder::lowerReshape(const Node& n) {
+    VKFACE_ASSIGN(int in, valueOf(n, 0));
+    const Dims& d = value(in).dims;
+    Dims out;
+    if (n.op == "Flatten") {
+        VKFACE_ASSIGN(std::int64_t axis, n.getInt("axis", 1));
+        if (axis < 0) {
+            axis += static_cast<std::int64_t>(d.size());
+        }
+        if (axis != 1) {
+            return nodeError(n, fmt::format("axis={} would mix the batch into the features; only axis=1 is "
+                                            "supported",
+                                            axis));
+        }
+        out = {d[0], static_cast<std::int64_t>(product(d, 1))};
+    } else {
+        const TensorData* shape = n.inputs.size() > 1 ? initializer(n.inputs[1]) : nullptr;
+        if (!shape || !shape->isInteger || shape->dims.size() != 1) {
+            return nodeError(n, "the target shape must be a constant 1-D integer tensor");
+        }
+        VKFACE_ASSIGN(std::int64_t allowZero, n.getInt("allowzero", 0));
+        if (allowZero) {
+            return nodeError(n, "allowzero=1 is not supported");
+        }
+        int infer = -1;
+        std::uint64_t known = 1;
+        for (std::size_t i = 0; i < shape->ints.size(); ++i) {
+            std::int64_t v = shape->ints[i];
+            if (v == 0) {
+                if (i >= d.size()) {
+                    return nodeError(n, "a 0 in the target shape refers past the input's dimensions");
+                }
+                v = d[i];
+            }
+            if (v == -1) {
+                if (infer >= 0) {
+                    return nodeError(n, "more than one -1 in the target shape");
+                }
+                infer = static_cast<int>(i);
+            } else if (v <= 0) {
+                return nodeError(n, fmt::format("target dimension {} is invalid", v));
+            } else {
+                known *= static_cast<std::uint64_t>(v);
+            }
+            out.push_back(v);
+        }
+        const std::uint64_t total = product(d);
+        if (infer >= 0) {
+            if (known == 0 || total % known) {
+                return nodeError(n, fmt::format("cannot reshape {} to {}", dimsText(d), dimsText(shape->ints)));
+            }
+            out[infer] = static_cast<std::int64_t>(total / known);
+        }
+        if (out.empty() || product(out) != total || out[0] != d[0]) {
+            return nodeError(n, fmt::format("reshaping {} to {} must keep the batch as the first dimension",
+                                            dimsText(d), dimsText(out)));
+        }
+    }
+    return alias(n, in, out);
+}
+
+Result<void> Builder::lowerConcat(const Node& n) {
+    if (n.inputs.empty()) {
+        return nodeError(n, "has no inputs");
+    }
+    VKFACE_ASSIGN(std::int64_t axis, n.getInt("axis", 1));
+    VKFACE_ASSIGN(int first, valueOf(n, 0));
+    const Dims base = value(first).dims;
+    if (axis < 0) {
+        axis += static_cast<std::int64_t>(base.size());
+    }
+    if (axis != 1) {
+        return nodeError(n, fmt::format("concatenation along axis {} is not supported (only the feature or "
+                                        "channel axis, 1)",
+                                        axis));
+    }
+    std::vector<int> inputs;
+    Dims out = base;
+    out[1] = 0;
+    for (std::size_t i = 0; i < n.inputs.size(); ++i) {
+        VKFACE_ASSIGN(int v, valueOf(n, i));
+        const Dims& d = value(v).dims;
+        if (d.size() != base.size() || !std::equal(d.begin() + 2, d.end(), base.begin() + 2) || d[0] != base[0]) {
+            return nodeError(n, fmt::format("input {} has shape {}, which does not line up with {}", i, dimsText(d),
+                                            dimsText(base)));
+        }
+        out[1] += d[1];
+        inputs.push_back(v);
+    }
+    VKFACE_ASSIGN(int result, addValue(n.outputs[0], out, -1, 0));
+    const int root = value(result).root;
+
+    std::uint32_t begin = 0;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+        const int v = inputs[i];
+        const Value& x = value(v);
+        const std::uint32_t width = static_cast<std::uint32_t>(x.shape.perItem());
+        const int from = x.root;
+        // In place when the input's storage is an arena root it fills exactly: its producer (and any op that
+        // works in place after it) writes into the slice, and its other readers read the slice. A graph input,
+        // a tensor that is itself a slice, or one that appears twice is copied.
+        const bool inPlace = from != root && plan_.roots[from].kind == RootKind::Arena && x.itemOffset == 0 &&
+                             plan_.roots[from].perItem == width;
+        if (inPlace) {
+            for (Value& other : plan_.values) {
+                if (other.root == from) {
+                    other.root = root;
+                    other.itemOffset += begin;
+                }
+            }
+            plan_.roots[from].merged = true;
+        } else {
+            Step copy;
+            copy.kind = StepKind::Copy;
+            copy.name = fmt::format("{}/{}", n.name, i);
+            copy.inputs = {v};
+            VKFACE_ASSIGN(copy.output, addValue(fmt::format("{}/slice{}", n.outputs[0], i), x.dims, root, begin));
+            pushStep(std::move(copy));
+        }
+        begin += width;
+    }
+    ids_[n.outputs[0]] = result;
+    lowered_.insert(n.name);
+    return {};
+}
+
+// Graph outputs become roots the caller binds: the arena root that holds an output exactly is retyped;
+// otherwise (an output that is a graph input, a slice, or shares a root with another output) it is copied.
+Result<void> Builder::placeOutputs() {
+    for (std::size_t i = 0; i < g_.outputs.size(); ++i) {
+        auto it = ids_.find(g_.outputs[i].name);
+        if (it == ids_.end()) {
+            return makeError(fmt::format("graph output '{}' is not computed", g_.outputs[i].name));
+        }
+        const int v = it->second;
+        Root& r = plan_.roots[value(v).root];
+        if (r.kind == RootKind::Arena && value(v).itemOffset == 0 && r.perItem == value(v).shape.perItem()) {
+            r.kind = RootKind::Output;
+            r.io = i;
+            plan_.outputValues.push_back(v);
+            continue;
+        }
+        Step copy;
+        copy.kind = StepKind::Copy;
+        copy.name = g_.outputs[i].name + "/copy";
+        copy.inputs = {v};
+        const Dims dims = value(v).dims;
+        VKFACE_ASSIGN(copy.output, addValue(g_.outputs[i].name + "/out", dims, -1, 0));
+        plan_.roots[value(copy.output).root].kind = RootKind::Output;
+        plan_.roots[value(copy.output).root].io = i;
+        plan_.outputValues.push_back(copy.output);
+        pushStep(std::move(copy));
+    }
+    return {};
+}
+
+void Builder::computeLifetimes() {
+    for (int s = 0; s < static_cast<int>(plan_.steps.size()); ++s) {
+        auto touch = [&](int v) {
+            Root& r = plan_.roots[value(v).root];
+            r.firstStep = r.firstStep < 0 ? s : std::min(r.firstStep, s);
+            r.lastStep = std::max(r.lastStep, s);
+        };
+        for (int v : plan_.steps[s].inputs) {
+            touch(v);
+        }
+        touch(plan_.steps[s].output);
+    }
+}
+
+// Greedy placement, largest first, at the lowest offset that no root alive at the same time occupies.
+void Builder::allocateArena() {
+    std::vector<int> order;
+    for (int i = 0; i < static_cast<int>(plan_.roots.size()); ++i) {
+        const Root& r = plan_.roots[i];
+        if (r.kind == RootKind::Arena && !r.merged && r.firstStep >= 0) {
+            order.push_back(i);
+        }
+    }
+    auto size = [&](int i) { return std::uint64_t(plan_.roots[i].perItem) * plan_.batch; };
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return size(a) > size(b); });
+    std::vector<int> placed;
+    for (int i : order) {
+        Root& r = plan_.roots[i];
+        std::vector<std::pair<std::uint64_t, std::uint64_t>> busy;
+        for (int j : placed) {
+            const Root& o = plan_.roots[j];
+            if (o.firstStep <= r.lastStep && r.firstStep <= o.lastStep) {
+                busy.push_back({o.arenaOffset, o.arenaOffset + size(j)});
+            }
+        }
+        std::sort(busy.begin(), busy.end());
+        std::uint64_t offset = 0;
+        for (const auto& [b, e] : busy) {
+            if (offset + size(i) <= b) {
+                break;
+            }
+            offset = std::max(offset, (e + kArenaAlignment - 1) / kArenaAlignment * kArenaAlignment);
+        }
+        r.arenaOffset = offset;
+        plan_.arenaElements = std::max(plan_.arenaElements, offset + size(i));
+        placed.push_back(i);
+    }
+}
+
+} // namespace detail
+
+int Plan::find(const std::string& name) const {
+    for (std::size_t i = 0; i < values.size(); ++i) {
+        if (values[i].name == name) {
+            return static_cast<int>(i);
+        }
+    }
+    return -1;
+}
+
+Result<Plan> planNetwork(const graph::Graph& graph, std::uint32_t batch) {
+    if (batch == 0 || batch > 65535) {
+        return makeError(fmt::format("a batch of {} is out of range (1 to 65535)", batch));
+    }
+    return detail::Builder(graph, batch).run();
+}
+
+} // namespace vkface::plan

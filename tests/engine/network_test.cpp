@@ -1,0 +1,256 @@
+#include "engine/network.hpp"
+#include "tests/support/device_fixture.hpp"
+#include "tests/support/graph_builder.hpp"
+#include "tests/support/graph_reference.hpp"
+#include "tests/support/ops_harness.hpp"
+
+#include <fmt/format.h>
+
+namespace vkface {
+namespace {
+
+using graph::Attribute;
+using testing::GraphBuilder;
+using Ints = std::vector<std::int64_t>;
+
+class NetworkTest : public testing::DeviceTest {
+protected:
+    // Compiles and runs `g` on random inputs; compares every output with the double-precision interpreter.
+    void expectMatchesReference(const graph::Graph& g, std::uint32_t batch, double tolerance,
+                                Precision precision = Precision::Fp32) {
+        NetworkOptions options;
+        options.batch = batch;
+        options.precision = precision;
+        auto net = Network::create(device(), g, options);
+        ASSERT_TRUE(net) << net.error().message;
+        std::map<std::string, std::vector<float>> inputs;
+        std::uint32_t seed = 500;
+        for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
+            const std::string& name = (*net)->inputName(i);
+            inputs[name] = testing::randomUniform((*net)->input(i).shape().elements(), -1.0f, 1.0f, seed++);
+            ASSERT_TRUE((*net)->setInput(name, inputs[name]));
+        }
+        for (std::size_t i = 0; i < (*net)->outputCount(); ++i) {
+            ASSERT_TRUE(const_cast<Tensor&>((*net)->output(i)).poison());
+        }
+        auto ran = (*net)->run();
+        ASSERT_TRUE(ran) << ran.error().message;
+        const auto ref = testing::runGraphReference((*net)->graph(), batch, inputs);
+        for (std::size_t i = 0; i < (*net)->outputCount(); ++i) {
+            auto y = (*net)->readOutput((*net)->outputName(i));
+            ASSERT_TRUE(y);
+            SCOPED_TRACE((*net)->outputName(i));
+            EXPECT_MATCHES_REFERENCE(*y, ref.at((*net)->outputName(i)), tolerance);
+        }
+    }
+};
+
+std::map<std::string, Attribute> convAttrs(std::int64_t k, Ints pads = {0, 0, 0, 0}) {
+    return {{"kernel_shape", Ints{k, k}}, {"pads", pads}, {"strides", Ints{1, 1}}};
+}
+
+// Two towers of the paper's shape (conv, ReLU, pool, conv, ReLU), flattened, concatenated, two Gemms.
+graph::Graph twoTowers(std::uint32_t channels) {
+    GraphBuilder b;
+    b.input("big", {1, 3, 23, 27}).input("small", {1, 3, 13, 15});
+    std::vector<std::string> features;
+    for (std::string t : {"big", "small"}) {
+        b.node("Conv", t + ".conv1",
+               {t, b.weights(t + ".w1", {channels, 3, 4, 4}, 0.3f), b.weights(t + ".b1", {channels}, 0.1f)},
+               {t + ".c1"}, convAttrs(4));
+        b.node("Relu", t + ".relu1", {t + ".c1"}, {t + ".r1"});
+        b.node("MaxPool", t + ".pool", {t + ".r1"}, {t + ".p"},
+               {{"kernel_shape", Ints{2, 2}}, {"strides", Ints{2, 2}}});
+        b.node(
+            "Conv", t + ".conv2",
+            {t + ".p", b.weights(t + ".w2", {channels, channels, 3, 3}, 0.2f), b.weights(t + ".b2", {channels}, 0.1f)},
+            {t + ".c2"}, convAttrs(3));
+        b.node("Relu", t + ".relu2", {t + ".c2"}, {t + ".r2"});
+        b.node("Flatten", t + ".flatten", {t + ".r2"}, {t + ".f"}, {{"axis", std::int64_t(1)}});
+        features.push_back(t + ".f");
+    }
+    b.node("Concat", "concat", features, {"features"}, {{"axis", std::int64_t(1)}});
+    // channels * (8*10) + channels * (3*4) features.
+    const std::int64_t k = std::int64_t(channels) * (8 * 10 + 3 * 4);
+    b.node("Gemm", "fc1", {"features", b.weights("fc1.w", {40, k}, 0.05f), b.weights("fc1.b", {40}, 0.1f)}, {"h1"},
+           {{"transB", std::int64_t(1)}});
+    b.node("Relu", "fc1.relu", {"h1"}, {"h1r"});
+    b.node("Gemm", "fc2", {"h1r", b.weights("fc2.w", {40, 9}, 0.2f), b.weights("fc2.b", {9}, 0.1f)}, {"out"});
+    b.output("out");
+    return b.build();
+}
+
+TEST_F(NetworkTest, TowersMatchTheReferenceAndFuseAndConcatenateInPlace) {
+    const graph::Graph g = twoTowers(5);
+    expectMatchesReference(g, 1, 1e-5);
+    expectMatchesReference(g, 3, 1e-5);
+    auto plan = plan::planNetwork(
+        [&] {
+            graph::Graph v = g;
+            EXPECT_TRUE(v.validate());
+            return v;
+        }(),
+        1);
+    ASSERT_TRUE(plan) << plan.error().message;
+    for (const plan::Step& s : plan->steps) {
+        EXPECT_NE(s.kind, plan::StepKind::Activation) << s.name << ": every ReLU here follows a Conv or Gemm";
+        EXPECT_NE(s.kind, plan::StepKind::Copy) << s.name << ": the towers write into the concatenation";
+    }
+    EXPECT_EQ(plan->steps.size(), 2u * 3 + 2) << "per tower conv, pool, conv; then two fully connected";
+}
+
+TEST_F(NetworkTest, Fp16WeightsStayWithinTheirTolerance) {
+    expectMatchesReference(twoTowers(4), 2, precisionInfo(Precision::Fp16).relTolerance, Precision::Fp16);
+}
+
+TEST_F(NetworkTest, ElementwiseReshapeMatMulAndOutputsThatAreAlsoRead) {
+    GraphBuilder b;
+    b.input("x", {1, 2, 3, 4}).input("z", {1, 1});
+    b.node("Reshape", "reshape", {"x", b.ints("shape", {0, -1})}, {"flat"});
+    b.node("MatMul", "matmul", {"flat", b.weights("m", {24, 10}, 0.3f)}, {"mm"});
+    b.node("Add", "bias", {"mm", b.weights("bias", {10}, 0.2f)}, {"lin"});
+    b.node("Sigmoid", "sig", {"lin"}, {"s"});
+    b.node("Mul", "gate", {"s", "z"}, {"gated"});                          // per batch item broadcast
+    b.node("Add", "shift", {"gated", b.weights("c", {1}, 1.0f)}, {"y"});   // scalar constant, in place
+    b.node("Mul", "scale", {b.weights("per", {1, 10}, 1.0f), "s"}, {"w"}); // constant first, per item
+    b.node("Relu", "relu", {"lin"}, {"r"});
+    b.node("Identity", "same", {"x"}, {"xcopy"});
+    b.output("y").output("w").output("r").output("s").output("xcopy");
+    expectMatchesReference(b.build(), 1, 1e-5);
+    expectMatchesReference(b.build(), 4, 1e-5);
+}
+
+TEST_F(NetworkTest, ArenaIsReusedAlongAChain) {
+    GraphBuilder b;
+    b.input("x", {1, 8, 20, 20});
+    std::string t = "x";
+    for (int i = 0; i < 6; ++i) {
+        const std::string out = fmt::format("c{}", i);
+        b.node("Conv", fmt::format("conv{}", i), {t, b.weights(fmt::format("w{}", i), {8, 8, 3, 3}, 0.2f)}, {out},
+               convAttrs(3, {1, 1, 1, 1}));
+        t = out;
+    }
+    b.node("Relu", "last", {t}, {"y"});
+    b.output("y");
+    graph::Graph g = b.build();
+    expectMatchesReference(g, 2, 1e-5);
+    ASSERT_TRUE(g.validate());
+    auto plan = plan::planNetwork(g, 2);
+    ASSERT_TRUE(plan);
+    // Six 8x20x20 intermediates alive two at a time need two slots, not six.
+    EXPECT_LE(plan->arenaElements, 2u * 2 * 8 * 20 * 20 + 64);
+}
+
+TEST_F(NetworkTest, OutputBoundIntoASliceOfACallerBuffer) {
+    graph::Graph g = twoTowers(3);
+    auto net = Network::create(device(), g, {});
+    ASSERT_TRUE(net) << net.error().message;
+    std::map<std::string, std::vector<float>> inputs;
+    for (std::size_t i = 0; i < 2; ++i) {
+        inputs[(*net)->inputName(i)] = testing::randomUniform((*net)->input(i).shape().elements(), -1, 1, 7 + i);
+        ASSERT_TRUE((*net)->setInput((*net)->inputName(i), inputs[(*net)->inputName(i)]));
+    }
+    std::vector<float> sentinel(20, -3.0f);
+    Tensor wide = testing::makeTensor(device(), {1, 20, 1, 1}, sentinel);
+    const NetworkBinding binding{"out", wide.view().features(11, 9)};
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { ASSERT_TRUE((*net)->record(r, {&binding, 1})); }));
+    const auto y = testing::download(wide);
+    const auto ref = testing::runGraphReference((*net)->graph(), 1, inputs);
+    std::vector<float> got(y.begin() + 11, y.end());
+    EXPECT_MATCHES_REFERENCE(got, ref.at("out"), 1e-5);
+    for (int i = 0; i < 11; ++i) {
+        EXPECT_EQ(y[i], -3.0f);
+    }
+    const NetworkBinding wrong{"out", wide.view().features(0, 5)};
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        auto bad = (*net)->record(r, {&wrong, 1});
+        ASSERT_FALSE(bad);
+        EXPECT_NE(bad.error().message.find("needs 1x9x1x1"), std::string::npos) << bad.error().message;
+    }));
+}
+
+TEST_F(NetworkTest, MemoryStaysConstantOverManyRuns) {
+    auto net = Network::create(device(), twoTowers(2), {});
+    ASSERT_TRUE(net);
+    ASSERT_TRUE((*net)->run());
+    const MemoryStats before = device().memoryStats();
+    for (int i = 0; i < 200; ++i) {
+        ASSERT_TRUE((*net)->run());
+    }
+    EXPECT_EQ(device().memoryStats().currentBytes, before.currentBytes);
+    EXPECT_EQ(device().memoryStats().allocations, before.allocations);
+    EXPECT_GT((*net)->memory().weights, 0u);
+    EXPECT_GT((*net)->memory().activations, 0u);
+}
+
+struct BadGraph {
+    std::string name;
+    std::function<graph::Graph()> make;
+    std::string message;
+};
+
+class NetworkErrors : public testing::DeviceTest, public ::testing::WithParamInterface<BadGraph> {};
+
+TEST_P(NetworkErrors, AreClearAndNameTheNode) {
+    auto net = Network::create(device(), GetParam().make(), {});
+    ASSERT_FALSE(net);
+    EXPECT_NE(net.error().message.find(GetParam().message), std::string::npos) << net.error().message;
+}
+
+std::vector<BadGraph> badGraphs() {
+    std::vector<BadGraph> v;
+    v.push_back({"unsupported_op",
+                 [] {
+                     GraphBuilder b;
+                     b.input("x", {1, 4}).node("Softmax", "probabilities", {"x"}, {"y"}).output("y");
+                     return b.build();
+                 },
+                 "node 'probabilities': the op 'Softmax' is not supported"});
+    v.push_back(
+        {"grouped_conv",
+         [] {
+             GraphBuilder b;
+             b.input("x", {1, 4, 8, 8});
+             b.node("Conv", "depthwise", {"x", b.weights("w", {4, 1, 3, 3}, 1)}, {"y"}, {{"group", std::int64_t(4)}});
+             return b.output("y").build();
+         },
+         "group=4"});
+    v.push_back({"gemm_shape_mismatch",
+                 [] {
+                     GraphBuilder b;
+                     b.input("x", {1, 7});
+                     b.node("Gemm", "fc", {"x", b.weights("w", {5, 6}, 1)}, {"y"}, {{"transB", std::int64_t(1)}});
+                     return b.output("y").build();
+                 },
+                 "node 'fc' (Gemm): weights [5x6] (transB=1) do not fit 7 input features"});
+    v.push_back({"undefined_input",
+                 [] {
+                     GraphBuilder b;
+                     b.input("x", {1, 4}).node("Relu", "r", {"nothing"}, {"y"}).output("y");
+                     return b.build();
+                 },
+                 "reads 'nothing', which nothing defines"});
+    v.push_back({"nan_weight",
+                 [] {
+                     GraphBuilder b;
+                     b.input("x", {1, 2});
+                     b.node("MatMul", "mm", {"x", b.weights("w", {2, 2}, 1)}, {"y"});
+                     b.graph().initializers["w"].values[3] = std::nanf("");
+                     return b.output("y").build();
+                 },
+                 "weights 'w' contain a non-finite value"});
+    v.push_back({"concat_axis",
+                 [] {
+                     GraphBuilder b;
+                     b.input("x", {1, 2, 3, 3}).node("Concat", "cat", {"x", "x"}, {"y"}, {{"axis", std::int64_t(2)}});
+                     return b.output("y").build();
+                 },
+                 "axis 2 is not supported"});
+    return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Graphs, NetworkErrors, ::testing::ValuesIn(badGraphs()),
+                         [](const auto& p) { return p.param.name; });
+
+} // namespace
+} // namespace vkface
