@@ -57,6 +57,22 @@ void DescriptorArena::reset() {
     allocated_ = 0;
 }
 
+BoundView bindView(const DeviceContext& device, const TensorView& v) {
+    VKFACE_CHECK(v.fitsBuffer());
+    const std::uint64_t elementBytes = dtypeBytes(v.dtype);
+    const std::uint64_t align = std::max<std::uint64_t>(device.limits().minStorageBufferOffsetAlignment, elementBytes);
+    const std::uint64_t begin = std::uint64_t(v.offset) * elementBytes;
+    const std::uint64_t end =
+        (std::uint64_t(v.offset) + std::uint64_t(v.shape.n - 1) * v.batchStride + v.shape.perItem()) * elementBytes;
+    const std::uint64_t base = begin / align * align;
+    BoundView b;
+    b.binding = {v.buffer, base, end - base};
+    b.view = v;
+    b.view.offset = static_cast<std::uint32_t>((begin - base) / elementBytes);
+    b.view.bufferBytes = end - base;
+    return b;
+}
+
 Groups groupsFor(std::uint64_t items, std::uint32_t perGroup, std::uint32_t z) {
     const std::uint64_t groups = (items + perGroup - 1) / perGroup;
     Groups g;

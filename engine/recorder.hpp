@@ -49,9 +49,15 @@ struct BufferBinding {
 inline BufferBinding bind(const Buffer& b) {
     return {b.handle(), 0, VK_WHOLE_SIZE};
 }
-inline BufferBinding bind(const TensorView& v) {
-    return {v.buffer, 0, VK_WHOLE_SIZE};
-}
+
+// A tensor view bound by exactly the bytes it spans (the start rounded down to the device's storage-buffer
+// offset alignment), with `view.offset` made relative to the binding. Kernels then touch only what their
+// descriptors say, which is also what synchronization validation checks hazards against.
+struct BoundView {
+    BufferBinding binding;
+    TensorView view;
+};
+BoundView bindView(const DeviceContext& device, const TensorView& v);
 
 struct Groups {
     std::uint32_t x = 1, y = 1, z = 1;

@@ -28,9 +28,10 @@ Result<Activation> Activation::create(DeviceContext& device, ActivationKind kind
 void Activation::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {
     VKFACE_CHECK(input.shape.perItem() == perItem_ && output.shape.perItem() == perItem_);
     VKFACE_CHECK(input.shape.n == output.shape.n && input.fitsBuffer() && output.fitsBuffer());
-    const kernels::ActivationParams params{input.shape.n, input.offset, input.batchStride, output.offset,
+    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
+    const kernels::ActivationParams params{input.shape.n, in.view.offset, input.batchStride, out.view.offset,
                                            output.batchStride};
-    const BufferBinding buffers[] = {bind(input), bind(output)};
+    const BufferBinding buffers[] = {in.binding, out.binding};
     const std::uint64_t elements = input.shape.elements();
     const std::uint64_t flops = elements * (kind_ == ActivationKind::Relu ? 1 : 4);
     recorder.dispatch(pipeline_, buffers, params, groupsFor(perItem_, VKFACE_WG_ELEMENTWISE, input.shape.n),

@@ -31,9 +31,10 @@ Result<Concat> Concat::create(DeviceContext& device, std::string_view name) {
 void Concat::record(Recorder& recorder, const TensorView& input, const TensorView& slice) const {
     VKFACE_CHECK(input.shape == slice.shape && input.fitsBuffer() && slice.fitsBuffer());
     const std::uint32_t count = static_cast<std::uint32_t>(input.shape.perItem());
-    const kernels::ConcatParams params{input.shape.n,     count,        input.offset,
-                                       input.batchStride, slice.offset, slice.batchStride};
-    const BufferBinding buffers[] = {bind(input), bind(slice)};
+    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), slice);
+    const kernels::ConcatParams params{input.shape.n,     count,           in.view.offset,
+                                       input.batchStride, out.view.offset, slice.batchStride};
+    const BufferBinding buffers[] = {in.binding, out.binding};
     recorder.dispatch(pipeline_, buffers, params, groupsFor(count, VKFACE_WG_ELEMENTWISE, input.shape.n),
                       {name_, "concat", toString(input.shape), 0, input.shape.elements() * 8});
 }

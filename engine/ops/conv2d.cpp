@@ -111,8 +111,9 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
     VKFACE_CHECK(input.shape == c.inputShape(batch));
     VKFACE_CHECK(output.shape == c.outputShape(batch));
     VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
-    const kernels::Conv2dParams params{batch, input.offset, input.batchStride, output.offset, output.batchStride};
-    const BufferBinding buffers[] = {bind(input), bind(weights_), bind(bias_), bind(output)};
+    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
+    const kernels::Conv2dParams params{batch, in.view.offset, input.batchStride, out.view.offset, output.batchStride};
+    const BufferBinding buffers[] = {in.binding, bind(weights_), bind(bias_), out.binding};
     const std::uint32_t groups = (c.outChannels + 4 * tiling_.channelVec4s - 1) / (4 * tiling_.channelVec4s);
     const std::uint64_t items =
         std::uint64_t((c.outWidth() + tiling_.outputsPerRow - 1) / tiling_.outputsPerRow) * c.outHeight();

@@ -15,10 +15,9 @@ Result<Elementwise> Elementwise::create(DeviceContext& device, BinaryOp op, Broa
     e.name_ = name;
     const std::vector<std::uint32_t> constants = {perItem, static_cast<std::uint32_t>(op),
                                                   static_cast<std::uint32_t>(broadcast)};
-    VKFACE_ASSIGN(e.pipeline_, ComputePipeline::create(device, {"elementwise", constants, 3,
-                                                                sizeof(kernels::ElementwiseParams),
-                                                                fmt::format("{} ({})", name,
-                                                                            op == BinaryOp::Add ? "add" : "mul")}));
+    VKFACE_ASSIGN(e.pipeline_,
+                  ComputePipeline::create(device, {"elementwise", constants, 3, sizeof(kernels::ElementwiseParams),
+                                                   fmt::format("{} ({})", name, op == BinaryOp::Add ? "add" : "mul")}));
     return e;
 }
 
@@ -54,20 +53,22 @@ void Elementwise::record(Recorder& recorder, const TensorView& a, const TensorVi
         VKFACE_CHECK(b.shape.n == a.shape.n && b.shape.perItem() == 1);
         break;
     }
-    dispatch(recorder, a, bind(b), b.offset, b.batchStride, out);
+    const BoundView bb = bindView(recorder.device(), b);
+    dispatch(recorder, a, bb.binding, bb.view.offset, b.batchStride, out);
 }
 
 void Elementwise::dispatch(Recorder& recorder, const TensorView& a, const BufferBinding& b, std::uint32_t bOffset,
                            std::uint32_t bStride, const TensorView& out) const {
     VKFACE_CHECK(a.shape.perItem() == perItem_ && out.shape.perItem() == perItem_ && a.shape.n == out.shape.n);
     VKFACE_CHECK(a.fitsBuffer() && out.fitsBuffer());
-    const kernels::ElementwiseParams params{a.shape.n, a.offset,      a.batchStride,   bOffset,
-                                            bStride,   out.offset, out.batchStride};
-    const BufferBinding buffers[] = {bind(a), b, bind(out)};
+    const BoundView ba = bindView(recorder.device(), a), bo = bindView(recorder.device(), out);
+    const kernels::ElementwiseParams params{a.shape.n, ba.view.offset, a.batchStride,  bOffset,
+                                            bStride,   bo.view.offset, out.batchStride};
+    const BufferBinding buffers[] = {ba.binding, b, bo.binding};
     const std::uint64_t n = a.shape.elements();
-    recorder.dispatch(pipeline_, buffers, params, groupsFor(perItem_, VKFACE_WG_ELEMENTWISE, a.shape.n),
-                      {name_, op_ == BinaryOp::Add ? "elementwise (add)" : "elementwise (mul)", toString(a.shape), n,
-                       n * 12});
+    recorder.dispatch(
+        pipeline_, buffers, params, groupsFor(perItem_, VKFACE_WG_ELEMENTWISE, a.shape.n),
+        {name_, op_ == BinaryOp::Add ? "elementwise (add)" : "elementwise (mul)", toString(a.shape), n, n * 12});
 }
 
 } // namespace vkface::ops

@@ -157,15 +157,15 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
     VKFACE_CHECK(batch <= config_.maxBatch && output.shape.n == batch);
     VKFACE_CHECK(input.shape.perItem() == config_.inFeatures && output.shape.perItem() == config_.outFeatures);
     VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
-    // Split-K needs somewhere to put partial sums; without it the output itself is bound there, unused.
-    const VkBuffer scratch = scratch_ ? scratch_.handle() : output.buffer;
+    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
+    // Split-K needs somewhere to put partial sums; without it the output is bound there again, unused.
+    const BufferBinding scratch = scratch_ ? bind(scratch_) : out.binding;
     const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
-        const kernels::FullyConnectedParams params{batch,         input.offset,       input.batchStride,
-                                                   output.offset, output.batchStride, chunk.featureBegin};
-        const BufferBinding buffers[] = {
-            bind(input), bind(weights_.chunk(i)), bind(bias_), bind(output), {scratch, 0, VK_WHOLE_SIZE}};
+        const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
+                                                   out.view.offset, output.batchStride, chunk.featureBegin};
+        const BufferBinding buffers[] = {in.binding, bind(weights_.chunk(i)), bind(bias_), out.binding, scratch};
         const std::uint32_t groups = ceilDiv(chunk.features, 4 * tiling_.outVec4s);
         const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(batch) * config_.inFeatures * 4 +
                                     std::uint64_t(batch) * chunk.features * 4;
@@ -177,10 +177,9 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
     }
     if (tiling_.kSplit > 1) {
         recorder.computeBarrier();
-        const kernels::FullyConnectedParams params{batch,         input.offset,       input.batchStride,
-                                                   output.offset, output.batchStride, 0};
-        const BufferBinding buffers[] = {bind(input), bind(weights_.chunk(0)), bind(bias_), bind(output),
-                                         bind(scratch_)};
+        const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
+                                                   out.view.offset, output.batchStride, 0};
+        const BufferBinding buffers[] = {in.binding, bind(weights_.chunk(0)), bind(bias_), out.binding, bind(scratch_)};
         recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, batch),
                           {name_ + " (sum)", "fully_connected (split-K sum)", shapes,
                            std::uint64_t(batch) * config_.outFeatures * tiling_.kSplit,

@@ -39,10 +39,12 @@ void Gate::record(Recorder& recorder, const TensorView& logits, const TensorView
     VKFACE_CHECK(logits.shape.n == batch && output.shape.n == batch && logits.shape.perItem() == 1);
     VKFACE_CHECK(expression.shape.perItem() == count_ && output.shape.perItem() == count_);
     VKFACE_CHECK(logits.fitsBuffer() && expression.fitsBuffer() && output.fitsBuffer());
+    const BoundView z = bindView(recorder.device(), logits), e = bindView(recorder.device(), expression),
+                    out = bindView(recorder.device(), output);
     const kernels::GateParams params{
-        batch,         logits.offset,     logits.batchStride, expression.offset, expression.batchStride,
-        output.offset, output.batchStride};
-    const BufferBinding buffers[] = {bind(logits), bind(expression), bind(output), bind(controlBuffer_)};
+        batch,           z.view.offset,     logits.batchStride, e.view.offset, expression.batchStride,
+        out.view.offset, output.batchStride};
+    const BufferBinding buffers[] = {z.binding, e.binding, out.binding, bind(controlBuffer_)};
     recorder.dispatch(pipeline_, buffers, params, groupsFor(count_, VKFACE_WG_ELEMENTWISE, batch),
                       {name_, "gate", toString(expression.shape), std::uint64_t(batch) * (count_ + 4),
                        std::uint64_t(batch) * (2 * count_ + 1) * 4});

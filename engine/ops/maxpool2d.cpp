@@ -68,8 +68,10 @@ void MaxPool2d::record(Recorder& recorder, const TensorView& input, const Tensor
     VKFACE_CHECK(input.shape == config_.inputShape(batch));
     VKFACE_CHECK(output.shape == config_.outputShape(batch));
     VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
-    const kernels::MaxPool2dParams params{batch, input.offset, input.batchStride, output.offset, output.batchStride};
-    const BufferBinding buffers[] = {bind(input), bind(output)};
+    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
+    const kernels::MaxPool2dParams params{batch, in.view.offset, input.batchStride, out.view.offset,
+                                          output.batchStride};
+    const BufferBinding buffers[] = {in.binding, out.binding};
     const std::uint64_t outputs = output.shape.perItem();
     recorder.dispatch(pipeline_, buffers, params, groupsFor(outputs, VKFACE_WG_MAXPOOL2D, batch),
                       {name_, "maxpool2d", toString(input.shape) + " -> " + toString(output.shape),

@@ -84,8 +84,9 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     params.invStd0 = 1.0f / norm.std[0];
     params.invStd1 = 1.0f / norm.std[1];
     params.invStd2 = 1.0f / norm.std[2];
-    params.outOffset = output.offset;
-    const BufferBinding buffers[] = {{frameBuffer, 0, VK_WHOLE_SIZE}, bind(output)};
+    const BoundView out = bindView(recorder.device(), output);
+    params.outOffset = out.view.offset;
+    const BufferBinding buffers[] = {{frameBuffer, 0, VK_WHOLE_SIZE}, out.binding};
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
     recorder.dispatch(
         pipeline_, buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),

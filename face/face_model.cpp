@@ -1,0 +1,304 @@
+#include "face/face_model.hpp"
+
+#include "engine/subgraph.hpp"
+
+#include <cstring>
+#include <fmt/format.h>
+
+namespace vkface::face {
+
+struct FaceModel::Camera {
+    std::string name;
+    CameraInput input;
+    Buffer staging;
+    Buffer frame;
+    ops::Preprocess large, small;
+    // Without shared towers the rings hold preprocessed frames; with them, tower outputs.
+    std::optional<TensorRing> largeRing, smallRing;
+    Tensor largeInput, smallInput;   // shared towers: this frame, preprocessed
+    std::unique_ptr<Network> towers; // shared towers: frame_t.* -> frame_t.*.features
+    std::unique_ptr<Network> net;    // the whole network, or (shared towers) the head on the features
+};
+
+namespace {
+
+constexpr VkPipelineStageFlags kAllWork = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+
+Result<std::unique_ptr<Network>> compile(DeviceContext& device, graph::Graph g, Precision precision,
+                                         const std::string& name) {
+    NetworkOptions options;
+    options.precision = precision;
+    options.name = name;
+    return Network::create(device, std::move(g), options);
+}
+
+Result<void> expectKind(const graph::Graph& g, NetworkKind kind) {
+    VKFACE_ASSIGN(NetworkKind actual, networkKind(g));
+    if (actual != kind) {
+        return makeError(fmt::format("the {} network slot was given a {} network", kindName(kind), kindName(actual)));
+    }
+    return {};
+}
+
+} // namespace
+
+Result<FaceNetworks> buildFaceNetworks(const NetworkConfig& config, std::uint32_t seed) {
+    FaceNetworks n;
+    VKFACE_ASSIGN(n.mouth, buildNetwork(NetworkKind::MouthExpression, config, seed));
+    VKFACE_ASSIGN(n.neutral, buildNetwork(NetworkKind::Neutral, config, seed + 1));
+    VKFACE_ASSIGN(n.eye, buildNetwork(NetworkKind::EyeExpression, config, seed + 2));
+    return n;
+}
+
+FaceModel::~FaceModel() {
+    if (device_ && !commands_.empty()) {
+        vkDeviceWaitIdle(device_->device());
+    }
+}
+
+Result<std::unique_ptr<FaceModel>> FaceModel::create(DeviceContext& device, FaceNetworks networks,
+                                                     const FaceModelOptions& options) {
+    VKFACE_TRY(expectKind(networks.mouth, NetworkKind::MouthExpression));
+    VKFACE_TRY(expectKind(networks.neutral, NetworkKind::Neutral));
+    VKFACE_TRY(expectKind(networks.eye, NetworkKind::EyeExpression));
+    std::unique_ptr<FaceModel> model(new FaceModel());
+    model->device_ = &device;
+    model->options_ = options;
+    VKFACE_ASSIGN(model->config_, networkConfig(networks.mouth));
+    VKFACE_TRY(model->setUp(std::move(networks)));
+    return model;
+}
+
+Result<void> FaceModel::setUp(FaceNetworks networks) {
+    DeviceContext& device = *device_;
+    const NetworkConfig& c = config_;
+    const std::uint32_t slots = c.frameOffset + 1;
+
+    auto makeCamera = [&](const std::string& name, const CameraInput& input, graph::Graph g,
+                          std::uint32_t channels) -> Result<std::unique_ptr<Camera>> {
+        auto cam = std::make_unique<Camera>();
+        cam->name = name;
+        cam->input = input;
+        const std::uint64_t bytes = (input.layout.byteOffset + input.layout.bytes() + 3) / 4 * 4;
+        if (input.layout.width == 0 || input.layout.height == 0) {
+            return makeError(fmt::format("the {} camera's frame size is empty", name));
+        }
+        VKFACE_ASSIGN(cam->staging, Buffer::create(device, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload,
+                                                   name + " frame upload"));
+        VKFACE_ASSIGN(cam->frame, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, name + " frame"));
+        const ops::PreprocessConfig large{input.layout.format, c.largeWidth, c.largeHeight, channels, input.antialias};
+        const ops::PreprocessConfig small{input.layout.format, c.smallWidth, c.smallHeight, channels, input.antialias};
+        VKFACE_ASSIGN(cam->large, ops::Preprocess::create(device, large, name + " preprocess large"));
+        VKFACE_ASSIGN(cam->small, ops::Preprocess::create(device, small, name + " preprocess small"));
+        VKFACE_TRY(cam->large.check(input.layout, input.crop, bytes));
+        if (!c.sharedTowers) {
+            VKFACE_ASSIGN(TensorRing lr,
+                          TensorRing::create(device, cam->large.outputShape(), slots, name + " frames large"));
+            VKFACE_ASSIGN(TensorRing sr,
+                          TensorRing::create(device, cam->small.outputShape(), slots, name + " frames small"));
+            cam->largeRing = std::move(lr);
+            cam->smallRing = std::move(sr);
+            VKFACE_ASSIGN(cam->net, compile(device, std::move(g), options_.precision, name + " network"));
+            return cam;
+        }
+        const std::string out =
+            networkOutput(name == "eye" ? NetworkKind::EyeExpression : NetworkKind::MouthExpression);
+        VKFACE_ASSIGN(graph::Graph towers,
+                      graph::extractSubgraph(g, {frameInput(false, true), frameInput(false, false)},
+                                             {towerFeatures(false, true), towerFeatures(false, false)},
+                                             name + " towers"));
+        VKFACE_ASSIGN(graph::Graph head,
+                      graph::extractSubgraph(g,
+                                             {towerFeatures(false, true), towerFeatures(false, false),
+                                              towerFeatures(true, true), towerFeatures(true, false)},
+                                             {out}, name + " head"));
+        VKFACE_ASSIGN(cam->towers, compile(device, std::move(towers), options_.precision, name + " towers"));
+        VKFACE_ASSIGN(cam->net, compile(device, std::move(head), options_.precision, name + " head"));
+        VKFACE_ASSIGN(cam->largeInput, Tensor::create(device, {cam->large.outputShape()}, name + " input large"));
+        VKFACE_ASSIGN(cam->smallInput, Tensor::create(device, {cam->small.outputShape()}, name + " input small"));
+        const Shape lf = cam->towers->output(0).shape(), sf = cam->towers->output(1).shape();
+        VKFACE_ASSIGN(TensorRing lr, TensorRing::create(device, lf, slots, name + " features large"));
+        VKFACE_ASSIGN(TensorRing sr, TensorRing::create(device, sf, slots, name + " features small"));
+        cam->largeRing = std::move(lr);
+        cam->smallRing = std::move(sr);
+        return cam;
+    };
+    VKFACE_ASSIGN(mouth_, makeCamera("mouth", options_.mouth, std::move(networks.mouth), 3));
+    VKFACE_ASSIGN(eye_, makeCamera("eye", options_.eye, std::move(networks.eye), 1));
+    VKFACE_ASSIGN(neutral_, compile(device, std::move(networks.neutral), options_.precision, "neutral network"));
+    VKFACE_ASSIGN(gate_, ops::Gate::create(device, outputCount(NetworkKind::MouthExpression), "gate"));
+    VKFACE_TRY(gate_.setControls(options_.gate));
+    VKFACE_ASSIGN(expression_,
+                  Tensor::create(device, {{1, outputCount(NetworkKind::MouthExpression), 1, 1}}, "mouth expression"));
+    VKFACE_ASSIGN(logit_, Tensor::create(device, {{1, 1, 1, 1}}, "neutral logit"));
+    VKFACE_ASSIGN(weights_, Tensor::create(device, {{1, 57, 1, 1}}, "face weights"));
+    return {};
+}
+
+Result<void> FaceModel::setFrames(std::span<const std::uint8_t> mouth, std::span<const std::uint8_t> eye) {
+    for (auto [cam, bytes] : {std::pair{mouth_.get(), mouth}, std::pair{eye_.get(), eye}}) {
+        const ops::FrameLayout& l = cam->input.layout;
+        const std::uint64_t needed = l.byteOffset + l.bytes();
+        if (bytes.size() < needed) {
+            return makeError(fmt::format("the {} frame has {} bytes; a {}x{} frame in its format needs {}", cam->name,
+                                         bytes.size(), l.width, l.height, needed));
+        }
+        std::memcpy(cam->staging.mapped(), bytes.data(), std::min<std::uint64_t>(bytes.size(), cam->staging.size()));
+    }
+    return {};
+}
+
+Result<void> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64_t frame) const {
+    VkBufferCopy region{0, 0, cam.staging.size()};
+    vkCmdCopyBuffer(r.commandBuffer(), cam.staging.handle(), cam.frame.handle(), 1, &region);
+    r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+              VK_ACCESS_SHADER_READ_BIT);
+    const std::uint32_t slots = config_.frameOffset + 1;
+    const bool first = frame == 0;
+    const ops::FrameLayout& layout = cam.input.layout;
+    auto preprocess = [&](const TensorView& large, const TensorView& small) {
+        cam.large.record(r, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large);
+        cam.small.record(r, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small);
+    };
+    std::vector<NetworkBinding> inputs;
+    if (!config_.sharedTowers) {
+        // The first frame fills every slot, so I^(t-k) exists from the start.
+        for (std::uint64_t s = first ? 0 : frame; s < (first ? slots : frame + 1); ++s) {
+            preprocess(cam.largeRing->slot(s), cam.smallRing->slot(s));
+        }
+        inputs = {{frameInput(false, true), cam.largeRing->slot(frame)},
+                  {frameInput(false, false), cam.smallRing->slot(frame)},
+                  {frameInput(true, true), cam.largeRing->slot(frame + 1)},
+                  {frameInput(true, false), cam.smallRing->slot(frame + 1)}};
+    } else {
+        preprocess(cam.largeInput.view(), cam.smallInput.view());
+        for (std::uint64_t s = first ? 0 : frame; s < (first ? slots : frame + 1); ++s) {
+            const NetworkBinding towerIo[] = {{frameInput(false, true), cam.largeInput.view()},
+                                              {frameInput(false, false), cam.smallInput.view()},
+                                              {towerFeatures(false, true), cam.largeRing->slot(s)},
+                                              {towerFeatures(false, false), cam.smallRing->slot(s)}};
+            VKFACE_TRY(cam.towers->record(r, towerIo));
+        }
+        inputs = {{towerFeatures(false, true), cam.largeRing->slot(frame)},
+                  {towerFeatures(false, false), cam.smallRing->slot(frame)},
+                  {towerFeatures(true, true), cam.largeRing->slot(frame + 1)},
+                  {towerFeatures(true, false), cam.smallRing->slot(frame + 1)}};
+    }
+    // Slot frame+1 is frame t-k: with k+1 slots, (t - k) mod (k+1) = (t + 1) mod (k+1).
+    if (&cam == mouth_.get()) {
+        inputs.push_back({networkOutput(NetworkKind::MouthExpression), expression_.view()});
+    } else {
+        inputs.push_back({networkOutput(NetworkKind::EyeExpression), weights_.view().features(50, 7)});
+    }
+    return cam.net->record(r, inputs);
+}
+
+Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
+    // Work of the previous frame (reading the rings, the frame buffers) finishes before this one writes them.
+    r.barrier(kAllWork, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT, kAllWork,
+              VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+    VKFACE_TRY(recordCamera(r, *mouth_, frame));
+    VKFACE_TRY(recordCamera(r, *eye_, frame));
+    std::vector<NetworkBinding> neutralIo;
+    if (!config_.sharedTowers) {
+        neutralIo = {{frameInput(false, true), mouth_->largeRing->slot(frame)},
+                     {frameInput(false, false), mouth_->smallRing->slot(frame)}};
+    } else {
+        neutralIo = {{frameInput(false, true), mouth_->largeInput.view()},
+                     {frameInput(false, false), mouth_->smallInput.view()}};
+    }
+    neutralIo.push_back({networkOutput(NetworkKind::Neutral), logit_.view()});
+    VKFACE_TRY(neutral_->record(r, neutralIo));
+    r.computeBarrier();
+    gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
+    // The weights are read next by the renderer (vertex or compute), a copy or the host.
+    r.barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+              VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT |
+                  VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
+              VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT);
+    return {};
+}
+
+Result<void> FaceModel::step() {
+    const std::uint32_t phases = config_.frameOffset + 1;
+    if (commands_.empty()) {
+        VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, "face model"));
+        descriptors_ = std::make_unique<DescriptorArena>(std::move(arena));
+        VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+        poolInfo.queueFamilyIndex = device_->queueFamily();
+        VkCommandPool pool = VK_NULL_HANDLE;
+        VK_TRY(vkCreateCommandPool(device_->device(), &poolInfo, nullptr, &pool), "creating a command pool");
+        pool_ = UniqueCommandPool(device_->device(), pool);
+        device_->setName(pool, VK_OBJECT_TYPE_COMMAND_POOL, "face model");
+        VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+        VkFence fence = VK_NULL_HANDLE;
+        VK_TRY(vkCreateFence(device_->device(), &fenceInfo, nullptr, &fence), "creating a fence");
+        fence_ = UniqueFence(device_->device(), fence);
+
+        // Command buffer 0 is the first frame; 1..k+1 are the phases of the ring after it.
+        std::vector<VkCommandBuffer> cmds(phases + 1);
+        VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        alloc.commandPool = pool;
+        alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        alloc.commandBufferCount = static_cast<std::uint32_t>(cmds.size());
+        VK_TRY(vkAllocateCommandBuffers(device_->device(), &alloc, cmds.data()), "allocating command buffers");
+        for (std::size_t i = 0; i < cmds.size(); ++i) {
+            device_->setName(cmds[i], VK_OBJECT_TYPE_COMMAND_BUFFER, fmt::format("face frame phase {}", i));
+            VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+            VK_TRY(vkBeginCommandBuffer(cmds[i], &begin), "beginning a command buffer");
+            Recorder recorder(*device_, cmds[i], *descriptors_);
+            // Phase buffer i (>= 1) runs the frames t with t mod (k+1) == i - 1.
+            VKFACE_TRY(recordFrame(recorder, i == 0 ? 0 : phases + (i - 1)));
+            VKFACE_TRY(recorder.finish());
+            VK_TRY(vkEndCommandBuffer(cmds[i]), "recording the face model");
+        }
+        commands_ = std::move(cmds);
+    }
+    VkCommandBuffer cmd = frame_ == 0 ? commands_[0] : commands_[1 + frame_ % phases];
+    VkFence fence = fence_.get();
+    VK_TRY(vkResetFences(device_->device(), 1, &fence), "resetting a fence");
+    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    submit.commandBufferCount = 1;
+    submit.pCommandBuffers = &cmd;
+    VKFACE_TRY(device_->queueSubmit(submit, fence, "a face frame"));
+    VKFACE_TRY(device_->waitFence(fence, "a face frame"));
+    ++frame_;
+    return {};
+}
+
+Result<float> FaceModel::readLogit() const {
+    VKFACE_ASSIGN(std::vector<float> v, logit_.download());
+    return v[0];
+}
+
+FaceModelMemory FaceModel::memory() const {
+    FaceModelMemory m;
+    for (const Network* n : networks()) {
+        m.networks.weights += n->memory().weights;
+        m.networks.activations += n->memory().activations;
+        m.networks.io += n->memory().io;
+    }
+    for (const Camera* c : {mouth_.get(), eye_.get()}) {
+        m.rings += c->largeRing->storage().buffer().size() + c->smallRing->storage().buffer().size();
+        m.frames += c->staging.size() + c->frame.size();
+        if (c->largeInput.buffer()) {
+            m.frames += c->largeInput.buffer().size() + c->smallInput.buffer().size();
+        }
+    }
+    m.frames += expression_.buffer().size() + logit_.buffer().size() + weights_.buffer().size();
+    return m;
+}
+
+std::vector<const Network*> FaceModel::networks() const {
+    std::vector<const Network*> out;
+    for (const Camera* c : {mouth_.get(), eye_.get()}) {
+        if (c->towers) {
+            out.push_back(c->towers.get());
+        }
+        out.push_back(c->net.get());
+    }
+    out.push_back(neutral_.get());
+    return out;
+}
+
+} // namespace vkface::face

@@ -1,0 +1,143 @@
+#include "face/face_model.hpp"
+#include "tests/support/device_fixture.hpp"
+#include "tests/support/ops_harness.hpp"
+#include "tests/support/reference.hpp"
+
+#include <cmath>
+#include <random>
+
+namespace vkface::face {
+namespace {
+
+std::vector<std::uint8_t> randomFrame(const ops::FrameLayout& l, std::uint32_t seed) {
+    std::vector<std::uint8_t> bytes(l.byteOffset + l.bytes());
+    std::mt19937 rng(seed);
+    for (auto& b : bytes) {
+        b = static_cast<std::uint8_t>(rng() & 0xff);
+    }
+    return bytes;
+}
+
+// Preprocesses `bytes` the way the model does and returns the network input tensors (large, small).
+std::pair<Tensor, Tensor> preprocessed(DeviceContext& device, const CameraInput& cam, const NetworkConfig& c,
+                                       std::uint32_t channels, const std::vector<std::uint8_t>& bytes) {
+    auto frame = Buffer::create(device, (bytes.size() + 3) / 4 * 4, kStorageUsage, MemoryUse::Device, "frame");
+    EXPECT_TRUE(frame);
+    EXPECT_TRUE(uploadBytes(device, *frame, 0, std::as_bytes(std::span(bytes))));
+    auto large = ops::Preprocess::create(
+        device, {cam.layout.format, c.largeWidth, c.largeHeight, channels, cam.antialias}, "large");
+    auto small = ops::Preprocess::create(
+        device, {cam.layout.format, c.smallWidth, c.smallHeight, channels, cam.antialias}, "small");
+    EXPECT_TRUE(large && small);
+    Tensor a = testing::makePoisoned(device, large->outputShape());
+    Tensor b = testing::makePoisoned(device, small->outputShape());
+    EXPECT_TRUE(testing::runRecorded(device, [&](Recorder& r) {
+        large->record(r, frame->handle(), cam.layout, cam.crop, cam.normalization, a.view());
+        small->record(r, frame->handle(), cam.layout, cam.crop, cam.normalization, b.view());
+    }));
+    return {std::move(a), std::move(b)};
+}
+
+// The network run on freshly preprocessed frames t and t-k (no ring).
+std::vector<float> runFresh(DeviceContext& device, const graph::Graph& g, const std::pair<Tensor, Tensor>& now,
+                            const std::pair<Tensor, Tensor>* before) {
+    auto net = Network::create(device, g, {});
+    EXPECT_TRUE(net) << net.error().message;
+    EXPECT_TRUE((*net)->setInput(frameInput(false, true), testing::download(now.first)));
+    EXPECT_TRUE((*net)->setInput(frameInput(false, false), testing::download(now.second)));
+    if (before) {
+        EXPECT_TRUE((*net)->setInput(frameInput(true, true), testing::download(before->first)));
+        EXPECT_TRUE((*net)->setInput(frameInput(true, false), testing::download(before->second)));
+    }
+    EXPECT_TRUE((*net)->run());
+    return (*net)->readOutput((*net)->outputName(0)).value();
+}
+
+class FaceModelTest : public testing::DeviceTest, public ::testing::WithParamInterface<bool> {};
+
+// Frame t through the ring equals frames t and t-k fed fresh, for every t from the first frame on; with
+// shared towers, a tower output reused k frames later equals the whole network run on both frames.
+TEST_P(FaceModelTest, RingMatchesFreshFrames) {
+    NetworkConfig config = smallConfig();
+    config.sharedTowers = GetParam();
+    auto networks = buildFaceNetworks(config, 11);
+    ASSERT_TRUE(networks) << networks.error().message;
+    FaceModelOptions options;
+    options.mouth.layout = {ops::PixelFormat::Rgb8, 97, 61, 0, 0};
+    options.mouth.crop = {4, 3, 88, 55};
+    options.eye.layout = {ops::PixelFormat::Gray8, 51, 37, 0, 0};
+    options.gate = {1.5f, 0.25f};
+    auto model = FaceModel::create(device(), *networks, options);
+    ASSERT_TRUE(model) << model.error().message;
+
+    std::vector<std::pair<Tensor, Tensor>> mouthInputs, eyeInputs;
+    const std::uint32_t k = config.frameOffset;
+    for (std::uint32_t t = 0; t < 2 * k + 2; ++t) {
+        const auto mouth = randomFrame(options.mouth.layout, 100 + t);
+        const auto eye = randomFrame(options.eye.layout, 200 + t);
+        ASSERT_TRUE((*model)->setFrames(mouth, eye));
+        ASSERT_TRUE((*model)->step());
+        mouthInputs.push_back(preprocessed(device(), options.mouth, config, 3, mouth));
+        eyeInputs.push_back(preprocessed(device(), options.eye, config, 1, eye));
+        const std::uint32_t before = t >= k ? t - k : 0;
+
+        const auto expression = (*model)->readExpression().value();
+        const auto freshMouth = runFresh(device(), networks->mouth, mouthInputs[t], &mouthInputs[before]);
+        const auto freshLogit = runFresh(device(), networks->neutral, mouthInputs[t], nullptr);
+        const auto freshEye = runFresh(device(), networks->eye, eyeInputs[t], &eyeInputs[before]);
+        const auto weights = (*model)->readWeights().value();
+        ASSERT_EQ(weights.size(), 57u);
+        for (std::size_t i = 0; i < 50; ++i) {
+            ASSERT_NEAR(expression[i], freshMouth[i], 1e-5 * (1 + std::abs(freshMouth[i]))) << "frame " << t;
+        }
+        ASSERT_NEAR((*model)->readLogit().value(), freshLogit[0], 1e-5 * (1 + std::abs(freshLogit[0])));
+        const double gate = 1.0 / (1.0 + std::exp(-1.5 * (double(freshLogit[0]) + 0.25)));
+        for (std::size_t i = 0; i < 50; ++i) {
+            ASSERT_NEAR(weights[i], gate * freshMouth[i], 1e-5 * (1 + std::abs(freshMouth[i]))) << "gated " << i;
+        }
+        for (std::size_t i = 0; i < 7; ++i) {
+            ASSERT_NEAR(weights[50 + i], freshEye[i], 1e-5 * (1 + std::abs(freshEye[i]))) << "eye " << i;
+        }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Towers, FaceModelTest, ::testing::Values(false, true),
+                         [](const auto& p) { return p.param ? std::string("shared") : std::string("separate"); });
+
+class FaceModelChecks : public testing::DeviceTest {};
+
+TEST_F(FaceModelChecks, WrongNetworkInASlotIsAnError) {
+    auto networks = buildFaceNetworks(smallConfig(), 1);
+    ASSERT_TRUE(networks);
+    std::swap(networks->mouth, networks->eye);
+    auto model = FaceModel::create(device(), *networks, {});
+    ASSERT_FALSE(model);
+    EXPECT_NE(model.error().message.find("mouth network slot was given a eye network"), std::string::npos)
+        << model.error().message;
+}
+
+TEST_F(FaceModelChecks, ShortFrameIsAnErrorAndMemoryIsSteady) {
+    auto networks = buildFaceNetworks(smallConfig(), 2);
+    ASSERT_TRUE(networks);
+    FaceModelOptions options;
+    options.mouth.layout = {ops::PixelFormat::Rgb8, 64, 48, 0, 0};
+    options.eye.layout = {ops::PixelFormat::Gray8, 40, 30, 0, 0};
+    auto model = FaceModel::create(device(), *networks, options);
+    ASSERT_TRUE(model) << model.error().message;
+    const std::vector<std::uint8_t> mouth(64 * 48 * 3, 90), eye(40 * 30, 40), shortEye(100, 0);
+    auto bad = (*model)->setFrames(mouth, shortEye);
+    ASSERT_FALSE(bad);
+    EXPECT_NE(bad.error().message.find("the eye frame has 100 bytes"), std::string::npos) << bad.error().message;
+    ASSERT_TRUE((*model)->setFrames(mouth, eye));
+    ASSERT_TRUE((*model)->step());
+    const MemoryStats before = device().memoryStats();
+    for (int i = 0; i < 100; ++i) {
+        ASSERT_TRUE((*model)->step());
+    }
+    EXPECT_EQ(device().memoryStats().currentBytes, before.currentBytes);
+    EXPECT_EQ((*model)->framesRun(), 101u);
+    EXPECT_GT((*model)->memory().total(), 0u);
+}
+
+} // namespace
+} // namespace vkface::face

@@ -1,0 +1,80 @@
+#include "face/networks.hpp"
+#include "rig/rig.hpp"
+
+#include <gtest/gtest.h>
+
+namespace vkface::face {
+namespace {
+
+std::uint64_t weightCount(const graph::Graph& g, const std::string& name) {
+    return g.initializers.at(name).elements();
+}
+
+TEST(FaceNetworks, PaperMouthNetworkHasThePapersShape) {
+    auto g = buildNetwork(NetworkKind::MouthExpression, paperConfig(), 1);
+    ASSERT_TRUE(g) << g.error().message;
+    ASSERT_EQ(g->inputs.size(), 4u);
+    EXPECT_EQ(g->inputs[0].dims, (std::vector<std::int64_t>{1, 3, 58, 65}));
+    EXPECT_EQ(g->inputs[1].dims, (std::vector<std::int64_t>{1, 3, 29, 33}));
+    // Per frame: 32 x 21 x 25 (large tower) + 32 x 7 x 9 (small tower) = 18816 features; two frames: 37632.
+    EXPECT_EQ(weightCount(*g, "fc1.weight"), 1000u * 37632);
+    EXPECT_EQ(weightCount(*g, "fc2.weight"), 1000u * 1000);
+    EXPECT_EQ(weightCount(*g, "fc3.weight"), 1000u * 50);
+    EXPECT_EQ(weightCount(*g, "frame_t.large.conv1.weight"), 32u * 3 * 6 * 6);
+    EXPECT_EQ(weightCount(*g, "frame_tk.small.conv2.weight"), 32u * 32 * 6 * 6);
+    const auto names = graph::splitNames(g->metadata.at(graph::kMetaOutputNames));
+    ASSERT_EQ(names.size(), rig::kLowerFaceCount);
+    EXPECT_EQ(names.front(), "jawOpen");
+    EXPECT_EQ(g->outputs[0].dims, (std::vector<std::int64_t>{1, 50}));
+}
+
+TEST(FaceNetworks, NeutralAndEyeNetworks) {
+    auto neutral = buildNetwork(NetworkKind::Neutral, paperConfig(), 2);
+    ASSERT_TRUE(neutral);
+    EXPECT_EQ(neutral->inputs.size(), 2u);
+    EXPECT_EQ(weightCount(*neutral, "fc1.weight"), 1000u * 18816);
+    EXPECT_EQ(neutral->outputs[0].dims, (std::vector<std::int64_t>{1, 1}));
+    auto eye = buildNetwork(NetworkKind::EyeExpression, paperConfig(), 3);
+    ASSERT_TRUE(eye);
+    EXPECT_EQ(eye->inputs[0].dims[1], 1) << "the IR eye camera is gray";
+    EXPECT_EQ(eye->outputs[0].dims, (std::vector<std::int64_t>{1, 7}));
+    const auto names = graph::splitNames(eye->metadata.at(graph::kMetaOutputNames));
+    EXPECT_EQ(names.front(), "eyeBlinkLeft");
+}
+
+TEST(FaceNetworks, SharedTowersShareWeights) {
+    NetworkConfig c = smallConfig();
+    c.sharedTowers = true;
+    auto g = buildNetwork(NetworkKind::MouthExpression, c, 4);
+    ASSERT_TRUE(g);
+    EXPECT_TRUE(g->initializers.count("large.conv1.weight"));
+    EXPECT_FALSE(g->initializers.count("frame_t.large.conv1.weight"));
+    auto separate = buildNetwork(NetworkKind::MouthExpression, smallConfig(), 4);
+    EXPECT_LT(g->parameterCount(), separate->parameterCount());
+}
+
+TEST(FaceNetworks, ConfigurationTravelsInMetadata) {
+    NetworkConfig c = smallConfig();
+    c.frameOffset = 5;
+    c.sharedTowers = true;
+    auto g = buildNetwork(NetworkKind::EyeExpression, c, 5);
+    ASSERT_TRUE(g);
+    auto back = networkConfig(*g);
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->frameOffset, 5u);
+    EXPECT_TRUE(back->sharedTowers);
+    EXPECT_EQ(back->conv2Filters, c.conv2Filters);
+    EXPECT_EQ(*networkKind(*g), NetworkKind::EyeExpression);
+}
+
+TEST(FaceNetworks, ImpossibleConfigurationIsAnError) {
+    NetworkConfig c = smallConfig();
+    c.kernel = 20;
+    auto g = buildNetwork(NetworkKind::MouthExpression, c, 1);
+    ASSERT_FALSE(g);
+    EXPECT_NE(g.error().message.find("leaves nothing"), std::string::npos) << g.error().message;
+    EXPECT_FALSE(configFromJson("{\"preset\": 3}"));
+}
+
+} // namespace
+} // namespace vkface::face
