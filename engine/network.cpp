@@ -27,11 +27,7 @@ const graph::TensorData& constant(const graph::Graph& g, const std::string& name
 
 } // namespace
 
-Network::~Network() {
-    if (device_ && runCommands_) {
-        vkDeviceWaitIdle(device_->device());
-    }
-}
+Network::~Network() = default;
 
 Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::Graph graph,
                                                  const NetworkOptions& options) {
@@ -249,42 +245,11 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
 
 Result<void> Network::run() {
     if (!runCommands_) {
-        VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, options_.name));
-        runDescriptors_ = std::make_unique<DescriptorArena>(std::move(arena));
-        VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-        poolInfo.queueFamilyIndex = device_->queueFamily();
-        VkCommandPool pool = VK_NULL_HANDLE;
-        VK_TRY(vkCreateCommandPool(device_->device(), &poolInfo, nullptr, &pool), "creating a command pool");
-        runPool_ = UniqueCommandPool(device_->device(), pool);
-        device_->setName(pool, VK_OBJECT_TYPE_COMMAND_POOL, options_.name);
-        VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-        VkFence fence = VK_NULL_HANDLE;
-        VK_TRY(vkCreateFence(device_->device(), &fenceInfo, nullptr, &fence), "creating a fence");
-        runFence_ = UniqueFence(device_->device(), fence);
-        device_->setName(fence, VK_OBJECT_TYPE_FENCE, options_.name);
-
-        VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-        alloc.commandPool = pool;
-        alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-        alloc.commandBufferCount = 1;
-        VkCommandBuffer cmd = VK_NULL_HANDLE;
-        VK_TRY(vkAllocateCommandBuffers(device_->device(), &alloc, &cmd), "allocating a command buffer");
-        device_->setName(cmd, VK_OBJECT_TYPE_COMMAND_BUFFER, options_.name);
-        VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-        VK_TRY(vkBeginCommandBuffer(cmd, &begin), "beginning a command buffer");
-        Recorder recorder(*device_, cmd, *runDescriptors_);
-        VKFACE_TRY(record(recorder));
-        VKFACE_TRY(recorder.finish());
-        VK_TRY(vkEndCommandBuffer(cmd), fmt::format("recording {}", options_.name));
-        runCommands_ = cmd;
+        VKFACE_ASSIGN(RecordedCommands commands, RecordedCommands::create(*device_, options_.name));
+        VKFACE_TRY(commands.record(0, [&](Recorder& r) { return record(r); }));
+        runCommands_ = std::make_unique<RecordedCommands>(std::move(commands));
     }
-    VkFence fence = runFence_.get();
-    VK_TRY(vkResetFences(device_->device(), 1, &fence), "resetting a fence");
-    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    submit.commandBufferCount = 1;
-    submit.pCommandBuffers = &runCommands_;
-    VKFACE_TRY(device_->queueSubmit(submit, fence, options_.name));
-    return device_->waitFence(fence, options_.name);
+    return runCommands_->submitAndWait(0);
 }
 
 Result<void> Network::setInput(std::string_view name, std::span<const float> values) {

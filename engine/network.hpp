@@ -18,6 +18,7 @@
 #include "engine/ops/elementwise.hpp"
 #include "engine/ops/fully_connected.hpp"
 #include "engine/ops/maxpool2d.hpp"
+#include "engine/recorded_commands.hpp"
 
 #include <memory>
 #include <span>
@@ -102,11 +103,8 @@ private:
     std::vector<Tensor> outputs_;
     NetworkMemory memory_;
 
-    // For run(): recorded once.
-    std::unique_ptr<DescriptorArena> runDescriptors_;
-    UniqueCommandPool runPool_;
-    VkCommandBuffer runCommands_ = VK_NULL_HANDLE;
-    UniqueFence runFence_;
+    // For run(): recorded on first use.
+    std::unique_ptr<RecordedCommands> runCommands_;
 };
 
 } // namespace vkface

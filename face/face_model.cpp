@@ -50,11 +50,7 @@ Result<FaceNetworks> buildFaceNetworks(const NetworkConfig& config, std::uint32_
     return n;
 }
 
-FaceModel::~FaceModel() {
-    if (device_ && !commands_.empty()) {
-        vkDeviceWaitIdle(device_->device());
-    }
-}
+FaceModel::~FaceModel() = default;
 
 Result<std::unique_ptr<FaceModel>> FaceModel::create(DeviceContext& device, FaceNetworks networks,
                                                      const FaceModelOptions& options) {
@@ -221,47 +217,16 @@ Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
 
 Result<void> FaceModel::step() {
     const std::uint32_t phases = config_.frameOffset + 1;
-    if (commands_.empty()) {
-        VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, "face model"));
-        descriptors_ = std::make_unique<DescriptorArena>(std::move(arena));
-        VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-        poolInfo.queueFamilyIndex = device_->queueFamily();
-        VkCommandPool pool = VK_NULL_HANDLE;
-        VK_TRY(vkCreateCommandPool(device_->device(), &poolInfo, nullptr, &pool), "creating a command pool");
-        pool_ = UniqueCommandPool(device_->device(), pool);
-        device_->setName(pool, VK_OBJECT_TYPE_COMMAND_POOL, "face model");
-        VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-        VkFence fence = VK_NULL_HANDLE;
-        VK_TRY(vkCreateFence(device_->device(), &fenceInfo, nullptr, &fence), "creating a fence");
-        fence_ = UniqueFence(device_->device(), fence);
-
-        // Command buffer 0 is the first frame; 1..k+1 are the phases of the ring after it.
-        std::vector<VkCommandBuffer> cmds(phases + 1);
-        VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-        alloc.commandPool = pool;
-        alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-        alloc.commandBufferCount = static_cast<std::uint32_t>(cmds.size());
-        VK_TRY(vkAllocateCommandBuffers(device_->device(), &alloc, cmds.data()), "allocating command buffers");
-        for (std::size_t i = 0; i < cmds.size(); ++i) {
-            device_->setName(cmds[i], VK_OBJECT_TYPE_COMMAND_BUFFER, fmt::format("face frame phase {}", i));
-            VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
-            VK_TRY(vkBeginCommandBuffer(cmds[i], &begin), "beginning a command buffer");
-            Recorder recorder(*device_, cmds[i], *descriptors_);
-            // Phase buffer i (>= 1) runs the frames t with t mod (k+1) == i - 1.
-            VKFACE_TRY(recordFrame(recorder, i == 0 ? 0 : phases + (i - 1)));
-            VKFACE_TRY(recorder.finish());
-            VK_TRY(vkEndCommandBuffer(cmds[i]), "recording the face model");
+    if (!commands_) {
+        // Command buffer 0 runs the first frame; buffer 1 + p runs the frames t with t mod (k+1) == p.
+        VKFACE_ASSIGN(RecordedCommands commands, RecordedCommands::create(*device_, "face frame", phases + 1));
+        for (std::uint32_t i = 0; i <= phases; ++i) {
+            const std::uint64_t frame = i == 0 ? 0 : phases + (i - 1);
+            VKFACE_TRY(commands.record(i, [&](Recorder& r) { return recordFrame(r, frame); }));
         }
-        commands_ = std::move(cmds);
+        commands_ = std::make_unique<RecordedCommands>(std::move(commands));
     }
-    VkCommandBuffer cmd = frame_ == 0 ? commands_[0] : commands_[1 + frame_ % phases];
-    VkFence fence = fence_.get();
-    VK_TRY(vkResetFences(device_->device(), 1, &fence), "resetting a fence");
-    VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    submit.commandBufferCount = 1;
-    submit.pCommandBuffers = &cmd;
-    VKFACE_TRY(device_->queueSubmit(submit, fence, "a face frame"));
-    VKFACE_TRY(device_->waitFence(fence, "a face frame"));
+    VKFACE_TRY(commands_->submitAndWait(frame_ == 0 ? 0 : 1 + frame_ % phases));
     ++frame_;
     return {};
 }
@@ -269,6 +234,32 @@ Result<void> FaceModel::step() {
 Result<float> FaceModel::readLogit() const {
     VKFACE_ASSIGN(std::vector<float> v, logit_.download());
     return v[0];
+}
+
+Result<std::map<std::string, std::vector<float>>> FaceModel::readNetworkInputs(NetworkKind kind) const {
+    if (config_.sharedTowers) {
+        return makeError("with shared towers the model keeps tower outputs, not preprocessed frames");
+    }
+    if (frame_ == 0) {
+        return makeError("no frame has run yet");
+    }
+    const Camera& cam = kind == NetworkKind::EyeExpression ? *eye_ : *mouth_;
+    const std::uint64_t t = frame_ - 1;
+    auto read = [&](const TensorRing& ring, std::uint64_t slot) -> Result<std::vector<float>> {
+        const TensorView v = ring.slot(slot);
+        std::vector<float> values(v.shape.elements());
+        VKFACE_TRY(downloadBytes(*device_, ring.storage().buffer(), std::uint64_t(v.offset) * 4,
+                                 std::as_writable_bytes(std::span(values))));
+        return values;
+    };
+    std::map<std::string, std::vector<float>> out;
+    // Slot t + 1 is frame t - k; before frame k it still holds frame 0, which is what the network read.
+    for (bool previous : usesTwoFrames(kind) ? std::vector<bool>{false, true} : std::vector<bool>{false}) {
+        const std::uint64_t slot = previous ? t + 1 : t;
+        VKFACE_ASSIGN(out[frameInput(previous, true)], read(*cam.largeRing, slot));
+        VKFACE_ASSIGN(out[frameInput(previous, false)], read(*cam.smallRing, slot));
+    }
+    return out;
 }
 
 FaceModelMemory FaceModel::memory() const {

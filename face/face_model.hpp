@@ -15,9 +15,11 @@
 #include "engine/network.hpp"
 #include "engine/ops/gate.hpp"
 #include "engine/ops/preprocess.hpp"
+#include "engine/recorded_commands.hpp"
 #include "face/networks.hpp"
 #include "face/tensor_ring.hpp"
 
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -72,6 +74,9 @@ public:
     // The ungated mouth expression weights and the neutral logit of the latest frame.
     Result<std::vector<float>> readExpression() const { return expression_.download(); }
     Result<float> readLogit() const;
+    // The preprocessed inputs network `kind` read for the latest frame, by input name (for checking the model
+    // against another implementation). Not available with shared towers, where the rings hold features.
+    Result<std::map<std::string, std::vector<float>>> readNetworkInputs(NetworkKind kind) const;
 
     Result<void> setGate(ops::GateControls controls) { return gate_.setControls(controls); }
     std::uint64_t framesRun() const { return frame_; }
@@ -100,10 +105,7 @@ private:
     std::uint64_t frame_ = 0;
 
     // One command buffer per ring phase, plus one for the first frame; recorded on the first step().
-    std::unique_ptr<DescriptorArena> descriptors_;
-    UniqueCommandPool pool_;
-    std::vector<VkCommandBuffer> commands_;
-    UniqueFence fence_;
+    std::unique_ptr<RecordedCommands> commands_;
 };
 
 } // namespace vkface::face

@@ -108,6 +108,15 @@ VKFACE_KERNEL_STRUCT(GateControls) {
     float beta;
 };
 
+// Roofline microkernels (engine/roofline.hpp).
+#define VKFACE_WG_ROOFLINE 64
+VKFACE_KERNEL_STRUCT(RooflineParams) {
+    float a; // the FMA kernel computes acc = acc * a + b, with a and b unknown to the compiler
+    float b;
+    uint loadsPerInvocation; // the read kernel's vec4 loads per invocation, strided by the grid
+    uint invocations;
+};
+
 // Input frame formats of the preprocess kernel.
 #define VKFACE_PIXELS_GRAY8 0
 #define VKFACE_PIXELS_RGB8 1

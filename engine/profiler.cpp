@@ -1,0 +1,127 @@
+#include "engine/profiler.hpp"
+
+#include <algorithm>
+#include <fmt/format.h>
+
+namespace vkface {
+
+double median(std::vector<double> v) {
+    if (v.empty()) {
+        return 0;
+    }
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+Result<std::unique_ptr<Profiler>> Profiler::create(DeviceContext& device, std::uint32_t maxDispatches,
+                                                   std::uint32_t slots) {
+    if (!device.features().timestamps) {
+        return makeError(fmt::format("device '{}' has no timestamps on its compute queue, so kernels cannot be "
+                                     "timed; run without profiling",
+                                     device.info().name),
+                         VK_ERROR_FEATURE_NOT_PRESENT);
+    }
+    VKFACE_CHECK(maxDispatches > 0 && slots > 0);
+    std::unique_ptr<Profiler> p(new Profiler());
+    p->device_ = &device;
+    p->maxDispatches_ = maxDispatches;
+    p->periodNs_ = device.limits().timestampPeriodNs;
+    std::uint32_t familyCount = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(device.physicalDevice(), &familyCount, nullptr);
+    std::vector<VkQueueFamilyProperties> families(familyCount);
+    vkGetPhysicalDeviceQueueFamilyProperties(device.physicalDevice(), &familyCount, families.data());
+    const std::uint32_t bits = families[device.queueFamily()].timestampValidBits;
+    p->validMask_ = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
+    p->slots_.resize(slots);
+    for (std::uint32_t i = 0; i < slots; ++i) {
+        VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+        info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+        info.queryCount = 2 * maxDispatches;
+        VkQueryPool pool = VK_NULL_HANDLE;
+        VK_TRY(vkCreateQueryPool(device.device(), &info, nullptr, &pool), "creating a timestamp query pool");
+        p->slots_[i].pool = UniqueQueryPool(device.device(), pool);
+        device.setName(pool, VK_OBJECT_TYPE_QUERY_POOL, fmt::format("profiler slot {}", i));
+    }
+    return p;
+}
+
+Profiler::~Profiler() = default;
+
+void Profiler::begin(VkCommandBuffer cmd, std::uint32_t slot) {
+    VKFACE_CHECK(slot < slots_.size());
+    recording_ = &slots_[slot];
+    recording_->kernels.clear();
+    recording_->lastRun.clear();
+    recording_->used = 0;
+    vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, 2 * maxDispatches_);
+}
+
+void Profiler::beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) {
+    VKFACE_CHECK_MSG(recording_, "Profiler::begin was not called for this command buffer");
+    VKFACE_CHECK_MSG(recording_->used < maxDispatches_, "more dispatches than the profiler was made for");
+    recording_->kernels.push_back({info, {}});
+    // Written once every earlier command has finished: the end of the previous dispatch.
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), 2 * recording_->used);
+}
+
+void Profiler::afterDispatch(VkCommandBuffer cmd, const DispatchInfo&) {
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), 2 * recording_->used + 1);
+    ++recording_->used;
+}
+
+Result<bool> Profiler::collect(std::uint32_t slot) {
+    Slot& s = slots_[slot];
+    if (s.used == 0) {
+        return true;
+    }
+    std::vector<std::uint64_t> data(4 * s.used); // (value, availability) per query
+    const VkResult r = vkGetQueryPoolResults(
+        device_->device(), s.pool.get(), 0, 2 * s.used, data.size() * sizeof(std::uint64_t), data.data(),
+        2 * sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WITH_AVAILABILITY_BIT);
+    if (r == VK_NOT_READY) {
+        return false;
+    }
+    VK_TRY(r, "reading timestamps");
+    for (std::uint32_t q = 0; q < 2 * s.used; ++q) {
+        if (data[2 * q + 1] == 0) {
+            return false;
+        }
+    }
+    s.lastRun.clear();
+    const double origin = double(data[0] & validMask_) * periodNs_;
+    for (std::uint32_t i = 0; i < s.used; ++i) {
+        const std::uint64_t a = data[4 * i] & validMask_, b = data[4 * i + 2] & validMask_;
+        const double ns = double((b - a) & validMask_) * periodNs_;
+        s.kernels[i].nanoseconds.push_back(ns);
+        const double start = double(a) * periodNs_ - origin;
+        s.lastRun.push_back({start, start + ns});
+    }
+    return true;
+}
+
+std::vector<KernelStats> Profiler::stats(std::uint32_t slot) const {
+    std::vector<KernelStats> out;
+    for (const KernelSamples& k : slots_[slot].kernels) {
+        KernelStats st;
+        st.info = k.info;
+        st.samples = k.nanoseconds.size();
+        if (!k.nanoseconds.empty()) {
+            st.medianNs = median(k.nanoseconds);
+            st.minNs = *std::min_element(k.nanoseconds.begin(), k.nanoseconds.end());
+            st.maxNs = *std::max_element(k.nanoseconds.begin(), k.nanoseconds.end());
+        }
+        out.push_back(std::move(st));
+    }
+    return out;
+}
+
+void Profiler::clearSamples() {
+    for (Slot& s : slots_) {
+        for (KernelSamples& k : s.kernels) {
+            k.nanoseconds.clear();
+        }
+    }
+}
+
+} // namespace vkface

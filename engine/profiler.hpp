@@ -1,0 +1,69 @@
+// Per-kernel timing with timestamp queries. Attached to a Recorder (as its DispatchObserver), the profiler
+// brackets every dispatch with two timestamps and remembers what the dispatch was (its node name, shapes and
+// the op's count of arithmetic and bytes). A recording without a profiler attached contains no queries.
+//
+// Each recorded command buffer uses one slot of the profiler: begin(cmd, slot) resets that slot's queries
+// inside the command buffer, so it can be replayed any number of times. collect(slot) reads the slot's
+// results once its submission has finished, without waiting, so a pipeline reads frame t-1's timings
+// while frame t runs.
+#pragma once
+
+#include "engine/recorder.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace vkface {
+
+struct KernelSamples {
+    DispatchInfo info;
+    std::vector<double> nanoseconds; // one per collected run
+};
+
+struct KernelStats {
+    DispatchInfo info;
+    double medianNs = 0, minNs = 0, maxNs = 0;
+    std::size_t samples = 0;
+};
+
+class Profiler : public DispatchObserver {
+public:
+    static Result<std::unique_ptr<Profiler>> create(DeviceContext& device, std::uint32_t maxDispatches,
+                                                    std::uint32_t slots = 2);
+    ~Profiler() override;
+
+    // Starts profiling the command buffer being recorded into slot `slot`; must come before its dispatches.
+    void begin(VkCommandBuffer cmd, std::uint32_t slot);
+    void beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) override;
+    void afterDispatch(VkCommandBuffer cmd, const DispatchInfo& info) override;
+
+    // Adds the timings of slot's last finished run; false when they are not available yet.
+    Result<bool> collect(std::uint32_t slot);
+    // The dispatches recorded in slot `slot`, in order, with every collected sample.
+    const std::vector<KernelSamples>& samples(std::uint32_t slot) const { return slots_[slot].kernels; }
+    std::vector<KernelStats> stats(std::uint32_t slot) const;
+    // Start and end of each dispatch of the last collected run, in ns from the first one (for traces).
+    const std::vector<std::pair<double, double>>& lastRun(std::uint32_t slot) const { return slots_[slot].lastRun; }
+    void clearSamples();
+
+private:
+    struct Slot {
+        UniqueQueryPool pool;
+        std::vector<KernelSamples> kernels;
+        std::vector<std::pair<double, double>> lastRun;
+        std::uint32_t used = 0;
+    };
+    Profiler() = default;
+
+    DeviceContext* device_ = nullptr;
+    std::uint32_t maxDispatches_ = 0;
+    std::uint64_t validMask_ = ~0ull;
+    double periodNs_ = 1.0;
+    std::vector<Slot> slots_;
+    Slot* recording_ = nullptr;
+};
+
+double median(std::vector<double> values);
+
+} // namespace vkface

@@ -1,0 +1,172 @@
+#include "engine/roofline.hpp"
+
+#include "engine/profiler.hpp"
+#include "kernels/config.h"
+
+#include <fmt/format.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace vkface {
+
+namespace {
+
+constexpr std::uint32_t kFmaIterations = 4096;
+constexpr std::uint32_t kFmaGroups = 512;
+constexpr std::uint32_t kReadLoads = 8;
+constexpr std::uint64_t kReadBytes = 64ull << 20;
+
+// Records `dispatch` into a command buffer with the profiler attached, runs it `runs` times and returns the
+// median time of the dispatch, after checking the output with `check`.
+Result<double> timeKernel(DeviceContext& device, std::uint32_t runs, const std::function<void(Recorder&)>& dispatch,
+                          const std::function<Result<void>()>& check) {
+    VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 4, 1));
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, "roofline"));
+    for (std::uint32_t run = 0; run <= runs; ++run) { // run 0 warms up and is checked
+        VKFACE_TRY(device.submitAndWait(
+            [&](VkCommandBuffer cmd) {
+                profiler->begin(cmd, 0);
+                Recorder r(device, cmd, arena, profiler.get());
+                dispatch(r);
+            },
+            "a roofline microkernel"));
+        arena.reset();
+        VKFACE_ASSIGN(bool ready, profiler->collect(0));
+        if (!ready) {
+            return makeError("the roofline microkernel's timestamps were not available after it finished");
+        }
+        if (run == 0) {
+            VKFACE_TRY(check());
+            profiler->clearSamples();
+        }
+    }
+    return median(profiler->samples(0).front().nanoseconds);
+}
+
+Result<void> expectAll(DeviceContext& device, const Buffer& out, std::uint64_t count, float expected,
+                       const char* what) {
+    std::vector<float> values(count);
+    VKFACE_TRY(downloadBytes(device, out, 0, std::as_writable_bytes(std::span(values))));
+    for (std::uint64_t i = 0; i < count; ++i) {
+        if (values[i] != expected) {
+            return makeError(fmt::format("the {} microkernel computed {} at {}, not {}: the device gives wrong "
+                                         "results",
+                                         what, values[i], i, expected));
+        }
+    }
+    return {};
+}
+
+Result<double> measureFma(DeviceContext& device, bool fp16, std::uint32_t runs) {
+    const std::string kernel = fp16 ? "roofline_fma_f16" : "roofline_fma";
+    VKFACE_ASSIGN(
+        ComputePipeline pipeline,
+        ComputePipeline::create(device, {kernel, {kFmaIterations}, 1, sizeof(kernels::RooflineParams), kernel}));
+    const std::uint64_t invocations = std::uint64_t(kFmaGroups) * VKFACE_WG_ROOFLINE;
+    VKFACE_ASSIGN(Buffer out, Buffer::create(device, invocations * 4, kStorageUsage, MemoryUse::Device, kernel));
+    // acc = 0.5 acc + 0.5 converges to exactly 1 in either precision; 8 vec4 accumulators sum to 32.
+    const kernels::RooflineParams params{0.5f, 0.5f, 0, 0};
+    const std::uint64_t flops = invocations * kFmaIterations * 8 * 4 * 2;
+    VKFACE_ASSIGN(
+        double ns,
+        timeKernel(
+            device, runs,
+            [&](Recorder& r) {
+                const BufferBinding b[] = {bind(out)};
+                r.dispatch(pipeline, b, params, Groups{kFmaGroups, 1, 1}, {kernel, kernel, "", flops, invocations * 4});
+            },
+            [&] { return expectAll(device, out, invocations, 32.0f, kernel.c_str()); }));
+    return double(flops) / ns;
+}
+
+Result<double> measureRead(DeviceContext& device, std::uint32_t runs) {
+    VKFACE_ASSIGN(ComputePipeline pipeline,
+                  ComputePipeline::create(
+                      device, {"roofline_read", {kReadLoads}, 2, sizeof(kernels::RooflineParams), "roofline_read"}));
+    const std::uint64_t bytes = std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange);
+    const std::uint32_t invocations = static_cast<std::uint32_t>(bytes / 16 / kReadLoads);
+    VKFACE_ASSIGN(Buffer in, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "roofline input"));
+    VKFACE_ASSIGN(Buffer out, Buffer::create(device, std::uint64_t(invocations) * 4, kStorageUsage, MemoryUse::Device,
+                                             "roofline sums"));
+    VKFACE_TRY(fillWords(device, in, 0, bytes, 0x3f800000u)); // 1.0f
+    const kernels::RooflineParams params{0, 0, kReadLoads, invocations};
+    VKFACE_ASSIGN(double ns, timeKernel(
+                                 device, runs,
+                                 [&](Recorder& r) {
+                                     const BufferBinding b[] = {bind(in), bind(out)};
+                                     r.dispatch(pipeline, b, params, groupsFor(invocations, VKFACE_WG_ROOFLINE),
+                                                {"roofline_read", "roofline_read", "", 0, bytes});
+                                 },
+                                 [&] { return expectAll(device, out, invocations, 4.0f * kReadLoads, "read"); }));
+    return double(bytes) / ns;
+}
+
+std::filesystem::path cachePath(const DeviceContext& device) {
+    if (device.cacheDir() == "none") {
+        return {};
+    }
+    return device.cacheDir() / ("roofline-" + device.cacheKey() + ".json");
+}
+
+} // namespace
+
+double Roofline::attainableGflops(std::uint64_t flops, std::uint64_t bytes, bool fp16) const {
+    const double peak = fp16 && fp16Gflops > 0 ? fp16Gflops : fp32Gflops;
+    if (bytes == 0) {
+        return peak;
+    }
+    return std::min(peak, double(flops) / double(bytes) * readGBps);
+}
+
+Result<Roofline> measureRoofline(DeviceContext& device, std::uint32_t runs) {
+    Roofline r;
+    VKFACE_ASSIGN(r.fp32Gflops, measureFma(device, false, runs));
+    if (device.features().fp16Arithmetic) {
+        VKFACE_ASSIGN(r.fp16Gflops, measureFma(device, true, runs));
+    }
+    VKFACE_ASSIGN(r.readGBps, measureRead(device, runs));
+    return r;
+}
+
+Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
+    const std::filesystem::path path = cachePath(device);
+    if (!remeasure && !path.empty()) {
+        std::ifstream in(path);
+        if (in) {
+            try {
+                const nlohmann::json j = nlohmann::json::parse(in);
+                Roofline r;
+                r.fp32Gflops = j.at("fp32_gflops").get<double>();
+                r.fp16Gflops = j.at("fp16_gflops").get<double>();
+                r.readGBps = j.at("read_gbps").get<double>();
+                r.fromCache = true;
+                if (r.fp32Gflops > 0 && r.readGBps > 0) {
+                    return r;
+                }
+            } catch (const nlohmann::json::exception&) {
+                // A damaged cache is measured again.
+            }
+        }
+    }
+    VKFACE_ASSIGN(Roofline r, measureRoofline(device));
+    if (!path.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(path.parent_path(), ec);
+        const std::filesystem::path temp = path.string() + ".tmp";
+        std::ofstream out(temp);
+        out << nlohmann::json{{"device", device.describe()},
+                              {"fp32_gflops", r.fp32Gflops},
+                              {"fp16_gflops", r.fp16Gflops},
+                              {"read_gbps", r.readGBps}}
+                   .dump(2);
+        out.close();
+        if (out) {
+            std::filesystem::rename(temp, path, ec);
+        } else {
+            std::filesystem::remove(temp, ec);
+        }
+    }
+    return r;
+}
+
+} // namespace vkface

@@ -1,0 +1,26 @@
+#version 460
+// Read bandwidth: each invocation loads LOADS vec4s, the i-th at index i * invocations + id, so the lanes of a
+// subgroup read adjacent vec4s (coalesced), unrolled straight-line; it stores one sum. The buffer holds 1.0
+// everywhere, so each sum is exactly 4 * LOADS.
+// Bindings: 0 input vec4[LOADS * invocations], 1 output. Dispatch: invocations / 64 groups in x (and y).
+#include "config.h"
+#include "common.glsl"
+
+layout(local_size_x = VKFACE_WG_ROOFLINE) in;
+layout(constant_id = 0) const uint LOADS = 8;
+
+layout(std430, binding = 0) readonly buffer Input { vec4 src[]; };
+layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
+layout(push_constant) uniform Push { RooflineParams p; };
+
+void main() {
+    const uint id = linearGroup() * VKFACE_WG_ROOFLINE + gl_LocalInvocationID.x;
+    if (id >= p.invocations) {
+        return;
+    }
+    vec4 sum = vec4(0.0);
+    for (uint i = 0; i < LOADS; ++i) {
+        sum += src[i * p.invocations + id];
+    }
+    dst[id] = sum.x + sum.y + sum.z + sum.w;
+}
