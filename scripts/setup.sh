@@ -11,9 +11,11 @@ packages=(
     # libraries
     libgtest-dev libgmock-dev libfmt-dev libcli11-dev nlohmann-json3-dev libglm-dev libglfw3-dev
     libtinygltf-dev libstb-dev libopencv-dev libopencv-dnn-dev libprotobuf-dev protobuf-compiler libonnx-dev
-    libv4l-dev libhidapi-dev liblo-dev libsndfile1-dev libfftw3-dev libasound2-dev
+    libv4l-dev libhidapi-dev liblo-dev libsndfile1-dev libfftw3-dev libasound2-dev zlib1g-dev libzstd-dev
+    libsamplerate0-dev libopenblas-serial-dev libespeak-ng-dev libcsv-dev # align/: resampling, GEMM, speech, CSV
     # test-time tools: speech synthesis and tempo changes for alignment tests, a virtual X server for windows
     espeak-ng sox xvfb xauth
+    python3-torch # a reference for ONNX models (tests/engine/pytorch)
 )
 
 missing=()

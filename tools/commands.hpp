@@ -1,5 +1,6 @@
 // The vkface command line. Each subcommand lives in its own file and registers itself with
-// VKFACE_COMMAND(name, setup); main() adds every registered subcommand to the CLI11 app, in name order.
+// VKFACE_COMMAND(name, setup) (or VKFACE_COMMAND_NAMED for names like "bench-capture"); main() adds every
+// registered subcommand to the CLI11 app, in name order.
 //
 //   void setupBench(CLI::App& cmd, GlobalOptions& global) { cmd.description(...); cmd.callback(...); }
 //   VKFACE_COMMAND(bench, setupBench);
@@ -40,3 +41,6 @@ void fail(const std::string& message);
 } // namespace vkface::tools
 
 #define VKFACE_COMMAND(name, setup) static const ::vkface::tools::CommandRegistration vkfaceCommand_##name(#name, setup)
+// For command names that are not identifiers: VKFACE_COMMAND_NAMED(benchCapture, "bench-capture", setup).
+#define VKFACE_COMMAND_NAMED(id, name, setup)                                                                          \
+    static const ::vkface::tools::CommandRegistration vkfaceCommand_##id(name, setup)
