@@ -109,6 +109,7 @@ Result<void> Builder::lowerReshape(const Node& n) {
         }
         int infer = -1;
         std::uint64_t known = 1;
+        const std::uint64_t total = product(d);
         for (std::size_t i = 0; i < shape->ints.size(); ++i) {
             std::int64_t v = shape->ints[i];
             if (v == 0) {
@@ -124,12 +125,14 @@ Result<void> Builder::lowerReshape(const Node& n) {
                 infer = static_cast<int>(i);
             } else if (v <= 0) {
                 return nodeError(n, fmt::format("target dimension {} is invalid", v));
+            } else if (known > total / static_cast<std::uint64_t>(v)) {
+                // Checked before multiplying: huge sizes could wrap the product into a plausible count.
+                return nodeError(n, fmt::format("cannot reshape {} to {}", dimsText(d), dimsText(shape->ints)));
             } else {
                 known *= static_cast<std::uint64_t>(v);
             }
             out.push_back(v);
         }
-        const std::uint64_t total = product(d);
         if (infer >= 0) {
             if (known == 0 || total % known) {
                 return nodeError(n, fmt::format("cannot reshape {} to {}", dimsText(d), dimsText(shape->ints)));

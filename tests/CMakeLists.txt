@@ -3,23 +3,38 @@
 # crash fails one test and the summary counts cases.
 add_library(vkface_test_support STATIC
     support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp
-    support/graph_reference.cpp support/graph_builder.cpp)
+    support/graph_reference.cpp support/graph_builder.cpp support/opencv_reference.cpp)
 target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vkface_test_support PUBLIC vkface_engine GTest::gtest GTest::gmock)
+target_link_libraries(vkface_test_support PUBLIC vkface_engine vkface_tools GTest::gtest GTest::gmock)
 vkface_warnings(vkface_test_support)
 
 # Tests run with the pipeline cache under the build folder, so they never touch a user's cache.
 set(VKFACE_TEST_ENV "VKFACE_TEST_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")
 
-#   vkface_test_binary(name SOURCES files... [LIBS libs...] [ENVIRONMENT VAR=value...])
+#   vkface_test_binary(name SOURCES files... [LIBS libs...] [ENVIRONMENT VAR=value...] [SLOW pattern])
+# Test cases matching the gtest filter SLOW get the label `slow`, which the sanitizer pass leaves out.
 function(vkface_test_binary name)
-    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
+    cmake_parse_arguments(ARG "" "SLOW" "SOURCES;LIBS;ENVIRONMENT" ${ARGN})
     add_executable(${name} ${ARG_SOURCES})
     target_link_libraries(${name} PRIVATE vkface_test_support GTest::gtest_main ${ARG_LIBS})
     vkface_warnings(${name})
+    # gtest_discover_tests flattens its PROPERTIES list, so the variables' separators must be escaped.
+    set(environment ${VKFACE_TEST_ENV} ${ARG_ENVIRONMENT})
+    string(REPLACE ";" "\\;" environment "${environment}")
+    set(fast_filter "*")
+    if(ARG_SLOW)
+        set(fast_filter "-${ARG_SLOW}")
+        gtest_discover_tests(${name}
+            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+            TEST_FILTER "${ARG_SLOW}"
+            PROPERTIES ENVIRONMENT "${environment}" LABELS slow
+            DISCOVERY_TIMEOUT 60
+            NO_PRETTY_VALUES)
+    endif()
     gtest_discover_tests(${name}
         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-        PROPERTIES ENVIRONMENT "${VKFACE_TEST_ENV};${ARG_ENVIRONMENT}"
+        TEST_FILTER "${fast_filter}"
+        PROPERTIES ENVIRONMENT "${environment}"
         DISCOVERY_TIMEOUT 60
         NO_PRETTY_VALUES)
 endfunction()

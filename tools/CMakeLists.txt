@@ -1,5 +1,13 @@
-# The vkface command line. Every tools/*.cpp is part of it; subcommands register themselves (commands.hpp).
+# The vkface command line. tools/lib/ holds what several commands (and tests) share; every tools/*.cpp is
+# part of the executable, and its subcommands register themselves (commands.hpp).
 find_package(CLI11 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc dnn)
+file(GLOB tool_lib_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
+add_library(vkface_tools STATIC ${tool_lib_sources})
+target_include_directories(vkface_tools PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vkface_tools PUBLIC vkface_engine PRIVATE opencv_core opencv_dnn)
+vkface_warnings(vkface_tools)
+
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # Commands of left-out modules (VKFACE_SKIP_MODULES) are listed in VKFACE_SKIP_TOOLS, by file name.
 set(VKFACE_SKIP_TOOLS "" CACHE STRING "tools/*.cpp files to leave out of this build (developer setting)")
@@ -7,7 +15,7 @@ foreach(skipped IN LISTS VKFACE_SKIP_TOOLS)
     list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/${skipped})
 endforeach()
 add_executable(vkface ${tool_sources})
-target_link_libraries(vkface PRIVATE vkface_engine CLI11::CLI11)
+target_link_libraries(vkface PRIVATE vkface_tools vkface_engine CLI11::CLI11)
 foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align)
     if(TARGET ${lib})
         target_link_libraries(vkface PRIVATE ${lib})

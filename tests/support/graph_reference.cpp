@@ -170,7 +170,7 @@ std::map<std::string, Reference> runGraphReference(const graph::Graph& g, std::u
             if (infer >= 0) {
                 out.dims[infer] = std::int64_t(count(x.dims)) / known;
             }
-        } else if (n.op == "Identity") {
+        } else if (n.op == "Identity" || n.op == "Dropout") { // Dropout is the identity at inference
             out = x;
         } else if (n.op == "Concat") {
             std::vector<T> parts;

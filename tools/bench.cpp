@@ -1,0 +1,273 @@
+// vkface bench: one network (or a whole frame of the three, --all-networks) on the device, its outputs
+// checked against OpenCV's DNN module running the same ONNX model, then timed: whole-network latency,
+// per-kernel timings with the roofline, device memory, and OpenCV's latency on the same input.
+#include "engine/network.hpp"
+#include "engine/onnx.hpp"
+#include "face/face_model.hpp"
+#include "tools/commands.hpp"
+#include "tools/lib/bench_report.hpp"
+#include "tools/lib/opencv_dnn.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <random>
+
+namespace vkface::tools {
+
+namespace {
+
+struct BenchOptions {
+    std::string model;
+    std::string config = "paper";
+    std::string network = "mouth";
+    std::string precision = "fp16";
+    std::string trace;
+    std::size_t runs = 30;
+    std::size_t warmup = 5;
+    std::uint32_t seed = 1;
+    bool allNetworks = false;
+    bool remeasure = false;
+};
+
+// Outputs of the same model from vkface and OpenCV agree to this fraction of the output's scale.
+double tolerance(Precision p) {
+    return p == Precision::Fp16 ? 2e-2 : 1e-4;
+}
+
+std::vector<float> randomValues(std::size_t n, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> dist(0.0f, 1.0f);
+    std::vector<float> v(n);
+    for (float& x : v) {
+        x = dist(rng);
+    }
+    return v;
+}
+
+void printHeader(const DeviceContext& device, const Roofline& roofline) {
+    fmt::print("device: {}\n", device.describe());
+    fmt::print("roofline ({}): fp32 {:.1f} GFLOP/s, fp16 {:.1f} GFLOP/s, read {:.2f} GB/s\n",
+               roofline.fromCache ? "cached" : "measured now", roofline.fp32Gflops, roofline.fp16Gflops,
+               roofline.readGBps);
+}
+
+void printTimings(const ProfiledTiming& t, std::size_t warmup) {
+    if (!t.rows.empty()) {
+        fmt::print("\n{}\n", kernelTable(t.rows));
+    }
+    fmt::print("whole network: median {:.3f} ms (min {:.3f}, max {:.3f}) over {} runs after {} warm-up\n",
+               t.plain.medianMs, t.plain.minMs, t.plain.maxMs, t.plain.runs, warmup);
+    if (t.profiled.runs > 0) {
+        fmt::print("with per-kernel timestamps: median {:.3f} ms (profiling overhead {:+.1f}%; none when off: the "
+                   "plain recording has no queries)\n",
+                   t.profiled.medianMs, 100.0 * (t.profiled.medianMs / t.plain.medianMs - 1.0));
+    }
+}
+
+Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
+    VKFACE_ASSIGN(Precision precision, parsePrecision(o.precision));
+    graph::Graph g;
+    std::string what;
+    if (!o.model.empty()) {
+        VKFACE_ASSIGN(g, loadOnnx(o.model));
+        what = o.model;
+    } else {
+        VKFACE_ASSIGN(face::NetworkConfig config, face::configByName(o.config));
+        VKFACE_ASSIGN(face::NetworkKind kind, face::kindByName(o.network));
+        VKFACE_ASSIGN(g, face::buildNetwork(kind, config, o.seed));
+        what = fmt::format("{} network, {} configuration", o.network, o.config);
+    }
+    std::unique_ptr<DeviceContext> device = openDevice(global);
+    if (!device) {
+        return makeError("no device");
+    }
+    VKFACE_ASSIGN(Roofline roofline, deviceRoofline(*device, o.remeasure));
+    printHeader(*device, roofline);
+    NetworkOptions options;
+    options.precision = precision;
+    options.name = "bench";
+    VKFACE_ASSIGN(std::unique_ptr<Network> net, Network::create(*device, g, options));
+    fmt::print("network: {} ({} weights), batch 1, {:.1f} M parameters, {:.3f} GFLOP per run\n", what, o.precision,
+               net->graph().parameterCount() / 1e6, net->flops() / 1e9);
+
+    std::map<std::string, HostTensor> inputs;
+    for (std::size_t i = 0; i < net->inputCount(); ++i) {
+        HostTensor t;
+        t.dims = net->graph().inputs[i].dims;
+        t.dims[0] = 1;
+        t.values = randomValues(net->input(i).shape().elements(), o.seed + 100 + static_cast<std::uint32_t>(i));
+        VKFACE_TRY(net->setInput(net->inputName(i), t.values));
+        inputs[net->inputName(i)] = std::move(t);
+    }
+    VKFACE_TRY(net->run());
+    std::vector<std::string> outputs;
+    for (std::size_t i = 0; i < net->outputCount(); ++i) {
+        outputs.push_back(net->outputName(i));
+    }
+
+    // Check first: the same ONNX model through OpenCV DNN.
+    VKFACE_ASSIGN(std::vector<std::byte> onnx, exportOnnx(net->graph()));
+    VKFACE_ASSIGN(OpenCvNetwork opencv, OpenCvNetwork::fromOnnx(onnx));
+    VKFACE_ASSIGN(auto reference, opencv.run(inputs, outputs));
+    double worst = 0;
+    for (const std::string& name : outputs) {
+        VKFACE_ASSIGN(std::vector<float> ours, net->readOutput(name));
+        worst = std::max(worst, scaledError(ours, reference.at(name).values));
+    }
+    fmt::print("outputs checked against OpenCV DNN: largest difference {:.2e} of the output's scale (tolerance "
+               "{:.0e} for {} weights)\n",
+               worst, tolerance(precision), o.precision);
+    if (!(worst <= tolerance(precision))) {
+        return makeError("vkface's outputs differ from OpenCV's; not timing a wrong result");
+    }
+
+    VKFACE_ASSIGN(ProfiledTiming t, profileCommands(*device, "bench", o.warmup, o.runs, roofline,
+                                                    [&](Recorder& r) { return net->record(r); }));
+    printTimings(t, o.warmup);
+    const NetworkMemory m = net->memory();
+    fmt::print("device memory: {} (weights {}, activations {}, inputs and outputs {})\n", formatBytes(m.total()),
+               formatBytes(m.weights), formatBytes(m.activations), formatBytes(m.io));
+
+    VKFACE_ASSIGN(Timing cv, timeRuns(o.warmup, o.runs, [&]() -> Result<void> {
+                      VKFACE_TRY(opencv.run(inputs, outputs));
+                      return {};
+                  }));
+    fmt::print("OpenCV DNN {} (CPU, {} threads), same model and input: median {:.3f} ms; vkface / OpenCV = "
+               "{:.2f}x\n",
+               OpenCvNetwork::version(), OpenCvNetwork::threads(), cv.medianMs, t.plain.medianMs / cv.medianMs);
+    if (!o.trace.empty()) {
+        VKFACE_TRY(writeTrace(o.trace, t, device->describe()));
+        fmt::print("trace: {}\n", o.trace);
+    }
+    return {};
+}
+
+Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
+    VKFACE_ASSIGN(Precision precision, parsePrecision(o.precision));
+    VKFACE_ASSIGN(face::NetworkConfig config, face::configByName(o.config));
+    VKFACE_ASSIGN(face::FaceNetworks networks, face::buildFaceNetworks(config, o.seed));
+    std::unique_ptr<DeviceContext> device = openDevice(global);
+    if (!device) {
+        return makeError("no device");
+    }
+    VKFACE_ASSIGN(Roofline roofline, deviceRoofline(*device, o.remeasure));
+    printHeader(*device, roofline);
+    face::FaceModelOptions options;
+    options.precision = precision;
+    VKFACE_ASSIGN(std::unique_ptr<face::FaceModel> model, face::FaceModel::create(*device, networks, options));
+    const auto& mouth = options.mouth.layout;
+    const auto& eye = options.eye.layout;
+    std::vector<std::uint8_t> mouthFrame(mouth.bytes()), eyeFrame(eye.bytes());
+    std::mt19937 rng(o.seed);
+    for (auto& b : mouthFrame) {
+        b = static_cast<std::uint8_t>(rng());
+    }
+    for (auto& b : eyeFrame) {
+        b = static_cast<std::uint8_t>(rng());
+    }
+    VKFACE_TRY(model->setFrames(mouthFrame, eyeFrame));
+    for (std::uint32_t i = 0; i <= config.frameOffset; ++i) {
+        VKFACE_TRY(model->step());
+    }
+    fmt::print("frame: mouth {}x{} RGB + eye {}x{} gray -> preprocess, mouth, neutral and eye networks ({}, {} "
+               "weights), gate -> 57 weights\n",
+               mouth.width, mouth.height, eye.width, eye.height, o.config, o.precision);
+
+    // Check: each network through OpenCV on the inputs the model read, gated on the CPU.
+    struct Baseline {
+        face::NetworkKind kind;
+        const graph::Graph* graph;
+        std::map<std::string, HostTensor> inputs;
+        std::unique_ptr<OpenCvNetwork> net;
+    };
+    std::vector<Baseline> baselines;
+    for (auto [kind, g] : {std::pair{face::NetworkKind::MouthExpression, &networks.mouth},
+                           std::pair{face::NetworkKind::Neutral, &networks.neutral},
+                           std::pair{face::NetworkKind::EyeExpression, &networks.eye}}) {
+        Baseline b{kind, g, {}, nullptr};
+        VKFACE_ASSIGN(auto values, model->readNetworkInputs(kind));
+        for (const graph::ValueInfo& in : g->inputs) {
+            b.inputs[in.name] = {in.dims, values.at(in.name)};
+        }
+        VKFACE_ASSIGN(std::vector<std::byte> onnx, exportOnnx(*g));
+        VKFACE_ASSIGN(OpenCvNetwork cv, OpenCvNetwork::fromOnnx(onnx));
+        b.net = std::make_unique<OpenCvNetwork>(std::move(cv));
+        baselines.push_back(std::move(b));
+    }
+    std::vector<std::vector<float>> results;
+    for (Baseline& b : baselines) {
+        VKFACE_ASSIGN(auto out, b.net->run(b.inputs, {face::networkOutput(b.kind)}));
+        results.push_back(out.at(face::networkOutput(b.kind)).values);
+    }
+    std::vector<float> expected(57);
+    const ops::GateControls gate = options.gate;
+    const double g = 1.0 / (1.0 + std::exp(-gate.alpha * (results[1][0] + gate.beta)));
+    for (int i = 0; i < 50; ++i) {
+        expected[i] = static_cast<float>(g * results[0][i]);
+    }
+    for (int i = 0; i < 7; ++i) {
+        expected[50 + i] = results[2][i];
+    }
+    VKFACE_ASSIGN(std::vector<float> weights, model->readWeights());
+    const double worst = scaledError(weights, expected);
+    fmt::print("57 weights checked against OpenCV DNN (three networks, gated on the CPU): largest difference "
+               "{:.2e} of the scale (tolerance {:.0e})\n",
+               worst, tolerance(precision));
+    if (!(worst <= tolerance(precision))) {
+        return makeError("vkface's weights differ from OpenCV's; not timing a wrong result");
+    }
+
+    const std::uint64_t frame = config.frameOffset + 1; // a steady-state phase of the rings
+    VKFACE_ASSIGN(ProfiledTiming t, profileCommands(*device, "bench frame", o.warmup, o.runs, roofline,
+                                                    [&](Recorder& r) { return model->recordFrame(r, frame); }));
+    printTimings(t, o.warmup);
+    const face::FaceModelMemory m = model->memory();
+    fmt::print("device memory: {} (weights {}, activations {}, network inputs and outputs {}, rings {}, frames {})\n",
+               formatBytes(m.total()), formatBytes(m.networks.weights), formatBytes(m.networks.activations),
+               formatBytes(m.networks.io), formatBytes(m.rings), formatBytes(m.frames));
+    VKFACE_ASSIGN(Timing cv, timeRuns(o.warmup, o.runs, [&]() -> Result<void> {
+                      for (Baseline& b : baselines) {
+                          VKFACE_TRY(b.net->run(b.inputs, {face::networkOutput(b.kind)}));
+                      }
+                      return {};
+                  }));
+    fmt::print("OpenCV DNN {} (CPU, {} threads), the three networks on the same inputs (no preprocessing): "
+               "median {:.3f} ms; vkface frame / OpenCV = {:.2f}x\n",
+               OpenCvNetwork::version(), OpenCvNetwork::threads(), cv.medianMs, t.plain.medianMs / cv.medianMs);
+    if (!o.trace.empty()) {
+        VKFACE_TRY(writeTrace(o.trace, t, device->describe()));
+        fmt::print("trace: {}\n", o.trace);
+    }
+    return {};
+}
+
+void setupBench(CLI::App& cmd, GlobalOptions& global) {
+    auto o = std::make_shared<BenchOptions>();
+    cmd.description("Check, then time a network on the device: per-kernel table, roofline, latency, memory, and "
+                    "OpenCV DNN on the same model and input");
+    cmd.add_option("--model", o->model, "An ONNX model to run (default: a built network, see --config)");
+    cmd.add_option("--config", o->config, "Built network configuration: paper (32 filters) or small")
+        ->capture_default_str();
+    cmd.add_option("--network", o->network, "Built network: mouth, neutral or eye")->capture_default_str();
+    cmd.add_option("--precision", o->precision, "Weight storage: fp32 or fp16")->capture_default_str();
+    cmd.add_option("--runs", o->runs, "Timed runs (medians are reported)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 100000));
+    cmd.add_option("--warmup", o->warmup, "Untimed runs first")->capture_default_str();
+    cmd.add_option("--trace", o->trace, "Write a Chrome trace-event JSON file (opens in Perfetto)");
+    cmd.add_option("--seed", o->seed, "Seed of the random weights and inputs")->capture_default_str();
+    cmd.add_flag("--all-networks", o->allNetworks, "Run a whole frame: mouth, neutral and eye networks and the gate");
+    cmd.add_flag("--remeasure-roofline", o->remeasure, "Measure the device's roofline again instead of the cache");
+    cmd.callback([o, &global] {
+        Result<void> r = o->allNetworks ? benchFrame(global, *o) : benchNetwork(global, *o);
+        if (!r && exitCode() == 0) {
+            fail(r.error().message);
+        }
+    });
+}
+
+} // namespace
+
+VKFACE_COMMAND(bench, setupBench);
+
+} // namespace vkface::tools

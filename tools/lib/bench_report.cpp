@@ -1,0 +1,67 @@
+#include "tools/lib/bench_report.hpp"
+
+#include <fmt/format.h>
+#include <fstream>
+
+namespace vkface::tools {
+
+namespace {
+constexpr std::size_t kTraceRuns = 3;
+}
+
+Result<ProfiledTiming> profileCommands(DeviceContext& device, const std::string& name, std::size_t warmup,
+                                       std::size_t runs, const Roofline& roofline,
+                                       const std::function<Result<void>(Recorder&)>& body) {
+    ProfiledTiming out;
+    VKFACE_ASSIGN(RecordedCommands plain, RecordedCommands::create(device, name));
+    VKFACE_TRY(plain.record(0, body));
+    VKFACE_ASSIGN(out.plain, timeRuns(warmup, runs, [&] { return plain.submitAndWait(0); }));
+
+    if (!device.features().timestamps) {
+        return out;
+    }
+    VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 4096, 1));
+    VKFACE_ASSIGN(RecordedCommands profiled, RecordedCommands::create(device, name + " (profiled)"));
+    VKFACE_TRY(profiled.record(0, body, profiler.get(), 0));
+    for (std::size_t i = 0; i < warmup; ++i) {
+        VKFACE_TRY(profiled.submitAndWait(0));
+    }
+    std::size_t collected = 0;
+    VKFACE_ASSIGN(out.profiled, timeRuns(0, runs, [&]() -> Result<void> {
+                      VKFACE_TRY(profiled.submitAndWait(0));
+                      VKFACE_ASSIGN(bool ready, profiler->collect(0));
+                      if (ready && out.trace.size() < kTraceRuns) {
+                          out.trace.push_back({profiler->lastRun(0)});
+                      }
+                      collected += ready ? 1 : 0;
+                      return {};
+                  }));
+    if (collected == 0) {
+        return makeError("no timestamps came back from the profiled runs");
+    }
+    out.rows = kernelRows(profiler->stats(0), roofline);
+    return out;
+}
+
+Result<void> writeTrace(const std::string& path, const ProfiledTiming& t, const std::string& device) {
+    const std::string text = chromeTrace(t.rows, t.trace, device);
+    const std::string temp = path + ".tmp";
+    std::ofstream out(temp, std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) {
+        std::remove(temp.c_str());
+        return makeError(fmt::format("could not write the trace to {} (disk full or not writable?)", path));
+    }
+    if (std::rename(temp.c_str(), path.c_str()) != 0) {
+        std::remove(temp.c_str());
+        return makeError(fmt::format("could not write the trace to {}", path));
+    }
+    return {};
+}
+
+std::string formatBytes(std::uint64_t bytes) {
+    return fmt::format("{:.1f} MiB", bytes / 1048576.0);
+}
+
+} // namespace vkface::tools
