@@ -12,17 +12,6 @@
 
 namespace vkface::capture::testing {
 
-TempDir::TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "vkface-capture-XXXXXX").string();
-    VKFACE_CHECK(mkdtemp(pattern.data()) != nullptr);
-    path_ = pattern;
-}
-
-TempDir::~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-}
-
 ssize_t FullDisk::writev(int fd, const iovec* parts, int count) {
     if (written_ >= budget_) {
         errno = ENOSPC;

@@ -1,6 +1,8 @@
 // Synthetic sources and a scratch folder for the capture tests.
 #pragma once
 
+#include "tests/support/temp_dir.hpp"
+
 #include "capture/record_file.hpp"
 #include "capture/source.hpp"
 
@@ -13,18 +15,7 @@
 namespace vkface::capture::testing {
 
 // A fresh folder under the system's temporary directory, removed with everything in it on destruction.
-class TempDir {
-public:
-    TempDir();
-    ~TempDir();
-    TempDir(const TempDir&) = delete;
-    TempDir& operator=(const TempDir&) = delete;
-    const std::filesystem::path& path() const { return path_; }
-    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
-private:
-    std::filesystem::path path_;
-};
+using ::vkface::testing::TempDir;
 
 // Accepts writes up to a byte budget, then behaves as a full disk: a short write, then ENOSPC. Counts
 // fdatasync calls.
