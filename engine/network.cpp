@@ -283,7 +283,7 @@ std::vector<StepInfo> Network::steps() const {
                     info.flops = op.flops(plan_.batch);
                     info.weightBytes = op.weightBytes();
                 } else if constexpr (std::is_same_v<T, ops::FullyConnected>) {
-                    info.kernel = std::string("fully_connected") + precisionInfo(options_.precision).suffix;
+                    info.kernel = fmt::format("fully_connected ({})", precisionInfo(options_.precision).name);
                     info.flops = op.flops(plan_.batch);
                     info.weightBytes = op.weightBytes();
                 } else if constexpr (std::is_same_v<T, ops::MaxPool2d>) {

@@ -1,5 +1,7 @@
 #include "engine/tensor.hpp"
 
+#include "kernels/config.h"
+
 #include <fmt/format.h>
 #include <glm/gtc/packing.hpp>
 #include <limits>
@@ -7,9 +9,13 @@
 namespace vkface {
 
 namespace {
+// Tolerances: fp32 rounding; fp16 rounds each weight to 11 bits (relative error 2^-11); int8 to half a step of
+// 1/127 of the largest weight of its output, which bounds the error by about 1/254 of the magnitude when
+// the weights of an output are of similar size.
 const PrecisionInfo kPrecisions[] = {
-    /* Fp32 */ {"fp32", DType::F32, "", 1e-5},
-    /* Fp16 */ {"fp16", DType::F16, "_f16", 3e-3},
+    /* Fp32 */ {"fp32", 1, VKFACE_WEIGHTS_FP32, 1e-5},
+    /* Fp16 */ {"fp16", 2, VKFACE_WEIGHTS_FP16, 3e-3},
+    /* Int8 */ {"int8", 4, VKFACE_WEIGHTS_INT8, 1e-2},
 };
 } // namespace
 
@@ -24,18 +30,10 @@ Result<Precision> parsePrecision(std::string_view name) {
     if (name == "fp16") {
         return Precision::Fp16;
     }
-    return makeError(fmt::format("unknown precision '{}'; use fp32 or fp16", name));
-}
-
-Result<void> checkPrecisionSupported(const DeviceContext& device, Precision p) {
-    if (p == Precision::Fp16 && !device.features().fp16Storage) {
-        return makeError(fmt::format("device '{}' cannot store fp16 weights: it lacks the Vulkan feature "
-                                     "storageBuffer16BitAccess; use --precision fp32, or pick another device with "
-                                     "--device",
-                                     device.info().name),
-                         VK_ERROR_FEATURE_NOT_PRESENT);
+    if (name == "int8") {
+        return Precision::Int8;
     }
-    return {};
+    return makeError(fmt::format("unknown precision '{}'; use fp32, fp16 or int8", name));
 }
 
 std::size_t dtypeBytes(DType t) {

@@ -15,19 +15,20 @@ namespace vkface {
 enum class DType : std::uint32_t { F32, F16 };
 enum class Layout : std::uint32_t { NCHW };
 
-// Weight storage precision; arithmetic is fp32 either way. The one table that maps a precision to its
-// storage type and to the kernel variant that reads it.
-enum class Precision : std::uint32_t { Fp32, Fp16 };
+// Weight storage precision; arithmetic is fp32 either way. Weights are packed into 32-bit words and unpacked
+// in the kernel (unpackHalf2x16, integer shifts), so every precision runs on every device without 16- or
+// 8-bit storage features, and a kernel loads four weights' worth of int8 per 32 bits (loads, not arithmetic,
+// are what costs on a CPU driver). Int8 weights carry one scale per output feature. This is the one table
+// that says what each precision is.
+enum class Precision : std::uint32_t { Fp32, Fp16, Int8 };
 struct PrecisionInfo {
-    const char* name;    // "fp32", as on the command line
-    DType storage;       // how weights are stored
-    const char* suffix;  // kernel name suffix of the variant that reads this storage
-    double relTolerance; // expected max relative error against a double-precision reference
+    const char* name;             // "fp32", as on the command line
+    std::uint32_t weightsPerWord; // weights packed in each 32-bit word
+    std::uint32_t format;         // the kernels' WEIGHT_FORMAT specialization (kernels/config.h)
+    double relTolerance;          // max error against a double-precision reference, relative to the magnitude
 };
 const PrecisionInfo& precisionInfo(Precision p);
 Result<Precision> parsePrecision(std::string_view name);
-// An error that names the missing feature when the device cannot store weights in `p`.
-Result<void> checkPrecisionSupported(const DeviceContext& device, Precision p);
 
 std::size_t dtypeBytes(DType t);
 

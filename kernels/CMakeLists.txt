@@ -1,7 +1,8 @@
 # Every kernel is kernels/<name>.comp; the build finds them by globbing, compiles each with glslc (warnings as
-# errors), validates it with spirv-val and embeds it. Kernels that can read fp16 weights are built a second
-# time with VKFACE_F16 defined, as <name>_f16: this table is the one place that precision switch is chosen.
-set(VKFACE_FP16_KERNELS fully_connected roofline_fma)
+# errors), validates it with spirv-val and embeds it. Kernels whose arithmetic has an fp16 form are built a
+# second time with VKFACE_F16 defined, as <name>_f16 (only the roofline's peak-rate kernel: network kernels
+# compute in fp32 and take their weight storage as a specialization constant).
+set(VKFACE_FP16_KERNELS roofline_fma)
 
 file(GLOB kernel_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.comp)
 file(GLOB kernel_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h ${CMAKE_CURRENT_SOURCE_DIR}/*.glsl)

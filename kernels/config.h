@@ -49,6 +49,11 @@ VKFACE_KERNEL_STRUCT(MaxPool2dParams) {
     uint outBatchStride;
 };
 
+// Weight storage of the fully connected kernel (engine/tensor.hpp, Precision): weights packed in 32-bit words.
+#define VKFACE_WEIGHTS_FP32 0 // one float per word
+#define VKFACE_WEIGHTS_FP16 1 // two halves per word, low half first
+#define VKFACE_WEIGHTS_INT8 2 // four signed bytes per word, low byte first, times a scale per output
+
 VKFACE_KERNEL_STRUCT(FullyConnectedParams) {
     uint batch;
     uint inOffset;
@@ -87,9 +92,9 @@ VKFACE_KERNEL_STRUCT(ElementwiseParams) {
 };
 
 // How the second operand of an elementwise op is indexed.
-#define VKFACE_BROADCAST_SAME 0     // b has a's shape
-#define VKFACE_BROADCAST_SCALAR 1   // one value for everything
-#define VKFACE_BROADCAST_PER_ITEM 2 // one item's worth, shared by every batch item
+#define VKFACE_BROADCAST_SAME 0      // b has a's shape
+#define VKFACE_BROADCAST_SCALAR 1    // one value for everything
+#define VKFACE_BROADCAST_PER_ITEM 2  // one item's worth, shared by every batch item
 #define VKFACE_BROADCAST_PER_BATCH 3 // one value per batch item
 
 VKFACE_KERNEL_STRUCT(ConcatParams) {

@@ -3,7 +3,7 @@
 # crash fails one test and the summary counts cases.
 add_library(vkface_test_support STATIC
     support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp
-    support/graph_reference.cpp support/graph_builder.cpp support/opencv_reference.cpp)
+    support/graph_reference.cpp support/graph_builder.cpp support/opencv_reference.cpp support/temp_dir.cpp)
 target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_test_support PUBLIC vkface_engine vkface_tools GTest::gtest GTest::gmock)
 vkface_warnings(vkface_test_support)
@@ -46,3 +46,9 @@ foreach(dir IN LISTS test_dirs)
         add_subdirectory(${dir})
     endif()
 endforeach()
+
+# The house style: every tracked C++ file formatted with the committed .clang-format.
+find_program(VKFACE_CLANG_FORMAT clang-format)
+if(VKFACE_CLANG_FORMAT)
+    add_test(NAME style.ClangFormat COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+endif()

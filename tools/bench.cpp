@@ -31,7 +31,15 @@ struct BenchOptions {
 
 // Outputs of the same model from vkface and OpenCV agree to this fraction of the output's scale.
 double tolerance(Precision p) {
-    return p == Precision::Fp16 ? 2e-2 : 1e-4;
+    switch (p) {
+    case Precision::Fp32:
+        return 1e-4;
+    case Precision::Fp16:
+        return 2e-2;
+    case Precision::Int8:
+        return 5e-2;
+    }
+    return 0;
 }
 
 std::vector<float> randomValues(std::size_t n, std::uint32_t seed) {
@@ -249,7 +257,7 @@ void setupBench(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--config", o->config, "Built network configuration: paper (32 filters) or small")
         ->capture_default_str();
     cmd.add_option("--network", o->network, "Built network: mouth, neutral or eye")->capture_default_str();
-    cmd.add_option("--precision", o->precision, "Weight storage: fp32 or fp16")->capture_default_str();
+    cmd.add_option("--precision", o->precision, "Weight storage: fp32, fp16 or int8")->capture_default_str();
     cmd.add_option("--runs", o->runs, "Timed runs (medians are reported)")
         ->capture_default_str()
         ->check(CLI::Range(1, 100000));

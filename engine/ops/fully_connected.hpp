@@ -1,8 +1,9 @@
 // Fully connected layer (ONNX Gemm with a weight matrix, MatMul + Add): y = act(W x + b) for each of up to
 // maxBatch input rows. Weights are given as [outFeatures][inFeatures] (PyTorch's Linear layout) and stored
-// K-major in fp32 or fp16 (Precision); arithmetic is fp32. A weight matrix larger than one storage-buffer
-// binding (128 MiB on lavapipe: the paper network's first layer is 150 MB in fp32) is split by output
-// features into chunks that each fit, one dispatch per chunk.
+// K-major, packed as the precision says (fp32, fp16, or int8 with a scale per output: tensor.hpp);
+// arithmetic is fp32. A weight matrix larger than one storage-buffer binding (128 MiB on lavapipe: the paper
+// network's first layer is 150 MB in fp32) is split by output features into chunks that each fit, one
+// dispatch per chunk.
 #pragma once
 
 #include "engine/recorder.hpp"
@@ -23,8 +24,9 @@ struct FullyConnectedConfig {
 // Work split; chosen per shape and device (fullyConnectedTiling), overridable for tuning.
 struct FullyConnectedTiling {
     std::uint32_t kSplit = 1;    // slices of the input features summed in parallel, then reduced
-    std::uint32_t outVec4s = 1;  // output features per invocation, in fours
+    std::uint32_t words = 1;     // 16-byte weight loads per invocation per input feature
     std::uint32_t batchTile = 1; // batch items per invocation (weights loaded once for all of them)
+    std::uint32_t unroll = 8;    // input features per unrolled step
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 
@@ -53,6 +55,8 @@ private:
         ComputePipeline pipeline;
     };
 
+    std::uint32_t outputsPerInvocation() const;
+
     DeviceContext* device_ = nullptr;
     FullyConnectedConfig config_;
     FullyConnectedTiling tiling_;
@@ -61,6 +65,7 @@ private:
     ComputePipeline reduce_;
     SplitBuffer weights_;
     Buffer bias_;
+    Buffer scales_; // int8: one per output; otherwise a placeholder binding
     Buffer scratch_;
 };
 

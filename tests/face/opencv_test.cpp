@@ -6,8 +6,9 @@ namespace vkface::face {
 namespace {
 
 // The same ONNX model, run by the engine on the device and by OpenCV's DNN module on the CPU, gives the same
-// outputs on random inputs: within 1e-4 with fp32 weights, within 3e-3 with fp16 weights (the rounding of the
-// stored weights), relative to each output's magnitude (tests/support/reference.hpp).
+// outputs on random inputs: within 1e-4 with fp32 weights, 3e-3 with fp16 weights and 1e-2 with int8 weights
+// (the rounding of the stored weights, engine/tensor.hpp), relative to each output's magnitude
+// (tests/support/reference.hpp).
 struct Case {
     NetworkKind kind;
     const char* config;
@@ -38,7 +39,10 @@ INSTANTIATE_TEST_SUITE_P(Small, FaceNetworksMatchOpenCv,
                                            Case{NetworkKind::EyeExpression, "small", Precision::Fp32, 1},
                                            Case{NetworkKind::MouthExpression, "small", Precision::Fp16, 1},
                                            Case{NetworkKind::Neutral, "small", Precision::Fp16, 1},
-                                           Case{NetworkKind::EyeExpression, "small", Precision::Fp16, 2}),
+                                           Case{NetworkKind::EyeExpression, "small", Precision::Fp16, 2},
+                                           Case{NetworkKind::MouthExpression, "small", Precision::Int8, 1},
+                                           Case{NetworkKind::Neutral, "small", Precision::Int8, 2},
+                                           Case{NetworkKind::EyeExpression, "small", Precision::Int8, 1}),
                          caseName);
 
 // The paper configuration: 32 filters, FC 1000 -> 1000 (the first layer's fp32 weights exceed one binding).

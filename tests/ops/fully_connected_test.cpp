@@ -18,7 +18,7 @@ struct FcCase {
     bool relu = false;
     bool bias = true;
     std::uint64_t maxChunkBytes = 0;
-    FullyConnectedTiling tiling{0, 0, 0}; // 0: the op's own choice
+    FullyConnectedTiling tiling{0, 0, 0, 0}; // 0: the op's own choice
 };
 
 class FullyConnectedTest : public testing::DeviceTest,
@@ -58,9 +58,18 @@ std::vector<FcCase> cases() {
     v.push_back({"paper_fc2", 1000, 1000, 1, true});
     v.push_back({"split_by_outputs", 129, 61, 3, true, true, 129 * 16 * 3});
     for (std::uint32_t ks : {1u, 3u, 7u}) {
-        for (std::uint32_t ov : {1u, 2u}) {
+        for (std::uint32_t words : {1u, 2u}) {
             for (std::uint32_t bt : {1u, 3u}) {
-                v.push_back({fmt::format("tiling_k{}_o{}_b{}", ks, ov, bt), 301, 23, 5, true, true, 0, {ks, ov, bt}});
+                for (std::uint32_t unroll : {1u, 8u}) {
+                    v.push_back({fmt::format("tiling_k{}_w{}_b{}_u{}", ks, words, bt, unroll),
+                                 301,
+                                 23,
+                                 5,
+                                 true,
+                                 true,
+                                 0,
+                                 {ks, words, bt, unroll}});
+                }
             }
         }
     }
@@ -69,7 +78,7 @@ std::vector<FcCase> cases() {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, FullyConnectedTest,
                          ::testing::Combine(::testing::ValuesIn(cases()),
-                                            ::testing::Values(Precision::Fp32, Precision::Fp16)),
+                                            ::testing::Values(Precision::Fp32, Precision::Fp16, Precision::Int8)),
                          [](const auto& p) {
                              return std::get<0>(p.param).name + "_" + precisionInfo(std::get<1>(p.param)).name;
                          });
@@ -124,19 +133,6 @@ TEST_F(FullyConnectedLarge, WritesIntoASliceOfAWiderOutput) {
         }
     }
     EXPECT_MATCHES_REFERENCE(got, ref, 1e-5);
-}
-
-TEST(FullyConnectedFeatures, Fp16WithoutTheFeatureIsAClearError) {
-    DeviceOptions options = testing::testDeviceOptions();
-    options.enableFp16 = false;
-    auto device = DeviceContext::create(options);
-    ASSERT_TRUE(device) << device.error().message;
-    FullyConnectedConfig c;
-    c.inFeatures = 8, c.outFeatures = 8, c.precision = Precision::Fp16;
-    auto op = FullyConnected::create(**device, c, "fp16 fc");
-    ASSERT_FALSE(op);
-    EXPECT_NE(op.error().message.find("storageBuffer16BitAccess"), std::string::npos) << op.error().message;
-    EXPECT_NE(op.error().message.find("--precision fp32"), std::string::npos);
 }
 
 } // namespace
