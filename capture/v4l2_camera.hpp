@@ -5,9 +5,9 @@
 // returns as another /dev/videoN is found too. The program never needs restarting.
 //
 // Frames carry the kernel's timestamp (CLOCK_MONOTONIC; taken at the start or the end of the frame, as the
-// driver's V4L2_BUF_FLAG_TSTAMP_SRC_* says) where the driver gives one, else the time the frame was read. Lost frames are counted from holes in the driver's
-// sequence numbers, from empty frames (MJPEG cameras send frames of 0 bytes) and from frames flagged bad
-// or failing to decode; all are skipped, never delivered.
+// driver's V4L2_BUF_FLAG_TSTAMP_SRC_* says) where the driver gives one, else the time the frame was read. Lost frames
+// are counted from holes in the driver's sequence numbers, from empty frames (MJPEG cameras send frames of 0 bytes) and
+// from frames flagged bad or failing to decode; all are skipped, never delivered.
 #pragma once
 
 #include "capture/backoff.hpp"
