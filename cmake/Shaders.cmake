@@ -6,12 +6,13 @@
 #                        [F16_VARIANTS names...] [DEPENDS headers...])
 #
 # Each name in F16_VARIANTS (a kernel's file name without extension) is compiled a second time with
-# VKFACE_F16=1 defined and embedded as <name>_f16.
+# VKFACE_F16=1 defined and embedded as <name>_f16; each in PLAIN_VARIANTS with VKFACE_NO_SUBGROUPS=1, as
+# <name>_plain, for devices without subgroup arithmetic.
 
 set(VKFACE_SHADER_EMBED_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/EmbedSpirv.cmake)
 
 function(vkface_embed_shaders)
-    cmake_parse_arguments(ARG "" "TARGET;NAMESPACE" "SOURCES;INCLUDE_DIRS;DEPENDS;F16_VARIANTS" ${ARGN})
+    cmake_parse_arguments(ARG "" "TARGET;NAMESPACE" "SOURCES;INCLUDE_DIRS;DEPENDS;F16_VARIANTS;PLAIN_VARIANTS" ${ARGN})
     set(spv_dir ${CMAKE_CURRENT_BINARY_DIR}/spirv)
     file(MAKE_DIRECTORY ${spv_dir})
     set(include_flags)
@@ -32,10 +33,15 @@ function(vkface_embed_shaders)
         if(name IN_LIST ARG_F16_VARIANTS)
             list(APPEND variants "${name}_f16")
         endif()
+        if(name IN_LIST ARG_PLAIN_VARIANTS)
+            list(APPEND variants "${name}_plain")
+        endif()
         foreach(variant IN LISTS variants)
             set(defines)
             if(variant MATCHES "_f16$")
                 set(defines -DVKFACE_F16=1)
+            elseif(variant MATCHES "_plain$")
+                set(defines -DVKFACE_NO_SUBGROUPS=1)
             endif()
             set(spv ${spv_dir}/${variant}.spv)
             add_custom_command(

@@ -293,6 +293,8 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     limits_.maxComputeSharedMemorySize = l.maxComputeSharedMemorySize;
     limits_.maxPushConstantsSize = l.maxPushConstantsSize;
     limits_.subgroupSize = props11.subgroupSize;
+    features_.subgroupArithmetic = (props11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
+                                   (props11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);
     limits_.timestampPeriodNs = l.timestampPeriod;
     limits_.deviceLocalHeapBytes = info_.deviceLocalBytes;
     memoryBudget_ = options.memoryBudgetBytes ? options.memoryBudgetBytes : info_.deviceLocalBytes;

@@ -63,6 +63,7 @@ struct DeviceFeatures {
     bool hostQueryReset = false;
     bool debugUtils = false;
     bool synchronization2 = false;
+    bool subgroupArithmetic = false; // subgroupAdd and friends in compute shaders
 };
 
 struct DeviceLimits {

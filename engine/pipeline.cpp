@@ -46,12 +46,15 @@ Result<ComputePipeline> ComputePipeline::build(DeviceContext& device, std::span<
     VKFACE_CHECK(desc.pushBytes <= device.limits().maxPushConstantsSize);
     ComputePipeline out;
     out.bindings_ = desc.bindings;
+    out.uniformBindings_ = desc.uniformBindings;
     out.pushBytes_ = desc.pushBytes;
     out.name_ = desc.name.empty() ? desc.kernel : desc.name;
 
     std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings);
     for (std::uint32_t i = 0; i < desc.bindings; ++i) {
-        bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+        const bool uniform = (desc.uniformBindings >> i) & 1u;
+        bindings[i] = {i, uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1,
+                       VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     setInfo.bindingCount = desc.bindings;

@@ -1,6 +1,7 @@
-// Compute pipelines: one per (kernel, specialization). A kernel's bindings are storage buffers 0..n-1 in one
-// descriptor set, and its parameters one push-constant block (kernels/config.h). Every pipeline is created
-// through the device's pipeline cache and carries a debug name.
+// Compute pipelines: one per (kernel, specialization). A kernel's bindings are buffers 0..n-1 in one
+// descriptor set (storage buffers, or uniform buffers where `uniformBindings` says), and its parameters one
+// push-constant block (kernels/config.h). Every pipeline is created through the device's pipeline cache and carries a
+// debug name.
 #pragma once
 
 #include "engine/device.hpp"
@@ -16,9 +17,10 @@ namespace vkface {
 struct PipelineDesc {
     std::string kernel;                   // kernels/<kernel>.comp
     std::vector<std::uint32_t> constants; // constant_id i takes constants[i] (4-byte values; floats as bits)
-    std::uint32_t bindings = 0;           // storage buffers at bindings 0..bindings-1
+    std::uint32_t bindings = 0;           // buffers at bindings 0..bindings-1
     std::uint32_t pushBytes = 0;
-    std::string name; // debug name; also the label in profiles
+    std::string name;                  // debug name; also the label in profiles
+    std::uint32_t uniformBindings = 0; // bit i: binding i is a uniform buffer, else a storage buffer
 };
 
 class ComputePipeline {
@@ -37,6 +39,9 @@ public:
     VkPipelineLayout layout() const { return layout_.get(); }
     VkDescriptorSetLayout setLayout() const { return setLayout_.get(); }
     std::uint32_t bindings() const { return bindings_; }
+    // Bit i set: binding i is a uniform buffer (read through the uniform path, which CPU drivers serve
+    // with one load for all lanes); otherwise a storage buffer.
+    std::uint32_t uniformBindings() const { return uniformBindings_; }
     std::uint32_t pushBytes() const { return pushBytes_; }
     const std::string& name() const { return name_; }
 
@@ -45,6 +50,7 @@ private:
                                          const PipelineDesc& desc);
 
     std::uint32_t bindings_ = 0;
+    std::uint32_t uniformBindings_ = 0;
     std::uint32_t pushBytes_ = 0;
     std::string name_;
     UniqueDescriptorSetLayout setLayout_;

@@ -8,7 +8,9 @@
 #include "config.h"
 #include "common.glsl"
 
-layout(local_size_x = VKFACE_WG_CONV2D) in;
+// The workgroup size is a specialization too (constant 17), so that a layer with few outputs per channel
+// group does not leave most lanes of a 64-wide group idle.
+layout(local_size_x_id = 17) in;
 
 layout(constant_id = 0) const uint C_IN = 1;
 layout(constant_id = 1) const uint H_IN = 1;
@@ -27,6 +29,7 @@ layout(constant_id = 13) const uint DIL_W = 1;
 layout(constant_id = 14) const bool RELU = false;
 layout(constant_id = 15) const uint OX_BLOCK = 4;
 layout(constant_id = 16) const uint OC_VEC4 = 1;
+layout(constant_id = 17) const uint WG_SIZE = VKFACE_WG_CONV2D;
 
 const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
 const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
@@ -39,7 +42,7 @@ layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
 layout(push_constant) uniform Push { Conv2dParams p; };
 
 void main() {
-    const uint item = linearGroup() * VKFACE_WG_CONV2D + gl_LocalInvocationID.x;
+    const uint item = linearGroup() * WG_SIZE + gl_LocalInvocationID.x;
     const uint n = gl_WorkGroupID.z / OC_GROUPS;
     const uint group = gl_WorkGroupID.z % OC_GROUPS;
     if (item >= X_BLOCKS * H_OUT || n >= p.batch) {
@@ -59,19 +62,19 @@ void main() {
     const int iy0 = int(oy * STRIDE_H) - PAD_TOP;
     const int ix0 = int(ox0 * STRIDE_W) - PAD_LEFT;
     const uint inBase = p.inOffset + n * p.inBatchStride;
+    // No branches on positions inside the loops: a branch that differs between lanes makes the loop
+    // counters divergent, and then even the weight loads (the same for every lane) become per-lane gathers.
+    // Rows and columns outside the input are read clamped and masked to zero instead.
     for (uint ci = 0; ci < C_IN; ++ci) {
         for (uint kh = 0; kh < K_H; ++kh) {
             const int iy = iy0 + int(kh * DIL_H);
-            if (iy < 0 || iy >= int(H_IN)) {
-                continue;
-            }
-            const uint rowBase = inBase + (ci * H_IN + uint(iy)) * W_IN;
-            // The input span this row of outputs needs; reads are clamped into the row, padding masked to 0.
+            const bool rowInside = iy >= 0 && iy < int(H_IN);
+            const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;
             float row[IN_SPAN];
             for (uint j = 0; j < IN_SPAN; ++j) {
                 const int ix = ix0 + int(j);
                 const float v = src[rowBase + uint(clamp(ix, 0, int(W_IN) - 1))];
-                row[j] = (ix >= 0 && ix < int(W_IN)) ? v : 0.0;
+                row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
             }
             for (uint kw = 0; kw < K_W; ++kw) {
                 for (uint v = 0; v < OC_VEC4; ++v) {

@@ -34,12 +34,29 @@ Result<void> validate(const Conv2dConfig& c) {
     return {};
 }
 
+// Measured on lavapipe (the project's CI device) over the paper's shapes: a block of 8 columns times 4
+// channels per invocation beats wider channel blocks (more registers than the CPU has, so spills) and
+// narrower column blocks (more loads per multiply-add); a narrow output takes its whole row at once.
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
     Conv2dTiling t;
-    t.outputsPerRow = std::min<std::uint32_t>(4, config.outWidth());
-    t.channelVec4s = config.outChannels > 4 ? 2 : 1;
+    const std::uint32_t width = config.outWidth();
+    t.outputsPerRow = width <= 16 ? width : 8;
+    t.channelVec4s = 1;
     return t;
 }
+
+namespace {
+// The smallest multiple of the subgroup size that holds a channel group's invocations, up to the default.
+std::uint32_t fitWorkgroup(std::uint64_t items, const DeviceContext& device) {
+    const std::uint32_t subgroup = std::max<std::uint32_t>(device.limits().subgroupSize, 1);
+    std::uint64_t size = (items + subgroup - 1) / subgroup * subgroup;
+    return static_cast<std::uint32_t>(std::clamp<std::uint64_t>(size, subgroup, VKFACE_WG_CONV2D));
+}
+
+std::uint64_t itemsPerGroup(const Conv2dConfig& c, const Conv2dTiling& t) {
+    return std::uint64_t((c.outWidth() + t.outputsPerRow - 1) / t.outputsPerRow) * c.outHeight();
+}
+} // namespace
 
 Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config, std::string_view name) {
     return create(device, config, conv2dTiling(config, device), name);
@@ -55,14 +72,30 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
     op.device_ = &device;
     op.config_ = config;
     op.tiling_ = tiling;
+    if (op.tiling_.workgroupSize == 0) {
+        op.tiling_.workgroupSize = fitWorkgroup(itemsPerGroup(config, tiling), device);
+    }
+    VKFACE_CHECK(op.tiling_.workgroupSize <= device.limits().maxComputeWorkGroupInvocations);
     op.name_ = name;
     const Conv2dConfig& c = config;
-    const std::vector<std::uint32_t> constants = {
-        c.inChannels,       c.inHeight,   c.inWidth,        c.outChannels,
-        c.outHeight(),      c.outWidth(), c.kernelH,        c.kernelW,
-        c.strideH,          c.strideW,    c.padTop,         c.padLeft,
-        c.dilationH,        c.dilationW,  c.relu ? 1u : 0u, tiling.outputsPerRow,
-        tiling.channelVec4s};
+    const std::vector<std::uint32_t> constants = {c.inChannels,
+                                                  c.inHeight,
+                                                  c.inWidth,
+                                                  c.outChannels,
+                                                  c.outHeight(),
+                                                  c.outWidth(),
+                                                  c.kernelH,
+                                                  c.kernelW,
+                                                  c.strideH,
+                                                  c.strideW,
+                                                  c.padTop,
+                                                  c.padLeft,
+                                                  c.dilationH,
+                                                  c.dilationW,
+                                                  c.relu ? 1u : 0u,
+                                                  tiling.outputsPerRow,
+                                                  tiling.channelVec4s,
+                                                  op.tiling_.workgroupSize};
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 4, sizeof(kernels::Conv2dParams),
                                                                  fmt::format("{} (conv2d)", name)}));
     return op;
@@ -115,10 +148,9 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
     const kernels::Conv2dParams params{batch, in.view.offset, input.batchStride, out.view.offset, output.batchStride};
     const BufferBinding buffers[] = {in.binding, bind(weights_), bind(bias_), out.binding};
     const std::uint32_t groups = (c.outChannels + 4 * tiling_.channelVec4s - 1) / (4 * tiling_.channelVec4s);
-    const std::uint64_t items =
-        std::uint64_t((c.outWidth() + tiling_.outputsPerRow - 1) / tiling_.outputsPerRow) * c.outHeight();
+    const std::uint64_t items = itemsPerGroup(c, tiling_);
     const std::uint64_t bytes = (input.shape.elements() + output.shape.elements()) * 4 + weights_.size() + bias_.size();
-    recorder.dispatch(pipeline_, buffers, params, groupsFor(items, VKFACE_WG_CONV2D, batch * groups),
+    recorder.dispatch(pipeline_, buffers, params, groupsFor(items, tiling_.workgroupSize, batch * groups),
                       {name_, "conv2d", toString(input.shape) + " -> " + toString(output.shape), flops(batch), bytes});
 }
 

@@ -28,6 +28,7 @@ struct Conv2dConfig {
 struct Conv2dTiling {
     std::uint32_t outputsPerRow = 4; // consecutive output columns per invocation
     std::uint32_t channelVec4s = 1;  // output channels per invocation, in fours
+    std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: the smallest that holds a channel group
 };
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext& device);
 

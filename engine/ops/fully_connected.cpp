@@ -18,34 +18,44 @@ std::uint32_t outputsPer(const FullyConnectedConfig& c, const FullyConnectedTili
     return t.words * 4 * precisionInfo(c.precision).weightsPerWord;
 }
 
-// Bytes of the weights of one invocation's outputs, over all input features.
-std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTiling& t) {
-    return std::uint64_t(c.inFeatures) * t.words * 16;
+std::uint32_t slicesOf(const FullyConnectedConfig& c, const FullyConnectedTiling& t) {
+    return ceilDiv(c.inFeatures, t.kSteps);
 }
 
-std::vector<std::uint32_t> constants(const FullyConnectedConfig& c, const FullyConnectedTiling& t,
-                                     std::uint32_t outputs, std::uint32_t phase) {
-    return {c.inFeatures,     outputs,  c.outFeatures,
-            c.relu ? 1u : 0u, t.kSplit, t.words,
-            t.batchTile,      phase,    precisionInfo(c.precision).format,
-            t.unroll};
+// Weight bytes of one output group (one invocation's outputs) over all input features, as padded.
+std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTiling& t) {
+    return std::uint64_t(t.kSteps) * slicesOf(c, t) * t.words * 16;
 }
 
 } // namespace
 
-FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext&) {
+FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext& device) {
     FullyConnectedTiling t;
-    t.batchTile = c.maxBatch >= 4 ? 4 : c.maxBatch;
-    // Enough workgroups for every core or compute unit: split the input features when the outputs alone
-    // give too few, keeping at least 64 features per slice.
-    const std::uint32_t groupsX = ceilDiv(ceilDiv(c.outFeatures, outputsPer(c, t)), VKFACE_WG_FC);
-    const std::uint32_t wanted = ceilDiv(64, groupsX);
-    t.kSplit = std::max<std::uint32_t>(1, std::min(wanted, c.inFeatures / 64));
+    // 16-byte loads per invocation and input feature, measured on lavapipe with the paper's first layer:
+    // more outputs per load until the accumulators no longer fit in registers.
+    t.words = c.precision == Precision::Int8 ? 2 : 4;
+    t.kSteps = 16;
+    t.batchTile = c.maxBatch >= 4 ? 4 : 1;
+    if (t.batchTile > 1) {
+        t.words = std::max<std::uint32_t>(1, t.words / 2);
+    }
+    t.subgroupReduce = device.features().subgroupArithmetic && device.limits().subgroupSize <= VKFACE_WG_FC;
     return t;
 }
 
 std::uint32_t FullyConnected::outputsPerInvocation() const {
     return outputsPer(config_, tiling_);
+}
+std::uint32_t FullyConnected::slices() const {
+    return slicesOf(config_, tiling_);
+}
+
+std::uint32_t FullyConnected::partials() const {
+    if (!tiling_.subgroupReduce) {
+        return slices();
+    }
+    const std::uint32_t subgroupsPerGroup = VKFACE_WG_FC / device_->limits().subgroupSize;
+    return ceilDiv(slices(), VKFACE_WG_FC) * subgroupsPerGroup;
 }
 
 Result<FullyConnected> FullyConnected::create(DeviceContext& device, const FullyConnectedConfig& config,
@@ -60,42 +70,56 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
                                      "batch",
                                      name));
     }
-    VKFACE_CHECK(tiling.kSplit > 0 && tiling.words > 0 && tiling.batchTile > 0 && tiling.unroll > 0);
+    VKFACE_CHECK(tiling.kSteps > 0 && tiling.words > 0 && tiling.batchTile > 0);
     FullyConnected op;
     op.device_ = &device;
     op.config_ = config;
     op.tiling_ = tiling;
+    op.tiling_.subgroupReduce =
+        tiling.subgroupReduce && device.features().subgroupArithmetic && device.limits().subgroupSize <= VKFACE_WG_FC;
     op.name_ = name;
+    const FullyConnectedTiling& t = op.tiling_;
 
     const std::uint64_t limit = config.maxChunkBytes ? config.maxChunkBytes : device.limits().maxStorageBufferRange;
-    const std::uint32_t groupsPerChunk = static_cast<std::uint32_t>(limit / groupBytes(config, tiling));
+    const std::uint32_t groupsPerChunk = static_cast<std::uint32_t>(limit / groupBytes(config, t));
     if (groupsPerChunk == 0) {
         return makeError(fmt::format("'{}': one output feature's {} input weights exceed the device's largest "
                                      "storage-buffer binding ({} bytes)",
                                      name, config.inFeatures, limit),
                          VK_ERROR_FEATURE_NOT_PRESENT);
     }
-    const std::uint32_t featuresPerChunk = groupsPerChunk * outputsPer(config, tiling);
+    const std::string kernel = t.subgroupReduce ? "fully_connected" : "fully_connected_plain";
+    const std::uint32_t featuresPerChunk = groupsPerChunk * op.outputsPerInvocation();
+    auto constants = [&](std::uint32_t outputs, std::uint32_t phase) {
+        return std::vector<std::uint32_t>{config.inFeatures,
+                                          outputs,
+                                          config.outFeatures,
+                                          config.relu ? 1u : 0u,
+                                          t.kSteps,
+                                          t.words,
+                                          t.batchTile,
+                                          phase,
+                                          precisionInfo(config.precision).format,
+                                          t.subgroupReduce ? 1u : 0u,
+                                          op.partials()};
+    };
     for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
         Chunk chunk;
         chunk.featureBegin = begin;
         chunk.features = std::min(featuresPerChunk, config.outFeatures - begin);
+        chunk.groups = ceilDiv(chunk.features, op.outputsPerInvocation());
         const std::string label = op.chunks_.empty() ? fmt::format("{} (fully_connected)", name)
                                                      : fmt::format("{} (from feature {})", name, begin);
-        VKFACE_ASSIGN(chunk.pipeline,
-                      ComputePipeline::create(device, {"fully_connected", constants(config, tiling, chunk.features, 0),
-                                                       6, sizeof(kernels::FullyConnectedParams), label}));
+        VKFACE_ASSIGN(chunk.pipeline, ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 6,
+                                                                       sizeof(kernels::FullyConnectedParams), label}));
         op.chunks_.push_back(std::move(chunk));
     }
-    if (tiling.kSplit > 1) {
-        VKFACE_ASSIGN(op.reduce_,
-                      ComputePipeline::create(
-                          device, {"fully_connected", constants(config, tiling, config.outFeatures, 1), 6,
-                                   sizeof(kernels::FullyConnectedParams), fmt::format("{} (split-K sum)", name)}));
-        VKFACE_ASSIGN(op.scratch_,
-                      Buffer::create(device, std::uint64_t(tiling.kSplit) * config.maxBatch * config.outFeatures * 4,
-                                     kStorageUsage, MemoryUse::Device, fmt::format("{} partial sums", name)));
-    }
+    VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 6,
+                                                               sizeof(kernels::FullyConnectedParams),
+                                                               fmt::format("{} (sum)", name)}));
+    VKFACE_ASSIGN(op.scratch_,
+                  Buffer::create(device, std::uint64_t(config.maxBatch) * op.partials() * config.outFeatures * 4,
+                                 kStorageUsage, MemoryUse::Device, fmt::format("{} partial sums", name)));
     return op;
 }
 
@@ -121,14 +145,13 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
         }
     }
     const std::uint32_t perWord = precisionInfo(c.precision).weightsPerWord;
-    const std::uint32_t width = outputsPerInvocation();
+    const std::uint32_t width = outputsPerInvocation(); // outputs of one group, held in `words` uvec4s
+    const std::uint32_t S = slices(), steps = tiling_.kSteps, W = tiling_.words;
 
-    // Each chunk is [K][its features padded to whole invocations], in the storage type, so that for every
-    // k an invocation's weights are consecutive.
     std::vector<std::uint64_t> chunkBytes;
     std::uint64_t total = 0;
     for (const Chunk& chunk : chunks_) {
-        chunkBytes.push_back(std::uint64_t(ceilDiv(chunk.features, width)) * width / perWord * 4 * K);
+        chunkBytes.push_back(std::uint64_t(chunk.groups) * groupBytes(c, tiling_));
         total += chunkBytes.back();
     }
     const std::uint64_t fullChunk = chunkBytes.front();
@@ -136,30 +159,39 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
                                                 fmt::format("{} weights", name_), fullChunk));
     VKFACE_CHECK(weights_.chunkCount() == chunks_.size());
 
+    // Layout [kSteps][groups][slices][words] of uvec4, each holding consecutive outputs of its group for
+    // input feature k = step * slices + slice; features past K and outputs past the chunk are zero.
     std::vector<std::uint32_t> words;
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
-        const std::uint32_t padded = static_cast<std::uint32_t>(chunkBytes[i] / 4 / K) * perWord;
         words.assign(chunkBytes[i] / 4, 0u);
-        for (std::uint32_t k = 0; k < K; ++k) {
-            for (std::uint32_t o = 0; o < chunk.features; ++o) {
-                const std::uint32_t feature = chunk.featureBegin + o;
-                const float w = weights[std::size_t(feature) * K + k];
-                const std::size_t index = std::size_t(k) * padded + o; // weight index within the chunk
-                std::uint32_t& word = words[index / perWord];
-                const std::uint32_t slot = static_cast<std::uint32_t>(index % perWord);
-                switch (c.precision) {
-                case Precision::Fp32:
-                    std::memcpy(&word, &w, 4);
-                    break;
-                case Precision::Fp16:
-                    word |= std::uint32_t(toHalf(w)) << (16 * slot);
-                    break;
-                case Precision::Int8: {
-                    const long q = std::lround(std::clamp(w / scales[feature], -127.0f, 127.0f));
-                    word |= (static_cast<std::uint32_t>(q) & 0xffu) << (8 * slot);
-                    break;
+        for (std::uint32_t u = 0; u < steps; ++u) {
+            for (std::uint32_t s = 0; s < S; ++s) {
+                const std::uint32_t k = u * S + s;
+                if (k >= K) {
+                    continue;
                 }
+                for (std::uint32_t o = 0; o < chunk.features; ++o) {
+                    const std::uint32_t feature = chunk.featureBegin + o;
+                    const std::uint32_t g = o / width, e = o % width; // e-th weight of the group's W uvec4s
+                    const std::size_t uvec = ((std::size_t(u) * chunk.groups + g) * S + s) * W + e / (4 * perWord);
+                    const std::uint32_t inUvec = e % (4 * perWord);
+                    std::uint32_t& word = words[uvec * 4 + inUvec / perWord];
+                    const std::uint32_t slot = inUvec % perWord;
+                    const float w = weights[std::size_t(feature) * K + k];
+                    switch (c.precision) {
+                    case Precision::Fp32:
+                        std::memcpy(&word, &w, 4);
+                        break;
+                    case Precision::Fp16:
+                        word |= std::uint32_t(toHalf(w)) << (16 * slot);
+                        break;
+                    case Precision::Int8: {
+                        const long q = std::lround(std::clamp(w / scales[feature], -127.0f, 127.0f));
+                        word |= (static_cast<std::uint32_t>(q) & 0xffu) << (8 * slot);
+                        break;
+                    }
+                    }
                 }
             }
         }
@@ -190,35 +222,30 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
     VKFACE_CHECK(batch <= config_.maxBatch && output.shape.n == batch);
     VKFACE_CHECK(input.shape.perItem() == config_.inFeatures && output.shape.perItem() == config_.outFeatures);
     const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
-    // Split-K needs somewhere to put partial sums; without it the output is bound there again, unused.
-    const BufferBinding scratch = scratch_ ? bind(scratch_) : out.binding;
     const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
     const std::string kernel = fmt::format("fully_connected ({})", precisionInfo(config_.precision).name);
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
         const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
                                                    out.view.offset, output.batchStride, chunk.featureBegin};
-        const BufferBinding buffers[] = {in.binding,   bind(weights_.chunk(i)), bind(bias_), out.binding, scratch,
-                                         bind(scales_)};
-        const std::uint32_t groups = ceilDiv(chunk.features, outputsPerInvocation());
+        const BufferBinding buffers[] = {in.binding,  bind(weights_.chunk(i)), bind(bias_),
+                                         out.binding, bind(scratch_),          bind(scales_)};
         const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(batch) * config_.inFeatures * 4 +
-                                    std::uint64_t(batch) * chunk.features * 4;
+                                    std::uint64_t(batch) * partials() * chunk.features * 4;
         recorder.dispatch(chunk.pipeline, buffers, params,
-                          Groups{ceilDiv(groups, VKFACE_WG_FC), tiling_.kSplit, ceilDiv(batch, tiling_.batchTile)},
+                          Groups{ceilDiv(slices(), VKFACE_WG_FC), chunk.groups, ceilDiv(batch, tiling_.batchTile)},
                           {chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i), kernel, shapes,
                            2ull * batch * config_.inFeatures * chunk.features, bytes});
     }
-    if (tiling_.kSplit > 1) {
-        recorder.computeBarrier();
-        const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
-                                                   out.view.offset, output.batchStride, 0};
-        const BufferBinding buffers[] = {in.binding,  bind(weights_.chunk(0)), bind(bias_),
-                                         out.binding, bind(scratch_),          bind(scales_)};
-        recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, batch),
-                          {name_ + " (sum)", "fully_connected (split-K sum)", shapes,
-                           std::uint64_t(batch) * config_.outFeatures * tiling_.kSplit,
-                           std::uint64_t(batch) * config_.outFeatures * (tiling_.kSplit + 2) * 4});
-    }
+    recorder.computeBarrier();
+    const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
+                                               out.view.offset, output.batchStride, 0};
+    const BufferBinding buffers[] = {in.binding,  bind(weights_.chunk(0)), bind(bias_),
+                                     out.binding, bind(scratch_),          bind(scales_)};
+    recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, batch),
+                      {name_ + " (sum)", "fully_connected (sum)", shapes,
+                       std::uint64_t(batch) * config_.outFeatures * partials(),
+                       std::uint64_t(batch) * config_.outFeatures * (partials() + 1) * 4});
 }
 
 } // namespace vkface::ops

@@ -23,10 +23,10 @@ struct FullyConnectedConfig {
 
 // Work split; chosen per shape and device (fullyConnectedTiling), overridable for tuning.
 struct FullyConnectedTiling {
-    std::uint32_t kSplit = 1;    // slices of the input features summed in parallel, then reduced
-    std::uint32_t words = 1;     // 16-byte weight loads per invocation per input feature
+    std::uint32_t kSteps = 16;   // input features per invocation (straight-line)
+    std::uint32_t words = 2;     // 16-byte weight loads per invocation per input feature
     std::uint32_t batchTile = 1; // batch items per invocation (weights loaded once for all of them)
-    std::uint32_t unroll = 8;    // input features per unrolled step
+    bool subgroupReduce = true;  // add lanes' sums with subgroupAdd (where the device has it)
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 
@@ -52,10 +52,13 @@ private:
     struct Chunk {
         std::uint32_t featureBegin = 0;
         std::uint32_t features = 0;
+        std::uint32_t groups = 0;
         ComputePipeline pipeline;
     };
 
     std::uint32_t outputsPerInvocation() const;
+    std::uint32_t slices() const;   // invocations that share one output group's input features
+    std::uint32_t partials() const; // partial sums per output left for the second pass
 
     DeviceContext* device_ = nullptr;
     FullyConnectedConfig config_;

@@ -18,7 +18,7 @@ struct FcCase {
     bool relu = false;
     bool bias = true;
     std::uint64_t maxChunkBytes = 0;
-    FullyConnectedTiling tiling{0, 0, 0, 0}; // 0: the op's own choice
+    FullyConnectedTiling tiling{0, 0, 0, false}; // kSteps 0: the op's own choice
 };
 
 class FullyConnectedTest : public testing::DeviceTest,
@@ -32,7 +32,7 @@ TEST_P(FullyConnectedTest, MatchesReference) {
     const auto x = testing::randomUniform(std::size_t(tc.batch) * tc.in, -1.0f, 1.0f, 41);
     const auto w = testing::randomUniform(std::size_t(tc.in) * tc.out, -0.1f, 0.1f, 42);
     const auto b = tc.bias ? testing::randomUniform(tc.out, -0.5f, 0.5f, 43) : std::vector<float>{};
-    auto op = tc.tiling.kSplit ? FullyConnected::create(device(), c, tc.tiling, tc.name)
+    auto op = tc.tiling.kSteps ? FullyConnected::create(device(), c, tc.tiling, tc.name)
                                : FullyConnected::create(device(), c, tc.name);
     ASSERT_TRUE(op) << op.error().message;
     ASSERT_TRUE(op->upload(w, b));
@@ -56,19 +56,20 @@ std::vector<FcCase> cases() {
     v.push_back({"no_bias", 77, 9, 2, false, false});
     v.push_back({"tiny", 1, 1, 1});
     v.push_back({"paper_fc2", 1000, 1000, 1, true});
-    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 129 * 16 * 3});
-    for (std::uint32_t ks : {1u, 3u, 7u}) {
-        for (std::uint32_t words : {1u, 2u}) {
+    // Three output groups per chunk: a group is kSteps * ceil(129 / kSteps) features x 16 bytes.
+    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true}});
+    for (std::uint32_t steps : {1u, 5u, 16u}) {
+        for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
-                for (std::uint32_t unroll : {1u, 8u}) {
-                    v.push_back({fmt::format("tiling_k{}_w{}_b{}_u{}", ks, words, bt, unroll),
+                for (bool reduce : {false, true}) {
+                    v.push_back({fmt::format("tiling_s{}_w{}_b{}_{}", steps, words, bt, reduce ? "subgroup" : "plain"),
                                  301,
                                  23,
                                  5,
                                  true,
                                  true,
                                  0,
-                                 {ks, words, bt, unroll}});
+                                 {steps, words, bt, reduce}});
                 }
             }
         }
