@@ -525,6 +525,11 @@ Result<void> DeviceContext::queueSubmit(const VkSubmitInfo& submit, VkFence fenc
     return {};
 }
 
+VkResult DeviceContext::queuePresent(const VkPresentInfoKHR& present) {
+    std::lock_guard lock(queueMutex_);
+    return vkQueuePresentKHR(queue_, &present);
+}
+
 Result<void> DeviceContext::waitFence(VkFence fence, std::string_view what) {
     VkResult r = vkWaitForFences(device_, 1, &fence, VK_TRUE, kFenceTimeoutNs);
     if (r == VK_TIMEOUT) {

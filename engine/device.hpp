@@ -111,6 +111,9 @@ public:
 
     // Serialised vkQueueSubmit on the shared queue.
     Result<void> queueSubmit(const VkSubmitInfo& submit, VkFence fence, std::string_view what);
+    // Serialised vkQueuePresentKHR on the same queue. Returns the VkResult, since VK_SUBOPTIMAL_KHR and
+    // VK_ERROR_OUT_OF_DATE_KHR are a window's normal life (resize), not errors to report.
+    VkResult queuePresent(const VkPresentInfoKHR& present);
     // Records with `record` into a one-time command buffer, submits it and waits for it to finish.
     Result<void> submitAndWait(const std::function<void(VkCommandBuffer)>& record, std::string_view what);
     // Waits for a fence, turning a lost device or a hang into an Error.

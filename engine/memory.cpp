@@ -59,6 +59,30 @@ constexpr VkAccessFlags kShaderAccess = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SH
 
 } // namespace
 
+Result<DeviceMemory> DeviceMemory::allocate(DeviceContext& device, const VkMemoryRequirements& reqs, MemoryUse use,
+                                            std::string_view name) {
+    VkPhysicalDeviceMemoryProperties props;
+    vkGetPhysicalDeviceMemoryProperties(device.physicalDevice(), &props);
+    const int type = findMemoryType(props, reqs.memoryTypeBits, choiceFor(use));
+    if (type < 0) {
+        return makeError(fmt::format("the device has no memory type suitable for '{}'", name),
+                         VK_ERROR_FEATURE_NOT_PRESENT);
+    }
+    DeviceMemory out;
+    VKFACE_TRY(device.reserveMemory(reqs.size, name));
+    out.reservation_ = Reservation(&device, reqs.size);
+    VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    alloc.allocationSize = reqs.size;
+    alloc.memoryTypeIndex = static_cast<std::uint32_t>(type);
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VK_TRY(vkAllocateMemory(device.device(), &alloc, nullptr, &memory),
+           fmt::format("allocating {:.1f} MiB for '{}'", reqs.size / 1048576.0, name));
+    out.memory_ = UniqueMemory(device.device(), memory);
+    out.flags_ = props.memoryTypes[type].propertyFlags;
+    device.setName(memory, VK_OBJECT_TYPE_DEVICE_MEMORY, name);
+    return out;
+}
+
 Result<Buffer> Buffer::create(DeviceContext& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,
                               std::string_view name) {
     VKFACE_CHECK(size > 0);
@@ -83,32 +107,17 @@ Result<Buffer> Buffer::create(DeviceContext& device, VkDeviceSize size, VkBuffer
 
     VkMemoryRequirements reqs;
     vkGetBufferMemoryRequirements(vk, buffer, &reqs);
-    VkPhysicalDeviceMemoryProperties props;
-    vkGetPhysicalDeviceMemoryProperties(device.physicalDevice(), &props);
-    const MemoryChoice choice = choiceFor(use);
-    const int type = findMemoryType(props, reqs.memoryTypeBits, choice);
-    if (type < 0) {
-        return makeError(fmt::format("the device has no memory type suitable for buffer '{}'", name),
-                         VK_ERROR_FEATURE_NOT_PRESENT);
+    Result<DeviceMemory> memory = DeviceMemory::allocate(device, reqs, use, fmt::format("buffer '{}'", name));
+    if (!memory) {
+        return std::move(memory).error();
     }
+    out.memory_ = std::move(memory).value();
+    VK_TRY(vkBindBufferMemory(vk, buffer, out.memory_.handle(), 0), fmt::format("binding memory to buffer '{}'", name));
 
-    VKFACE_TRY(device.reserveMemory(reqs.size, fmt::format("buffer '{}'", name)));
-    out.reservation_ = Reservation(&device, reqs.size);
-
-    VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
-    alloc.allocationSize = reqs.size;
-    alloc.memoryTypeIndex = static_cast<std::uint32_t>(type);
-    VkDeviceMemory memory = VK_NULL_HANDLE;
-    VK_TRY(vkAllocateMemory(vk, &alloc, nullptr, &memory),
-           fmt::format("allocating {:.1f} MiB for buffer '{}'", reqs.size / 1048576.0, name));
-    out.memory_ = UniqueMemory(vk, memory);
-    device.setName(memory, VK_OBJECT_TYPE_DEVICE_MEMORY, name);
-    VK_TRY(vkBindBufferMemory(vk, buffer, memory, 0), fmt::format("binding memory to buffer '{}'", name));
-
-    const VkMemoryPropertyFlags flags = props.memoryTypes[type].propertyFlags;
-    if (flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
-        VK_TRY(vkMapMemory(vk, memory, 0, VK_WHOLE_SIZE, 0, &out.mapped_), fmt::format("mapping buffer '{}'", name));
-        out.coherent_ = (flags & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
+    if (out.memory_.flags() & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) {
+        VK_TRY(vkMapMemory(vk, out.memory_.handle(), 0, VK_WHOLE_SIZE, 0, &out.mapped_),
+               fmt::format("mapping buffer '{}'", name));
+        out.coherent_ = (out.memory_.flags() & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
     }
     out.size_ = size;
     return out;

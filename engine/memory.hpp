@@ -22,24 +22,24 @@ enum class MemoryUse {
 constexpr VkBufferUsageFlags kStorageUsage =
     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 
-class Buffer {
+// One device-memory allocation counted against the DeviceContext's budget: freed, and its bytes returned to
+// the budget, by its owner. Buffers and images (the renderer's attachments) hold their memory this way.
+class DeviceMemory {
 public:
-    static Result<Buffer> create(DeviceContext& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,
-                                 std::string_view name);
+    // A memory type allowed by `requirements`, chosen for `use` (device-local for kernels and attachments).
+    static Result<DeviceMemory> allocate(DeviceContext& device, const VkMemoryRequirements& requirements, MemoryUse use,
+                                         std::string_view name);
 
-    Buffer() = default;
-    Buffer(Buffer&&) noexcept = default;
-    Buffer& operator=(Buffer&&) noexcept = default;
+    DeviceMemory() = default;
+    DeviceMemory(DeviceMemory&&) noexcept = default;
+    DeviceMemory& operator=(DeviceMemory&&) noexcept = default;
 
-    VkBuffer handle() const { return buffer_.get(); }
-    VkDeviceSize size() const { return size_; }
-    // Non-null when the memory is host-visible: persistently mapped for the life of the buffer.
-    void* mapped() const { return mapped_; }
-    bool hostCoherent() const { return coherent_; }
-    explicit operator bool() const { return static_cast<bool>(buffer_); }
+    VkDeviceMemory handle() const { return memory_.get(); }
+    VkMemoryPropertyFlags flags() const { return flags_; }
+    explicit operator bool() const { return static_cast<bool>(memory_); }
 
 private:
-    // Returns its bytes to the device's budget when the buffer goes (declared first: destroyed last).
+    // Returns its bytes to the device's budget (declared first: destroyed after the memory is freed).
     class Reservation {
     public:
         Reservation() = default;
@@ -71,10 +71,31 @@ private:
     };
 
     Reservation reservation_;
+    VkMemoryPropertyFlags flags_ = 0;
+    UniqueMemory memory_;
+};
+
+class Buffer {
+public:
+    static Result<Buffer> create(DeviceContext& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,
+                                 std::string_view name);
+
+    Buffer() = default;
+    Buffer(Buffer&&) noexcept = default;
+    Buffer& operator=(Buffer&&) noexcept = default;
+
+    VkBuffer handle() const { return buffer_.get(); }
+    VkDeviceSize size() const { return size_; }
+    // Non-null when the memory is host-visible: persistently mapped for the life of the buffer.
+    void* mapped() const { return mapped_; }
+    bool hostCoherent() const { return coherent_; }
+    explicit operator bool() const { return static_cast<bool>(buffer_); }
+
+private:
     VkDeviceSize size_ = 0;
     void* mapped_ = nullptr;
     bool coherent_ = false;
-    UniqueMemory memory_;
+    DeviceMemory memory_;
     UniqueBuffer buffer_;
 };
 

@@ -1,0 +1,267 @@
+// vkface render: renders an avatar with rig weights from a CSV file, a stream on stdin, or the command line,
+// from one of the camera presets, to a PNG, a numbered PNG sequence or a video file, headless.
+#include "tools/commands.hpp"
+
+#include "renderer/avatar.hpp"
+#include "renderer/gpu_avatar.hpp"
+#include "renderer/offscreen.hpp"
+#include "renderer/weight_csv.hpp"
+#include "rig/rig.hpp"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+namespace vkface::tools {
+
+namespace {
+
+using namespace vkface::renderer;
+
+struct RenderOptions {
+    std::string avatar = "reference";
+    std::string mapping;
+    int appearanceSeed = -1;
+    std::string weights;
+    std::vector<std::string> shapes;  // NAME=W, rig shapes
+    std::vector<std::string> targets; // NAME=W, the avatar's own targets
+    std::string view = "front";
+    std::string eye = "left";
+    int width = 0, height = 0;
+    std::string pose;
+    float room = 1.0f, leds = 1.0f;
+    int slippageSeed = -1;
+    float slippageScale = 1.0f;
+    std::string output;
+    double fps = 30.0;
+    bool listShapes = false, listTargets = false;
+};
+
+Result<std::pair<std::string, float>> parseAssignment(const std::string& text) {
+    const std::size_t eq = text.find('=');
+    if (eq == std::string::npos || eq == 0) {
+        return makeError(fmt::format("'{}' is not NAME=WEIGHT", text));
+    }
+    const std::string value = text.substr(eq + 1);
+    char* end = nullptr;
+    const float w = std::strtof(value.c_str(), &end);
+    if (value.empty() || end != value.c_str() + value.size()) {
+        return makeError(fmt::format("'{}': '{}' is not a number", text, value));
+    }
+    return std::pair{text.substr(0, eq), w};
+}
+
+void listShapes() {
+    for (const rig::Blendshape& s : rig::shapes()) {
+        fmt::print("{:<20} {:<11} {}\n", s.name, rig::groupName(s.group), s.description);
+    }
+}
+
+void listTargets(const Avatar& avatar) {
+    const RetargetMatrix& m = avatar.rig.matrix;
+    for (std::uint32_t t = 0; t < m.targetCount(); ++t) {
+        std::string drivers;
+        for (std::uint32_t k = m.rowStart[t]; k < m.rowStart[t + 1]; ++k) {
+            drivers +=
+                fmt::format("{}{}×{}", drivers.empty() ? "" : " + ", m.value[k], rig::shapes()[m.column[k]].name);
+        }
+        fmt::print("{:<28} {}\n", avatar.mesh.targets[t].name, drivers.empty() ? "(not driven)" : drivers);
+    }
+}
+
+// Where frame i goes: one PNG, a printf-style numbered PNG sequence, or a video.
+class Output {
+public:
+    static Result<Output> open(const std::string& path, std::uint32_t width, std::uint32_t height, double fps) {
+        Output out;
+        out.path_ = path;
+        const std::string ext = std::filesystem::path(path).extension().string();
+        if (ext == ".avi" || ext == ".mkv" || ext == ".mp4") {
+            VKFACE_ASSIGN(VideoWriter video, VideoWriter::open(path, width, height, fps));
+            out.video_ = std::make_unique<VideoWriter>(std::move(video));
+        } else if (ext != ".png") {
+            return makeError(fmt::format("cannot write '{}': the output must end in .png (a %05d in the name makes "
+                                         "a sequence), .avi, .mkv or .mp4",
+                                         path));
+        }
+        out.sequence_ = path.find('%') != std::string::npos;
+        return out;
+    }
+
+    Result<void> write(const Image& image, std::size_t index) {
+        if (video_) {
+            return video_->write(image);
+        }
+        if (!sequence_ && index > 0) {
+            return makeError(fmt::format("{} frames to write but one output file '{}'; put %05d in the name for a "
+                                         "numbered sequence, or write a video",
+                                         index + 1, path_));
+        }
+        std::string name = path_;
+        if (sequence_) {
+            const std::size_t at = path_.find('%');
+            const std::size_t d = path_.find('d', at);
+            if (d == std::string::npos) {
+                return makeError(fmt::format("'{}': the sequence pattern needs a %d (e.g. frame_%05d.png)", path_));
+            }
+            const std::string spec = path_.substr(at + 1, d - at - 1);
+            const int digits = spec.empty() ? 0 : std::atoi(spec.c_str());
+            name = path_.substr(0, at) + fmt::format("{:0{}}", index, digits) + path_.substr(d + 1);
+        }
+        return writePng(name, image);
+    }
+
+    Result<void> close() { return video_ ? video_->close() : Result<void>(); }
+
+private:
+    std::string path_;
+    bool sequence_ = false;
+    std::unique_ptr<VideoWriter> video_;
+};
+
+Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
+    if (o.listShapes) {
+        listShapes();
+        return {};
+    }
+    AvatarOptions avatarOptions;
+    avatarOptions.mappingFile = o.mapping;
+    if (o.appearanceSeed >= 0) {
+        avatarOptions.appearance = Appearance::random(static_cast<std::uint32_t>(o.appearanceSeed));
+    }
+    VKFACE_ASSIGN(Avatar avatar, loadAvatar(o.avatar, avatarOptions));
+    for (const std::string& w : avatar.warnings) {
+        fmt::print(stderr, "vkface: warning: {}\n", w);
+    }
+    if (o.listTargets) {
+        listTargets(avatar);
+        return {};
+    }
+    const bool ownTargets = !o.targets.empty();
+    if (!ownTargets && !avatar.rig.report.missingWarning().empty()) {
+        fmt::print(stderr, "vkface: warning: {}\n", avatar.rig.report.missingWarning());
+    }
+    if (o.output.empty()) {
+        return makeError("no output: give --output image.png, frames_%05d.png or video.avi/.mkv/.mp4");
+    }
+
+    ViewSpec view;
+    VKFACE_ASSIGN(view.kind, parseViewKind(o.view));
+    if (o.eye != "left" && o.eye != "right") {
+        return makeError(fmt::format("--eye must be left or right, not '{}'", o.eye));
+    }
+    view.eye = o.eye == "left" ? EyeSide::Left : EyeSide::Right;
+    if (!o.pose.empty()) {
+        VKFACE_ASSIGN(view.pose.rotation, parseQuaternion(o.pose));
+    }
+    view.lighting = {o.room, o.leds};
+    if (o.slippageSeed >= 0) {
+        view.slippage = Slippage::random(static_cast<std::uint32_t>(o.slippageSeed), o.slippageScale);
+    }
+    const ViewDefaults defaults = viewDefaults(view.kind);
+    const std::uint32_t width = o.width > 0 ? std::uint32_t(o.width) : defaults.width;
+    const std::uint32_t height = o.height > 0 ? std::uint32_t(o.height) : defaults.height;
+
+    // The weights of every frame: one from --shape/--target, or a CSV stream.
+    std::vector<float> fixed(ownTargets ? avatar.mesh.targets.size() : rig::kShapeCount, 0.0f);
+    for (const std::string& a : ownTargets ? o.targets : o.shapes) {
+        VKFACE_ASSIGN(auto assignment, parseAssignment(a));
+        const std::optional<std::size_t> index =
+            ownTargets ? avatar.mesh.targetIndex(assignment.first) : rig::indexOf(assignment.first);
+        if (!index) {
+            return makeError(fmt::format("'{}' is not {} (see --{})", assignment.first,
+                                         ownTargets ? "a target of this avatar" : "a rig shape",
+                                         ownTargets ? "list-targets" : "list-shapes"));
+        }
+        fixed[*index] = assignment.second;
+    }
+    std::ifstream file;
+    std::optional<WeightCsvReader> reader;
+    if (!o.weights.empty()) {
+        if (ownTargets || !o.shapes.empty()) {
+            return makeError("--weights cannot be combined with --shape or --target");
+        }
+        std::istream* in = &std::cin;
+        if (o.weights != "-") {
+            file.open(o.weights);
+            if (!file) {
+                return makeError(fmt::format("cannot open the weights file {}", o.weights));
+            }
+            in = &file;
+        }
+        VKFACE_ASSIGN(reader, WeightCsvReader::open(*in, o.weights == "-" ? "stdin" : o.weights));
+    }
+
+    std::unique_ptr<DeviceContext> device = openDevice(global);
+    if (!device) {
+        return makeError("no Vulkan device");
+    }
+    const RetargetMatrix matrix =
+        ownTargets ? identityRetarget(static_cast<std::uint32_t>(avatar.mesh.targets.size())) : avatar.rig.matrix;
+    VKFACE_ASSIGN(GpuAvatar gpu, GpuAvatar::create(*device, avatar.mesh, matrix));
+    VKFACE_ASSIGN(OffscreenRenderer renderer, OffscreenRenderer::create(*device, gpu, width, height));
+    VKFACE_ASSIGN(Output output, Output::open(o.output, width, height, o.fps));
+    const FrameSetup setup = frameSetup(view, avatar.mesh, width, height);
+
+    std::size_t frames = 0;
+    while (true) {
+        if (reader) {
+            VKFACE_ASSIGN(std::optional<WeightFrame> frame, reader->next());
+            if (!frame) {
+                break;
+            }
+            renderer.setWeights(frame->weights);
+        } else {
+            if (frames == 1) {
+                break;
+            }
+            renderer.setWeights(fixed);
+        }
+        VKFACE_ASSIGN(Image image, renderer.render(setup));
+        VKFACE_TRY(output.write(image, frames));
+        ++frames;
+    }
+    VKFACE_TRY(output.close());
+    fmt::print("rendered {} frame{} of {} ({} view, {}×{}) to {}\n", frames, frames == 1 ? "" : "s", avatar.mesh.name,
+               viewKindName(view.kind), width, height, o.output);
+    return {};
+}
+
+void setupRender(CLI::App& cmd, GlobalOptions& global) {
+    static RenderOptions o;
+    cmd.description("Render an avatar with rig weights to an image, an image sequence or a video (headless)");
+    cmd.add_option("--avatar", o.avatar, "'reference' (the procedural head) or a .gltf/.glb file")
+        ->capture_default_str();
+    cmd.add_option("--mapping", o.mapping, "JSON file mapping a glTF avatar's target names to rig shapes");
+    cmd.add_option("--appearance-seed", o.appearanceSeed, "random appearance of the reference head (seed)");
+    cmd.add_option("--weights", o.weights, "CSV of rig weights, frame,time,<shapes...>,neutral ('-' reads stdin)");
+    cmd.add_option("--shape", o.shapes, "rig shape weight for a single frame, NAME=W (repeatable)");
+    cmd.add_option("--target", o.targets, "the avatar's own target weight, NAME=W (repeatable; no retargeting)");
+    cmd.add_option("--view", o.view, "front, mouth (headset mouth camera) or eye (infrared eye camera)")
+        ->capture_default_str();
+    cmd.add_option("--eye", o.eye, "which eye the eye camera watches: left or right")->capture_default_str();
+    cmd.add_option("--width", o.width, "image width (default: the view's, 640 or 320)");
+    cmd.add_option("--height", o.height, "image height (default: the view's, 480 or 240)");
+    cmd.add_option("--pose", o.pose, "head rotation as a quaternion w,x,y,z");
+    cmd.add_option("--room", o.room, "room light, 1 bright … 0 dark (LEDs only)")->capture_default_str();
+    cmd.add_option("--leds", o.leds, "headset LED intensity")->capture_default_str();
+    cmd.add_option("--slippage", o.slippageSeed, "headset slippage: a random small offset from this seed");
+    cmd.add_option("--slippage-scale", o.slippageScale, "scale of the slippage (1: ±2.5°, ±3 mm)");
+    cmd.add_option("--output,-o", o.output, "out.png, frames_%05d.png, or out.avi/.mkv/.mp4");
+    cmd.add_option("--fps", o.fps, "video frame rate")->capture_default_str();
+    cmd.add_flag("--list-shapes", o.listShapes, "list the rig's shapes and exit");
+    cmd.add_flag("--list-targets", o.listTargets, "list the avatar's targets and what drives them, and exit");
+    cmd.callback([&global] {
+        if (Result<void> r = runRender(o, global); !r) {
+            fail(r.error().message);
+        }
+    });
+}
+
+} // namespace
+
+VKFACE_COMMAND(render, setupRender);
+
+} // namespace vkface::tools
