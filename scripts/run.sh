@@ -7,4 +7,4 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 cmake --preset default >/dev/null
 cmake --build --preset default -j "$(nproc)" --target vkface
-exec build/tools/vkface "${@:-devices}"
+exec build/tools/vkface "${@:-bench}"

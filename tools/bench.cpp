@@ -20,7 +20,7 @@ struct BenchOptions {
     std::string model;
     std::string config = "paper";
     std::string network = "mouth";
-    std::string precision = "fp16";
+    std::string precision = "int8";
     std::string trace;
     std::size_t runs = 30;
     std::size_t warmup = 5;
