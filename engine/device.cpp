@@ -292,6 +292,7 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     limits_.maxComputeWorkGroupInvocations = l.maxComputeWorkGroupInvocations;
     limits_.maxComputeSharedMemorySize = l.maxComputeSharedMemorySize;
     limits_.maxPushConstantsSize = l.maxPushConstantsSize;
+    limits_.maxTexelBufferElements = l.maxTexelBufferElements;
     limits_.subgroupSize = props11.subgroupSize;
     features_.subgroupArithmetic = (props11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                                    (props11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);

@@ -47,6 +47,7 @@ private:
 };
 
 using UniqueBuffer = Unique<VkBuffer, vkDestroyBuffer>;
+using UniqueBufferView = Unique<VkBufferView, vkDestroyBufferView>;
 using UniqueMemory = Unique<VkDeviceMemory, vkFreeMemory>;
 using UniqueShaderModule = Unique<VkShaderModule, vkDestroyShaderModule>;
 using UniquePipeline = Unique<VkPipeline, vkDestroyPipeline>;

@@ -21,6 +21,8 @@ enum class MemoryUse {
 
 constexpr VkBufferUsageFlags kStorageUsage =
     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+// Read-only data (weights) that kernels may also read through a uniform texel buffer view (TexelView).
+constexpr VkBufferUsageFlags kTexelStorageUsage = kStorageUsage | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
 
 // One device-memory allocation counted against the DeviceContext's budget: freed, and its bytes returned to
 // the budget, by its owner. Buffers and images (the renderer's attachments) hold their memory this way.
@@ -97,6 +99,30 @@ private:
     bool coherent_ = false;
     DeviceMemory memory_;
     UniqueBuffer buffer_;
+};
+
+// A whole buffer seen as 16-byte texels (VK_FORMAT_R32G32B32A32_UINT or _SFLOAT, which every Vulkan device
+// can read as a uniform texel buffer). Kernels read weights this way where it is faster than storage-buffer
+// loads: lavapipe fetches texels with vector gathers, but loads storage buffers lane by lane (about 2.8x the
+// read bandwidth for uvec4 reads; see BENCHMARKS.md). The buffer needs kTexelStorageUsage.
+class TexelView {
+public:
+    // Whether `bytes` of 16-byte texels fit one view on this device (maxTexelBufferElements).
+    static bool fits(const DeviceContext& device, VkDeviceSize bytes);
+    static Result<TexelView> create(DeviceContext& device, const Buffer& buffer, VkFormat format,
+                                    std::string_view name);
+
+    TexelView() = default;
+    TexelView(TexelView&&) noexcept = default;
+    TexelView& operator=(TexelView&&) noexcept = default;
+
+    VkBufferView handle() const { return view_.get(); }
+    VkBuffer buffer() const { return buffer_; }
+    explicit operator bool() const { return static_cast<bool>(view_); }
+
+private:
+    VkBuffer buffer_ = VK_NULL_HANDLE;
+    UniqueBufferView view_;
 };
 
 // One logical buffer held as chunks that each fit a storage-buffer binding. Chunk boundaries fall on

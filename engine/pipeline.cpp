@@ -47,14 +47,14 @@ Result<ComputePipeline> ComputePipeline::build(DeviceContext& device, std::span<
     ComputePipeline out;
     out.bindings_ = desc.bindings;
     out.uniformBindings_ = desc.uniformBindings;
+    out.texelBindings_ = desc.texelBindings;
+    VKFACE_CHECK((desc.uniformBindings & desc.texelBindings) == 0);
     out.pushBytes_ = desc.pushBytes;
     out.name_ = desc.name.empty() ? desc.kernel : desc.name;
 
     std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings);
     for (std::uint32_t i = 0; i < desc.bindings; ++i) {
-        const bool uniform = (desc.uniformBindings >> i) & 1u;
-        bindings[i] = {i, uniform ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1,
-                       VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+        bindings[i] = {i, out.descriptorType(i), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
     setInfo.bindingCount = desc.bindings;
@@ -109,6 +109,13 @@ Result<ComputePipeline> ComputePipeline::build(DeviceContext& device, std::span<
     out.pipeline_ = UniquePipeline(vk, pipeline);
     device.setName(pipeline, VK_OBJECT_TYPE_PIPELINE, out.name_);
     return out;
+}
+
+VkDescriptorType ComputePipeline::descriptorType(std::uint32_t binding) const {
+    if ((texelBindings_ >> binding) & 1u) {
+        return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    }
+    return ((uniformBindings_ >> binding) & 1u) ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
 
 } // namespace vkface

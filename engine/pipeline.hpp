@@ -21,6 +21,7 @@ struct PipelineDesc {
     std::uint32_t pushBytes = 0;
     std::string name;                  // debug name; also the label in profiles
     std::uint32_t uniformBindings = 0; // bit i: binding i is a uniform buffer, else a storage buffer
+    std::uint32_t texelBindings = 0;   // bit i: binding i is a uniform texel buffer (BufferBinding::texel)
 };
 
 class ComputePipeline {
@@ -42,6 +43,8 @@ public:
     // Bit i set: binding i is a uniform buffer (read through the uniform path, which CPU drivers serve
     // with one load for all lanes); otherwise a storage buffer.
     std::uint32_t uniformBindings() const { return uniformBindings_; }
+    std::uint32_t texelBindings() const { return texelBindings_; }
+    VkDescriptorType descriptorType(std::uint32_t binding) const;
     std::uint32_t pushBytes() const { return pushBytes_; }
     const std::string& name() const { return name_; }
 
@@ -51,6 +54,7 @@ private:
 
     std::uint32_t bindings_ = 0;
     std::uint32_t uniformBindings_ = 0;
+    std::uint32_t texelBindings_ = 0;
     std::uint32_t pushBytes_ = 0;
     std::string name_;
     UniqueDescriptorSetLayout setLayout_;

@@ -21,10 +21,11 @@ Result<DescriptorArena> DescriptorArena::create(DeviceContext& device, std::stri
 
 Result<void> DescriptorArena::grow() {
     const VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBuffersPerPool},
-                                          {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kSetsPerPool * 2}};
+                                          {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, kSetsPerPool * 2},
+                                          {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, kSetsPerPool * 2}};
     VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
     info.maxSets = kSetsPerPool;
-    info.poolSizeCount = 2;
+    info.poolSizeCount = 3;
     info.pPoolSizes = sizes;
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VK_TRY(vkCreateDescriptorPool(device_->device(), &info, nullptr, &pool),
@@ -110,9 +111,13 @@ void Recorder::dispatch(const ComputePipeline& pipeline, std::span<const BufferB
         writes[i].dstSet = set.value();
         writes[i].dstBinding = static_cast<std::uint32_t>(i);
         writes[i].descriptorCount = 1;
-        writes[i].descriptorType = ((pipeline.uniformBindings() >> i) & 1u) ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
-                                                                            : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-        writes[i].pBufferInfo = &infos[i];
+        writes[i].descriptorType = pipeline.descriptorType(static_cast<std::uint32_t>(i));
+        if (writes[i].descriptorType == VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER) {
+            VKFACE_CHECK_MSG(buffers[i].texel != VK_NULL_HANDLE, "a texel-buffer binding needs a buffer view");
+            writes[i].pTexelBufferView = &buffers[i].texel;
+        } else {
+            writes[i].pBufferInfo = &infos[i];
+        }
     }
     vkUpdateDescriptorSets(device_->device(), static_cast<std::uint32_t>(writes.size()), writes.data(), 0, nullptr);
 

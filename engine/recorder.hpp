@@ -44,10 +44,14 @@ struct BufferBinding {
     VkBuffer buffer = VK_NULL_HANDLE;
     VkDeviceSize offset = 0;
     VkDeviceSize range = VK_WHOLE_SIZE;
+    VkBufferView texel = VK_NULL_HANDLE; // the view a texel-buffer binding reads (PipelineDesc::texelBindings)
 };
 
 inline BufferBinding bind(const Buffer& b) {
-    return {b.handle(), 0, VK_WHOLE_SIZE};
+    return {b.handle(), 0, VK_WHOLE_SIZE, VK_NULL_HANDLE};
+}
+inline BufferBinding bind(const TexelView& t) {
+    return {t.buffer(), 0, VK_WHOLE_SIZE, t.handle()};
 }
 
 // A tensor view bound by exactly the bytes it spans (the start rounded down to the device's storage-buffer

@@ -79,25 +79,34 @@ Result<double> measureFma(DeviceContext& device, bool fp16, std::uint32_t runs) 
     return double(flops) / ns;
 }
 
-Result<double> measureRead(DeviceContext& device, std::uint32_t runs) {
-    VKFACE_ASSIGN(ComputePipeline pipeline,
-                  ComputePipeline::create(
-                      device, {"roofline_read", {kReadLoads}, 2, sizeof(kernels::RooflineParams), "roofline_read"}));
+Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel) {
+    const std::string kernel = texel ? "roofline_read (texels)" : "roofline_read";
+    VKFACE_ASSIGN(
+        ComputePipeline pipeline,
+        ComputePipeline::create(
+            device,
+            {"roofline_read", {kReadLoads, texel ? 1u : 0u}, 3, sizeof(kernels::RooflineParams), kernel, 0, 1u << 2}));
     const std::uint64_t bytes = std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange);
     const std::uint32_t invocations = static_cast<std::uint32_t>(bytes / 16 / kReadLoads);
-    VKFACE_ASSIGN(Buffer in, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "roofline input"));
+    VKFACE_ASSIGN(Buffer in, Buffer::create(device, bytes, kTexelStorageUsage, MemoryUse::Device, "roofline input"));
+    // The texel binding is declared either way; reading storage buffers, it views a placeholder.
+    VKFACE_ASSIGN(Buffer placeholder,
+                  Buffer::create(device, 16, kTexelStorageUsage, MemoryUse::Device, "roofline placeholder"));
+    VKFACE_ASSIGN(TexelView texels,
+                  TexelView::create(device, texel ? in : placeholder, VK_FORMAT_R32G32B32A32_SFLOAT, "roofline input"));
     VKFACE_ASSIGN(Buffer out, Buffer::create(device, std::uint64_t(invocations) * 4, kStorageUsage, MemoryUse::Device,
                                              "roofline sums"));
     VKFACE_TRY(fillWords(device, in, 0, bytes, 0x3f800000u)); // 1.0f
     const kernels::RooflineParams params{0, 0, kReadLoads, invocations};
-    VKFACE_ASSIGN(double ns, timeKernel(
-                                 device, runs,
-                                 [&](Recorder& r) {
-                                     const BufferBinding b[] = {bind(in), bind(out)};
-                                     r.dispatch(pipeline, b, params, groupsFor(invocations, VKFACE_WG_ROOFLINE),
-                                                {"roofline_read", "roofline_read", "", 0, bytes});
-                                 },
-                                 [&] { return expectAll(device, out, invocations, 4.0f * kReadLoads, "read"); }));
+    VKFACE_ASSIGN(double ns,
+                  timeKernel(
+                      device, runs,
+                      [&](Recorder& r) {
+                          const BufferBinding b[] = {bind(in), bind(out), bind(texels)};
+                          r.dispatch(pipeline, b, params, groupsFor(invocations, VKFACE_WG_ROOFLINE),
+                                     {kernel, "roofline_read", "", 0, bytes});
+                      },
+                      [&] { return expectAll(device, out, invocations, 4.0f * kReadLoads, kernel.c_str()); }));
     return double(bytes) / ns;
 }
 
@@ -124,7 +133,13 @@ Result<Roofline> measureRoofline(DeviceContext& device, std::uint32_t runs) {
     if (device.features().fp16Arithmetic) {
         VKFACE_ASSIGN(r.fp16Gflops, measureFma(device, true, runs));
     }
-    VKFACE_ASSIGN(r.readGBps, measureRead(device, runs));
+    VKFACE_ASSIGN(r.storageReadGBps, measureRead(device, runs, false));
+    // A device whose texel buffers are too small to hold the test data (the spec allows 64 K texels) is not
+    // measured that way: its kernels read large weights from storage buffers anyway.
+    if (TexelView::fits(device, std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange))) {
+        VKFACE_ASSIGN(r.texelReadGBps, measureRead(device, runs, true));
+    }
+    r.readGBps = std::max(r.storageReadGBps, r.texelReadGBps);
     return r;
 }
 
@@ -138,7 +153,9 @@ Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
                 Roofline r;
                 r.fp32Gflops = j.at("fp32_gflops").get<double>();
                 r.fp16Gflops = j.at("fp16_gflops").get<double>();
-                r.readGBps = j.at("read_gbps").get<double>();
+                r.storageReadGBps = j.at("storage_read_gbps").get<double>();
+                r.texelReadGBps = j.at("texel_read_gbps").get<double>();
+                r.readGBps = std::max(r.storageReadGBps, r.texelReadGBps);
                 r.fromCache = true;
                 if (r.fp32Gflops > 0 && r.readGBps > 0) {
                     return r;
@@ -157,7 +174,8 @@ Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
         out << nlohmann::json{{"device", device.describe()},
                               {"fp32_gflops", r.fp32Gflops},
                               {"fp16_gflops", r.fp16Gflops},
-                              {"read_gbps", r.readGBps}}
+                              {"storage_read_gbps", r.storageReadGBps},
+                              {"texel_read_gbps", r.texelReadGBps}}
                    .dump(2);
         out.close();
         if (out) {

@@ -1,6 +1,8 @@
 // The device's roofline, measured by vkface itself with microkernels that check their results: the peak
 // multiply-add rate (fp32, and fp16 where the device has fp16 arithmetic) and the read bandwidth of
-// coalesced storage-buffer loads. Cached per device in the cache folder, since it takes a second or two.
+// coalesced loads, through storage buffers and through uniform texel buffers (the kernels read their weights
+// either way; on lavapipe texel fetches are vector gathers and far faster). Cached per device in the cache folder,
+// since it takes a second or two.
 #pragma once
 
 #include "engine/device.hpp"
@@ -8,9 +10,11 @@
 namespace vkface {
 
 struct Roofline {
-    double fp32Gflops = 0; // GFLOP/s, counting a multiply-add as 2
-    double fp16Gflops = 0; // 0 when the device has no fp16 arithmetic
-    double readGBps = 0;   // GB/s (1e9 bytes)
+    double fp32Gflops = 0;      // GFLOP/s, counting a multiply-add as 2
+    double fp16Gflops = 0;      // 0 when the device has no fp16 arithmetic
+    double readGBps = 0;        // GB/s (1e9 bytes): the faster of the two ways below
+    double storageReadGBps = 0; // vec4 loads from a storage buffer
+    double texelReadGBps = 0;   // vec4 fetches from a uniform texel buffer
     bool fromCache = false;
 
     // The attainable rate for a kernel doing `flops` over `bytes`: min(peak, intensity * bandwidth).

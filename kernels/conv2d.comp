@@ -1,7 +1,9 @@
 #version 460
 // 2-D convolution as ONNX Conv (cross-correlation; group 1), with bias and an optional fused ReLU.
 // Bindings: 0 input NCHW; 1 weights, packed by the host op as [Cout/4][Cin][KH][KW] vec4 (four output
-// channels per vec4, zero-padded to a whole number of OC_VEC4 groups); 2 bias vec4[Cout/4]; 3 output NCHW.
+// channels per vec4, zero-padded to a whole number of OC_VEC4 groups); 2 bias vec4[Cout/4]; 3 output NCHW;
+// 4 the weights again as a uniform texel buffer (RGBA32F), read instead of binding 1 when TEXEL_WEIGHTS (CPU
+// drivers fetch texels with vector gathers but load storage buffers lane by lane).
 // Each invocation computes OX_BLOCK consecutive outputs of one row for OC_VEC4*4 output channels, so every
 // input value loaded feeds OC_VEC4*4*K_W multiply-adds and every weight vec4 OX_BLOCK of them.
 // Dispatch: x/y fold over ceil(Wout/OX_BLOCK)*Hout items; z = batch * channel groups.
@@ -30,6 +32,7 @@ layout(constant_id = 14) const bool RELU = false;
 layout(constant_id = 15) const uint OX_BLOCK = 4;
 layout(constant_id = 16) const uint OC_VEC4 = 1;
 layout(constant_id = 17) const uint WG_SIZE = VKFACE_WG_CONV2D;
+layout(constant_id = 18) const bool TEXEL_WEIGHTS = false;
 
 const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
 const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
@@ -39,6 +42,7 @@ layout(std430, binding = 0) readonly buffer Input { float src[]; };
 layout(std430, binding = 1) readonly buffer Weights { vec4 weights[]; };
 layout(std430, binding = 2) readonly buffer Bias { vec4 bias[]; };
 layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
+layout(binding = 4) uniform samplerBuffer weightTexels;
 layout(push_constant) uniform Push { Conv2dParams p; };
 
 void main() {
@@ -78,7 +82,8 @@ void main() {
             }
             for (uint kw = 0; kw < K_W; ++kw) {
                 for (uint v = 0; v < OC_VEC4; ++v) {
-                    const vec4 w = weights[(((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw];
+                    const uint index = (((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;
+                    const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];
                     for (uint x = 0; x < OX_BLOCK; ++x) {
                         acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;
                     }

@@ -11,7 +11,9 @@
 // keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds up with the bias, scale and
 // activation.
 // Bindings: 0 input (N x K views), 1 weights of this chunk (uvec4), 2 bias (all features), 3 output,
-// 4 partial sums [batch][PARTIALS][all features], 5 int8 scales (all features).
+// 4 partial sums [batch][PARTIALS][all features], 5 int8 scales (all features), 6 the same weights as a
+// uniform texel buffer (RGBA32UI), read instead of binding 1 when TEXEL_WEIGHTS: CPU drivers fetch texels
+// with vector gathers but load storage buffers lane by lane.
 // Dispatch, phase 0: x = SLICES / WG, y = groups, z = batch tiles; phase 1: x/y fold over features, z = batch.
 #include "config.h"
 #include "common.glsl"
@@ -36,6 +38,7 @@ layout(constant_id = 7) const uint PHASE = 0;
 layout(constant_id = 8) const uint WEIGHT_FORMAT = VKFACE_WEIGHTS_FP32;
 layout(constant_id = 9) const bool SUBGROUP_REDUCE = false;
 layout(constant_id = 10) const uint PARTIALS = 1; // partial sums per output, as the host computed them
+layout(constant_id = 11) const bool TEXEL_WEIGHTS = false;
 
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
@@ -49,6 +52,7 @@ layout(std430, binding = 2) readonly buffer Bias { float bias[]; };
 layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
 layout(std430, binding = 4) buffer Partials { float partial[]; };
 layout(std430, binding = 5) readonly buffer Scales { float scales[]; };
+layout(binding = 6) uniform usamplerBuffer weightTexels;
 layout(push_constant) uniform Push { FullyConnectedParams p; };
 
 // The j-th vec4 of weights held in `w`.
@@ -108,7 +112,8 @@ void main() {
             x[b] = src[inBase[b] + k];
         }
         for (uint word = 0; word < WORDS; ++word) {
-            const uvec4 w = weights[((u * GROUPS + g) * SLICES + sc) * WORDS + word];
+            const uint index = ((u * GROUPS + g) * SLICES + sc) * WORDS + word;
+            const uvec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];
             for (uint j = 0; j < PER_WORD; ++j) {
                 const vec4 wv = unpackWeights(w, j);
                 for (uint b = 0; b < BATCH_TILE; ++b) {

@@ -1,16 +1,20 @@
 #version 460
 // Read bandwidth: each invocation loads LOADS vec4s, the i-th at index i * invocations + id, so the lanes of a
 // subgroup read adjacent vec4s (coalesced), unrolled straight-line; it stores one sum. The buffer holds 1.0
-// everywhere, so each sum is exactly 4 * LOADS.
-// Bindings: 0 input vec4[LOADS * invocations], 1 output. Dispatch: invocations / 64 groups in x (and y).
+// everywhere, so each sum is exactly 4 * LOADS. With TEXEL the same data is fetched through a uniform texel
+// buffer view instead (kernels that read weights that way are judged against that figure).
+// Bindings: 0 input vec4[LOADS * invocations], 1 output, 2 the input as RGBA32F texels.
+// Dispatch: invocations / 64 groups in x (and y).
 #include "config.h"
 #include "common.glsl"
 
 layout(local_size_x = VKFACE_WG_ROOFLINE) in;
 layout(constant_id = 0) const uint LOADS = 8;
+layout(constant_id = 1) const bool TEXEL = false;
 
 layout(std430, binding = 0) readonly buffer Input { vec4 src[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
+layout(binding = 2) uniform samplerBuffer srcTexels;
 layout(push_constant) uniform Push { RooflineParams p; };
 
 void main() {
@@ -20,7 +24,8 @@ void main() {
     }
     vec4 sum = vec4(0.0);
     for (uint i = 0; i < LOADS; ++i) {
-        sum += src[i * p.invocations + id];
+        const uint index = i * p.invocations + id;
+        sum += TEXEL ? texelFetch(srcTexels, int(index)) : src[index];
     }
     dst[id] = sum.x + sum.y + sum.z + sum.w;
 }

@@ -54,9 +54,10 @@ std::vector<float> randomValues(std::size_t n, std::uint32_t seed) {
 
 void printHeader(const DeviceContext& device, const Roofline& roofline) {
     fmt::print("device: {}\n", device.describe());
-    fmt::print("roofline ({}): fp32 {:.1f} GFLOP/s, fp16 {:.1f} GFLOP/s, read {:.2f} GB/s\n",
+    fmt::print("roofline ({}): fp32 {:.1f} GFLOP/s, fp16 {:.1f} GFLOP/s, read {:.2f} GB/s (storage buffers {:.2f}, "
+               "texel buffers {:.2f})\n",
                roofline.fromCache ? "cached" : "measured now", roofline.fp32Gflops, roofline.fp16Gflops,
-               roofline.readGBps);
+               roofline.readGBps, roofline.storageReadGBps, roofline.texelReadGBps);
 }
 
 void printTimings(const ProfiledTiming& t, std::size_t warmup) {

@@ -76,6 +76,7 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
         op.tiling_.workgroupSize = fitWorkgroup(itemsPerGroup(config, tiling), device);
     }
     VKFACE_CHECK(op.tiling_.workgroupSize <= device.limits().maxComputeWorkGroupInvocations);
+    op.tiling_.texelWeights = tiling.texelWeights && TexelView::fits(device, op.packedWeightCount() * 4);
     op.name_ = name;
     const Conv2dConfig& c = config;
     const std::vector<std::uint32_t> constants = {c.inChannels,
@@ -95,9 +96,10 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
                                                   c.relu ? 1u : 0u,
                                                   tiling.outputsPerRow,
                                                   tiling.channelVec4s,
-                                                  op.tiling_.workgroupSize};
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 4, sizeof(kernels::Conv2dParams),
-                                                                 fmt::format("{} (conv2d)", name)}));
+                                                  op.tiling_.workgroupSize,
+                                                  op.tiling_.texelWeights ? 1u : 0u};
+    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 5, sizeof(kernels::Conv2dParams),
+                                                                 fmt::format("{} (conv2d)", name), 0, 1u << 4}));
     return op;
 }
 
@@ -113,9 +115,8 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
         return makeError(fmt::format("'{}': {} bias values given, {} expected", name_, bias.size(), c.outChannels));
     }
     // [Cout/4][Cin][KH][KW][4]: the four output channels of a vec4 side by side, padded to whole groups.
-    const std::uint32_t perGroup = 4 * tiling_.channelVec4s;
-    const std::uint32_t paddedOut = (c.outChannels + perGroup - 1) / perGroup * perGroup;
-    std::vector<float> packed(std::size_t(paddedOut) * taps, 0.0f);
+    const std::uint32_t paddedOut = paddedOutChannels();
+    std::vector<float> packed(packedWeightCount(), 0.0f);
     for (std::uint32_t o = 0; o < c.outChannels; ++o) {
         for (std::size_t t = 0; t < taps; ++t) {
             packed[((o / 4) * taps + t) * 4 + o % 4] = weights[o * taps + t];
@@ -124,12 +125,26 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
     std::vector<float> paddedBias(paddedOut, 0.0f);
     std::copy(bias.begin(), bias.end(), paddedBias.begin());
 
-    VKFACE_ASSIGN(weights_, Buffer::create(*device_, packed.size() * 4, kStorageUsage, MemoryUse::Device,
+    VKFACE_ASSIGN(weights_, Buffer::create(*device_, packed.size() * 4, kTexelStorageUsage, MemoryUse::Device,
                                            fmt::format("{} weights", name_)));
-    VKFACE_ASSIGN(bias_, Buffer::create(*device_, paddedBias.size() * 4, kStorageUsage, MemoryUse::Device,
+    VKFACE_ASSIGN(bias_, Buffer::create(*device_, paddedBias.size() * 4, kTexelStorageUsage, MemoryUse::Device,
                                         fmt::format("{} bias", name_)));
+    // The kernel declares the texel binding whether or not it reads it, so it always gets a valid view.
+    VKFACE_ASSIGN(weightTexels_,
+                  TexelView::create(*device_, tiling_.texelWeights ? weights_ : bias_, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                    fmt::format("{} weights (texels)", name_)));
     VKFACE_TRY(uploadBytes(*device_, weights_, 0, std::as_bytes(std::span(packed))));
     return uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(paddedBias)));
+}
+
+std::uint32_t Conv2d::paddedOutChannels() const {
+    const std::uint32_t perGroup = 4 * tiling_.channelVec4s;
+    return (config_.outChannels + perGroup - 1) / perGroup * perGroup;
+}
+
+std::size_t Conv2d::packedWeightCount() const {
+    const Conv2dConfig& c = config_;
+    return std::size_t(paddedOutChannels()) * c.inChannels * c.kernelH * c.kernelW;
 }
 
 std::uint64_t Conv2d::flops(std::uint32_t batch) const {
@@ -146,7 +161,7 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
     VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
     const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
     const kernels::Conv2dParams params{batch, in.view.offset, input.batchStride, out.view.offset, output.batchStride};
-    const BufferBinding buffers[] = {in.binding, bind(weights_), bind(bias_), out.binding};
+    const BufferBinding buffers[] = {in.binding, bind(weights_), bind(bias_), out.binding, bind(weightTexels_)};
     const std::uint32_t groups = (c.outChannels + 4 * tiling_.channelVec4s - 1) / (4 * tiling_.channelVec4s);
     const std::uint64_t items = itemsPerGroup(c, tiling_);
     const std::uint64_t bytes = (input.shape.elements() + output.shape.elements()) * 4 + weights_.size() + bias_.size();

@@ -29,6 +29,7 @@ struct Conv2dTiling {
     std::uint32_t outputsPerRow = 4; // consecutive output columns per invocation
     std::uint32_t channelVec4s = 1;  // output channels per invocation, in fours
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: the smallest that holds a channel group
+    bool texelWeights = true;        // read weights through a uniform texel buffer (where they fit one view)
 };
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext& device);
 
@@ -48,6 +49,9 @@ public:
     std::uint64_t weightBytes() const { return weights_.size() + bias_.size(); }
 
 private:
+    std::uint32_t paddedOutChannels() const; // to whole channel groups
+    std::size_t packedWeightCount() const;   // floats of the packed weights
+
     DeviceContext* device_ = nullptr;
     Conv2dConfig config_;
     Conv2dTiling tiling_;
@@ -55,6 +59,7 @@ private:
     ComputePipeline pipeline_;
     Buffer weights_;
     Buffer bias_;
+    TexelView weightTexels_; // over weights_, or over bias_ as a placeholder when !texelWeights
 };
 
 // Checks a configuration (sizes positive, the output non-empty); the error names the problem.

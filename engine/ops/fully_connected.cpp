@@ -31,10 +31,13 @@ std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTili
 
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext& device) {
     FullyConnectedTiling t;
-    // 16-byte loads per invocation and input feature, measured on lavapipe with the paper's first layer:
-    // more outputs per load until the accumulators no longer fit in registers.
-    t.words = c.precision == Precision::Int8 ? 2 : 4;
-    t.kSteps = 16;
+    // Measured on lavapipe with the paper's first layer (37632 -> 1000): with texel fetches, 64 input features
+    // per invocation and 2 16-byte words per feature (int8: 5.8 ms; 16 x 2 took 7.9 ms, storage-buffer loads
+    // 10.5 ms); with storage-buffer loads, 16 x 2 (int8) or 16 x 4, past which the accumulators spill.
+    // Smaller layers keep 16 features per invocation, so that enough invocations share the work.
+    t.texelWeights = true;
+    t.words = c.precision == Precision::Fp32 ? 4 : 2;
+    t.kSteps = c.inFeatures >= 64 * 256 ? 64 : 16;
     t.batchTile = c.maxBatch >= 4 ? 4 : 1;
     if (t.batchTile > 1) {
         t.words = std::max<std::uint32_t>(1, t.words / 2);
@@ -90,6 +93,10 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
     }
     const std::string kernel = t.subgroupReduce ? "fully_connected" : "fully_connected_plain";
     const std::uint32_t featuresPerChunk = groupsPerChunk * op.outputsPerInvocation();
+    const std::uint32_t totalGroups = ceilDiv(config.outFeatures, op.outputsPerInvocation());
+    op.tiling_.texelWeights =
+        tiling.texelWeights &&
+        TexelView::fits(device, std::uint64_t(std::min(groupsPerChunk, totalGroups)) * groupBytes(config, t));
     auto constants = [&](std::uint32_t outputs, std::uint32_t phase) {
         return std::vector<std::uint32_t>{config.inFeatures,
                                           outputs,
@@ -101,7 +108,8 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
                                           phase,
                                           precisionInfo(config.precision).format,
                                           t.subgroupReduce ? 1u : 0u,
-                                          op.partials()};
+                                          op.partials(),
+                                          t.texelWeights ? 1u : 0u};
     };
     for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
         Chunk chunk;
@@ -110,13 +118,14 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
         chunk.groups = ceilDiv(chunk.features, op.outputsPerInvocation());
         const std::string label = op.chunks_.empty() ? fmt::format("{} (fully_connected)", name)
                                                      : fmt::format("{} (from feature {})", name, begin);
-        VKFACE_ASSIGN(chunk.pipeline, ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 6,
-                                                                       sizeof(kernels::FullyConnectedParams), label}));
+        VKFACE_ASSIGN(chunk.pipeline,
+                      ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 7,
+                                                       sizeof(kernels::FullyConnectedParams), label, 0, 1u << 6}));
         op.chunks_.push_back(std::move(chunk));
     }
-    VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 6,
+    VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 7,
                                                                sizeof(kernels::FullyConnectedParams),
-                                                               fmt::format("{} (sum)", name)}));
+                                                               fmt::format("{} (sum)", name), 0, 1u << 6}));
     VKFACE_ASSIGN(op.scratch_,
                   Buffer::create(device, std::uint64_t(config.maxBatch) * op.partials() * config.outFeatures * 4,
                                  kStorageUsage, MemoryUse::Device, fmt::format("{} partial sums", name)));
@@ -155,9 +164,24 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
         total += chunkBytes.back();
     }
     const std::uint64_t fullChunk = chunkBytes.front();
-    VKFACE_ASSIGN(weights_, SplitBuffer::create(*device_, total, fullChunk, kStorageUsage, MemoryUse::Device,
+    VKFACE_ASSIGN(weights_, SplitBuffer::create(*device_, total, fullChunk, kTexelStorageUsage, MemoryUse::Device,
                                                 fmt::format("{} weights", name_), fullChunk));
     VKFACE_CHECK(weights_.chunkCount() == chunks_.size());
+    weightTexels_.clear();
+    if (tiling_.texelWeights) {
+        for (std::size_t i = 0; i < chunks_.size(); ++i) {
+            VKFACE_ASSIGN(TexelView view, TexelView::create(*device_, weights_.chunk(i), VK_FORMAT_R32G32B32A32_UINT,
+                                                            fmt::format("{} weights [{}] (texels)", name_, i)));
+            weightTexels_.push_back(std::move(view));
+        }
+    } else {
+        // The kernel declares the texel binding whether or not it reads it, so it gets a valid view.
+        VKFACE_ASSIGN(placeholder_, Buffer::create(*device_, 16, kTexelStorageUsage, MemoryUse::Device,
+                                                   fmt::format("{} (unused texel binding)", name_)));
+        VKFACE_ASSIGN(TexelView view, TexelView::create(*device_, placeholder_, VK_FORMAT_R32G32B32A32_UINT,
+                                                        fmt::format("{} (unused texel binding)", name_)));
+        weightTexels_.push_back(std::move(view));
+    }
 
     // Layout [kSteps][groups][slices][words] of uvec4, each holding consecutive outputs of its group for
     // input feature k = step * slices + slice; features past K and outputs past the chunk are zero.
@@ -208,6 +232,10 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
     return uploadBytes(*device_, scales_, 0, std::as_bytes(std::span(scales)));
 }
 
+const TexelView& FullyConnected::texels(std::size_t chunk) const {
+    return weightTexels_[tiling_.texelWeights ? chunk : 0];
+}
+
 std::uint64_t FullyConnected::flops(std::uint32_t batch) const {
     return 2ull * batch * config_.inFeatures * config_.outFeatures;
 }
@@ -228,8 +256,8 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
         const Chunk& chunk = chunks_[i];
         const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
                                                    out.view.offset, output.batchStride, chunk.featureBegin};
-        const BufferBinding buffers[] = {in.binding,  bind(weights_.chunk(i)), bind(bias_),
-                                         out.binding, bind(scratch_),          bind(scales_)};
+        const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(i)), bind(bias_),    out.binding,
+                                         bind(scratch_), bind(scales_),           bind(texels(i))};
         const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(batch) * config_.inFeatures * 4 +
                                     std::uint64_t(batch) * partials() * chunk.features * 4;
         recorder.dispatch(chunk.pipeline, buffers, params,
@@ -240,8 +268,8 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
     recorder.computeBarrier();
     const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
                                                out.view.offset, output.batchStride, 0};
-    const BufferBinding buffers[] = {in.binding,  bind(weights_.chunk(0)), bind(bias_),
-                                     out.binding, bind(scratch_),          bind(scales_)};
+    const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(0)), bind(bias_),    out.binding,
+                                     bind(scratch_), bind(scales_),           bind(texels(0))};
     recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, batch),
                       {name_ + " (sum)", "fully_connected (sum)", shapes,
                        std::uint64_t(batch) * config_.outFeatures * partials(),

@@ -27,6 +27,7 @@ struct FullyConnectedTiling {
     std::uint32_t words = 2;     // 16-byte weight loads per invocation per input feature
     std::uint32_t batchTile = 1; // batch items per invocation (weights loaded once for all of them)
     bool subgroupReduce = true;  // add lanes' sums with subgroupAdd (where the device has it)
+    bool texelWeights = true;    // read weights through a uniform texel buffer (where a chunk fits one view)
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 
@@ -57,6 +58,7 @@ private:
     };
 
     std::uint32_t outputsPerInvocation() const;
+    const TexelView& texels(std::size_t chunk) const;
     std::uint32_t slices() const;   // invocations that share one output group's input features
     std::uint32_t partials() const; // partial sums per output left for the second pass
 
@@ -67,6 +69,8 @@ private:
     std::vector<Chunk> chunks_;
     ComputePipeline reduce_;
     SplitBuffer weights_;
+    std::vector<TexelView> weightTexels_; // one view per chunk, or one placeholder when !texelWeights
+    Buffer placeholder_;                  // behind the placeholder view
     Buffer bias_;
     Buffer scales_; // int8: one per output; otherwise a placeholder binding
     Buffer scratch_;

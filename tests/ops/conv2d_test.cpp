@@ -16,7 +16,7 @@ struct ConvCase {
     std::string name;
     Conv2dConfig config;
     std::uint32_t batch;
-    Conv2dTiling tiling{0, 0}; // 0: the op's own choice
+    Conv2dTiling tiling{0, 0, 0, false}; // 0: the op's own choice
 };
 
 class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
@@ -33,6 +33,9 @@ TEST_P(Conv2dTest, MatchesReference) {
     auto op = tc.tiling.outputsPerRow ? Conv2d::create(device(), c, tc.tiling, tc.name)
                                       : Conv2d::create(device(), c, tc.name);
     ASSERT_TRUE(op) << op.error().message;
+    if (tc.tiling.outputsPerRow) {
+        EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
+    }
     ASSERT_TRUE(op->upload(w, b));
     auto input = testing::makeTensor(device(), in, x);
     auto output = testing::makePoisoned(device(), out);
@@ -72,7 +75,12 @@ std::vector<ConvCase> cases() {
     // Explicit tilings, so every blocking the tuner may pick is checked on an awkward shape.
     for (std::uint32_t ox : {1u, 3u, 8u}) {
         for (std::uint32_t ocv : {1u, 2u, 3u}) {
-            v.push_back({fmt::format("tiling_{}x{}", ox, ocv), conv(6, 11, 21, 13, 4, true), 2, {ox, ocv}});
+            // Weights through texel fetches, or (with two vec4s of channels) storage-buffer loads.
+            const bool texel = ocv != 2;
+            v.push_back({fmt::format("tiling_{}x{}_{}", ox, ocv, texel ? "texel" : "storage"),
+                         conv(6, 11, 21, 13, 4, true),
+                         2,
+                         {ox, ocv, 0, texel}});
         }
     }
     return v;

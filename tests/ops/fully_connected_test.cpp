@@ -18,7 +18,7 @@ struct FcCase {
     bool relu = false;
     bool bias = true;
     std::uint64_t maxChunkBytes = 0;
-    FullyConnectedTiling tiling{0, 0, 0, false}; // kSteps 0: the op's own choice
+    FullyConnectedTiling tiling{0, 0, 0, false, false}; // kSteps 0: the op's own choice
 };
 
 class FullyConnectedTest : public testing::DeviceTest,
@@ -35,6 +35,9 @@ TEST_P(FullyConnectedTest, MatchesReference) {
     auto op = tc.tiling.kSteps ? FullyConnected::create(device(), c, tc.tiling, tc.name)
                                : FullyConnected::create(device(), c, tc.name);
     ASSERT_TRUE(op) << op.error().message;
+    if (tc.tiling.kSteps) {
+        EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
+    }
     ASSERT_TRUE(op->upload(w, b));
     if (tc.maxChunkBytes) {
         EXPECT_GT(op->chunkCount(), 1u) << "the case is meant to split the weights";
@@ -57,19 +60,23 @@ std::vector<FcCase> cases() {
     v.push_back({"tiny", 1, 1, 1});
     v.push_back({"paper_fc2", 1000, 1000, 1, true});
     // Three output groups per chunk: a group is kSteps * ceil(129 / kSteps) features x 16 bytes.
-    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true}});
+    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true}});
+    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false}});
     for (std::uint32_t steps : {1u, 5u, 16u}) {
         for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
                 for (bool reduce : {false, true}) {
-                    v.push_back({fmt::format("tiling_s{}_w{}_b{}_{}", steps, words, bt, reduce ? "subgroup" : "plain"),
+                    // Weights through texel fetches or storage-buffer loads: both with every other choice.
+                    const bool texel = bt == 1;
+                    v.push_back({fmt::format("tiling_s{}_w{}_b{}_{}_{}", steps, words, bt,
+                                             reduce ? "subgroup" : "plain", texel ? "texel" : "storage"),
                                  301,
                                  23,
                                  5,
                                  true,
                                  true,
                                  0,
-                                 {steps, words, bt, reduce}});
+                                 {steps, words, bt, reduce, texel}});
                 }
             }
         }
