@@ -293,6 +293,7 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     limits_.maxComputeSharedMemorySize = l.maxComputeSharedMemorySize;
     limits_.maxPushConstantsSize = l.maxPushConstantsSize;
     limits_.maxTexelBufferElements = l.maxTexelBufferElements;
+    limits_.minTexelBufferOffsetAlignment = l.minTexelBufferOffsetAlignment;
     limits_.subgroupSize = props11.subgroupSize;
     features_.subgroupArithmetic = (props11.subgroupSupportedStages & VK_SHADER_STAGE_COMPUTE_BIT) &&
                                    (props11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);

@@ -74,6 +74,7 @@ struct DeviceLimits {
     std::uint32_t maxComputeSharedMemorySize = 0;
     std::uint32_t maxPushConstantsSize = 0;
     std::uint64_t maxTexelBufferElements = 0;
+    std::uint64_t minTexelBufferOffsetAlignment = 0;
     std::uint32_t subgroupSize = 0;
     double timestampPeriodNs = 0;
     std::uint64_t deviceLocalHeapBytes = 0;

@@ -19,10 +19,11 @@ enum class MemoryUse {
     Readback, // staging for host reads, cached where possible
 };
 
-constexpr VkBufferUsageFlags kStorageUsage =
-    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-// Read-only data (weights) that kernels may also read through a uniform texel buffer view (TexelView).
-constexpr VkBufferUsageFlags kTexelStorageUsage = kStorageUsage | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
+// Buffers kernels read and write. Kernels may read any of them through a uniform texel buffer view too
+// (TexelView for weights, Recorder::texelView for tensors).
+constexpr VkBufferUsageFlags kStorageUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                                             VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+                                             VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 
 // One device-memory allocation counted against the DeviceContext's budget: freed, and its bytes returned to
 // the budget, by its owner. Buffers and images (the renderer's attachments) hold their memory this way.
@@ -104,7 +105,7 @@ private:
 // A whole buffer seen as 16-byte texels (VK_FORMAT_R32G32B32A32_UINT or _SFLOAT, which every Vulkan device
 // can read as a uniform texel buffer). Kernels read weights this way where it is faster than storage-buffer
 // loads: lavapipe fetches texels with vector gathers, but loads storage buffers lane by lane (about 2.8x the
-// read bandwidth for uvec4 reads; see BENCHMARKS.md). The buffer needs kTexelStorageUsage.
+// read bandwidth for uvec4 reads; see BENCHMARKS.md). The buffer needs kStorageUsage.
 class TexelView {
 public:
     // Whether `bytes` of 16-byte texels fit one view on this device (maxTexelBufferElements).

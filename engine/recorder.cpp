@@ -57,6 +57,7 @@ void DescriptorArena::reset() {
         vkResetDescriptorPool(device_->device(), pool.get(), 0);
     }
     allocated_ = 0;
+    views_.clear();
 }
 
 BoundView bindView(const DeviceContext& device, const TensorView& v) {
@@ -72,6 +73,43 @@ BoundView bindView(const DeviceContext& device, const TensorView& v) {
     b.view = v;
     b.view.offset = static_cast<std::uint32_t>((begin - base) / elementBytes);
     b.view.bufferBytes = end - base;
+    return b;
+}
+
+bool texelViewFits(const DeviceContext& device, std::uint64_t floats) {
+    // The view may start up to one alignment before the first element.
+    const std::uint64_t slack = std::max<std::uint64_t>(device.limits().minTexelBufferOffsetAlignment, 4) / 4;
+    return floats + slack <= device.limits().maxTexelBufferElements;
+}
+
+BoundView Recorder::texelView(const TensorView& v) {
+    VKFACE_CHECK(v.fitsBuffer() && v.dtype == DType::F32);
+    const std::uint64_t align = std::max<std::uint64_t>(device_->limits().minTexelBufferOffsetAlignment, 4);
+    const std::uint64_t begin = std::uint64_t(v.offset) * 4;
+    const std::uint64_t end =
+        (std::uint64_t(v.offset) + std::uint64_t(v.shape.n - 1) * v.batchStride + v.shape.perItem()) * 4;
+    const std::uint64_t base = begin / align * align;
+    VKFACE_CHECK_MSG(texelViewFits(*device_, (end - begin) / 4), "a tensor too large for one texel view");
+    BoundView b;
+    b.binding = {v.buffer, base, end - base, VK_NULL_HANDLE};
+    b.view = v;
+    b.view.offset = static_cast<std::uint32_t>((begin - base) / 4);
+    b.view.bufferBytes = end - base;
+    if (error_) {
+        return b;
+    }
+    VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+    info.buffer = v.buffer;
+    info.format = VK_FORMAT_R32_SFLOAT;
+    info.offset = base;
+    info.range = end - base;
+    VkBufferView view = VK_NULL_HANDLE;
+    if (VkResult r = vkCreateBufferView(device_->device(), &info, nullptr, &view); r != VK_SUCCESS) {
+        error_ = vkError(r, "creating a texel view of a tensor");
+        return b;
+    }
+    arena_->keep(UniqueBufferView(device_->device(), view));
+    b.binding.texel = view;
     return b;
 }
 

@@ -27,7 +27,9 @@ public:
     DescriptorArena& operator=(DescriptorArena&&) noexcept = default;
 
     Result<VkDescriptorSet> allocate(VkDescriptorSetLayout layout);
-    // Frees every set at once; only when no command buffer that uses them is pending.
+    // Keeps a buffer view made while recording (Recorder::texelView) until reset().
+    void keep(UniqueBufferView view) { views_.push_back(std::move(view)); }
+    // Frees every set and view at once; only when no command buffer that uses them is pending.
     void reset();
     std::size_t setsAllocated() const { return allocated_; }
 
@@ -38,6 +40,7 @@ private:
     std::string name_;
     std::size_t allocated_ = 0;
     std::vector<UniqueDescriptorPool> pools_;
+    std::vector<UniqueBufferView> views_;
 };
 
 struct BufferBinding {
@@ -62,6 +65,8 @@ struct BoundView {
     TensorView view;
 };
 BoundView bindView(const DeviceContext& device, const TensorView& v);
+// Whether a float32 view of `floats` elements fits one R32 texel buffer on this device.
+bool texelViewFits(const DeviceContext& device, std::uint64_t floats);
 
 struct Groups {
     std::uint32_t x = 1, y = 1, z = 1;
@@ -100,6 +105,12 @@ public:
                   Groups groups, const DispatchInfo& info) {
         dispatch(pipeline, buffers, std::as_bytes(std::span(&params, 1)), groups, info);
     }
+
+    // A float32 tensor view read as an R32_SFLOAT uniform texel buffer (the binding's `texel`), for kernels that
+    // fetch their input that way (CPU drivers gather texels in vectors). The view starts at the tensor's first
+    // element rounded down to minTexelBufferOffsetAlignment; `view.offset` is relative to it. It lives as long
+    // as this recording's descriptor sets. The tensor must fit (texelViewFits).
+    BoundView texelView(const TensorView& v);
 
     // Makes every earlier compute write visible to later compute reads and writes.
     void computeBarrier();

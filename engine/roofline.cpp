@@ -88,10 +88,10 @@ Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel
             {"roofline_read", {kReadLoads, texel ? 1u : 0u}, 3, sizeof(kernels::RooflineParams), kernel, 0, 1u << 2}));
     const std::uint64_t bytes = std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange);
     const std::uint32_t invocations = static_cast<std::uint32_t>(bytes / 16 / kReadLoads);
-    VKFACE_ASSIGN(Buffer in, Buffer::create(device, bytes, kTexelStorageUsage, MemoryUse::Device, "roofline input"));
+    VKFACE_ASSIGN(Buffer in, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "roofline input"));
     // The texel binding is declared either way; reading storage buffers, it views a placeholder.
     VKFACE_ASSIGN(Buffer placeholder,
-                  Buffer::create(device, 16, kTexelStorageUsage, MemoryUse::Device, "roofline placeholder"));
+                  Buffer::create(device, 16, kStorageUsage, MemoryUse::Device, "roofline placeholder"));
     VKFACE_ASSIGN(TexelView texels,
                   TexelView::create(device, texel ? in : placeholder, VK_FORMAT_R32G32B32A32_SFLOAT, "roofline input"));
     VKFACE_ASSIGN(Buffer out, Buffer::create(device, std::uint64_t(invocations) * 4, kStorageUsage, MemoryUse::Device,

@@ -52,6 +52,14 @@ TensorView TensorView::features(std::uint32_t begin, std::uint32_t count) const 
     return v;
 }
 
+TensorView TensorView::items(std::uint32_t first, std::uint32_t count) const {
+    VKFACE_CHECK(count > 0 && std::uint64_t(first) + count <= shape.n);
+    TensorView v = *this;
+    v.offset = offset + first * batchStride;
+    v.shape.n = count;
+    return v;
+}
+
 TensorView TensorView::reshaped(Shape s) const {
     VKFACE_CHECK(s.n == shape.n && s.perItem() == shape.perItem());
     TensorView v = *this;

@@ -63,6 +63,8 @@ struct TensorView {
     TensorView features(std::uint32_t begin, std::uint32_t count) const;
     // The same elements as another shape with the same per-item count (Flatten, Reshape).
     TensorView reshaped(Shape s) const;
+    // Items [first, first + count) of the batch.
+    TensorView items(std::uint32_t first, std::uint32_t count) const;
     // Checks that every element the view addresses lies inside its buffer.
     bool fitsBuffer() const;
 };

@@ -3,7 +3,8 @@
 // Bindings: 0 input NCHW; 1 weights, packed by the host op as [Cout/4][Cin][KH][KW] vec4 (four output
 // channels per vec4, zero-padded to a whole number of OC_VEC4 groups); 2 bias vec4[Cout/4]; 3 output NCHW;
 // 4 the weights again as a uniform texel buffer (RGBA32F), read instead of binding 1 when TEXEL_WEIGHTS (CPU
-// drivers fetch texels with vector gathers but load storage buffers lane by lane).
+// drivers fetch texels with vector gathers but load storage buffers lane by lane); 5 the input as an R32F
+// uniform texel buffer, read instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start).
 // Each invocation computes OX_BLOCK consecutive outputs of one row for OC_VEC4*4 output channels, so every
 // input value loaded feeds OC_VEC4*4*K_W multiply-adds and every weight vec4 OX_BLOCK of them.
 // Dispatch: x/y fold over ceil(Wout/OX_BLOCK)*Hout items; z = batch * channel groups.
@@ -33,6 +34,7 @@ layout(constant_id = 15) const uint OX_BLOCK = 4;
 layout(constant_id = 16) const uint OC_VEC4 = 1;
 layout(constant_id = 17) const uint WG_SIZE = VKFACE_WG_CONV2D;
 layout(constant_id = 18) const bool TEXEL_WEIGHTS = false;
+layout(constant_id = 19) const bool TEXEL_INPUT = false;
 
 const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
 const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
@@ -43,6 +45,7 @@ layout(std430, binding = 1) readonly buffer Weights { vec4 weights[]; };
 layout(std430, binding = 2) readonly buffer Bias { vec4 bias[]; };
 layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
 layout(binding = 4) uniform samplerBuffer weightTexels;
+layout(binding = 5) uniform samplerBuffer inputTexels;
 layout(push_constant) uniform Push { Conv2dParams p; };
 
 void main() {
@@ -77,7 +80,8 @@ void main() {
             float row[IN_SPAN];
             for (uint j = 0; j < IN_SPAN; ++j) {
                 const int ix = ix0 + int(j);
-                const float v = src[rowBase + uint(clamp(ix, 0, int(W_IN) - 1))];
+                const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));
+                const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];
                 row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
             }
             for (uint kw = 0; kw < K_W; ++kw) {

@@ -77,6 +77,7 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
     }
     VKFACE_CHECK(op.tiling_.workgroupSize <= device.limits().maxComputeWorkGroupInvocations);
     op.tiling_.texelWeights = tiling.texelWeights && TexelView::fits(device, op.packedWeightCount() * 4);
+    op.tiling_.texelInput = tiling.texelInput && texelViewFits(device, config.inputShape(1).elements());
     op.name_ = name;
     const Conv2dConfig& c = config;
     const std::vector<std::uint32_t> constants = {c.inChannels,
@@ -97,9 +98,10 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
                                                   tiling.outputsPerRow,
                                                   tiling.channelVec4s,
                                                   op.tiling_.workgroupSize,
-                                                  op.tiling_.texelWeights ? 1u : 0u};
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 5, sizeof(kernels::Conv2dParams),
-                                                                 fmt::format("{} (conv2d)", name), 0, 1u << 4}));
+                                                  op.tiling_.texelWeights ? 1u : 0u,
+                                                  op.tiling_.texelInput ? 1u : 0u};
+    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 6, sizeof(kernels::Conv2dParams),
+                                                                 fmt::format("{} (conv2d)", name), 0, 3u << 4}));
     return op;
 }
 
@@ -125,9 +127,9 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
     std::vector<float> paddedBias(paddedOut, 0.0f);
     std::copy(bias.begin(), bias.end(), paddedBias.begin());
 
-    VKFACE_ASSIGN(weights_, Buffer::create(*device_, packed.size() * 4, kTexelStorageUsage, MemoryUse::Device,
+    VKFACE_ASSIGN(weights_, Buffer::create(*device_, packed.size() * 4, kStorageUsage, MemoryUse::Device,
                                            fmt::format("{} weights", name_)));
-    VKFACE_ASSIGN(bias_, Buffer::create(*device_, paddedBias.size() * 4, kTexelStorageUsage, MemoryUse::Device,
+    VKFACE_ASSIGN(bias_, Buffer::create(*device_, paddedBias.size() * 4, kStorageUsage, MemoryUse::Device,
                                         fmt::format("{} bias", name_)));
     // The kernel declares the texel binding whether or not it reads it, so it always gets a valid view.
     VKFACE_ASSIGN(weightTexels_,
@@ -159,14 +161,37 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
     VKFACE_CHECK(input.shape == c.inputShape(batch));
     VKFACE_CHECK(output.shape == c.outputShape(batch));
     VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
-    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
-    const kernels::Conv2dParams params{batch, in.view.offset, input.batchStride, out.view.offset, output.batchStride};
-    const BufferBinding buffers[] = {in.binding, bind(weights_), bind(bias_), out.binding, bind(weightTexels_)};
     const std::uint32_t groups = (c.outChannels + 4 * tiling_.channelVec4s - 1) / (4 * tiling_.channelVec4s);
     const std::uint64_t items = itemsPerGroup(c, tiling_);
-    const std::uint64_t bytes = (input.shape.elements() + output.shape.elements()) * 4 + weights_.size() + bias_.size();
-    recorder.dispatch(pipeline_, buffers, params, groupsFor(items, tiling_.workgroupSize, batch * groups),
-                      {name_, "conv2d", toString(input.shape) + " -> " + toString(output.shape), flops(batch), bytes});
+    const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
+    // Read through a texel view, a batch is split into runs of items whose span fits one view (a few items
+    // on a device with the spec's smallest texel buffers; the whole batch elsewhere): one dispatch each.
+    std::uint32_t perDispatch = batch;
+    if (tiling_.texelInput) {
+        while (perDispatch > 1 && !texelViewFits(recorder.device(), std::uint64_t(perDispatch - 1) * input.batchStride +
+                                                                        input.shape.perItem())) {
+            perDispatch = (perDispatch + 1) / 2;
+        }
+    }
+    for (std::uint32_t first = 0; first < batch; first += perDispatch) {
+        const std::uint32_t n = std::min(perDispatch, batch - first);
+        const TensorView inPart = input.items(first, n), outPart = output.items(first, n);
+        const BoundView in = bindView(recorder.device(), inPart), out = bindView(recorder.device(), outPart);
+        BoundView texels = in;
+        if (tiling_.texelInput) {
+            texels = recorder.texelView(inPart);
+        } else {
+            texels.binding = bind(weightTexels_); // declared by the kernel, not read
+        }
+        const kernels::Conv2dParams params{n, tiling_.texelInput ? texels.view.offset : in.view.offset,
+                                           input.batchStride, out.view.offset, output.batchStride};
+        const BufferBinding buffers[] = {in.binding,  bind(weights_),      bind(bias_),
+                                         out.binding, bind(weightTexels_), texels.binding};
+        const std::uint64_t bytes =
+            (inPart.shape.elements() + outPart.shape.elements()) * 4 + weights_.size() + bias_.size();
+        recorder.dispatch(pipeline_, buffers, params, groupsFor(items, tiling_.workgroupSize, n * groups),
+                          {name_, "conv2d", shapes, flops(n), bytes});
+    }
 }
 
 } // namespace vkface::ops

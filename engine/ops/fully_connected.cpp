@@ -164,7 +164,7 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
         total += chunkBytes.back();
     }
     const std::uint64_t fullChunk = chunkBytes.front();
-    VKFACE_ASSIGN(weights_, SplitBuffer::create(*device_, total, fullChunk, kTexelStorageUsage, MemoryUse::Device,
+    VKFACE_ASSIGN(weights_, SplitBuffer::create(*device_, total, fullChunk, kStorageUsage, MemoryUse::Device,
                                                 fmt::format("{} weights", name_), fullChunk));
     VKFACE_CHECK(weights_.chunkCount() == chunks_.size());
     weightTexels_.clear();
@@ -176,7 +176,7 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
         }
     } else {
         // The kernel declares the texel binding whether or not it reads it, so it gets a valid view.
-        VKFACE_ASSIGN(placeholder_, Buffer::create(*device_, 16, kTexelStorageUsage, MemoryUse::Device,
+        VKFACE_ASSIGN(placeholder_, Buffer::create(*device_, 16, kStorageUsage, MemoryUse::Device,
                                                    fmt::format("{} (unused texel binding)", name_)));
         VKFACE_ASSIGN(TexelView view, TexelView::create(*device_, placeholder_, VK_FORMAT_R32G32B32A32_UINT,
                                                         fmt::format("{} (unused texel binding)", name_)));

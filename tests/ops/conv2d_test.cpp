@@ -16,7 +16,7 @@ struct ConvCase {
     std::string name;
     Conv2dConfig config;
     std::uint32_t batch;
-    Conv2dTiling tiling{0, 0, 0, false}; // 0: the op's own choice
+    Conv2dTiling tiling{0, 0, 0, false, false}; // 0: the op's own choice
 };
 
 class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
@@ -35,6 +35,7 @@ TEST_P(Conv2dTest, MatchesReference) {
     ASSERT_TRUE(op) << op.error().message;
     if (tc.tiling.outputsPerRow) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
+        EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
     }
     ASSERT_TRUE(op->upload(w, b));
     auto input = testing::makeTensor(device(), in, x);
@@ -80,7 +81,7 @@ std::vector<ConvCase> cases() {
             v.push_back({fmt::format("tiling_{}x{}_{}", ox, ocv, texel ? "texel" : "storage"),
                          conv(6, 11, 21, 13, 4, true),
                          2,
-                         {ox, ocv, 0, texel}});
+                         {ox, ocv, 0, texel, texel}});
         }
     }
     return v;
@@ -103,6 +104,32 @@ TEST_F(Conv2dErrors, WrongWeightCountIsAnError) {
     auto r = op->upload(w, {});
     ASSERT_FALSE(r);
     EXPECT_NE(r.error().message.find("expected (4x3x3x3)"), std::string::npos) << r.error().message;
+}
+
+// Items that start at odd offsets of a wider buffer (a slice of another tensor): a texel view starts at an
+// aligned offset before them and the kernel counts from there, with either way of reading the input.
+TEST_F(Conv2dErrors, InputItemsAtOddOffsetsOfAWiderBuffer) {
+    const Conv2dConfig c = conv(3, 9, 11, 5, 3, true);
+    const std::uint32_t batch = 3, perItem = c.inputShape(1).elements(), stride = perItem + 7, offset = 5;
+    const auto x = testing::randomUniform(std::size_t(batch) * perItem, -1.0f, 1.0f, 31);
+    const auto w = testing::randomUniform(std::size_t(5) * 3 * 9, -0.5f, 0.5f, 32);
+    const auto b = testing::randomUniform(5, -0.5f, 0.5f, 33);
+    std::vector<float> wide(offset + std::size_t(batch) * stride, std::nanf(""));
+    for (std::uint32_t n = 0; n < batch; ++n) {
+        std::copy_n(x.begin() + std::ptrdiff_t(n) * perItem, perItem,
+                    wide.begin() + offset + std::ptrdiff_t(n) * stride);
+    }
+    auto buffer = testing::makeTensor(device(), {1, std::uint32_t(wide.size()), 1, 1}, wide);
+    TensorView in = buffer.view();
+    in.offset = offset, in.batchStride = stride, in.shape = c.inputShape(batch);
+    for (bool texel : {true, false}) {
+        auto op = Conv2d::create(device(), c, {4, 1, 0, true, texel}, texel ? "texel input" : "storage input");
+        ASSERT_TRUE(op);
+        ASSERT_TRUE(op->upload(w, b));
+        auto output = testing::makePoisoned(device(), c.outputShape(batch));
+        ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, in, output.view()); }));
+        EXPECT_MATCHES_REFERENCE(testing::download(output), testing::conv2dReference(c, batch, x, w, b), 1e-5);
+    }
 }
 
 TEST_F(Conv2dErrors, NaNInputReachesTheOutput) {
