@@ -96,8 +96,10 @@ Result<Buffer> Buffer::create(DeviceContext& device, VkDeviceSize size, VkBuffer
     const VkDevice vk = device.device();
     Buffer out;
 
+    // Whole 16-byte texels, so that a kernel may read any tensor in the buffer as vec4 texels
+    // (Recorder::texelView); what lies past the requested size is never used.
     VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
-    info.size = size;
+    info.size = (size + 15) / 16 * 16;
     info.usage = usage;
     info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
     VkBuffer buffer = VK_NULL_HANDLE;
@@ -120,6 +122,7 @@ Result<Buffer> Buffer::create(DeviceContext& device, VkDeviceSize size, VkBuffer
         out.coherent_ = (out.memory_.flags() & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT) != 0;
     }
     out.size_ = size;
+    out.allocatedSize_ = info.size;
     return out;
 }
 

@@ -89,6 +89,8 @@ public:
 
     VkBuffer handle() const { return buffer_.get(); }
     VkDeviceSize size() const { return size_; }
+    // The size of the VkBuffer: size() rounded up to whole 16-byte texels (see Recorder::texelView).
+    VkDeviceSize allocatedSize() const { return allocatedSize_; }
     // Non-null when the memory is host-visible: persistently mapped for the life of the buffer.
     void* mapped() const { return mapped_; }
     bool hostCoherent() const { return coherent_; }
@@ -96,6 +98,7 @@ public:
 
 private:
     VkDeviceSize size_ = 0;
+    VkDeviceSize allocatedSize_ = 0;
     void* mapped_ = nullptr;
     bool coherent_ = false;
     DeviceMemory memory_;

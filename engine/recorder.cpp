@@ -82,12 +82,15 @@ bool texelViewFits(const DeviceContext& device, std::uint64_t floats) {
     return floats + slack <= device.limits().maxTexelBufferElements;
 }
 
-BoundView Recorder::texelView(const TensorView& v) {
+BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     VKFACE_CHECK(v.fitsBuffer() && v.dtype == DType::F32);
-    const std::uint64_t align = std::max<std::uint64_t>(device_->limits().minTexelBufferOffsetAlignment, 4);
+    const std::uint64_t texel = vec4 ? 16 : 4;
+    const std::uint64_t align = std::max<std::uint64_t>(device_->limits().minTexelBufferOffsetAlignment, texel);
     const std::uint64_t begin = std::uint64_t(v.offset) * 4;
-    const std::uint64_t end =
+    std::uint64_t end =
         (std::uint64_t(v.offset) + std::uint64_t(v.shape.n - 1) * v.batchStride + v.shape.perItem()) * 4;
+    end = (end + texel - 1) / texel * texel;
+    VKFACE_CHECK_MSG(end <= v.bufferBytes, "a texel view past the end of its buffer");
     const std::uint64_t base = begin / align * align;
     VKFACE_CHECK_MSG(texelViewFits(*device_, (end - begin) / 4), "a tensor too large for one texel view");
     BoundView b;
@@ -100,7 +103,7 @@ BoundView Recorder::texelView(const TensorView& v) {
     }
     VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
     info.buffer = v.buffer;
-    info.format = VK_FORMAT_R32_SFLOAT;
+    info.format = vec4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT;
     info.offset = base;
     info.range = end - base;
     VkBufferView view = VK_NULL_HANDLE;

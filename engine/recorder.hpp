@@ -110,7 +110,10 @@ public:
     // fetch their input that way (CPU drivers gather texels in vectors). The view starts at the tensor's first
     // element rounded down to minTexelBufferOffsetAlignment; `view.offset` is relative to it. It lives as long
     // as this recording's descriptor sets. The tensor must fit (texelViewFits).
-    BoundView texelView(const TensorView& v);
+    // With `vec4`, an RGBA32F view instead: it starts 16-byte aligned and ends rounded up to whole texels, so
+    // the buffer must extend that far (Buffer sizes are whole texels) and kernels must not use what lies past
+    // the tensor.
+    BoundView texelView(const TensorView& v, bool vec4 = false);
 
     // Makes every earlier compute write visible to later compute reads and writes.
     void computeBarrier();

@@ -100,7 +100,7 @@ Result<Tensor> Tensor::create(DeviceContext& device, const TensorDesc& desc, std
 TensorView Tensor::view() const {
     TensorView v;
     v.buffer = buffer_.handle();
-    v.bufferBytes = buffer_.size();
+    v.bufferBytes = buffer_.allocatedSize();
     v.offset = 0;
     v.batchStride = static_cast<std::uint32_t>(desc_.shape.perItem());
     v.shape = desc_.shape;

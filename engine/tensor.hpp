@@ -53,7 +53,7 @@ struct TensorDesc {
 // A view with batchStride > shape.perItem() is one slice of a wider tensor, e.g. one input of a concatenation.
 struct TensorView {
     VkBuffer buffer = VK_NULL_HANDLE;
-    VkDeviceSize bufferBytes = 0;
+    VkDeviceSize bufferBytes = 0; // the whole VkBuffer (whole 16-byte texels for buffers vkface creates)
     std::uint32_t offset = 0;
     std::uint32_t batchStride = 0;
     Shape shape;

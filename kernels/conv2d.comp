@@ -35,10 +35,14 @@ layout(constant_id = 16) const uint OC_VEC4 = 1;
 layout(constant_id = 17) const uint WG_SIZE = VKFACE_WG_CONV2D;
 layout(constant_id = 18) const bool TEXEL_WEIGHTS = false;
 layout(constant_id = 19) const bool TEXEL_INPUT = false;
+// With TEXEL_INPUT, stride and dilation 1 across and no left padding: binding 5 is an RGBA32F view and each
+// input row segment is fetched four floats at a time, then shifted into place by its offset within a vec4.
+layout(constant_id = 20) const bool ROW_VEC4 = false;
 
 const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
 const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
 const uint OC_GROUPS = (C_OUT + 4 * OC_VEC4 - 1) / (4 * OC_VEC4);
+const uint ROW_TEXELS = (IN_SPAN + 6) / 4; // vec4s that hold IN_SPAN floats starting anywhere in the first
 
 layout(std430, binding = 0) readonly buffer Input { float src[]; };
 layout(std430, binding = 1) readonly buffer Weights { vec4 weights[]; };
@@ -78,11 +82,27 @@ void main() {
             const bool rowInside = iy >= 0 && iy < int(H_IN);
             const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;
             float row[IN_SPAN];
-            for (uint j = 0; j < IN_SPAN; ++j) {
-                const int ix = ix0 + int(j);
-                const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));
-                const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];
-                row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
+            if (ROW_VEC4) {
+                const uint start = rowBase + uint(ix0);
+                const uint shift = start & 3u;
+                const int last = textureSize(inputTexels) - 1;
+                vec4 t[ROW_TEXELS];
+                for (uint i = 0; i < ROW_TEXELS; ++i) {
+                    t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));
+                }
+                for (uint j = 0; j < IN_SPAN; ++j) {
+                    const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];
+                    const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];
+                    const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));
+                    row[j] = (rowInside && ix0 + int(j) < int(W_IN)) ? v : 0.0;
+                }
+            } else {
+                for (uint j = 0; j < IN_SPAN; ++j) {
+                    const int ix = ix0 + int(j);
+                    const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));
+                    const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];
+                    row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
+                }
             }
             for (uint kw = 0; kw < K_W; ++kw) {
                 for (uint v = 0; v < OC_VEC4; ++v) {

@@ -99,7 +99,8 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
                                                   tiling.channelVec4s,
                                                   op.tiling_.workgroupSize,
                                                   op.tiling_.texelWeights ? 1u : 0u,
-                                                  op.tiling_.texelInput ? 1u : 0u};
+                                                  op.tiling_.texelInput ? 1u : 0u,
+                                                  op.rowVec4() ? 1u : 0u};
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 6, sizeof(kernels::Conv2dParams),
                                                                  fmt::format("{} (conv2d)", name), 0, 3u << 4}));
     return op;
@@ -137,6 +138,11 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
                                     fmt::format("{} weights (texels)", name_)));
     VKFACE_TRY(uploadBytes(*device_, weights_, 0, std::as_bytes(std::span(packed))));
     return uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(paddedBias)));
+}
+
+bool Conv2d::rowVec4() const {
+    const Conv2dConfig& c = config_;
+    return tiling_.texelInput && c.strideW == 1 && c.dilationW == 1 && c.padLeft == 0;
 }
 
 std::uint32_t Conv2d::paddedOutChannels() const {
@@ -179,7 +185,7 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
         const BoundView in = bindView(recorder.device(), inPart), out = bindView(recorder.device(), outPart);
         BoundView texels = in;
         if (tiling_.texelInput) {
-            texels = recorder.texelView(inPart);
+            texels = recorder.texelView(inPart, rowVec4());
         } else {
             texels.binding = bind(weightTexels_); // declared by the kernel, not read
         }

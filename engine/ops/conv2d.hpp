@@ -51,6 +51,7 @@ public:
 
 private:
     std::uint32_t paddedOutChannels() const; // to whole channel groups
+    bool rowVec4() const;                    // the input read as vec4 texels (see conv2d.comp ROW_VEC4)
     std::size_t packedWeightCount() const;   // floats of the packed weights
 
     DeviceContext* device_ = nullptr;
