@@ -37,7 +37,7 @@ Result<std::unique_ptr<Profiler>> Profiler::create(DeviceContext& device, std::u
     for (std::uint32_t i = 0; i < slots; ++i) {
         VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = 2 * maxDispatches;
+        info.queryCount = maxDispatches + 1;
         VkQueryPool pool = VK_NULL_HANDLE;
         VK_TRY(vkCreateQueryPool(device.device(), &info, nullptr, &pool), "creating a timestamp query pool");
         p->slots_[i].pool = UniqueQueryPool(device.device(), pool);
@@ -54,19 +54,24 @@ void Profiler::begin(VkCommandBuffer cmd, std::uint32_t slot) {
     recording_->kernels.clear();
     recording_->lastRun.clear();
     recording_->used = 0;
-    vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, 2 * maxDispatches_);
+    vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, maxDispatches_ + 1);
 }
 
 void Profiler::beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) {
     VKFACE_CHECK_MSG(recording_, "Profiler::begin was not called for this command buffer");
     VKFACE_CHECK_MSG(recording_->used < maxDispatches_, "more dispatches than the profiler was made for");
     recording_->kernels.push_back({info, {}});
-    // Written once every earlier command has finished: the end of the previous dispatch.
-    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), 2 * recording_->used);
+    // One timestamp between two dispatches, not two: the end of one is the start of the next (a timestamp
+    // written at the compute stage waits for every earlier command anyway). Timestamps are not free (on
+    // lavapipe each wakes its rasterizer threads), so this halves the profiler's cost. Only the first dispatch
+    // writes its own start, once every earlier command has finished.
+    if (recording_->used == 0) {
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), 0);
+    }
 }
 
 void Profiler::afterDispatch(VkCommandBuffer cmd, const DispatchInfo&) {
-    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), 2 * recording_->used + 1);
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), recording_->used + 1);
     ++recording_->used;
 }
 
@@ -75,15 +80,16 @@ Result<bool> Profiler::collect(std::uint32_t slot) {
     if (s.used == 0) {
         return true;
     }
-    std::vector<std::uint64_t> data(4 * s.used); // (value, availability) per query
+    const std::uint32_t queries = s.used + 1;     // the first start, then each dispatch's end
+    std::vector<std::uint64_t> data(2 * queries); // (value, availability) per query
     const VkResult r = vkGetQueryPoolResults(
-        device_->device(), s.pool.get(), 0, 2 * s.used, data.size() * sizeof(std::uint64_t), data.data(),
+        device_->device(), s.pool.get(), 0, queries, data.size() * sizeof(std::uint64_t), data.data(),
         2 * sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WITH_AVAILABILITY_BIT);
     if (r == VK_NOT_READY) {
         return false;
     }
     VK_TRY(r, "reading timestamps");
-    for (std::uint32_t q = 0; q < 2 * s.used; ++q) {
+    for (std::uint32_t q = 0; q < queries; ++q) {
         if (data[2 * q + 1] == 0) {
             return false;
         }
@@ -91,7 +97,7 @@ Result<bool> Profiler::collect(std::uint32_t slot) {
     s.lastRun.clear();
     const double origin = double(data[0] & validMask_) * periodNs_;
     for (std::uint32_t i = 0; i < s.used; ++i) {
-        const std::uint64_t a = data[4 * i] & validMask_, b = data[4 * i + 2] & validMask_;
+        const std::uint64_t a = data[2 * i] & validMask_, b = data[2 * i + 2] & validMask_;
         const double ns = double((b - a) & validMask_) * periodNs_;
         s.kernels[i].nanoseconds.push_back(ns);
         const double start = double(a) * periodNs_ - origin;

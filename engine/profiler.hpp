@@ -1,6 +1,8 @@
 // Per-kernel timing with timestamp queries. Attached to a Recorder (as its DispatchObserver), the profiler
-// brackets every dispatch with two timestamps and remembers what the dispatch was (its node name, shapes and
-// the op's count of arithmetic and bytes). A recording without a profiler attached contains no queries.
+// brackets every dispatch with timestamps and remembers what the dispatch was (its node name, shapes and
+// the op's count of arithmetic and bytes). Neighbouring dispatches share the timestamp between them: a
+// kernel's time runs from the end of the previous command (a barrier before it included) to its own end.
+// A recording without a profiler attached contains no queries.
 //
 // Each recorded command buffer uses one slot of the profiler: begin(cmd, slot) resets that slot's queries
 // inside the command buffer, so it can be replayed any number of times. collect(slot) reads the slot's

@@ -15,27 +15,31 @@ Result<ProfiledTiming> profileCommands(DeviceContext& device, const std::string&
     ProfiledTiming out;
     VKFACE_ASSIGN(RecordedCommands plain, RecordedCommands::create(device, name));
     VKFACE_TRY(plain.record(0, body));
-    VKFACE_ASSIGN(out.plain, timeRuns(warmup, runs, [&] { return plain.submitAndWait(0); }));
-
     if (!device.features().timestamps) {
+        VKFACE_ASSIGN(out.plain, timeRuns(warmup, runs, [&] { return plain.submitAndWait(0); }));
         return out;
     }
     VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 4096, 1));
     VKFACE_ASSIGN(RecordedCommands profiled, RecordedCommands::create(device, name + " (profiled)"));
     VKFACE_TRY(profiled.record(0, body, profiler.get(), 0));
-    for (std::size_t i = 0; i < warmup; ++i) {
-        VKFACE_TRY(profiled.submitAndWait(0));
-    }
-    std::size_t collected = 0;
-    VKFACE_ASSIGN(out.profiled, timeRuns(0, runs, [&]() -> Result<void> {
-                      VKFACE_TRY(profiled.submitAndWait(0));
-                      VKFACE_ASSIGN(bool ready, profiler->collect(0));
-                      if (ready && out.trace.size() < kTraceRuns) {
-                          out.trace.push_back({profiler->lastRun(0)});
-                      }
-                      collected += ready ? 1 : 0;
-                      return {};
-                  }));
+    std::size_t collected = 0, calls = 0;
+    // Plain and profiled runs alternate, so that the overhead is not confused with the machine's drift.
+    VKFACE_ASSIGN(auto timings, timeAlternating(
+                                    warmup, runs, [&] { return plain.submitAndWait(0); },
+                                    [&]() -> Result<void> {
+                                        VKFACE_TRY(profiled.submitAndWait(0));
+                                        if (calls++ < warmup) {
+                                            return {}; // a warm-up run: its timestamps are not kept
+                                        }
+                                        VKFACE_ASSIGN(bool ready, profiler->collect(0));
+                                        if (ready && out.trace.size() < kTraceRuns) {
+                                            out.trace.push_back({profiler->lastRun(0)});
+                                        }
+                                        collected += ready ? 1 : 0;
+                                        return {};
+                                    }));
+    out.plain = timings.first;
+    out.profiled = timings.second;
     if (collected == 0) {
         return makeError("no timestamps came back from the profiled runs");
     }

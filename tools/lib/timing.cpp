@@ -6,16 +6,15 @@
 
 namespace vkface::tools {
 
-Result<Timing> timeRuns(std::size_t warmup, std::size_t runs, const std::function<Result<void>()>& body) {
-    for (std::size_t i = 0; i < warmup; ++i) {
-        VKFACE_TRY(body());
-    }
-    std::vector<double> ms;
-    for (std::size_t i = 0; i < runs; ++i) {
-        const auto start = std::chrono::steady_clock::now();
-        VKFACE_TRY(body());
-        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-    }
+namespace {
+
+Result<double> timeOnce(const std::function<Result<void>()>& body) {
+    const auto start = std::chrono::steady_clock::now();
+    VKFACE_TRY(body());
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+Timing summarize(const std::vector<double>& ms) {
     Timing t;
     t.runs = ms.size();
     if (!ms.empty()) {
@@ -24,6 +23,37 @@ Result<Timing> timeRuns(std::size_t warmup, std::size_t runs, const std::functio
         t.maxMs = *std::max_element(ms.begin(), ms.end());
     }
     return t;
+}
+
+} // namespace
+
+Result<std::pair<Timing, Timing>> timeAlternating(std::size_t warmup, std::size_t runs,
+                                                  const std::function<Result<void>()>& a,
+                                                  const std::function<Result<void>()>& b) {
+    for (std::size_t i = 0; i < warmup; ++i) {
+        VKFACE_TRY(a());
+        VKFACE_TRY(b());
+    }
+    std::vector<double> msA, msB;
+    for (std::size_t i = 0; i < runs; ++i) {
+        VKFACE_ASSIGN(double ta, timeOnce(a));
+        VKFACE_ASSIGN(double tb, timeOnce(b));
+        msA.push_back(ta);
+        msB.push_back(tb);
+    }
+    return std::pair{summarize(msA), summarize(msB)};
+}
+
+Result<Timing> timeRuns(std::size_t warmup, std::size_t runs, const std::function<Result<void>()>& body) {
+    for (std::size_t i = 0; i < warmup; ++i) {
+        VKFACE_TRY(body());
+    }
+    std::vector<double> ms;
+    for (std::size_t i = 0; i < runs; ++i) {
+        VKFACE_ASSIGN(double t, timeOnce(body));
+        ms.push_back(t);
+    }
+    return summarize(ms);
 }
 
 } // namespace vkface::tools
