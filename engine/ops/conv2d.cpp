@@ -34,14 +34,15 @@ Result<void> validate(const Conv2dConfig& c) {
     return {};
 }
 
-// Measured on lavapipe (the project's CI device) over the paper's shapes: a block of 8 columns times 4
-// channels per invocation beats wider channel blocks (more registers than the CPU has, so spills) and
-// narrower column blocks (more loads per multiply-add); a narrow output takes its whole row at once.
+// Measured on lavapipe (the project's CI device) over the paper's shapes, with inputs and weights read as
+// texels: a block of 4 columns times 8 channels per invocation (the 32 -> 32 layer: 1.31 ms against 1.47 for
+// 8 x 4, and 1.75 for 2 x 8; 12 x 4 and 8 x 8 spill registers); a narrow output takes its whole row at once
+// with 4 channels.
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
     Conv2dTiling t;
     const std::uint32_t width = config.outWidth();
-    t.outputsPerRow = width <= 16 ? width : 8;
-    t.channelVec4s = 1;
+    t.outputsPerRow = width <= 16 ? width : 4;
+    t.channelVec4s = width <= 16 ? 1 : 2;
     return t;
 }
 
