@@ -43,6 +43,10 @@ const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
 const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
 const uint OC_GROUPS = (C_OUT + 4 * OC_VEC4 - 1) / (4 * OC_VEC4);
 const uint ROW_TEXELS = (IN_SPAN + 6) / 4; // vec4s that hold IN_SPAN floats starting anywhere in the first
+// No padding: every input a written output needs lies inside the input, so the row and column masks can go
+// (what a block reads past the right edge feeds only outputs past W_OUT, which are not written).
+const bool UNPADDED = PAD_TOP == 0 && PAD_LEFT == 0 && (H_OUT - 1) * STRIDE_H + (K_H - 1) * DIL_H + 1 <= H_IN &&
+                      (W_OUT - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1 <= W_IN;
 
 layout(std430, binding = 0) readonly buffer Input { float src[]; };
 layout(std430, binding = 1) readonly buffer Weights { vec4 weights[]; };
@@ -94,7 +98,7 @@ void main() {
                     const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];
                     const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];
                     const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));
-                    row[j] = (rowInside && ix0 + int(j) < int(W_IN)) ? v : 0.0;
+                    row[j] = (UNPADDED || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;
                 }
             } else {
                 for (uint j = 0; j < IN_SPAN; ++j) {
