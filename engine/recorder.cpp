@@ -82,6 +82,14 @@ bool texelViewFits(const DeviceContext& device, std::uint64_t floats) {
     return floats + slack <= device.limits().maxTexelBufferElements;
 }
 
+std::uint32_t texelBatchRun(const DeviceContext& device, const TensorView& v) {
+    std::uint32_t run = v.shape.n;
+    while (run > 1 && !texelViewFits(device, std::uint64_t(run - 1) * v.batchStride + v.shape.perItem())) {
+        run = (run + 1) / 2;
+    }
+    return run;
+}
+
 BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     VKFACE_CHECK(v.fitsBuffer() && v.dtype == DType::F32);
     const std::uint64_t texel = vec4 ? 16 : 4;

@@ -67,6 +67,9 @@ struct BoundView {
 BoundView bindView(const DeviceContext& device, const TensorView& v);
 // Whether a float32 view of `floats` elements fits one R32 texel buffer on this device.
 bool texelViewFits(const DeviceContext& device, std::uint64_t floats);
+// How many items of `v`'s batch one texel view can span (all of them, but on a device with small texel
+// buffers); at least 1, for kernels that only read through texels when one item fits.
+std::uint32_t texelBatchRun(const DeviceContext& device, const TensorView& v);
 
 struct Groups {
     std::uint32_t x = 1, y = 1, z = 1;

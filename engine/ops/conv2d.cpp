@@ -173,13 +173,7 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
     const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
     // Read through a texel view, a batch is split into runs of items whose span fits one view (a few items
     // on a device with the spec's smallest texel buffers; the whole batch elsewhere): one dispatch each.
-    std::uint32_t perDispatch = batch;
-    if (tiling_.texelInput) {
-        while (perDispatch > 1 && !texelViewFits(recorder.device(), std::uint64_t(perDispatch - 1) * input.batchStride +
-                                                                        input.shape.perItem())) {
-            perDispatch = (perDispatch + 1) / 2;
-        }
-    }
+    const std::uint32_t perDispatch = tiling_.texelInput ? texelBatchRun(recorder.device(), input) : batch;
     for (std::uint32_t first = 0; first < batch; first += perDispatch) {
         const std::uint32_t n = std::min(perDispatch, batch - first);
         const TensorView inPart = input.items(first, n), outPart = output.items(first, n);
