@@ -52,7 +52,8 @@ VKFACE_KERNEL_STRUCT(MaxPool2dParams) {
 // Weight storage of the fully connected kernel (engine/tensor.hpp, Precision): weights packed in 32-bit words.
 #define VKFACE_WEIGHTS_FP32 0 // one float per word
 #define VKFACE_WEIGHTS_FP16 1 // two halves per word, low half first
-#define VKFACE_WEIGHTS_INT8 2 // four signed bytes per word, low byte first, times a scale per output
+// four bytes per word, low byte first, each q + 128 for a signed q in [-127, 127], times a scale per output
+#define VKFACE_WEIGHTS_INT8 2
 
 VKFACE_KERNEL_STRUCT(FullyConnectedParams) {
     uint batch;

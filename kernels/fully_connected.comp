@@ -55,14 +55,19 @@ layout(std430, binding = 5) readonly buffer Scales { float scales[]; };
 layout(binding = 6) uniform usamplerBuffer weightTexels;
 layout(push_constant) uniform Push { FullyConnectedParams p; };
 
-// The j-th vec4 of weights held in `w`.
+// The j-th vec4 of weights held in `w`. Int8: byte c of a word is (q + 128), taken in place as
+// (q + 128) * 256^c (the top byte shifted down), one mask and one conversion per weight where a sign
+// extension would take two shifts; the factor 256^-c is applied to the sums, and the 128 comes off as
+// 128 * (the sum of the inputs).
+const vec4 INT8_PLACE = vec4(1.0, 1.0 / 256.0, 1.0 / 65536.0, 1.0);
 vec4 unpackWeights(uvec4 w, uint j) {
     if (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32) {
         return uintBitsToFloat(w);
     } else if (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16) {
         return j == 0 ? vec4(unpackHalf2x16(w.x), unpackHalf2x16(w.y)) : vec4(unpackHalf2x16(w.z), unpackHalf2x16(w.w));
     } else {
-        return vec4(ivec4(uvec4(w[j]) << uvec4(24, 16, 8, 0)) >> 24);
+        const uint word = w[j];
+        return vec4(ivec4(word & 0xffu, word & 0xff00u, word & 0xff0000u, word >> 24));
     }
 }
 
@@ -97,11 +102,13 @@ void main() {
     const uint sc = min(s, SLICES - 1);
 
     vec4 acc[BATCH_TILE][VEC4S];
+    float inputSum[BATCH_TILE]; // int8: the sum of this invocation's inputs, for the offset of 128
     uint inBase[BATCH_TILE];
     for (uint b = 0; b < BATCH_TILE; ++b) {
         for (uint v = 0; v < VEC4S; ++v) {
             acc[b][v] = vec4(0.0);
         }
+        inputSum[b] = 0.0;
         inBase[b] = p.inOffset + min(n0 + b, p.batch - 1) * p.inBatchStride;
     }
     for (uint u = 0; u < K_STEPS; ++u) {
@@ -110,6 +117,7 @@ void main() {
         float x[BATCH_TILE];
         for (uint b = 0; b < BATCH_TILE; ++b) {
             x[b] = src[inBase[b] + k];
+            inputSum[b] += x[b];
         }
         for (uint word = 0; word < WORDS; ++word) {
             const uint index = ((u * GROUPS + g) * SLICES + sc) * WORDS + word;
@@ -131,7 +139,11 @@ void main() {
     for (uint b = 0; b < BATCH_TILE; ++b) {
         const uint n = n0 + b;
         for (uint v = 0; v < VEC4S; ++v) {
-            vec4 sum = inRange ? acc[b][v] : vec4(0.0);
+            vec4 sum = acc[b][v];
+            if (WEIGHT_FORMAT == VKFACE_WEIGHTS_INT8) {
+                sum = sum * INT8_PLACE - 128.0 * inputSum[b];
+            }
+            sum = inRange ? sum : vec4(0.0);
             bool writer = inRange;
 #ifndef VKFACE_NO_SUBGROUPS
             if (SUBGROUP_REDUCE) {

@@ -188,7 +188,8 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
     std::vector<std::uint32_t> words;
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
-        words.assign(chunkBytes[i] / 4, 0u);
+        // Int8 stores q + 128: padding (features past K, outputs past the chunk) is q = 0 too.
+        words.assign(chunkBytes[i] / 4, c.precision == Precision::Int8 ? 0x80808080u : 0u);
         for (std::uint32_t u = 0; u < steps; ++u) {
             for (std::uint32_t s = 0; s < S; ++s) {
                 const std::uint32_t k = u * S + s;
@@ -212,7 +213,7 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
                         break;
                     case Precision::Int8: {
                         const long q = std::lround(std::clamp(w / scales[feature], -127.0f, 127.0f));
-                        word |= (static_cast<std::uint32_t>(q) & 0xffu) << (8 * slot);
+                        word = (word & ~(0xffu << (8 * slot))) | (static_cast<std::uint32_t>(q + 128) << (8 * slot));
                         break;
                     }
                     }
