@@ -216,27 +216,32 @@ bool TexelView::fits(const DeviceContext& device, VkDeviceSize bytes) {
     return bytes % 16 == 0 && bytes / 16 <= device.limits().maxTexelBufferElements;
 }
 
-Result<TexelView> TexelView::create(DeviceContext& device, const Buffer& buffer, VkFormat format,
-                                    std::string_view name) {
-    VKFACE_CHECK(format == VK_FORMAT_R32G32B32A32_UINT || format == VK_FORMAT_R32G32B32A32_SFLOAT);
-    if (!fits(device, buffer.size())) {
-        return makeError(fmt::format("'{}': {} bytes are more texels than this device's largest texel buffer "
-                                     "({} texels)",
-                                     name, buffer.size(), device.limits().maxTexelBufferElements),
-                         VK_ERROR_FEATURE_NOT_PRESENT);
-    }
+Result<UniqueBufferView> createBufferView(DeviceContext& device, VkBuffer buffer, VkDeviceSize offset,
+                                          VkDeviceSize range, VkFormat format, std::string_view name) {
     VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
-    info.buffer = buffer.handle();
+    info.buffer = buffer;
     info.format = format;
-    info.offset = 0;
-    info.range = VK_WHOLE_SIZE;
+    info.offset = offset;
+    info.range = range;
     VkBufferView view = VK_NULL_HANDLE;
     VK_TRY(vkCreateBufferView(device.device(), &info, nullptr, &view),
            fmt::format("creating the texel view '{}'", name));
+    device.setName(view, VK_OBJECT_TYPE_BUFFER_VIEW, name);
+    return UniqueBufferView(device.device(), view);
+}
+
+Result<TexelView> TexelView::create(DeviceContext& device, const Buffer& buffer, VkFormat format,
+                                    std::string_view name) {
+    VKFACE_CHECK(format == VK_FORMAT_R32G32B32A32_UINT || format == VK_FORMAT_R32G32B32A32_SFLOAT);
+    if (!fits(device, buffer.allocatedSize())) {
+        return makeError(fmt::format("'{}': {} bytes are more texels than this device's largest texel buffer "
+                                     "({} texels)",
+                                     name, buffer.allocatedSize(), device.limits().maxTexelBufferElements),
+                         VK_ERROR_FEATURE_NOT_PRESENT);
+    }
     TexelView out;
     out.buffer_ = buffer.handle();
-    out.view_ = UniqueBufferView(device.device(), view);
-    device.setName(view, VK_OBJECT_TYPE_BUFFER_VIEW, name);
+    VKFACE_ASSIGN(out.view_, createBufferView(device, buffer.handle(), 0, VK_WHOLE_SIZE, format, name));
     return out;
 }
 

@@ -105,6 +105,10 @@ private:
     UniqueBuffer buffer_;
 };
 
+// A view of bytes [offset, offset + range) of a buffer as `format` texels (debug-named `name`).
+Result<UniqueBufferView> createBufferView(DeviceContext& device, VkBuffer buffer, VkDeviceSize offset,
+                                          VkDeviceSize range, VkFormat format, std::string_view name);
+
 // A whole buffer seen as 16-byte texels (VK_FORMAT_R32G32B32A32_UINT or _SFLOAT, which every Vulkan device
 // can read as a uniform texel buffer). Kernels read weights this way where it is faster than storage-buffer
 // loads: lavapipe fetches texels with vector gathers, but loads storage buffers lane by lane (about 2.8x the
@@ -113,6 +117,8 @@ class TexelView {
 public:
     // Whether `bytes` of 16-byte texels fit one view on this device (maxTexelBufferElements).
     static bool fits(const DeviceContext& device, VkDeviceSize bytes);
+    // The view covers the whole allocation (Buffer::allocatedSize, whole texels), so any buffer vkface made
+    // can be viewed, e.g. as the placeholder of a texel binding a kernel does not read.
     static Result<TexelView> create(DeviceContext& device, const Buffer& buffer, VkFormat format,
                                     std::string_view name);
 

@@ -109,18 +109,15 @@ BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     if (error_) {
         return b;
     }
-    VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
-    info.buffer = v.buffer;
-    info.format = vec4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT;
-    info.offset = base;
-    info.range = end - base;
-    VkBufferView view = VK_NULL_HANDLE;
-    if (VkResult r = vkCreateBufferView(device_->device(), &info, nullptr, &view); r != VK_SUCCESS) {
-        error_ = vkError(r, "creating a texel view of a tensor");
+    Result<UniqueBufferView> view =
+        createBufferView(*device_, v.buffer, base, end - base,
+                         vec4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT, "a tensor's texels");
+    if (!view) {
+        error_ = std::move(view).error();
         return b;
     }
-    arena_->keep(UniqueBufferView(device_->device(), view));
-    b.binding.texel = view;
+    b.binding.texel = view->get();
+    arena_->keep(std::move(view).value());
     return b;
 }
 

@@ -174,17 +174,10 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
                                                             fmt::format("{} weights [{}] (texels)", name_, i)));
             weightTexels_.push_back(std::move(view));
         }
-    } else {
-        // The kernel declares the texel binding whether or not it reads it, so it gets a valid view.
-        VKFACE_ASSIGN(placeholder_, Buffer::create(*device_, 16, kStorageUsage, MemoryUse::Device,
-                                                   fmt::format("{} (unused texel binding)", name_)));
-        VKFACE_ASSIGN(TexelView view, TexelView::create(*device_, placeholder_, VK_FORMAT_R32G32B32A32_UINT,
-                                                        fmt::format("{} (unused texel binding)", name_)));
-        weightTexels_.push_back(std::move(view));
     }
 
     // Layout [kSteps][groups][slices][words] of uvec4, each holding consecutive outputs of its group for
-    // input feature k = step * slices + slice; features past K and outputs past the chunk are zero.
+    // input feature k = step * slices + slice; features past K and outputs past the chunk have weight zero.
     std::vector<std::uint32_t> words;
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
@@ -227,6 +220,12 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
     std::copy(bias.begin(), bias.end(), b.begin());
     VKFACE_ASSIGN(
         bias_, Buffer::create(*device_, b.size() * 4, kStorageUsage, MemoryUse::Device, fmt::format("{} bias", name_)));
+    if (!tiling_.texelWeights) {
+        // The kernel declares the texel binding whether or not it reads it, so it gets a valid view.
+        VKFACE_ASSIGN(TexelView view, TexelView::create(*device_, bias_, VK_FORMAT_R32G32B32A32_UINT,
+                                                        fmt::format("{} (unused texel binding)", name_)));
+        weightTexels_.push_back(std::move(view));
+    }
     VKFACE_TRY(uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(b))));
     VKFACE_ASSIGN(scales_, Buffer::create(*device_, scales.size() * 4, kStorageUsage, MemoryUse::Device,
                                           fmt::format("{} scales", name_)));

@@ -69,8 +69,7 @@ private:
     std::vector<Chunk> chunks_;
     ComputePipeline reduce_;
     SplitBuffer weights_;
-    std::vector<TexelView> weightTexels_; // one view per chunk, or one placeholder when !texelWeights
-    Buffer placeholder_;                  // behind the placeholder view
+    std::vector<TexelView> weightTexels_; // one view per chunk, or one of bias_ when !texelWeights
     Buffer bias_;
     Buffer scales_; // int8: one per output; otherwise a placeholder binding
     Buffer scratch_;
