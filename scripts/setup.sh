@@ -7,7 +7,7 @@ packages=(
     # toolchain
     build-essential cmake ninja-build pkg-config clang clang-format libclang-rt-14-dev
     # Vulkan: headers, loader, shader compiler, SPIR-V tools, lavapipe and the Khronos validation layer
-    libvulkan-dev vulkan-validationlayers mesa-vulkan-drivers glslang-tools spirv-tools
+    libvulkan-dev vulkan-validationlayers mesa-vulkan-drivers libvulkan-volk-dev glslc glslang-tools spirv-tools
     # libraries
     libgtest-dev libgmock-dev libfmt-dev libcli11-dev nlohmann-json3-dev libglm-dev libglfw3-dev
     libtinygltf-dev libstb-dev libopencv-dev libopencv-dnn-dev libprotobuf-dev protobuf-compiler libonnx-dev
