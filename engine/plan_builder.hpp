@@ -170,6 +170,7 @@ private:
     Result<void> lower(const Node& n, std::size_t index);
     Result<void> lowerConv(const Node& n);
     Result<void> lowerPool(const Node& n);
+    Result<void> fusePool(const std::string& tensor, Step& step, std::string& outputName);
     Result<void> lowerGemm(const Node& n);
     Result<void> lowerMatMul(const Node& n);
     Result<void> lowerBinary(const Node& n);

@@ -187,12 +187,41 @@ Result<void> Builder::lowerConv(const Node& n) {
     }
     std::string outName = n.outputs[0];
     fuseRelu(n.outputs[0], s, outName);
-    VKFACE_ASSIGN(s.output, addValue(outName, {plan_.batch, c.outChannels, c.outHeight(), c.outWidth()}, -1, 0));
-    if (outName != n.outputs[0]) {
+    VKFACE_TRY(fusePool(outName, s, outName));
+    VKFACE_ASSIGN(s.output, addValue(outName, {plan_.batch, c.outChannels, c.resultHeight(), c.resultWidth()}, -1, 0));
+    if (outName != n.outputs[0] && !c.pooled()) {
         ids_[n.outputs[0]] = s.output; // nothing else reads the pre-ReLU tensor
     }
     pushStep(std::move(s));
     lowered_.insert(n.name);
+    return {};
+}
+
+// Folds a following MaxPool into the convolution `step` when the pool is the tensor's only reader and its
+// windows tile the output: window = stride, no padding or dilation, and floor mode (or sizes that divide).
+Result<void> Builder::fusePool(const std::string& tensor, Step& step, std::string& outputName) {
+    const Node* next = soleConsumer(tensor);
+    if (!next || next->op != "MaxPool" || next->outputs.size() != 1) {
+        return {};
+    }
+    ops::Conv2dConfig& c = step.conv;
+    VKFACE_ASSIGN(Dims kernel, next->getInts("kernel_shape", {}));
+    VKFACE_ASSIGN(std::int64_t order, next->getInt("storage_order", 0));
+    VKFACE_ASSIGN(std::int64_t ceilMode, next->getInt("ceil_mode", 0));
+    Result<Window> win = readWindow(*next, c.outHeight(), c.outWidth(), kernel);
+    if (!win || order != 0) {
+        return {}; // lowered on its own, which reports what is wrong
+    }
+    const Window& w = *win;
+    const bool tiles = w.kh == w.sh && w.kw == w.sw && w.dh == 1 && w.dw == 1 && w.pt + w.pl + w.pb + w.pr == 0;
+    const bool exact = c.outHeight() % w.kh == 0 && c.outWidth() % w.kw == 0;
+    if (!tiles || (ceilMode != 0 && !exact) || w.kh > c.outHeight() || w.kw > c.outWidth() || w.kw > 8) {
+        return {};
+    }
+    c.poolH = w.kh, c.poolW = w.kw;
+    step.fused += (step.fused.empty() ? "" : ",") + next->name;
+    fusedAway_.insert(next->name);
+    outputName = next->outputs[0];
     return {};
 }
 

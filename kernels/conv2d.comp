@@ -1,13 +1,17 @@
 #version 460
-// 2-D convolution as ONNX Conv (cross-correlation; group 1), with bias and an optional fused ReLU.
+// 2-D convolution as ONNX Conv (cross-correlation; group 1), with bias, an optional fused ReLU and an optional
+// fused max pool (POOL_H x POOL_W windows at that stride, no padding, floor mode: ONNX MaxPool applied to the
+// convolution's (ReLU's) output).
 // Bindings: 0 input NCHW; 1 weights, packed by the host op as [Cout/4][Cin][KH][KW] vec4 (four output
 // channels per vec4, zero-padded to a whole number of OC_VEC4 groups); 2 bias vec4[Cout/4]; 3 output NCHW;
 // 4 the weights again as a uniform texel buffer (RGBA32F), read instead of binding 1 when TEXEL_WEIGHTS (CPU
 // drivers fetch texels with vector gathers but load storage buffers lane by lane); 5 the input as an R32F
 // uniform texel buffer, read instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start).
 // Each invocation computes OX_BLOCK consecutive outputs of one row for OC_VEC4*4 output channels, so every
-// input value loaded feeds OC_VEC4*4*K_W multiply-adds and every weight vec4 OX_BLOCK of them.
-// Dispatch: x/y fold over ceil(Wout/OX_BLOCK)*Hout items; z = batch * channel groups.
+// input value loaded feeds OC_VEC4*4*K_W multiply-adds and every weight vec4 OX_BLOCK of them. With a pool,
+// it computes those outputs for the POOL_H rows of one pooled row in turn, keeping the running maximum, and
+// writes OX_BLOCK / POOL_W pooled outputs: the convolution's output never reaches memory.
+// Dispatch: x/y fold over ceil(Wused/OX_BLOCK)*Hres items; z = batch * channel groups.
 #include "config.h"
 #include "common.glsl"
 
@@ -38,8 +42,15 @@ layout(constant_id = 19) const bool TEXEL_INPUT = false;
 // With TEXEL_INPUT, stride and dilation 1 across and no left padding: binding 5 is an RGBA32F view and each
 // input row segment is fetched four floats at a time, then shifted into place by its offset within a vec4.
 layout(constant_id = 20) const bool ROW_VEC4 = false;
+layout(constant_id = 21) const uint POOL_H = 1; // 1 x 1: no pool; OX_BLOCK is a multiple of POOL_W
+layout(constant_id = 22) const uint POOL_W = 1;
 
-const uint X_BLOCKS = (W_OUT + OX_BLOCK - 1) / OX_BLOCK;
+const uint RES_H = H_OUT / POOL_H; // the output written: the pooled one, or the convolution's
+const uint RES_W = W_OUT / POOL_W;
+const uint USED_W = RES_W * POOL_W; // convolution columns that feed it
+const uint RES_BLOCK = OX_BLOCK / POOL_W;
+
+const uint X_BLOCKS = (USED_W + OX_BLOCK - 1) / OX_BLOCK;
 const uint IN_SPAN = (OX_BLOCK - 1) * STRIDE_W + (K_W - 1) * DIL_W + 1;
 const uint OC_GROUPS = (C_OUT + 4 * OC_VEC4 - 1) / (4 * OC_VEC4);
 const uint ROW_TEXELS = (IN_SPAN + 6) / 4; // vec4s that hold IN_SPAN floats starting anywhere in the first
@@ -60,75 +71,92 @@ void main() {
     const uint item = linearGroup() * WG_SIZE + gl_LocalInvocationID.x;
     const uint n = gl_WorkGroupID.z / OC_GROUPS;
     const uint group = gl_WorkGroupID.z % OC_GROUPS;
-    if (item >= X_BLOCKS * H_OUT || n >= p.batch) {
+    if (item >= X_BLOCKS * RES_H || n >= p.batch) {
         return;
     }
-    const uint oy = item / X_BLOCKS;
+    const uint ry = item / X_BLOCKS;
     const uint ox0 = (item % X_BLOCKS) * OX_BLOCK;
 
-    vec4 acc[OC_VEC4][OX_BLOCK];
-    for (uint v = 0; v < OC_VEC4; ++v) {
-        const vec4 b = bias[group * OC_VEC4 + v];
-        for (uint x = 0; x < OX_BLOCK; ++x) {
-            acc[v][x] = b;
-        }
-    }
-
-    const int iy0 = int(oy * STRIDE_H) - PAD_TOP;
-    const int ix0 = int(ox0 * STRIDE_W) - PAD_LEFT;
-    const uint inBase = p.inOffset + n * p.inBatchStride;
-    // No branches on positions inside the loops: a branch that differs between lanes makes the loop
-    // counters divergent, and then even the weight loads (the same for every lane) become per-lane gathers.
-    // Rows and columns outside the input are read clamped and masked to zero instead.
-    for (uint ci = 0; ci < C_IN; ++ci) {
-        for (uint kh = 0; kh < K_H; ++kh) {
-            const int iy = iy0 + int(kh * DIL_H);
-            const bool rowInside = iy >= 0 && iy < int(H_IN);
-            const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;
-            float row[IN_SPAN];
-            if (ROW_VEC4) {
-                const uint start = rowBase + uint(ix0);
-                const uint shift = start & 3u;
-                const int last = textureSize(inputTexels) - 1;
-                vec4 t[ROW_TEXELS];
-                for (uint i = 0; i < ROW_TEXELS; ++i) {
-                    t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));
-                }
-                for (uint j = 0; j < IN_SPAN; ++j) {
-                    const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];
-                    const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];
-                    const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));
-                    row[j] = (UNPADDED || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;
-                }
-            } else {
-                for (uint j = 0; j < IN_SPAN; ++j) {
-                    const int ix = ix0 + int(j);
-                    const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));
-                    const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];
-                    row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
-                }
+    vec4 best[OC_VEC4][RES_BLOCK];
+    for (uint r = 0; r < POOL_H; ++r) {
+        const uint oy = ry * POOL_H + r;
+        vec4 acc[OC_VEC4][OX_BLOCK];
+        for (uint v = 0; v < OC_VEC4; ++v) {
+            const vec4 b = bias[group * OC_VEC4 + v];
+            for (uint x = 0; x < OX_BLOCK; ++x) {
+                acc[v][x] = b;
             }
-            for (uint kw = 0; kw < K_W; ++kw) {
-                for (uint v = 0; v < OC_VEC4; ++v) {
-                    const uint index = (((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;
-                    const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];
-                    for (uint x = 0; x < OX_BLOCK; ++x) {
-                        acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;
+        }
+
+        const int iy0 = int(oy * STRIDE_H) - PAD_TOP;
+        const int ix0 = int(ox0 * STRIDE_W) - PAD_LEFT;
+        const uint inBase = p.inOffset + n * p.inBatchStride;
+        // No branches on positions inside the loops: a branch that differs between lanes makes the loop
+        // counters divergent, and then even the weight loads (the same for every lane) become per-lane gathers.
+        // Rows and columns outside the input are read clamped and masked to zero instead.
+        for (uint ci = 0; ci < C_IN; ++ci) {
+            for (uint kh = 0; kh < K_H; ++kh) {
+                const int iy = iy0 + int(kh * DIL_H);
+                const bool rowInside = iy >= 0 && iy < int(H_IN);
+                const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;
+                float row[IN_SPAN];
+                if (ROW_VEC4) {
+                    const uint start = rowBase + uint(ix0);
+                    const uint shift = start & 3u;
+                    const int last = textureSize(inputTexels) - 1;
+                    vec4 t[ROW_TEXELS];
+                    for (uint i = 0; i < ROW_TEXELS; ++i) {
+                        t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));
+                    }
+                    for (uint j = 0; j < IN_SPAN; ++j) {
+                        const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];
+                        const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];
+                        const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));
+                        row[j] = (UNPADDED || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;
+                    }
+                } else {
+                    for (uint j = 0; j < IN_SPAN; ++j) {
+                        const int ix = ix0 + int(j);
+                        const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));
+                        const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];
+                        row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
+                    }
+                }
+                for (uint kw = 0; kw < K_W; ++kw) {
+                    for (uint v = 0; v < OC_VEC4; ++v) {
+                        const uint index = (((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;
+                        const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];
+                        for (uint x = 0; x < OX_BLOCK; ++x) {
+                            acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;
+                        }
                     }
                 }
             }
         }
+
+        // The pool's running maximum; a NaN wins, as in the unfused max pool.
+        for (uint v = 0; v < OC_VEC4; ++v) {
+            for (uint x = 0; x < OX_BLOCK; ++x) {
+                const vec4 a = RELU ? relu(acc[v][x]) : acc[v][x];
+                const uint i = x / POOL_W;
+                if (r == 0 && x % POOL_W == 0) {
+                    best[v][i] = a;
+                } else {
+                    best[v][i] = mix(best[v][i], a, bvec4(uvec4(greaterThan(a, best[v][i])) | uvec4(isnan(a))));
+                }
+            }
+        }
     }
 
-    const uint outBase = p.outOffset + n * p.outBatchStride + oy * W_OUT;
+    const uint outBase = p.outOffset + n * p.outBatchStride + ry * RES_W;
+    const uint rx0 = ox0 / POOL_W;
     for (uint v = 0; v < OC_VEC4; ++v) {
-        for (uint x = 0; x < OX_BLOCK; ++x) {
-            const uint ox = ox0 + x;
-            const vec4 r = RELU ? relu(acc[v][x]) : acc[v][x];
+        for (uint x = 0; x < RES_BLOCK; ++x) {
+            const uint rx = rx0 + x;
             for (uint c = 0; c < 4; ++c) {
                 const uint oc = (group * OC_VEC4 + v) * 4 + c;
-                if (ox < W_OUT && oc < C_OUT) {
-                    dst[outBase + oc * H_OUT * W_OUT + ox] = r[c];
+                if (rx < RES_W && oc < C_OUT) {
+                    dst[outBase + oc * RES_H * RES_W + rx] = best[v][x][c];
                 }
             }
         }

@@ -9,12 +9,15 @@
 // on CPU drivers), with the weights stored [K_STEPS][groups][SLICES][WORDS] so that adjacent lanes read
 // adjacent 16-byte words. Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
 // keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds up with the bias, scale and
-// activation.
+// activation. Where one subgroup (or one invocation) covers all of a group's input features, PARTIALS is 1
+// and phase 0 finishes the outputs itself: there is no second pass.
 // Bindings: 0 input (N x K views), 1 weights of this chunk (uvec4), 2 bias (all features), 3 output,
 // 4 partial sums [batch][PARTIALS][all features], 5 int8 scales (all features), 6 the same weights as a
 // uniform texel buffer (RGBA32UI), read instead of binding 1 when TEXEL_WEIGHTS: CPU drivers fetch texels
-// with vector gathers but load storage buffers lane by lane.
-// Dispatch, phase 0: x = SLICES / WG, y = groups, z = batch tiles; phase 1: x/y fold over features, z = batch.
+// with vector gathers but load storage buffers lane by lane; 7 the input as an R32F uniform texel buffer, read
+// instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start).
+// Dispatch, phase 0: x = SLICES / WG_SIZE, y = groups, z = batch tiles; phase 1 (only where PARTIALS > 1): x/y
+// fold over features, z = batch.
 #include "config.h"
 #include "common.glsl"
 
@@ -25,7 +28,7 @@
 #extension GL_KHR_shader_subgroup_arithmetic : enable
 #endif
 
-layout(local_size_x = VKFACE_WG_FC) in;
+layout(local_size_x_id = 13) in;
 
 layout(constant_id = 0) const uint K = 1;          // input features
 layout(constant_id = 1) const uint OUTPUTS = 1;    // output features of this chunk
@@ -39,6 +42,8 @@ layout(constant_id = 8) const uint WEIGHT_FORMAT = VKFACE_WEIGHTS_FP32;
 layout(constant_id = 9) const bool SUBGROUP_REDUCE = false;
 layout(constant_id = 10) const uint PARTIALS = 1; // partial sums per output, as the host computed them
 layout(constant_id = 11) const bool TEXEL_WEIGHTS = false;
+layout(constant_id = 12) const bool TEXEL_INPUT = false;
+layout(constant_id = 13) const uint WG_SIZE = VKFACE_WG_FC;
 
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
@@ -53,6 +58,7 @@ layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
 layout(std430, binding = 4) buffer Partials { float partial[]; };
 layout(std430, binding = 5) readonly buffer Scales { float scales[]; };
 layout(binding = 6) uniform usamplerBuffer weightTexels;
+layout(binding = 7) uniform samplerBuffer inputTexels;
 layout(push_constant) uniform Push { FullyConnectedParams p; };
 
 // The j-th vec4 of weights held in `w`. Int8: byte c of a word is (q + 128), taken in place as
@@ -71,8 +77,17 @@ vec4 unpackWeights(uvec4 w, uint j) {
     }
 }
 
+// The output of `feature` (of the whole layer) for item n from its (int8: unscaled) sum.
+void finish(uint n, uint feature, float sum) {
+    if (WEIGHT_FORMAT == VKFACE_WEIGHTS_INT8) {
+        sum *= scales[feature];
+    }
+    sum += bias[feature];
+    dst[p.outOffset + n * p.outBatchStride + feature] = RELU ? relu(sum) : sum;
+}
+
 void reducePartials() {
-    const uint o = linearGroup() * VKFACE_WG_FC + gl_LocalInvocationID.x;
+    const uint o = linearGroup() * WG_SIZE + gl_LocalInvocationID.x;
     const uint n = gl_WorkGroupID.z;
     if (o >= OUTPUTS || n >= p.batch) {
         return;
@@ -82,11 +97,7 @@ void reducePartials() {
     for (uint i = 0; i < PARTIALS; ++i) {
         sum += partial[(n * PARTIALS + i) * FEATURES + feature];
     }
-    if (WEIGHT_FORMAT == VKFACE_WEIGHTS_INT8) {
-        sum *= scales[feature];
-    }
-    sum += bias[feature];
-    dst[p.outOffset + n * p.outBatchStride + feature] = RELU ? relu(sum) : sum;
+    finish(n, feature, sum);
 }
 
 void main() {
@@ -116,7 +127,7 @@ void main() {
         const uint k = min(u * SLICES + sc, K - 1);
         float x[BATCH_TILE];
         for (uint b = 0; b < BATCH_TILE; ++b) {
-            x[b] = src[inBase[b] + k];
+            x[b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];
             inputSum[b] += x[b];
         }
         for (uint word = 0; word < WORDS; ++word) {
@@ -154,7 +165,11 @@ void main() {
             for (uint c = 0; c < 4; ++c) {
                 const uint o = g * OUTPUTS_PER + v * 4 + c;
                 if (writer && n < p.batch && o < OUTPUTS && slot < PARTIALS) {
-                    partial[(n * PARTIALS + slot) * FEATURES + p.featureBegin + o] = sum[c];
+                    if (PARTIALS == 1) {
+                        finish(n, p.featureBegin + o, sum[c]);
+                    } else {
+                        partial[(n * PARTIALS + slot) * FEATURES + p.featureBegin + o] = sum[c];
+                    }
                 }
             }
         }

@@ -31,17 +31,21 @@ Result<void> validate(const Conv2dConfig& c) {
         return makeError(fmt::format("a {}x{} kernel does not fit a {}x{} input with this padding", c.kernelH,
                                      c.kernelW, c.inHeight, c.inWidth));
     }
+    if (c.poolH == 0 || c.poolW == 0 || c.resultHeight() == 0 || c.resultWidth() == 0) {
+        return makeError(fmt::format("a fused {}x{} max pool does not fit the convolution's {}x{} output", c.poolH,
+                                     c.poolW, c.outHeight(), c.outWidth()));
+    }
     return {};
 }
 
 // Measured on lavapipe (the project's CI device) over the paper's shapes, with inputs and weights read as
 // texels: a block of 4 columns times 8 channels per invocation (the 32 -> 32 layer: 1.31 ms against 1.47 for
 // 8 x 4, and 1.75 for 2 x 8; 12 x 4 and 8 x 8 spill registers); a narrow output takes its whole row at once
-// with 4 channels.
+// with 4 channels. With a fused pool, a block holds whole pool windows.
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
     Conv2dTiling t;
-    const std::uint32_t width = config.outWidth();
-    t.outputsPerRow = width <= 16 ? width : 4;
+    const std::uint32_t width = config.resultWidth() * config.poolW;
+    t.outputsPerRow = width <= 16 ? width : (4 + config.poolW - 1) / config.poolW * config.poolW;
     t.channelVec4s = width <= 16 ? 1 : 2;
     return t;
 }
@@ -54,8 +58,10 @@ std::uint32_t fitWorkgroup(std::uint64_t items, const DeviceContext& device) {
     return static_cast<std::uint32_t>(std::clamp<std::uint64_t>(size, subgroup, VKFACE_WG_CONV2D));
 }
 
+// Invocations per channel group: blocks of the convolution columns that feed the result, times its rows.
 std::uint64_t itemsPerGroup(const Conv2dConfig& c, const Conv2dTiling& t) {
-    return std::uint64_t((c.outWidth() + t.outputsPerRow - 1) / t.outputsPerRow) * c.outHeight();
+    const std::uint32_t usedWidth = c.resultWidth() * c.poolW;
+    return std::uint64_t((usedWidth + t.outputsPerRow - 1) / t.outputsPerRow) * c.resultHeight();
 }
 } // namespace
 
@@ -69,6 +75,7 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
         return std::move(valid).error().context(name);
     }
     VKFACE_CHECK(tiling.outputsPerRow > 0 && tiling.channelVec4s > 0);
+    VKFACE_CHECK_MSG(tiling.outputsPerRow % config.poolW == 0, "a block of columns must hold whole pool windows");
     Conv2d op;
     op.device_ = &device;
     op.config_ = config;
@@ -101,7 +108,9 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
                                                   op.tiling_.workgroupSize,
                                                   op.tiling_.texelWeights ? 1u : 0u,
                                                   op.tiling_.texelInput ? 1u : 0u,
-                                                  op.rowVec4() ? 1u : 0u};
+                                                  op.rowVec4() ? 1u : 0u,
+                                                  c.poolH,
+                                                  c.poolW};
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 6, sizeof(kernels::Conv2dParams),
                                                                  fmt::format("{} (conv2d)", name), 0, 3u << 4}));
     return op;
@@ -158,7 +167,8 @@ std::size_t Conv2d::packedWeightCount() const {
 
 std::uint64_t Conv2d::flops(std::uint32_t batch) const {
     const Conv2dConfig& c = config_;
-    return 2ull * batch * c.outChannels * c.outHeight() * c.outWidth() * c.inChannels * c.kernelH * c.kernelW;
+    const std::uint64_t outputs = std::uint64_t(c.resultHeight()) * c.poolH * c.resultWidth() * c.poolW;
+    return 2ull * batch * c.outChannels * outputs * c.inChannels * c.kernelH * c.kernelW;
 }
 
 void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {
@@ -191,7 +201,7 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
         const std::uint64_t bytes =
             (inPart.shape.elements() + outPart.shape.elements()) * 4 + weights_.size() + bias_.size();
         recorder.dispatch(pipeline_, buffers, params, groupsFor(items, tiling_.workgroupSize, n * groups),
-                          {name_, "conv2d", shapes, flops(n), bytes});
+                          {name_, c.pooled() ? "conv2d+maxpool" : "conv2d", shapes, flops(n), bytes});
     }
 }
 

@@ -1,5 +1,5 @@
-// 2-D convolution (ONNX Conv with group 1): NCHW float input and output, OIHW weights, optional bias and
-// fused ReLU. Phases: create (pipeline specialised for the shapes), upload (weights repacked for the
+// 2-D convolution (ONNX Conv with group 1): NCHW float input and output, OIHW weights, optional bias,
+// fused ReLU and fused max pool (ONNX MaxPool whose window is its stride, unpadded, floor mode). Phases: create (pipeline specialised for the shapes), upload (weights repacked for the
 // kernel), record.
 #pragma once
 
@@ -17,16 +17,21 @@ struct Conv2dConfig {
     std::uint32_t padTop = 0, padLeft = 0, padBottom = 0, padRight = 0;
     std::uint32_t dilationH = 1, dilationW = 1;
     bool relu = false;
+    // A max pool of poolH x poolW windows at that stride applied to the (ReLU's) output; 1 x 1: none.
+    std::uint32_t poolH = 1, poolW = 1;
 
-    std::uint32_t outHeight() const;
+    std::uint32_t outHeight() const; // of the convolution
     std::uint32_t outWidth() const;
-    Shape outputShape(std::uint32_t batch) const { return {batch, outChannels, outHeight(), outWidth()}; }
+    std::uint32_t resultHeight() const { return outHeight() / poolH; } // what the op writes: pooled, or not
+    std::uint32_t resultWidth() const { return outWidth() / poolW; }
+    bool pooled() const { return poolH > 1 || poolW > 1; }
+    Shape outputShape(std::uint32_t batch) const { return {batch, outChannels, resultHeight(), resultWidth()}; }
     Shape inputShape(std::uint32_t batch) const { return {batch, inChannels, inHeight, inWidth}; }
 };
 
 // Work per invocation; chosen per shape and device (conv2dTiling), overridable for tuning.
 struct Conv2dTiling {
-    std::uint32_t outputsPerRow = 4; // consecutive output columns per invocation
+    std::uint32_t outputsPerRow = 4; // consecutive output columns per invocation (a multiple of poolW)
     std::uint32_t channelVec4s = 1;  // output channels per invocation, in fours
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: the smallest that holds a channel group
     bool texelWeights = true;        // read weights through a uniform texel buffer (where they fit one view)
@@ -46,7 +51,7 @@ public:
 
     const Conv2dConfig& config() const { return config_; }
     const Conv2dTiling& tiling() const { return tiling_; }
-    std::uint64_t flops(std::uint32_t batch) const;
+    std::uint64_t flops(std::uint32_t batch) const; // of the outputs computed (with a pool, those it reads)
     std::uint64_t weightBytes() const { return weights_.size() + bias_.size(); }
 
 private:

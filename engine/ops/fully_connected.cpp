@@ -43,6 +43,14 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
         t.words = std::max<std::uint32_t>(1, t.words / 2);
     }
     t.subgroupReduce = device.features().subgroupArithmetic && device.limits().subgroupSize <= VKFACE_WG_FC;
+    // A layer of up to 128 input features per lane of one subgroup (the paper's 1000 -> 1000 and 1000 -> 50)
+    // is one subgroup per output group, summed in registers and finished in one pass: on lavapipe the second
+    // dispatch cost more than the layer (fc2: 0.10 ms of 0.37).
+    const std::uint32_t subgroup = device.limits().subgroupSize;
+    if (t.subgroupReduce && t.batchTile == 1 && c.inFeatures <= subgroup * 128u) {
+        t.kSteps = ceilDiv(c.inFeatures, subgroup);
+        t.workgroupSize = subgroup;
+    }
     return t;
 }
 
@@ -57,8 +65,9 @@ std::uint32_t FullyConnected::partials() const {
     if (!tiling_.subgroupReduce) {
         return slices();
     }
-    const std::uint32_t subgroupsPerGroup = VKFACE_WG_FC / device_->limits().subgroupSize;
-    return ceilDiv(slices(), VKFACE_WG_FC) * subgroupsPerGroup;
+    const std::uint32_t wg = tiling_.workgroupSize;
+    const std::uint32_t subgroupsPerGroup = ceilDiv(wg, device_->limits().subgroupSize);
+    return ceilDiv(slices(), wg) * subgroupsPerGroup;
 }
 
 Result<FullyConnected> FullyConnected::create(DeviceContext& device, const FullyConnectedConfig& config,
@@ -80,6 +89,13 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
     op.tiling_ = tiling;
     op.tiling_.subgroupReduce =
         tiling.subgroupReduce && device.features().subgroupArithmetic && device.limits().subgroupSize <= VKFACE_WG_FC;
+    op.tiling_.workgroupSize = tiling.workgroupSize ? tiling.workgroupSize : VKFACE_WG_FC;
+    VKFACE_CHECK(op.tiling_.workgroupSize <= device.limits().maxComputeWorkGroupInvocations);
+    // A subgroup sum needs whole subgroups: a workgroup smaller than one would leave lanes undefined.
+    if (op.tiling_.subgroupReduce && op.tiling_.workgroupSize % device.limits().subgroupSize != 0) {
+        op.tiling_.subgroupReduce = false;
+    }
+    op.tiling_.texelInput = tiling.texelInput && texelViewFits(device, config.inFeatures);
     op.name_ = name;
     const FullyConnectedTiling& t = op.tiling_;
 
@@ -98,6 +114,8 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
         tiling.texelWeights &&
         TexelView::fits(device, std::uint64_t(std::min(groupsPerChunk, totalGroups)) * groupBytes(config, t));
     auto constants = [&](std::uint32_t outputs, std::uint32_t phase) {
+        // The second pass has one invocation per output, in workgroups of the default size.
+        const std::uint32_t wg = phase == 0 ? t.workgroupSize : VKFACE_WG_FC;
         return std::vector<std::uint32_t>{config.inFeatures,
                                           outputs,
                                           config.outFeatures,
@@ -109,7 +127,9 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
                                           precisionInfo(config.precision).format,
                                           t.subgroupReduce ? 1u : 0u,
                                           op.partials(),
-                                          t.texelWeights ? 1u : 0u};
+                                          t.texelWeights ? 1u : 0u,
+                                          t.texelInput ? 1u : 0u,
+                                          wg};
     };
     for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
         Chunk chunk;
@@ -119,16 +139,20 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
         const std::string label = op.chunks_.empty() ? fmt::format("{} (fully_connected)", name)
                                                      : fmt::format("{} (from feature {})", name, begin);
         VKFACE_ASSIGN(chunk.pipeline,
-                      ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 7,
-                                                       sizeof(kernels::FullyConnectedParams), label, 0, 1u << 6}));
+                      ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 8,
+                                                       sizeof(kernels::FullyConnectedParams), label, 0, 3u << 6}));
         op.chunks_.push_back(std::move(chunk));
     }
-    VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 7,
-                                                               sizeof(kernels::FullyConnectedParams),
-                                                               fmt::format("{} (sum)", name), 0, 1u << 6}));
-    VKFACE_ASSIGN(op.scratch_,
-                  Buffer::create(device, std::uint64_t(config.maxBatch) * op.partials() * config.outFeatures * 4,
-                                 kStorageUsage, MemoryUse::Device, fmt::format("{} partial sums", name)));
+    if (!op.onePass()) {
+        VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 8,
+                                                                   sizeof(kernels::FullyConnectedParams),
+                                                                   fmt::format("{} (sum)", name), 0, 3u << 6}));
+    }
+    // In one pass the partial sums are never written; the binding still needs a buffer.
+    const std::uint64_t scratch =
+        op.onePass() ? 16 : std::uint64_t(config.maxBatch) * op.partials() * config.outFeatures * 4;
+    VKFACE_ASSIGN(op.scratch_, Buffer::create(device, scratch, kStorageUsage, MemoryUse::Device,
+                                              fmt::format("{} partial sums", name)));
     return op;
 }
 
@@ -226,6 +250,8 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
                                                         fmt::format("{} (unused texel binding)", name_)));
         weightTexels_.push_back(std::move(view));
     }
+    VKFACE_ASSIGN(biasTexels_, TexelView::create(*device_, bias_, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                                 fmt::format("{} (unused input texel binding)", name_)));
     VKFACE_TRY(uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(b))));
     VKFACE_ASSIGN(scales_, Buffer::create(*device_, scales.size() * 4, kStorageUsage, MemoryUse::Device,
                                           fmt::format("{} scales", name_)));
@@ -249,31 +275,50 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
     const std::uint32_t batch = input.shape.n;
     VKFACE_CHECK(batch <= config_.maxBatch && output.shape.n == batch);
     VKFACE_CHECK(input.shape.perItem() == config_.inFeatures && output.shape.perItem() == config_.outFeatures);
-    const BoundView in = bindView(recorder.device(), input), out = bindView(recorder.device(), output);
     const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
     const std::string kernel = fmt::format("fully_connected ({})", precisionInfo(config_.precision).name);
-    for (std::size_t i = 0; i < chunks_.size(); ++i) {
-        const Chunk& chunk = chunks_[i];
-        const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
-                                                   out.view.offset, output.batchStride, chunk.featureBegin};
-        const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(i)), bind(bias_),    out.binding,
-                                         bind(scratch_), bind(scales_),           bind(texels(i))};
-        const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(batch) * config_.inFeatures * 4 +
-                                    std::uint64_t(batch) * partials() * chunk.features * 4;
-        recorder.dispatch(chunk.pipeline, buffers, params,
-                          Groups{ceilDiv(slices(), VKFACE_WG_FC), chunk.groups, ceilDiv(batch, tiling_.batchTile)},
-                          {chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i), kernel, shapes,
-                           2ull * batch * config_.inFeatures * chunk.features, bytes});
+    // Read through a texel view, a batch is split into runs of items whose span fits one view (see Conv2d).
+    const std::uint32_t perDispatch = tiling_.texelInput ? texelBatchRun(recorder.device(), input) : batch;
+    for (std::uint32_t first = 0; first < batch; first += perDispatch) {
+        const std::uint32_t n = std::min(perDispatch, batch - first);
+        const TensorView inPart = input.items(first, n), outPart = output.items(first, n);
+        const BoundView in = bindView(recorder.device(), inPart), out = bindView(recorder.device(), outPart);
+        const BoundView texels = tiling_.texelInput ? recorder.texelView(inPart) : in;
+        // Without texel input the kernel's input texel binding is declared but not read: any float view.
+        const BufferBinding inputTexels = tiling_.texelInput ? texels.binding : bind(biasTexels_);
+        const std::uint32_t inOffset = tiling_.texelInput ? texels.view.offset : in.view.offset;
+        const std::string suffix = n == batch ? "" : fmt::format(" (items {}-{})", first, first + n - 1);
+        for (std::size_t i = 0; i < chunks_.size(); ++i) {
+            const Chunk& chunk = chunks_[i];
+            const kernels::FullyConnectedParams params{n,           inOffset, input.batchStride, out.view.offset,
+                                                       output.batchStride, chunk.featureBegin};
+            const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(i)), bind(bias_),
+                                             out.binding,    bind(scratch_),          bind(scales_),
+                                             bind(this->texels(i)), inputTexels};
+            const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(n) * config_.inFeatures * 4 +
+                                        std::uint64_t(n) * (onePass() ? 1 : partials()) * chunk.features * 4;
+            recorder.dispatch(chunk.pipeline, buffers, params,
+                              Groups{ceilDiv(slices(), tiling_.workgroupSize), chunk.groups, ceilDiv(n, tiling_.batchTile)},
+                              {(chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i)) + suffix, kernel,
+                               shapes, 2ull * n * config_.inFeatures * chunk.features, bytes});
+        }
+        if (onePass()) {
+            continue;
+        }
+        recorder.computeBarrier();
+        const kernels::FullyConnectedParams params{n, inOffset, input.batchStride, out.view.offset, output.batchStride,
+                                                   0};
+        const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(0)), bind(bias_),
+                                         out.binding,    bind(scratch_),          bind(scales_),
+                                         bind(this->texels(0)), inputTexels};
+        recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, n),
+                          {name_ + " (sum)" + suffix, "fully_connected (sum)", shapes,
+                           std::uint64_t(n) * config_.outFeatures * partials(),
+                           std::uint64_t(n) * config_.outFeatures * (partials() + 1) * 4});
+        if (first + n < batch) {
+            recorder.computeBarrier(); // the next run's partial sums reuse the scratch buffer
+        }
     }
-    recorder.computeBarrier();
-    const kernels::FullyConnectedParams params{batch,           in.view.offset,     input.batchStride,
-                                               out.view.offset, output.batchStride, 0};
-    const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(0)), bind(bias_),    out.binding,
-                                     bind(scratch_), bind(scales_),           bind(texels(0))};
-    recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, batch),
-                      {name_ + " (sum)", "fully_connected (sum)", shapes,
-                       std::uint64_t(batch) * config_.outFeatures * partials(),
-                       std::uint64_t(batch) * config_.outFeatures * (partials() + 1) * 4});
 }
 
 } // namespace vkface::ops

@@ -3,7 +3,8 @@
 // K-major, packed as the precision says (fp32, fp16, or int8 with a scale per output: tensor.hpp);
 // arithmetic is fp32. A weight matrix larger than one storage-buffer binding (128 MiB on lavapipe: the paper
 // network's first layer is 150 MB in fp32) is split by output features into chunks that each fit, one
-// dispatch per chunk.
+// dispatch per chunk. A layer whose input features one subgroup can cover takes one pass; a wider one leaves
+// partial sums that a second dispatch adds up.
 #pragma once
 
 #include "engine/recorder.hpp"
@@ -28,6 +29,8 @@ struct FullyConnectedTiling {
     std::uint32_t batchTile = 1; // batch items per invocation (weights loaded once for all of them)
     bool subgroupReduce = true;  // add lanes' sums with subgroupAdd (where the device has it)
     bool texelWeights = true;    // read weights through a uniform texel buffer (where a chunk fits one view)
+    bool texelInput = true;      // read the input through a texel view (where one item fits one view)
+    std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: VKFACE_WG_FC
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 
@@ -48,6 +51,8 @@ public:
     std::size_t chunkCount() const { return chunks_.size(); }
     std::uint64_t flops(std::uint32_t batch) const;
     std::uint64_t weightBytes() const;
+    // One dispatch per chunk that writes the outputs, without a second pass over partial sums.
+    bool onePass() const { return partials() == 1; }
 
 private:
     struct Chunk {
@@ -70,6 +75,7 @@ private:
     ComputePipeline reduce_;
     SplitBuffer weights_;
     std::vector<TexelView> weightTexels_; // one view per chunk, or one of bias_ when !texelWeights
+    TexelView biasTexels_;                // float texels over bias_: the input texel binding when !texelInput
     Buffer bias_;
     Buffer scales_; // int8: one per output; otherwise a placeholder binding
     Buffer scratch_;

@@ -96,7 +96,37 @@ TEST_F(NetworkTest, TowersMatchTheReferenceAndFuseAndConcatenateInPlace) {
         EXPECT_NE(s.kind, plan::StepKind::Activation) << s.name << ": every ReLU here follows a Conv or Gemm";
         EXPECT_NE(s.kind, plan::StepKind::Copy) << s.name << ": the towers write into the concatenation";
     }
-    EXPECT_EQ(plan->steps.size(), 2u * 3 + 2) << "per tower conv, pool, conv; then two fully connected";
+    for (const plan::Step& s : plan->steps) {
+        EXPECT_NE(s.kind, plan::StepKind::MaxPool2d) << s.name << ": every pool here follows a Conv + ReLU";
+    }
+    EXPECT_EQ(plan->steps.size(), 2u * 2 + 2) << "per tower conv (+ReLU +pool), conv; then two fully connected";
+    EXPECT_EQ(plan->steps.front().fused, "big.relu1,big.pool");
+}
+
+// Pools whose windows do not tile the convolution's output, or whose input is read elsewhere too, run on
+// their own, and the network still computes the graph.
+TEST_F(NetworkTest, PoolsThatCannotFuseRunOnTheirOwn) {
+    GraphBuilder b;
+    b.input("x", {1, 3, 15, 16});
+    b.node("Conv", "conv1", {"x", b.weights("w1", {6, 3, 3, 3}, 0.3f)}, {"c1"}, convAttrs(3));
+    b.node("MaxPool", "overlapping", {"c1"}, {"p1"}, {{"kernel_shape", Ints{3, 3}}, {"strides", Ints{2, 2}}});
+    b.node("Conv", "conv2", {"p1", b.weights("w2", {5, 6, 2, 2}, 0.3f)}, {"c2"}, convAttrs(2));
+    b.node("Relu", "relu2", {"c2"}, {"r2"});
+    b.node("MaxPool", "ceil", {"r2"}, {"p2"},
+           {{"kernel_shape", Ints{2, 2}}, {"strides", Ints{2, 2}}, {"ceil_mode", std::int64_t(1)}});
+    b.node("Conv", "conv3", {"p2", b.weights("w3", {4, 5, 1, 1}, 0.3f)}, {"c3"}, convAttrs(1));
+    b.node("MaxPool", "also_read", {"c3"}, {"p3"}, {{"kernel_shape", Ints{2, 2}}, {"strides", Ints{2, 2}}});
+    b.output("p3").output("c3");
+    graph::Graph g = b.build();
+    expectMatchesReference(g, 2, 1e-5);
+    ASSERT_TRUE(g.validate());
+    auto plan = plan::planNetwork(g, 2);
+    ASSERT_TRUE(plan) << plan.error().message;
+    std::size_t pools = 0;
+    for (const plan::Step& s : plan->steps) {
+        pools += s.kind == plan::StepKind::MaxPool2d;
+    }
+    EXPECT_EQ(pools, 3u) << "an overlapping window, a ceil-mode pool that leaves a part, a pool of a graph output";
 }
 
 TEST_F(NetworkTest, Fp16WeightsStayWithinTheirTolerance) {

@@ -73,6 +73,19 @@ std::vector<ConvCase> cases() {
     dilated.padLeft = dilated.padRight = 3;
     v.push_back({"dilated_same", dilated, 1});
     v.push_back({"one_by_one", conv(1, 1, 1, 1, 1), 5});
+    // A fused max pool (the paper's conv -> ReLU -> 2x2 pool), on the paper's first layer, on odd sizes that
+    // leave a row and a column out, a rectangular window, and a pool without a ReLU (negative maxima).
+    auto pooled = [&](Conv2dConfig c, std::uint32_t ph, std::uint32_t pw) {
+        c.poolH = ph, c.poolW = pw;
+        return c;
+    };
+    v.push_back({"paper_first_pooled", pooled(conv(3, 58, 65, 32, 6, true), 2, 2), 1});
+    v.push_back({"paper_small_pooled", pooled(conv(3, 29, 33, 32, 6, true), 2, 2), 2});
+    v.push_back({"pooled_odd_13x17", pooled(conv(5, 13, 17, 7, 3, true), 2, 2), 3});
+    v.push_back({"pooled_3x2_no_relu", pooled(conv(3, 16, 19, 9, 2), 3, 2), 2});
+    Conv2dConfig padPool = pooled(conv(4, 11, 12, 5, 3, true), 2, 2);
+    padPool.padTop = padPool.padLeft = padPool.padBottom = padPool.padRight = 1;
+    v.push_back({"pooled_padded", padPool, 1});
     // Explicit tilings, so every blocking the tuner may pick is checked on an awkward shape.
     for (std::uint32_t ox : {1u, 3u, 8u}) {
         for (std::uint32_t ocv : {1u, 2u, 3u}) {
@@ -82,6 +95,14 @@ std::vector<ConvCase> cases() {
                          conv(6, 11, 21, 13, 4, true),
                          2,
                          {ox, ocv, 0, texel, texel}});
+        }
+    }
+    for (std::uint32_t ox : {2u, 6u}) {
+        for (bool texel : {true, false}) {
+            v.push_back({fmt::format("tiling_pooled_{}_{}", ox, texel ? "texel" : "storage"),
+                         pooled(conv(6, 12, 21, 13, 4, true), 2, 2),
+                         2,
+                         {ox, 2, 0, texel, texel}});
         }
     }
     return v;
@@ -145,6 +166,36 @@ TEST_F(Conv2dErrors, NaNInputReachesTheOutput) {
     ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
     const auto y = testing::download(output);
     EXPECT_TRUE(std::isnan(y[4])) << "the centre output sees the NaN";
+}
+
+TEST_F(Conv2dErrors, NaNWinsTheFusedPool) {
+    // As in the unfused max pool, a NaN anywhere in a window makes that pooled output NaN.
+    Conv2dConfig c = conv(2, 6, 6, 4, 3, true);
+    c.poolH = c.poolW = 2;
+    auto op = Conv2d::create(device(), c, "nan pooled");
+    ASSERT_TRUE(op);
+    ASSERT_TRUE(op->upload(std::vector<float>(4 * 2 * 9, 0.25f), std::vector<float>(4, 0.0f)));
+    std::vector<float> x(2 * 36, 1.0f);
+    x[0] = std::nanf(""); // feeds only the convolution's output (0, 0) of each channel
+    auto input = testing::makeTensor(device(), c.inputShape(1), x);
+    auto output = testing::makePoisoned(device(), c.outputShape(1));
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+    const auto y = testing::download(output);
+    ASSERT_EQ(y.size(), 4u * 2 * 2);
+    for (std::uint32_t ch = 0; ch < 4; ++ch) {
+        EXPECT_TRUE(std::isnan(y[ch * 4])) << "channel " << ch << ": the window holding the NaN";
+        for (std::uint32_t i = 1; i < 4; ++i) {
+            EXPECT_FLOAT_EQ(y[ch * 4 + i], 0.25f * 18) << "channel " << ch << ", output " << i;
+        }
+    }
+}
+
+TEST_F(Conv2dErrors, PoolLargerThanTheOutputIsAnError) {
+    Conv2dConfig c = conv(1, 5, 5, 4, 3);
+    c.poolH = c.poolW = 4;
+    auto op = Conv2d::create(device(), c, "pool too large");
+    ASSERT_FALSE(op);
+    EXPECT_NE(op.error().message.find("max pool does not fit"), std::string::npos) << op.error().message;
 }
 
 } // namespace

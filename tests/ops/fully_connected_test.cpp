@@ -18,7 +18,8 @@ struct FcCase {
     bool relu = false;
     bool bias = true;
     std::uint64_t maxChunkBytes = 0;
-    FullyConnectedTiling tiling{0, 0, 0, false, false}; // kSteps 0: the op's own choice
+    FullyConnectedTiling tiling{0, 0, 0, false, false, false}; // kSteps 0: the op's own choice
+    int onePass = -1; // 0 or 1: the case is meant to take two passes or one; -1: either
 };
 
 class FullyConnectedTest : public testing::DeviceTest,
@@ -37,6 +38,10 @@ TEST_P(FullyConnectedTest, MatchesReference) {
     ASSERT_TRUE(op) << op.error().message;
     if (tc.tiling.kSteps) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
+        EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
+    }
+    if (tc.onePass >= 0) {
+        EXPECT_EQ(op->onePass(), tc.onePass == 1) << "the case is meant to test one pass or two";
     }
     ASSERT_TRUE(op->upload(w, b));
     if (tc.maxChunkBytes) {
@@ -60,8 +65,14 @@ std::vector<FcCase> cases() {
     v.push_back({"tiny", 1, 1, 1});
     v.push_back({"paper_fc2", 1000, 1000, 1, true});
     // Three output groups per chunk: a group is kSteps * ceil(129 / kSteps) features x 16 bytes.
-    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true}});
-    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false}});
+    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true, true}});
+    v.push_back(
+        {"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false, false}});
+    // One pass: one invocation covers every input feature (any device), and the split across one
+    // subgroup's lanes; then two passes with the same workgroup size but more slices than a subgroup.
+    v.push_back({"one_pass_one_lane", 301, 23, 3, true, true, 0, {301, 1, 1, false, true, true}, 1});
+    v.push_back({"one_pass_one_lane_storage", 301, 23, 3, true, true, 0, {301, 1, 1, false, false, false}, 1});
+    v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8}, 0});
     for (std::uint32_t steps : {1u, 5u, 16u}) {
         for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
@@ -76,7 +87,7 @@ std::vector<FcCase> cases() {
                                  true,
                                  true,
                                  0,
-                                 {steps, words, bt, reduce, texel}});
+                                 {steps, words, bt, reduce, texel, texel}});
                 }
             }
         }

@@ -42,7 +42,33 @@ Reference conv2dReference(const ops::Conv2dConfig& c, std::uint32_t batch, std::
             }
         }
     }
-    return r;
+    if (!c.pooled()) {
+        return r;
+    }
+    // The fused max pool: windows of poolH x poolW at that stride, floor mode; each output keeps the
+    // magnitude of the value that won.
+    Reference pooled;
+    const std::uint32_t rh = c.resultHeight(), rw = c.resultWidth();
+    for (std::uint32_t plane = 0; plane < batch * c.outChannels; ++plane) {
+        for (std::uint32_t y = 0; y < rh; ++y) {
+            for (std::uint32_t x = 0; x < rw; ++x) {
+                std::size_t best = 0;
+                double m = -std::numeric_limits<double>::infinity();
+                for (std::uint32_t i = 0; i < c.poolH; ++i) {
+                    for (std::uint32_t j = 0; j < c.poolW; ++j) {
+                        const std::size_t at = (std::size_t(plane) * ho + y * c.poolH + i) * wo + x * c.poolW + j;
+                        if (r.value[at] > m) {
+                            m = r.value[at];
+                            best = at;
+                        }
+                    }
+                }
+                pooled.value.push_back(m);
+                pooled.magnitude.push_back(r.magnitude[best]);
+            }
+        }
+    }
+    return pooled;
 }
 
 Reference maxPool2dReference(const ops::MaxPool2dConfig& c, std::uint32_t batch, std::span<const float> input) {
