@@ -1,6 +1,6 @@
 // Compilation of a Graph into steps, without a device: shape inference, the mapping of ONNX ops to the
-// engine's kernels, fusion (Conv + ReLU + MaxPool; Gemm + ReLU; MatMul + Add), tensors that share storage (Flatten, Reshape,
-// in-place activations, and concatenations whose inputs are written straight into their slices), and the
+// engine's kernels, fusion (Conv + ReLU + MaxPool; Gemm + ReLU; MatMul + Add), tensors that share storage (Flatten,
+// Reshape, in-place activations, and concatenations whose inputs are written straight into their slices), and the
 // placement of intermediates in one arena, reused by lifetime.
 //
 // Storage: every value lives in a root at an offset within each batch item. A root is a graph input, a graph

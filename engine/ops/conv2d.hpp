@@ -1,6 +1,6 @@
 // 2-D convolution (ONNX Conv with group 1): NCHW float input and output, OIHW weights, optional bias,
-// fused ReLU and fused max pool (ONNX MaxPool whose window is its stride, unpadded, floor mode). Phases: create (pipeline specialised for the shapes), upload (weights repacked for the
-// kernel), record.
+// fused ReLU and fused max pool (ONNX MaxPool whose window is its stride, unpadded, floor mode). Phases: create
+// (pipeline specialised for the shapes), upload (weights repacked for the kernel), record.
 #pragma once
 
 #include "engine/recorder.hpp"

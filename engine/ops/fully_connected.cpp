@@ -290,17 +290,18 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
         const std::string suffix = n == batch ? "" : fmt::format(" (items {}-{})", first, first + n - 1);
         for (std::size_t i = 0; i < chunks_.size(); ++i) {
             const Chunk& chunk = chunks_[i];
-            const kernels::FullyConnectedParams params{n,           inOffset, input.batchStride, out.view.offset,
-                                                       output.batchStride, chunk.featureBegin};
-            const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(i)), bind(bias_),
-                                             out.binding,    bind(scratch_),          bind(scales_),
-                                             bind(this->texels(i)), inputTexels};
+            const kernels::FullyConnectedParams params{
+                n, inOffset, input.batchStride, out.view.offset, output.batchStride, chunk.featureBegin};
+            const BufferBinding buffers[] = {
+                in.binding,     bind(weights_.chunk(i)), bind(bias_),           out.binding,
+                bind(scratch_), bind(scales_),           bind(this->texels(i)), inputTexels};
             const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(n) * config_.inFeatures * 4 +
                                         std::uint64_t(n) * (onePass() ? 1 : partials()) * chunk.features * 4;
-            recorder.dispatch(chunk.pipeline, buffers, params,
-                              Groups{ceilDiv(slices(), tiling_.workgroupSize), chunk.groups, ceilDiv(n, tiling_.batchTile)},
-                              {(chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i)) + suffix, kernel,
-                               shapes, 2ull * n * config_.inFeatures * chunk.features, bytes});
+            recorder.dispatch(
+                chunk.pipeline, buffers, params,
+                Groups{ceilDiv(slices(), tiling_.workgroupSize), chunk.groups, ceilDiv(n, tiling_.batchTile)},
+                {(chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i)) + suffix, kernel, shapes,
+                 2ull * n * config_.inFeatures * chunk.features, bytes});
         }
         if (onePass()) {
             continue;
@@ -308,9 +309,8 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
         recorder.computeBarrier();
         const kernels::FullyConnectedParams params{n, inOffset, input.batchStride, out.view.offset, output.batchStride,
                                                    0};
-        const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(0)), bind(bias_),
-                                         out.binding,    bind(scratch_),          bind(scales_),
-                                         bind(this->texels(0)), inputTexels};
+        const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(0)), bind(bias_),           out.binding,
+                                         bind(scratch_), bind(scales_),           bind(this->texels(0)), inputTexels};
         recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, n),
                           {name_ + " (sum)" + suffix, "fully_connected (sum)", shapes,
                            std::uint64_t(n) * config_.outFeatures * partials(),

@@ -24,12 +24,12 @@ struct FullyConnectedConfig {
 
 // Work split; chosen per shape and device (fullyConnectedTiling), overridable for tuning.
 struct FullyConnectedTiling {
-    std::uint32_t kSteps = 16;   // input features per invocation (straight-line)
-    std::uint32_t words = 2;     // 16-byte weight loads per invocation per input feature
-    std::uint32_t batchTile = 1; // batch items per invocation (weights loaded once for all of them)
-    bool subgroupReduce = true;  // add lanes' sums with subgroupAdd (where the device has it)
-    bool texelWeights = true;    // read weights through a uniform texel buffer (where a chunk fits one view)
-    bool texelInput = true;      // read the input through a texel view (where one item fits one view)
+    std::uint32_t kSteps = 16;       // input features per invocation (straight-line)
+    std::uint32_t words = 2;         // 16-byte weight loads per invocation per input feature
+    std::uint32_t batchTile = 1;     // batch items per invocation (weights loaded once for all of them)
+    bool subgroupReduce = true;      // add lanes' sums with subgroupAdd (where the device has it)
+    bool texelWeights = true;        // read weights through a uniform texel buffer (where a chunk fits one view)
+    bool texelInput = true;          // read the input through a texel view (where one item fits one view)
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: VKFACE_WG_FC
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);

@@ -14,12 +14,13 @@ using Ints = std::vector<std::int64_t>;
 
 graph::Graph smallNet() {
     testing::GraphBuilder b;
-    b.input("x", {1, 3, 17, 19});
+    b.input("x", {1, 3, 33, 35});
     b.node("Conv", "conv", {"x", b.weights("w", {5, 3, 3, 3}, 0.3f)}, {"c"}, {{"kernel_shape", Ints{3, 3}}});
     b.node("Relu", "relu", {"c"}, {"r"});
     b.node("MaxPool", "pool", {"r"}, {"p"}, {{"kernel_shape", Ints{2, 2}}, {"strides", Ints{2, 2}}});
     b.node("Flatten", "flatten", {"p"}, {"f"});
-    b.node("Gemm", "fc", {"f", b.weights("fw", {7, 5 * 7 * 8}, 0.1f)}, {"y"}, {{"transB", std::int64_t(1)}});
+    // 1200 input features: more than one subgroup covers in one pass, so the layer takes two.
+    b.node("Gemm", "fc", {"f", b.weights("fw", {7, 5 * 15 * 16}, 0.1f)}, {"y"}, {{"transB", std::int64_t(1)}});
     b.output("y");
     return b.build();
 }
@@ -42,13 +43,12 @@ TEST_F(ProfilerTest, TimesEveryKernelUnderItsNodeName) {
         EXPECT_TRUE(*ready);
     }
     const std::vector<KernelStats> stats = (*profiler)->stats(1);
-    // conv (with the ReLU fused), pool, fc split over the input features and its sum.
-    ASSERT_EQ(stats.size(), 4u);
+    // conv (with the ReLU and the pool fused), fc split over the input features and its sum.
+    ASSERT_EQ(stats.size(), 3u);
     EXPECT_EQ(stats[0].info.label, "conv");
-    EXPECT_EQ(stats[0].info.kernel, "conv2d");
-    EXPECT_EQ(stats[1].info.label, "pool");
-    EXPECT_EQ(stats[2].info.label, "fc");
-    EXPECT_EQ(stats[3].info.label, "fc (sum)");
+    EXPECT_EQ(stats[0].info.kernel, "conv2d+maxpool");
+    EXPECT_EQ(stats[1].info.label, "fc");
+    EXPECT_EQ(stats[2].info.label, "fc (sum)");
     for (const KernelStats& s : stats) {
         EXPECT_EQ(s.samples, 3u);
         EXPECT_GT(s.medianNs, 0.0);
@@ -56,7 +56,7 @@ TEST_F(ProfilerTest, TimesEveryKernelUnderItsNodeName) {
         EXPECT_GE(s.maxNs, s.medianNs);
         EXPECT_GT(s.info.bytes, 0u);
     }
-    EXPECT_EQ(stats[0].info.flops, 2ull * 5 * 15 * 17 * 3 * 3 * 3);
+    EXPECT_EQ(stats[0].info.flops, 2ull * 5 * 30 * 32 * 3 * 3 * 3) << "the convolution's outputs the pool reads";
     EXPECT_TRUE((*profiler)->samples(0).empty()) << "slot 0 was not used";
 }
 

@@ -66,8 +66,7 @@ std::vector<FcCase> cases() {
     v.push_back({"paper_fc2", 1000, 1000, 1, true});
     // Three output groups per chunk: a group is kSteps * ceil(129 / kSteps) features x 16 bytes.
     v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true, true}});
-    v.push_back(
-        {"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false, false}});
+    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false, false}});
     // One pass: one invocation covers every input feature (any device), and the split across one
     // subgroup's lanes; then two passes with the same workgroup size but more slices than a subgroup.
     v.push_back({"one_pass_one_lane", 301, 23, 3, true, true, 0, {301, 1, 1, false, true, true}, 1});
