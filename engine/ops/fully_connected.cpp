@@ -31,13 +31,14 @@ std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTili
 
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext& device) {
     FullyConnectedTiling t;
-    // Measured on lavapipe with the paper's first layer (37632 -> 1000): with texel fetches, 64 input features
-    // per invocation and 2 16-byte words per feature (int8: 5.8 ms; 16 x 2 took 7.9 ms, storage-buffer loads
-    // 10.5 ms); with storage-buffer loads, 16 x 2 (int8) or 16 x 4, past which the accumulators spill.
-    // Smaller layers keep 16 features per invocation, so that enough invocations share the work.
+    // Measured on lavapipe with the paper's first layer (37632 -> 1000): with texel fetches of weights and
+    // input, 128 input features per invocation and 2 16-byte words per feature (int8: 5.2 - 5.4 ms against
+    // 6.1 for 64 x 2, 5.6 for 256 x 2 and 5.8 for 128 x 1; fp16 7.2 against 10.2 ms, fp32 9.4 against 11.6
+    // for 64 features); with storage-buffer loads, 16 x 2 (int8) or 16 x 4, past which the accumulators spill.
+    // Smaller layers keep fewer features per invocation, so that enough invocations share the work.
     t.texelWeights = true;
     t.words = c.precision == Precision::Fp32 ? 4 : 2;
-    t.kSteps = c.inFeatures >= 64 * 256 ? 64 : 16;
+    t.kSteps = c.inFeatures >= 128 * 256 ? 128 : (c.inFeatures >= 64 * 256 ? 64 : 16);
     t.batchTile = c.maxBatch >= 4 ? 4 : 1;
     if (t.batchTile > 1) {
         t.words = std::max<std::uint32_t>(1, t.words / 2);
