@@ -215,6 +215,7 @@ Result<void> Builder::fusePool(const std::string& tensor, Step& step, std::strin
     const Window& w = *win;
     const bool tiles = w.kh == w.sh && w.kw == w.sw && w.dh == 1 && w.dw == 1 && w.pt + w.pl + w.pb + w.pr == 0;
     const bool exact = c.outHeight() % w.kh == 0 && c.outWidth() % w.kw == 0;
+    // Wider windows would need wider column blocks per invocation than the kernel's registers hold.
     if (!tiles || (ceilMode != 0 && !exact) || w.kh > c.outHeight() || w.kw > c.outWidth() || w.kw > 8) {
         return {};
     }

@@ -44,7 +44,7 @@ Result<void> validate(const Conv2dConfig& c) {
 // with 4 channels. With a fused pool, a block holds whole pool windows.
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
     Conv2dTiling t;
-    const std::uint32_t width = config.resultWidth() * config.poolW;
+    const std::uint32_t width = config.usedWidth();
     t.outputsPerRow = width <= 16 ? width : (4 + config.poolW - 1) / config.poolW * config.poolW;
     t.channelVec4s = width <= 16 ? 1 : 2;
     return t;
@@ -60,8 +60,7 @@ std::uint32_t fitWorkgroup(std::uint64_t items, const DeviceContext& device) {
 
 // Invocations per channel group: blocks of the convolution columns that feed the result, times its rows.
 std::uint64_t itemsPerGroup(const Conv2dConfig& c, const Conv2dTiling& t) {
-    const std::uint32_t usedWidth = c.resultWidth() * c.poolW;
-    return std::uint64_t((usedWidth + t.outputsPerRow - 1) / t.outputsPerRow) * c.resultHeight();
+    return std::uint64_t((c.usedWidth() + t.outputsPerRow - 1) / t.outputsPerRow) * c.resultHeight();
 }
 } // namespace
 
@@ -167,8 +166,7 @@ std::size_t Conv2d::packedWeightCount() const {
 
 std::uint64_t Conv2d::flops(std::uint32_t batch) const {
     const Conv2dConfig& c = config_;
-    const std::uint64_t outputs = std::uint64_t(c.resultHeight()) * c.poolH * c.resultWidth() * c.poolW;
-    return 2ull * batch * c.outChannels * outputs * c.inChannels * c.kernelH * c.kernelW;
+    return 2ull * batch * c.outChannels * c.usedHeight() * c.usedWidth() * c.inChannels * c.kernelH * c.kernelW;
 }
 
 void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {

@@ -24,6 +24,9 @@ struct Conv2dConfig {
     std::uint32_t outWidth() const;
     std::uint32_t resultHeight() const { return outHeight() / poolH; } // what the op writes: pooled, or not
     std::uint32_t resultWidth() const { return outWidth() / poolW; }
+    // Convolution outputs the result reads (a floor-mode pool leaves the last rows or columns out).
+    std::uint32_t usedHeight() const { return resultHeight() * poolH; }
+    std::uint32_t usedWidth() const { return resultWidth() * poolW; }
     bool pooled() const { return poolH > 1 || poolW > 1; }
     Shape outputShape(std::uint32_t batch) const { return {batch, outChannels, resultHeight(), resultWidth()}; }
     Shape inputShape(std::uint32_t batch) const { return {batch, inChannels, inHeight, inWidth}; }
