@@ -82,6 +82,12 @@ bool texelViewFits(const DeviceContext& device, std::uint64_t floats) {
     return floats + slack <= device.limits().maxTexelBufferElements;
 }
 
+bool byteViewFits(const DeviceContext& device, std::uint64_t bytes) {
+    // The view may start up to one alignment before the first byte.
+    const std::uint64_t slack = std::max<std::uint64_t>(device.limits().minTexelBufferOffsetAlignment, 1);
+    return bytes + slack <= device.limits().maxTexelBufferElements;
+}
+
 std::uint32_t texelBatchRun(const DeviceContext& device, const TensorView& v) {
     std::uint32_t run = v.shape.n;
     while (run > 1 && !texelViewFits(device, std::uint64_t(run - 1) * v.batchStride + v.shape.perItem())) {
@@ -112,6 +118,27 @@ BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     Result<UniqueBufferView> view =
         createBufferView(*device_, v.buffer, base, end - base,
                          vec4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT, "a tensor's texels");
+    if (!view) {
+        error_ = std::move(view).error();
+        return b;
+    }
+    b.binding.texel = view->get();
+    arena_->keep(std::move(view).value());
+    return b;
+}
+
+Recorder::ByteView Recorder::byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end) {
+    VKFACE_CHECK(buffer != VK_NULL_HANDLE && end > begin);
+    VKFACE_CHECK_MSG(byteViewFits(*device_, end - begin), "bytes too many for one texel view");
+    const VkDeviceSize align = std::max<VkDeviceSize>(device_->limits().minTexelBufferOffsetAlignment, 1);
+    const VkDeviceSize base = begin / align * align;
+    ByteView b;
+    b.binding = {buffer, base, end - base, VK_NULL_HANDLE};
+    b.first = static_cast<std::uint32_t>(begin - base);
+    if (error_) {
+        return b;
+    }
+    Result<UniqueBufferView> view = createBufferView(*device_, buffer, base, end - base, VK_FORMAT_R8_UINT, "bytes");
     if (!view) {
         error_ = std::move(view).error();
         return b;

@@ -70,6 +70,8 @@ bool texelViewFits(const DeviceContext& device, std::uint64_t floats);
 // How many items of `v`'s batch one texel view can span (all of them, but on a device with small texel
 // buffers); at least 1, for kernels that only read through texels when one item fits.
 std::uint32_t texelBatchRun(const DeviceContext& device, const TensorView& v);
+// Whether `bytes` starting anywhere fit one R8 texel view on this device (Recorder::byteView).
+bool byteViewFits(const DeviceContext& device, std::uint64_t bytes);
 
 struct Groups {
     std::uint32_t x = 1, y = 1, z = 1;
@@ -117,6 +119,15 @@ public:
     // the buffer must extend that far (Buffer sizes are whole texels) and kernels must not use what lies past
     // the tensor.
     BoundView texelView(const TensorView& v, bool vec4 = false);
+
+    // Bytes [begin, end) of `buffer` read as an R8_UINT uniform texel buffer (8-bit camera frames): the view
+    // starts at `begin` rounded down to minTexelBufferOffsetAlignment, and `first` is the texel of `begin` in
+    // it. It lives as long as this recording's descriptor sets. The bytes must fit (byteViewFits).
+    struct ByteView {
+        BufferBinding binding;
+        std::uint32_t first = 0;
+    };
+    ByteView byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end);
 
     // Makes every earlier compute write visible to later compute reads and writes.
     void computeBarrier();

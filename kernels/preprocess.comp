@@ -4,8 +4,10 @@
 // clamped to the crop), then normalised, out = (value / 255 - mean[c]) * invStd[c], as planar float (NCHW).
 // With ANTIALIAS, a downscale uses a triangle filter widened by the scale factor (as PIL's bilinear), so a
 // 640-pixel row shrunk to 65 averages every input pixel instead of skipping nine in ten.
-// Bindings: 0 the frame as 32-bit words (bytes in memory order), 1 output. Colour outputs are RGB; a gray
-// output from colour input is BT.601 luma.
+// Bindings: 0 the frame as 32-bit words (bytes in memory order), 1 output, 2 the frame's bytes as an R8_UINT
+// uniform texel buffer, read instead of binding 0 when TEXEL_FRAME (CPU drivers fetch texels with vector
+// gathers but load storage buffers lane by lane; p.frameByteOffset then counts from the view's start).
+// Colour outputs are RGB; a gray output from colour input is BT.601 luma.
 // Dispatch: x/y fold over OUT_W*OUT_H; one invocation writes every channel of its pixel.
 #include "config.h"
 #include "common.glsl"
@@ -17,15 +19,20 @@ layout(constant_id = 1) const uint OUT_H = 1;
 layout(constant_id = 2) const uint OUT_C = 3;
 layout(constant_id = 3) const uint FORMAT = VKFACE_PIXELS_RGB8;
 layout(constant_id = 4) const bool ANTIALIAS = false;
+layout(constant_id = 5) const bool TEXEL_FRAME = false;
 
 layout(std430, binding = 0) readonly buffer Frame { uint words[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
+layout(binding = 2) uniform usamplerBuffer frameTexels;
 layout(push_constant) uniform Push { PreprocessParams p; };
 
 const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);
 const bool BGR_ORDER = FORMAT == VKFACE_PIXELS_BGR8 || FORMAT == VKFACE_PIXELS_BGRA8;
 
 uint byteAt(uint address) {
+    if (TEXEL_FRAME) {
+        return texelFetch(frameTexels, int(address)).x;
+    }
     return (words[address >> 2] >> ((address & 3u) * 8u)) & 0xffu;
 }
 
@@ -102,16 +109,23 @@ void main() {
         float cx, cy, supportX, supportY;
         sampleAxis(float(ox), scaleX, float(p.cropX), x0, x1, fx0, fx1, cx, supportX);
         sampleAxis(float(oy), scaleY, float(p.cropY), y0, y1, fy0, fy1, cy, supportY);
-        float total = 0.0;
-        for (int y = fy0; y <= fy1; ++y) {
-            const float wy = max(0.0, 1.0 - abs(float(y) - cy) / supportY);
-            for (int x = fx0; x <= fx1; ++x) {
-                const float w = wy * max(0.0, 1.0 - abs(float(x) - cx) / supportX);
-                rgb += w * pixel(uint(x), uint(y));
-                total += w;
-            }
+        // The filter is separable: each row's taps are summed with the column weights, then weighted by the
+        // row's; the column weights sum to the same total in every row.
+        const float invX = 1.0 / supportX, invY = 1.0 / supportY;
+        float totalX = 0.0, totalY = 0.0;
+        for (int x = fx0; x <= fx1; ++x) {
+            totalX += max(0.0, 1.0 - abs(float(x) - cx) * invX);
         }
-        rgb /= max(total, 1e-20);
+        for (int y = fy0; y <= fy1; ++y) {
+            const float wy = max(0.0, 1.0 - abs(float(y) - cy) * invY);
+            vec3 row = vec3(0.0);
+            for (int x = fx0; x <= fx1; ++x) {
+                row += max(0.0, 1.0 - abs(float(x) - cx) * invX) * pixel(uint(x), uint(y));
+            }
+            rgb += wy * row;
+            totalY += wy;
+        }
+        rgb /= max(totalX * totalY, 1e-20);
     }
 
     const uint plane = OUT_W * OUT_H;

@@ -32,9 +32,17 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
     const std::vector<std::uint32_t> constants = {config.outWidth, config.outHeight, config.outChannels,
                                                   static_cast<std::uint32_t>(config.format),
                                                   config.antialias ? 1u : 0u};
-    VKFACE_ASSIGN(op.pipeline_,
-                  ComputePipeline::create(device, {"preprocess", constants, 2, sizeof(kernels::PreprocessParams),
-                                                   fmt::format("{} (preprocess)", name)}));
+    // Both readings, so that one frame too large for a texel view does not need a new pipeline.
+    for (const bool texel : {false, true}) {
+        std::vector<std::uint32_t> c = constants;
+        c.push_back(texel ? 1u : 0u);
+        ComputePipeline& pipeline = texel ? op.texelPipeline_ : op.pipeline_;
+        VKFACE_ASSIGN(pipeline, ComputePipeline::create(device, {"preprocess", c, 3, sizeof(kernels::PreprocessParams),
+                                                                 fmt::format("{} (preprocess)", name), 0, 1u << 2}));
+        if (!config.texelFrame) {
+            break;
+        }
+    }
     return op;
 }
 
@@ -86,10 +94,17 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     params.invStd2 = 1.0f / norm.std[2];
     const BoundView out = bindView(recorder.device(), output);
     params.outOffset = out.view.offset;
-    const BufferBinding buffers[] = {{frameBuffer, 0, VK_WHOLE_SIZE}, out.binding};
+    const std::uint64_t end = std::uint64_t(frame.byteOffset) + frame.bytes();
+    const bool texel = config_.texelFrame && byteViewFits(recorder.device(), frame.bytes());
+    // The storage reading still binds a (one-byte) view: the kernel declares the binding either way.
+    const Recorder::ByteView bytes = recorder.byteView(frameBuffer, texel ? frame.byteOffset : 0, texel ? end : 1);
+    if (texel) {
+        params.frameByteOffset = bytes.first;
+    }
+    const BufferBinding buffers[] = {{frameBuffer, 0, VK_WHOLE_SIZE}, out.binding, bytes.binding};
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
     recorder.dispatch(
-        pipeline_, buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
+        texel ? texelPipeline_ : pipeline_, buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
         {name_, "preprocess", fmt::format("{}x{} frame -> {}", frame.width, frame.height, toString(output.shape)),
          pixels * config_.outChannels * 12, pixels * (4 * bytesPerPixel(frame.format) + 4 * config_.outChannels)});
 }

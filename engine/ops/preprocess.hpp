@@ -41,6 +41,8 @@ struct PreprocessConfig {
     std::uint32_t outWidth = 1, outHeight = 1;
     std::uint32_t outChannels = 3; // 3 (RGB) or 1 (gray)
     bool antialias = false;
+    // Read the frame through an 8-bit texel view where it fits one (faster on CPU drivers), else as words.
+    bool texelFrame = true;
 };
 
 class Preprocess {
@@ -60,7 +62,8 @@ public:
 private:
     PreprocessConfig config_;
     std::string name_;
-    ComputePipeline pipeline_;
+    ComputePipeline pipeline_;      // reads the frame as 32-bit words
+    ComputePipeline texelPipeline_; // reads it through an 8-bit texel view (config.texelFrame)
 };
 
 } // namespace vkface::ops

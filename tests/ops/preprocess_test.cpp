@@ -65,6 +65,7 @@ struct PreCase {
     Crop crop;
     std::uint32_t outW, outH, outC;
     bool antialias;
+    bool texelFrame = true; // false: the frame read as 32-bit words (the path for frames too large for a view)
 };
 
 class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamInterface<PreCase> {};
@@ -72,7 +73,7 @@ class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamIn
 TEST_P(PreprocessTest, MatchesReference) {
     const PreCase& tc = GetParam();
     const Frame f = makeFrame(tc.format, tc.width, tc.height, tc.padding, tc.offset, 101);
-    const PreprocessConfig c{tc.format, tc.outW, tc.outH, tc.outC, tc.antialias};
+    const PreprocessConfig c{tc.format, tc.outW, tc.outH, tc.outC, tc.antialias, tc.texelFrame};
     const Normalization norm{{0.485f, 0.456f, 0.406f}, {0.229f, 0.224f, 0.225f}};
     const auto y = runPreprocess(device(), c, f, tc.crop, norm);
     EXPECT_MATCHES_REFERENCE(y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5);
@@ -89,6 +90,10 @@ std::vector<PreCase> cases() {
         {"bgra_to_gray", PixelFormat::Bgra8, 45, 39, 4, 0, {3, 2, 40, 30}, 11, 9, 1, true},
         {"rgba_upscale", PixelFormat::Rgba8, 9, 7, 0, 4, {}, 31, 23, 3, true},
         {"gray_odd_crop", PixelFormat::Gray8, 101, 77, 1, 1, {10, 20, 57, 33}, 19, 11, 1, false},
+        // The same read as words instead of texels.
+        {"mouth_33x29_antialias_words", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 33, 29, 3, true, false},
+        {"bgr_crop_odd_words", PixelFormat::Bgr8, 97, 61, 3, 8, {5, 7, 81, 43}, 13, 17, 3, false, false},
+        {"gray_odd_crop_words", PixelFormat::Gray8, 101, 77, 1, 1, {10, 20, 57, 33}, 19, 11, 1, true, false},
     };
 }
 
