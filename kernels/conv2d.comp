@@ -12,6 +12,7 @@
 // it computes those outputs for the POOL_H rows of one pooled row in turn, keeping the running maximum, and
 // writes OX_BLOCK / POOL_W pooled outputs: the convolution's output never reaches memory.
 // Dispatch: x/y fold over ceil(Wused/OX_BLOCK)*Hres items; z = batch * channel groups.
+#extension GL_EXT_control_flow_attributes : require
 #include "config.h"
 #include "common.glsl"
 
@@ -44,6 +45,9 @@ layout(constant_id = 19) const bool TEXEL_INPUT = false;
 layout(constant_id = 20) const bool ROW_VEC4 = false;
 layout(constant_id = 21) const uint POOL_H = 1; // 1 x 1: no pool; OX_BLOCK is a multiple of POOL_W
 layout(constant_id = 22) const uint POOL_W = 1;
+// The kernel's rows straight-line inside the channel loop (faster for wide inputs on lavapipe, slower for
+// few input channels; the host chooses, see conv2dTiling).
+layout(constant_id = 23) const bool UNROLL_ROWS = false;
 
 const uint RES_H = H_OUT / POOL_H; // the output written: the pooled one, or the convolution's
 const uint RES_W = W_OUT / POOL_W;
@@ -67,6 +71,46 @@ layout(binding = 4) uniform samplerBuffer weightTexels;
 layout(binding = 5) uniform samplerBuffer inputTexels;
 layout(push_constant) uniform Push { Conv2dParams p; };
 
+// One row of the kernel for input channel ci: written once, expanded in the looped and the unrolled row loop.
+#define ACCUMULATE_ROW(ci, kh)                                                                     \
+{                                                                                                  \
+    const int iy = iy0 + int(kh * DIL_H);                                                          \
+    const bool rowInside = iy >= 0 && iy < int(H_IN);                                              \
+    const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;          \
+    float row[IN_SPAN];                                                                            \
+    if (ROW_VEC4) {                                                                                \
+        const uint start = rowBase + uint(ix0);                                                    \
+        const uint shift = start & 3u;                                                             \
+        const int last = textureSize(inputTexels) - 1;                                             \
+        vec4 t[ROW_TEXELS];                                                                        \
+        for (uint i = 0; i < ROW_TEXELS; ++i) {                                                    \
+            t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));                   \
+        }                                                                                          \
+        for (uint j = 0; j < IN_SPAN; ++j) {                                                       \
+            const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];                      \
+            const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];          \
+            const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));           \
+            row[j] = (unpadded || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;              \
+        }                                                                                          \
+    } else {                                                                                       \
+        for (uint j = 0; j < IN_SPAN; ++j) {                                                       \
+            const int ix = ix0 + int(j);                                                           \
+            const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));                        \
+            const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];      \
+            row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;                           \
+        }                                                                                          \
+    }                                                                                              \
+    for (uint kw = 0; kw < K_W; ++kw) {                                                            \
+        for (uint v = 0; v < OC_VEC4; ++v) {                                                       \
+            const uint index = (((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;        \
+            const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];  \
+            for (uint x = 0; x < OX_BLOCK; ++x) {                                                  \
+                acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;                                   \
+            }                                                                                      \
+        }                                                                                          \
+    }                                                                                              \
+}
+
 void main() {
     const uint item = linearGroup() * WG_SIZE + gl_LocalInvocationID.x;
     const uint n = gl_WorkGroupID.z / OC_GROUPS;
@@ -76,6 +120,9 @@ void main() {
     }
     const uint ry = item / X_BLOCKS;
     const uint ox0 = (item % X_BLOCKS) * OX_BLOCK;
+    // A variable, not a constant: glslang emits the short-circuit specialization-constant expression at its
+    // first use, which would not dominate its use in the other expansion of ACCUMULATE_ROW.
+    bool unpadded = UNPADDED;
 
     vec4 best[OC_VEC4][RES_BLOCK];
     for (uint r = 0; r < POOL_H; ++r) {
@@ -95,41 +142,13 @@ void main() {
         // counters divergent, and then even the weight loads (the same for every lane) become per-lane gathers.
         // Rows and columns outside the input are read clamped and masked to zero instead.
         for (uint ci = 0; ci < C_IN; ++ci) {
-            for (uint kh = 0; kh < K_H; ++kh) {
-                const int iy = iy0 + int(kh * DIL_H);
-                const bool rowInside = iy >= 0 && iy < int(H_IN);
-                const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;
-                float row[IN_SPAN];
-                if (ROW_VEC4) {
-                    const uint start = rowBase + uint(ix0);
-                    const uint shift = start & 3u;
-                    const int last = textureSize(inputTexels) - 1;
-                    vec4 t[ROW_TEXELS];
-                    for (uint i = 0; i < ROW_TEXELS; ++i) {
-                        t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));
-                    }
-                    for (uint j = 0; j < IN_SPAN; ++j) {
-                        const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];
-                        const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];
-                        const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));
-                        row[j] = (UNPADDED || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;
-                    }
-                } else {
-                    for (uint j = 0; j < IN_SPAN; ++j) {
-                        const int ix = ix0 + int(j);
-                        const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));
-                        const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];
-                        row[j] = (rowInside && ix >= 0 && ix < int(W_IN)) ? v : 0.0;
-                    }
+            if (UNROLL_ROWS) {
+                [[unroll]] for (uint kh = 0; kh < K_H; ++kh) {
+                    ACCUMULATE_ROW(ci, kh)
                 }
-                for (uint kw = 0; kw < K_W; ++kw) {
-                    for (uint v = 0; v < OC_VEC4; ++v) {
-                        const uint index = (((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;
-                        const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];
-                        for (uint x = 0; x < OX_BLOCK; ++x) {
-                            acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;
-                        }
-                    }
+            } else {
+                for (uint kh = 0; kh < K_H; ++kh) {
+                    ACCUMULATE_ROW(ci, kh)
                 }
             }
         }

@@ -41,12 +41,15 @@ Result<void> validate(const Conv2dConfig& c) {
 // Measured on lavapipe (the project's CI device) over the paper's shapes, with inputs and weights read as
 // texels: a block of 4 columns times 8 channels per invocation (the 32 -> 32 layer: 1.31 ms against 1.47 for
 // 8 x 4, and 1.75 for 2 x 8; 12 x 4 and 8 x 8 spill registers); a narrow output takes its whole row at once
-// with 4 channels. With a fused pool, a block holds whole pool windows.
+// with 4 channels. With a fused pool, a block holds whole pool windows. The kernel's rows are unrolled where
+// there are more than 4 input channels: the 32 -> 32 layer 1.39-1.43 -> 1.23-1.26 ms, where the 3 -> 32 layer
+// with its pool went 0.80 -> 0.91 ms unrolled (alternating builds, 2026-12-17).
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
     Conv2dTiling t;
     const std::uint32_t width = config.usedWidth();
     t.outputsPerRow = width <= 16 ? width : (4 + config.poolW - 1) / config.poolW * config.poolW;
     t.channelVec4s = width <= 16 ? 1 : 2;
+    t.unrollRows = config.inChannels > 4;
     return t;
 }
 
@@ -109,7 +112,8 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
                                                   op.tiling_.texelInput ? 1u : 0u,
                                                   op.rowVec4() ? 1u : 0u,
                                                   c.poolH,
-                                                  c.poolW};
+                                                  c.poolW,
+                                                  tiling.unrollRows ? 1u : 0u};
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 6, sizeof(kernels::Conv2dParams),
                                                                  fmt::format("{} (conv2d)", name), 0, 3u << 4}));
     return op;

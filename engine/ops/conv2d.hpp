@@ -39,6 +39,7 @@ struct Conv2dTiling {
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: the smallest that holds a channel group
     bool texelWeights = true;        // read weights through a uniform texel buffer (where they fit one view)
     bool texelInput = true;          // read the input through a texel view (where one item fits one view)
+    bool unrollRows = false;         // the kernel's rows straight-line inside the input-channel loop
 };
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext& device);
 

@@ -16,7 +16,7 @@ struct ConvCase {
     std::string name;
     Conv2dConfig config;
     std::uint32_t batch;
-    Conv2dTiling tiling{0, 0, 0, false, false}; // 0: the op's own choice
+    Conv2dTiling tiling{0, 0, 0, false, false, false}; // 0: the op's own choice
 };
 
 class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
@@ -36,6 +36,7 @@ TEST_P(Conv2dTest, MatchesReference) {
     if (tc.tiling.outputsPerRow) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
         EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
+        EXPECT_EQ(op->tiling().unrollRows, tc.tiling.unrollRows);
     }
     ASSERT_TRUE(op->upload(w, b));
     auto input = testing::makeTensor(device(), in, x);
@@ -89,12 +90,14 @@ std::vector<ConvCase> cases() {
     // Explicit tilings, so every blocking the tuner may pick is checked on an awkward shape.
     for (std::uint32_t ox : {1u, 3u, 8u}) {
         for (std::uint32_t ocv : {1u, 2u, 3u}) {
-            // Weights through texel fetches, or (with two vec4s of channels) storage-buffer loads.
-            const bool texel = ocv != 2;
-            v.push_back({fmt::format("tiling_{}x{}_{}", ox, ocv, texel ? "texel" : "storage"),
-                         conv(6, 11, 21, 13, 4, true),
-                         2,
-                         {ox, ocv, 0, texel, texel}});
+            // Weights through texel fetches, or (with two vec4s of channels) storage-buffer loads; the kernel's
+            // rows looped over or unrolled.
+            const bool texel = ocv != 2, unrolled = ox != 1;
+            v.push_back(
+                {fmt::format("tiling_{}x{}_{}{}", ox, ocv, texel ? "texel" : "storage", unrolled ? "_unrolled" : ""),
+                 conv(6, 11, 21, 13, 4, true),
+                 2,
+                 {ox, ocv, 0, texel, texel, unrolled}});
         }
     }
     for (std::uint32_t ox : {2u, 6u}) {
@@ -102,9 +105,12 @@ std::vector<ConvCase> cases() {
             v.push_back({fmt::format("tiling_pooled_{}_{}", ox, texel ? "texel" : "storage"),
                          pooled(conv(6, 12, 21, 13, 4, true), 2, 2),
                          2,
-                         {ox, 2, 0, texel, texel}});
+                         {ox, 2, 0, texel, texel, ox == 6}});
         }
     }
+    // Unrolled rows with stride, padding and dilation (which their few input channels would not choose).
+    v.push_back({"stride_pad_unrolled", strided, 2, {4, 1, 0, true, true, true}});
+    v.push_back({"dilated_same_unrolled", dilated, 1, {4, 2, 0, true, true, true}});
     return v;
 }
 
