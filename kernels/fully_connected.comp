@@ -15,7 +15,8 @@
 // 4 partial sums [batch][PARTIALS][all features], 5 int8 scales (all features), 6 the same weights as a
 // uniform texel buffer (RGBA32UI), read instead of binding 1 when TEXEL_WEIGHTS: CPU drivers fetch texels
 // with vector gathers but load storage buffers lane by lane; 7 the input as an R32F uniform texel buffer, read
-// instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start).
+// instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start); 8 with FUSED_SUM, one
+// counter per batch tile and output group of the whole layer, zero between dispatches.
 // Dispatch, phase 0: x = SLICES / WG_SIZE, y = groups, z = batch tiles; phase 1 (only where PARTIALS > 1): x/y
 // fold over features, z = batch.
 #include "config.h"
@@ -44,22 +45,27 @@ layout(constant_id = 10) const uint PARTIALS = 1; // partial sums per output, as
 layout(constant_id = 11) const bool TEXEL_WEIGHTS = false;
 layout(constant_id = 12) const bool TEXEL_INPUT = false;
 layout(constant_id = 13) const uint WG_SIZE = VKFACE_WG_FC;
+layout(constant_id = 14) const bool FUSED_SUM = false;
 
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
 const uint OUTPUTS_PER = VEC4S * 4;
 const uint GROUPS = (OUTPUTS + OUTPUTS_PER - 1) / OUTPUTS_PER;
 const uint SLICES = (K + K_STEPS - 1) / K_STEPS;
+const uint LAYER_GROUPS = (FEATURES + OUTPUTS_PER - 1) / OUTPUTS_PER; // output groups of the whole layer
 
 layout(std430, binding = 0) readonly buffer Input { float src[]; };
 layout(std430, binding = 1) readonly buffer Weights { uvec4 weights[]; };
 layout(std430, binding = 2) readonly buffer Bias { float bias[]; };
 layout(std430, binding = 3) writeonly buffer Output { float dst[]; };
-layout(std430, binding = 4) buffer Partials { float partial[]; };
+layout(std430, binding = 4) coherent buffer Partials { float partial[]; };
 layout(std430, binding = 5) readonly buffer Scales { float scales[]; };
 layout(binding = 6) uniform usamplerBuffer weightTexels;
 layout(binding = 7) uniform samplerBuffer inputTexels;
+layout(std430, binding = 8) coherent buffer Counters { uint counters[]; };
 layout(push_constant) uniform Push { FullyConnectedParams p; };
+
+shared bool lastGroup;
 
 // The j-th vec4 of weights held in `w`. Int8: byte c of a word is (q + 128), taken in place as
 // (q + 128) * 256^c (the top byte shifted down), one mask and one conversion per weight where a sign
@@ -170,6 +176,35 @@ void main() {
                     } else {
                         partial[(n * PARTIALS + slot) * FEATURES + p.featureBegin + o] = sum[c];
                     }
+                }
+            }
+        }
+    }
+    if (FUSED_SUM && PARTIALS > 1) {
+        // Each workgroup makes its partial sums visible, then counts itself in; the one that completes the
+        // count (every workgroup along x has written its partial sums of this group) adds them up and zeroes
+        // the counter for the next dispatch.
+        memoryBarrierBuffer();
+        barrier();
+        if (gl_LocalInvocationIndex == 0) {
+            const uint counter = gl_WorkGroupID.z * LAYER_GROUPS + p.featureBegin / OUTPUTS_PER + g;
+            lastGroup = atomicAdd(counters[counter], 1u) == gl_NumWorkGroups.x - 1u;
+            if (lastGroup) {
+                atomicExchange(counters[counter], 0u);
+            }
+        }
+        barrier();
+        if (lastGroup) {
+            memoryBarrierBuffer();
+            for (uint i = gl_LocalInvocationIndex; i < BATCH_TILE * OUTPUTS_PER; i += WG_SIZE) {
+                const uint n = n0 + i / OUTPUTS_PER, o = g * OUTPUTS_PER + i % OUTPUTS_PER;
+                if (n < p.batch && o < OUTPUTS) {
+                    const uint feature = p.featureBegin + o;
+                    float sum = 0.0;
+                    for (uint q = 0; q < PARTIALS; ++q) {
+                        sum += partial[(n * PARTIALS + q) * FEATURES + feature];
+                    }
+                    finish(n, feature, sum);
                 }
             }
         }

@@ -130,7 +130,8 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
                                           op.partials(),
                                           t.texelWeights ? 1u : 0u,
                                           t.texelInput ? 1u : 0u,
-                                          wg};
+                                          wg,
+                                          phase == 0 && t.fusedSum && op.partials() > 1 ? 1u : 0u};
     };
     for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
         Chunk chunk;
@@ -140,20 +141,28 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
         const std::string label = op.chunks_.empty() ? fmt::format("{} (fully_connected)", name)
                                                      : fmt::format("{} (from feature {})", name, begin);
         VKFACE_ASSIGN(chunk.pipeline,
-                      ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 8,
+                      ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 9,
                                                        sizeof(kernels::FullyConnectedParams), label, 0, 3u << 6}));
         op.chunks_.push_back(std::move(chunk));
     }
     if (!op.onePass()) {
-        VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 8,
+        VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 9,
                                                                    sizeof(kernels::FullyConnectedParams),
                                                                    fmt::format("{} (sum)", name), 0, 3u << 6}));
     }
-    // In one pass the partial sums are never written; the binding still needs a buffer.
+    // With one partial sum per output it is never written, and without the fused sum the counters are not
+    // used; the bindings still need buffers.
+    const bool partialSums = op.partials() > 1;
     const std::uint64_t scratch =
-        op.onePass() ? 16 : std::uint64_t(config.maxBatch) * op.partials() * config.outFeatures * 4;
+        partialSums ? std::uint64_t(config.maxBatch) * op.partials() * config.outFeatures * 4 : 16;
     VKFACE_ASSIGN(op.scratch_, Buffer::create(device, scratch, kStorageUsage, MemoryUse::Device,
                                               fmt::format("{} partial sums", name)));
+    const std::uint64_t counters =
+        partialSums && t.fusedSum ? std::uint64_t(ceilDiv(config.maxBatch, t.batchTile)) * totalGroups * 4 : 16;
+    VKFACE_ASSIGN(op.counters_, Buffer::create(device, counters, kStorageUsage, MemoryUse::Device,
+                                               fmt::format("{} sum counters", name)));
+    const std::vector<std::uint32_t> zeros(counters / 4, 0u);
+    VKFACE_TRY(uploadBytes(device, op.counters_, 0, std::as_bytes(std::span(zeros))));
     return op;
 }
 
@@ -294,10 +303,13 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
             const kernels::FullyConnectedParams params{
                 n, inOffset, input.batchStride, out.view.offset, output.batchStride, chunk.featureBegin};
             const BufferBinding buffers[] = {
-                in.binding,     bind(weights_.chunk(i)), bind(bias_),           out.binding,
-                bind(scratch_), bind(scales_),           bind(this->texels(i)), inputTexels};
+                in.binding,    bind(weights_.chunk(i)), bind(bias_), out.binding,    bind(scratch_),
+                bind(scales_), bind(this->texels(i)),   inputTexels, bind(counters_)};
+            // The partial sums are written, and with the fused sum read back; the outputs written.
+            const std::uint64_t partialBytes = partials() > 1 ? std::uint64_t(n) * partials() * chunk.features * 4 : 0;
             const std::uint64_t bytes = weights_.chunk(i).size() + std::uint64_t(n) * config_.inFeatures * 4 +
-                                        std::uint64_t(n) * (onePass() ? 1 : partials()) * chunk.features * 4;
+                                        partialBytes * (tiling_.fusedSum ? 2 : 1) +
+                                        std::uint64_t(n) * chunk.features * 4;
             recorder.dispatch(
                 chunk.pipeline, buffers, params,
                 Groups{ceilDiv(slices(), tiling_.workgroupSize), chunk.groups, ceilDiv(n, tiling_.batchTile)},
@@ -305,13 +317,17 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
                  2ull * n * config_.inFeatures * chunk.features, bytes});
         }
         if (onePass()) {
+            if (partials() > 1 && first + n < batch) {
+                recorder.computeBarrier(); // the next run reuses the partial sums and the counters
+            }
             continue;
         }
         recorder.computeBarrier();
         const kernels::FullyConnectedParams params{n, inOffset, input.batchStride, out.view.offset, output.batchStride,
                                                    0};
         const BufferBinding buffers[] = {in.binding,     bind(weights_.chunk(0)), bind(bias_),           out.binding,
-                                         bind(scratch_), bind(scales_),           bind(this->texels(0)), inputTexels};
+                                         bind(scratch_), bind(scales_),           bind(this->texels(0)), inputTexels,
+                                         bind(counters_)};
         recorder.dispatch(reduce_, buffers, params, groupsFor(config_.outFeatures, VKFACE_WG_FC, n),
                           {name_ + " (sum)" + suffix, "fully_connected (sum)", shapes,
                            std::uint64_t(n) * config_.outFeatures * partials(),

@@ -4,7 +4,8 @@
 // arithmetic is fp32. A weight matrix larger than one storage-buffer binding (128 MiB on lavapipe: the paper
 // network's first layer is 150 MB in fp32) is split by output features into chunks that each fit, one
 // dispatch per chunk. A layer whose input features one subgroup can cover takes one pass; a wider one leaves
-// partial sums that a second dispatch adds up.
+// partial sums, which the last workgroup of each output group adds up in the same dispatch (or, with
+// FullyConnectedTiling::fusedSum off, a second dispatch).
 #pragma once
 
 #include "engine/recorder.hpp"
@@ -31,6 +32,7 @@ struct FullyConnectedTiling {
     bool texelWeights = true;        // read weights through a uniform texel buffer (where a chunk fits one view)
     bool texelInput = true;          // read the input through a texel view (where one item fits one view)
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: VKFACE_WG_FC
+    bool fusedSum = true;            // partial sums added up by the last workgroup, not a second dispatch
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 
@@ -51,8 +53,9 @@ public:
     std::size_t chunkCount() const { return chunks_.size(); }
     std::uint64_t flops(std::uint32_t batch) const;
     std::uint64_t weightBytes() const;
-    // One dispatch per chunk that writes the outputs, without a second pass over partial sums.
-    bool onePass() const { return partials() == 1; }
+    // One dispatch per chunk that writes the outputs, without a second pass over partial sums (either
+    // because there are none, or because the last workgroup of each output group adds them up).
+    bool onePass() const { return partials() == 1 || tiling_.fusedSum; }
 
 private:
     struct Chunk {
@@ -79,6 +82,7 @@ private:
     Buffer bias_;
     Buffer scales_; // int8: one per output; otherwise a placeholder binding
     Buffer scratch_;
+    Buffer counters_; // FullyConnectedTiling::fusedSum: one per batch tile and output group, zero at rest
 };
 
 } // namespace vkface::ops

@@ -19,7 +19,8 @@ graph::Graph smallNet() {
     b.node("Relu", "relu", {"c"}, {"r"});
     b.node("MaxPool", "pool", {"r"}, {"p"}, {{"kernel_shape", Ints{2, 2}}, {"strides", Ints{2, 2}}});
     b.node("Flatten", "flatten", {"p"}, {"f"});
-    // 1200 input features: more than one subgroup covers in one pass, so the layer takes two.
+    // 1200 input features: more than one subgroup covers, so the layer leaves partial sums (which its last
+    // workgroups add up in the same dispatch).
     b.node("Gemm", "fc", {"f", b.weights("fw", {7, 5 * 15 * 16}, 0.1f)}, {"y"}, {{"transB", std::int64_t(1)}});
     b.output("y");
     return b.build();
@@ -43,12 +44,11 @@ TEST_F(ProfilerTest, TimesEveryKernelUnderItsNodeName) {
         EXPECT_TRUE(*ready);
     }
     const std::vector<KernelStats> stats = (*profiler)->stats(1);
-    // conv (with the ReLU and the pool fused), fc split over the input features and its sum.
-    ASSERT_EQ(stats.size(), 3u);
+    // conv (with the ReLU and the pool fused) and fc (split over the input features, with its sum fused).
+    ASSERT_EQ(stats.size(), 2u);
     EXPECT_EQ(stats[0].info.label, "conv");
     EXPECT_EQ(stats[0].info.kernel, "conv2d+maxpool");
     EXPECT_EQ(stats[1].info.label, "fc");
-    EXPECT_EQ(stats[2].info.label, "fc (sum)");
     for (const KernelStats& s : stats) {
         EXPECT_EQ(s.samples, 3u);
         EXPECT_GT(s.medianNs, 0.0);

@@ -19,7 +19,7 @@ struct FcCase {
     bool bias = true;
     std::uint64_t maxChunkBytes = 0;
     FullyConnectedTiling tiling{0, 0, 0, false, false, false}; // kSteps 0: the op's own choice
-    int onePass = -1; // 0 or 1: the case is meant to take two passes or one; -1: either
+    int onePass = -1; // 0 or 1: the case is meant to take two dispatches or one; -1: either
 };
 
 class FullyConnectedTest : public testing::DeviceTest,
@@ -39,6 +39,7 @@ TEST_P(FullyConnectedTest, MatchesReference) {
     if (tc.tiling.kSteps) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
         EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
+        EXPECT_EQ(op->tiling().fusedSum, tc.tiling.fusedSum);
     }
     if (tc.onePass >= 0) {
         EXPECT_EQ(op->onePass(), tc.onePass == 1) << "the case is meant to test one pass or two";
@@ -68,25 +69,30 @@ std::vector<FcCase> cases() {
     v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true, true}});
     v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false, false}});
     // One pass: one invocation covers every input feature (any device), and the split across one
-    // subgroup's lanes; then two passes with the same workgroup size but more slices than a subgroup.
+    // subgroup's lanes; then partial sums (more slices than a subgroup) added up by a second dispatch, and by
+    // the last workgroups in the same dispatch.
     v.push_back({"one_pass_one_lane", 301, 23, 3, true, true, 0, {301, 1, 1, false, true, true}, 1});
     v.push_back({"one_pass_one_lane_storage", 301, 23, 3, true, true, 0, {301, 1, 1, false, false, false}, 1});
-    v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8}, 0});
+    v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, false}, 0});
+    v.push_back({"fused_sum_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, true}, 1});
+    v.push_back({"fused_sum_subgroups", 3001, 37, 3, true, true, 0, {8, 1, 1, true, true, true, 16, true}, 1});
     for (std::uint32_t steps : {1u, 5u, 16u}) {
         for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
                 for (bool reduce : {false, true}) {
-                    // Weights through texel fetches or storage-buffer loads: both with every other choice.
-                    const bool texel = bt == 1;
-                    v.push_back({fmt::format("tiling_s{}_w{}_b{}_{}_{}", steps, words, bt,
-                                             reduce ? "subgroup" : "plain", texel ? "texel" : "storage"),
-                                 301,
-                                 23,
-                                 5,
-                                 true,
-                                 true,
-                                 0,
-                                 {steps, words, bt, reduce, texel, texel}});
+                    // Weights through texel fetches or storage-buffer loads: both with every other choice; the
+                    // partial sums added up in the same dispatch or a second one.
+                    const bool texel = bt == 1, fused = words == 1;
+                    v.push_back(
+                        {fmt::format("tiling_s{}_w{}_b{}_{}_{}{}", steps, words, bt, reduce ? "subgroup" : "plain",
+                                     texel ? "texel" : "storage", fused ? "" : "_two_passes"),
+                         301,
+                         23,
+                         5,
+                         true,
+                         true,
+                         0,
+                         {steps, words, bt, reduce, texel, texel, 0, fused}});
                 }
             }
         }
