@@ -68,7 +68,7 @@ private:
     std::uint32_t outputsPerInvocation() const;
     const TexelView& texels(std::size_t chunk) const;
     std::uint32_t slices() const;   // invocations that share one output group's input features
-    std::uint32_t partials() const; // partial sums per output left for the second pass
+    std::uint32_t partials() const; // partial sums per output (1: the invocations write the outputs)
 
     DeviceContext* device_ = nullptr;
     FullyConnectedConfig config_;
