@@ -112,18 +112,7 @@ BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     b.view = v;
     b.view.offset = static_cast<std::uint32_t>((begin - base) / 4);
     b.view.bufferBytes = end - base;
-    if (error_) {
-        return b;
-    }
-    Result<UniqueBufferView> view =
-        createBufferView(*device_, v.buffer, base, end - base,
-                         vec4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT, "a tensor's texels");
-    if (!view) {
-        error_ = std::move(view).error();
-        return b;
-    }
-    b.binding.texel = view->get();
-    arena_->keep(std::move(view).value());
+    attachView(b.binding, vec4 ? VK_FORMAT_R32G32B32A32_SFLOAT : VK_FORMAT_R32_SFLOAT, "a tensor's texels");
     return b;
 }
 
@@ -135,17 +124,22 @@ Recorder::ByteView Recorder::byteView(VkBuffer buffer, VkDeviceSize begin, VkDev
     ByteView b;
     b.binding = {buffer, base, end - base, VK_NULL_HANDLE};
     b.first = static_cast<std::uint32_t>(begin - base);
+    attachView(b.binding, VK_FORMAT_R8_UINT, "bytes");
+    return b;
+}
+
+void Recorder::attachView(BufferBinding& binding, VkFormat format, std::string_view name) {
     if (error_) {
-        return b;
+        return;
     }
-    Result<UniqueBufferView> view = createBufferView(*device_, buffer, base, end - base, VK_FORMAT_R8_UINT, "bytes");
+    Result<UniqueBufferView> view =
+        createBufferView(*device_, binding.buffer, binding.offset, binding.range, format, name);
     if (!view) {
         error_ = std::move(view).error();
-        return b;
+        return;
     }
-    b.binding.texel = view->get();
+    binding.texel = view->get();
     arena_->keep(std::move(view).value());
-    return b;
 }
 
 Groups groupsFor(std::uint64_t items, std::uint32_t perGroup, std::uint32_t z) {

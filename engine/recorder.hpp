@@ -142,6 +142,10 @@ public:
     Result<void> finish();
 
 private:
+    // Makes a `format` view of the binding's range, kept with this recording's descriptor sets, and sets
+    // binding.texel (or records the error).
+    void attachView(BufferBinding& binding, VkFormat format, std::string_view name);
+
     DeviceContext* device_;
     VkCommandBuffer cmd_;
     DescriptorArena* arena_;
