@@ -1,5 +1,6 @@
 #include "engine/network.hpp"
 
+#include <algorithm>
 #include <fmt/format.h>
 
 namespace vkface {
@@ -35,7 +36,7 @@ Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::G
     std::unique_ptr<Network> net(new Network());
     net->device_ = &device;
     net->options_ = options;
-    VKFACE_ASSIGN(net->plan_, plan::planNetwork(graph, options.batch));
+    VKFACE_ASSIGN(net->plan_, plan::planNetwork(graph, options.batch, options.mergeSiblings));
     net->graph_ = std::move(graph);
     VKFACE_TRY(net->instantiate());
     return net;
@@ -43,13 +44,32 @@ Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::G
 
 Result<Network::Op> Network::makeOp(const plan::Step& step) {
     DeviceContext& device = *device_;
-    const std::string name = step.name;
+    const std::string name = step.label();
     const graph::Graph& g = graph_;
     switch (step.kind) {
     case plan::StepKind::Conv2d: {
         VKFACE_ASSIGN(ops::Conv2d op, ops::Conv2d::create(device, step.conv, name));
-        const std::vector<float>& bias = step.bias.empty() ? std::vector<float>{} : constant(g, step.bias).values;
-        VKFACE_TRY(op.upload(constant(g, step.weights).values, bias));
+        // The weight sets in order: the step's, then each sibling's that is not a repeat.
+        std::vector<float> weights, bias;
+        std::uint32_t sets = 0;
+        auto add = [&](const plan::Step& member) {
+            if (member.weightSet < sets) {
+                return;
+            }
+            VKFACE_CHECK(member.weightSet == sets);
+            ++sets;
+            const std::vector<float>& w = constant(g, member.weights).values;
+            weights.insert(weights.end(), w.begin(), w.end());
+            if (!member.bias.empty()) {
+                const std::vector<float>& b = constant(g, member.bias).values;
+                bias.insert(bias.end(), b.begin(), b.end());
+            }
+        };
+        add(step);
+        for (const plan::Step& sib : step.siblings) {
+            add(sib);
+        }
+        VKFACE_TRY(op.upload(weights, bias));
         return Op(std::move(op));
     }
     case plan::StepKind::MaxPool2d: {
@@ -108,7 +128,7 @@ Result<void> Network::instantiate() {
     for (const plan::Step& step : plan_.steps) {
         Result<Op> op = makeOp(step);
         if (!op) {
-            return std::move(op).error().context(fmt::format("{}: node '{}'", options_.name, step.name));
+            return std::move(op).error().context(fmt::format("{}: node '{}'", options_.name, step.label()));
         }
         ops_.push_back(std::move(op).value());
     }
@@ -118,9 +138,28 @@ Result<void> Network::instantiate() {
                                              options_.name + " activations"));
     }
     const std::uint64_t arenaEnd = device_->memoryStats().currentBytes;
+    // The inputs side by side in one buffer, each at a 64-byte boundary.
+    std::vector<std::uint32_t> offsets;
+    std::uint64_t inputElements = 0;
     for (int v : plan_.inputValues) {
-        VKFACE_ASSIGN(Tensor t, Tensor::create(*device_, {plan_.values[v].shape}, plan_.values[v].name));
-        inputs_.push_back(std::move(t));
+        offsets.push_back(static_cast<std::uint32_t>(inputElements));
+        inputElements += (plan_.values[v].shape.elements() + 15) / 16 * 16;
+    }
+    if (inputElements > 0) {
+        if (inputElements * 4 > device_->limits().maxStorageBufferRange) {
+            return makeError(fmt::format("{}: its inputs take {} bytes, more than one buffer binding holds ({})",
+                                         options_.name, inputElements * 4, device_->limits().maxStorageBufferRange));
+        }
+        VKFACE_ASSIGN(inputStorage_, Tensor::create(*device_, {{1, static_cast<std::uint32_t>(inputElements), 1, 1}},
+                                                    options_.name + " inputs"));
+    }
+    for (std::size_t i = 0; i < plan_.inputValues.size(); ++i) {
+        const plan::Value& v = plan_.values[plan_.inputValues[i]];
+        TensorView view = inputStorage_.view();
+        view.offset = offsets[i];
+        view.shape = v.shape;
+        view.batchStride = static_cast<std::uint32_t>(v.shape.perItem());
+        inputs_.push_back(view);
     }
     for (int v : plan_.outputValues) {
         VKFACE_ASSIGN(Tensor t, Tensor::create(*device_, {plan_.values[v].shape}, plan_.values[v].name));
@@ -161,7 +200,7 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
             roots[r].batchStride = root.perItem;
             roots[r].shape = {plan_.batch, root.perItem, 1, 1};
         } else {
-            roots[r] = (root.kind == plan::RootKind::Input ? inputs_ : outputs_)[root.io].view();
+            roots[r] = root.kind == plan::RootKind::Input ? inputs_[root.io] : outputs_[root.io].view();
         }
     }
     for (const NetworkBinding& b : bindings) {
@@ -173,7 +212,8 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
             if (root.kind == plan::RootKind::Arena || io[root.io].name != b.tensor) {
                 continue;
             }
-            const Shape expected = (root.kind == plan::RootKind::Input ? inputs_ : outputs_)[root.io].shape();
+            const Shape expected =
+                root.kind == plan::RootKind::Input ? inputs_[root.io].shape : outputs_[root.io].shape();
             if (b.view.shape != expected || !b.view.fitsBuffer()) {
                 return makeError(fmt::format("{}: the view bound to '{}' has shape {} (or does not fit its buffer); "
                                              "the network needs {}",
@@ -203,27 +243,56 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
             in.push_back(viewOf(v));
         }
         const TensorView out = viewOf(step.output);
-        bool hazard = false;
+        // A step with siblings binds the span of its members' tensors in each buffer: its ranges are those spans.
+        std::vector<ops::Conv2d::Instance> instances;
+        std::vector<Range> reads, writes;
         for (const TensorView& v : in) {
-            for (const Range& w : written) {
-                hazard = hazard || w.overlaps(rangeOf(v));
+            reads.push_back(rangeOf(v));
+        }
+        writes.push_back(rangeOf(out));
+        if (!step.siblings.empty()) {
+            instances.push_back({in[0], out, step.weightSet});
+            for (const plan::Step& sib : step.siblings) {
+                instances.push_back({viewOf(sib.inputs[0]), viewOf(sib.output), sib.weightSet});
+            }
+            auto hull = [](std::vector<Range>& ranges, const Range& r) {
+                for (Range& o : ranges) {
+                    if (o.buffer == r.buffer) {
+                        o.begin = std::min(o.begin, r.begin);
+                        o.end = std::max(o.end, r.end);
+                        return;
+                    }
+                }
+                ranges.push_back(r);
+            };
+            reads.clear();
+            writes.clear();
+            for (const ops::Conv2d::Instance& i : instances) {
+                hull(reads, rangeOf(i.input));
+                hull(writes, rangeOf(i.output));
             }
         }
-        for (const Range& r : written) {
-            hazard = hazard || r.overlaps(rangeOf(out));
+        bool hazard = false;
+        for (const Range& w : written) {
+            for (const Range& r : reads) {
+                hazard = hazard || w.overlaps(r);
+            }
+            for (const Range& o : writes) {
+                hazard = hazard || w.overlaps(o);
+            }
         }
         for (const Range& r : read) {
-            hazard = hazard || r.overlaps(rangeOf(out));
+            for (const Range& o : writes) {
+                hazard = hazard || r.overlaps(o);
+            }
         }
         if (hazard) {
             recorder.computeBarrier();
             written.clear();
             read.clear();
         }
-        for (const TensorView& v : in) {
-            read.push_back(rangeOf(v));
-        }
-        written.push_back(rangeOf(out));
+        read.insert(read.end(), reads.begin(), reads.end());
+        written.insert(written.end(), writes.begin(), writes.end());
 
         std::visit(
             [&](const auto& op) {
@@ -233,6 +302,12 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
                         op.record(recorder, in[0], out);
                     } else {
                         op.record(recorder, in[0], in[1], out);
+                    }
+                } else if constexpr (std::is_same_v<T, ops::Conv2d>) {
+                    if (instances.empty()) {
+                        op.record(recorder, in[0], out);
+                    } else {
+                        op.record(recorder, instances);
                     }
                 } else {
                     op.record(recorder, in[0], out);
@@ -254,11 +329,11 @@ Result<void> Network::run() {
 
 Result<void> Network::setInput(std::string_view name, std::span<const float> values) {
     VKFACE_ASSIGN(std::size_t i, inputIndex(name));
-    if (values.size() != inputs_[i].shape().elements()) {
+    if (values.size() != inputs_[i].shape.elements()) {
         return makeError(fmt::format("{}: input '{}' takes {} values ({}), not {}", options_.name, name,
-                                     inputs_[i].shape().elements(), toString(inputs_[i].shape()), values.size()));
+                                     inputs_[i].shape.elements(), toString(inputs_[i].shape), values.size()));
     }
-    return inputs_[i].upload(values);
+    return uploadBytes(*device_, inputStorage_.buffer(), std::uint64_t(inputs_[i].offset) * 4, std::as_bytes(values));
 }
 
 Result<std::vector<float>> Network::readOutput(std::string_view name) const {
@@ -271,7 +346,7 @@ std::vector<StepInfo> Network::steps() const {
     for (std::size_t s = 0; s < plan_.steps.size(); ++s) {
         const plan::Step& step = plan_.steps[s];
         StepInfo info;
-        info.name = step.name;
+        info.name = step.label();
         info.fused = step.fused;
         Shape in = plan_.values[step.inputs[0]].shape;
         info.shapes = toString(in) + " -> " + toString(plan_.values[step.output].shape);
@@ -280,7 +355,7 @@ std::vector<StepInfo> Network::steps() const {
                 using T = std::decay_t<decltype(op)>;
                 if constexpr (std::is_same_v<T, ops::Conv2d>) {
                     info.kernel = "conv2d";
-                    info.flops = op.flops(plan_.batch);
+                    info.flops = op.flops(plan_.batch) * (1 + step.siblings.size());
                     info.weightBytes = op.weightBytes();
                 } else if constexpr (std::is_same_v<T, ops::FullyConnected>) {
                     info.kernel = fmt::format("fully_connected ({})", precisionInfo(options_.precision).name);

@@ -2,7 +2,8 @@
 // layouts the kernels want, intermediates in one arena buffer reused by lifetime. It is recorded into a
 // command buffer once and run many times; the whole network is one submission.
 //
-// Inputs and outputs are the network's own tensors unless record() is given bindings, which make the
+// Inputs and outputs are the network's own tensors (the inputs side by side in one buffer, so that sibling
+// convolutions of two inputs share a dispatch) unless record() is given bindings, which make the
 // network read from and write into views the caller owns (a ring of preprocessed frames, a slice of the
 // renderer's weight buffer). Recording begins with a barrier, so work recorded before it (preprocessing)
 // is visible; work recorded after it must add its own barrier before reading the outputs.
@@ -30,6 +31,9 @@ struct NetworkOptions {
     std::uint32_t batch = 1;
     Precision precision = Precision::Fp32; // storage of fully connected weights
     std::string name = "network";          // prefix of debug names
+    // Convolutions of the same shapes on independent inputs (the towers of frame t and frame t-k) share one
+    // dispatch where their tensors share buffers (plan::Step::siblings).
+    bool mergeSiblings = true;
 };
 
 struct NetworkBinding {
@@ -45,7 +49,7 @@ struct NetworkMemory {
 };
 
 struct StepInfo {
-    std::string name; // the graph node's name (fused nodes listed in `fused`)
+    std::string name; // the graph node's name (fused nodes listed in `fused`; siblings joined with " + ")
     std::string fused;
     std::string kernel;
     std::string shapes;
@@ -69,7 +73,7 @@ public:
     std::size_t outputCount() const { return outputs_.size(); }
     const std::string& inputName(std::size_t i) const { return graph_.inputs[i].name; }
     const std::string& outputName(std::size_t i) const { return graph_.outputs[i].name; }
-    const Tensor& input(std::size_t i) const { return inputs_[i]; }
+    const TensorView& input(std::size_t i) const { return inputs_[i]; }
     const Tensor& output(std::size_t i) const { return outputs_[i]; }
     Result<std::size_t> inputIndex(std::string_view name) const;
     Result<std::size_t> outputIndex(std::string_view name) const;
@@ -99,7 +103,8 @@ private:
     plan::Plan plan_;
     std::vector<Op> ops_;
     Tensor arena_;
-    std::vector<Tensor> inputs_;
+    Tensor inputStorage_;
+    std::vector<TensorView> inputs_; // into inputStorage_
     std::vector<Tensor> outputs_;
     NetworkMemory memory_;
 

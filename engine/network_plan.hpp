@@ -59,6 +59,15 @@ struct Step {
     bool transposeWeights = false; // the initializer is [in][out]
     float weightScale = 1.0f, biasScale = 1.0f;
     std::string constant; // elementwise constant operand
+
+    // Convolutions of the same shapes on inputs that do not depend on this step's output or on each other (the
+    // towers of frame t and frame t-k), run in this step's dispatch (Conv2d only). Each has its own name,
+    // input, output, weights and bias; `weightSet` numbers the distinct weights (siblings that use the same
+    // initializers share a set), and conv.weightSets of the leading step counts them.
+    std::vector<Step> siblings;
+    std::uint32_t weightSet = 0;
+
+    std::string label() const; // the name, and the siblings' names: "a + b"
 };
 
 struct Plan {
@@ -73,7 +82,8 @@ struct Plan {
     int find(const std::string& value) const;
 };
 
-// The graph must have been validated. Errors name the node and what is unsupported or inconsistent.
-Result<Plan> planNetwork(const graph::Graph& graph, std::uint32_t batch);
+// The graph must have been validated. Errors name the node and what is unsupported or inconsistent. With
+// `mergeSiblings`, convolutions of the same shapes on independent inputs become one step (Step::siblings).
+Result<Plan> planNetwork(const graph::Graph& graph, std::uint32_t batch, bool mergeSiblings = true);
 
 } // namespace vkface::plan

@@ -20,8 +20,9 @@ Error nodeError(const Node& n, const std::string& what);
 
 class Builder {
 public:
-    Builder(const graph::Graph& g, std::uint32_t batch)
-        : g_(g) {
+    Builder(const graph::Graph& g, std::uint32_t batch, bool mergeSiblings)
+        : g_(g)
+        , mergeSiblings_(mergeSiblings) {
         plan_.batch = batch;
     }
 
@@ -52,6 +53,9 @@ public:
             VKFACE_TRY(lower(n, i));
         }
         VKFACE_TRY(placeOutputs());
+        if (mergeSiblings_) {
+            mergeSiblings();
+        }
         computeLifetimes();
         allocateArena();
         return std::move(plan_);
@@ -59,6 +63,7 @@ public:
 
 private:
     const graph::Graph& g_;
+    bool mergeSiblings_;
     Plan plan_;
     std::map<std::string, int> ids_;
     std::map<std::string, int> uses_; // node inputs plus graph outputs reading each tensor
@@ -177,6 +182,7 @@ private:
     Result<void> lowerConcat(const Node& n);
     Result<void> lowerReshape(const Node& n);
     Result<void> placeOutputs();
+    void mergeSiblings();
     void computeLifetimes();
     void allocateArena();
 };

@@ -242,6 +242,72 @@ Result<void> Builder::placeOutputs() {
     return {};
 }
 
+// Convolutions of the same shapes whose inputs do not depend on each other become one step, at the place of
+// the first: the later one moves up, which is safe when every step that writes its input's storage comes
+// before that place (its output is written by it alone, into storage nothing reads before it). Siblings
+// that use the same weights and bias share a weight set.
+void Builder::mergeSiblings() {
+    std::vector<Step> steps = std::move(plan_.steps);
+    plan_.steps.clear();
+    std::vector<bool> placed(steps.size(), false);
+    auto writesRoot = [&](const Step& s, int root) {
+        if (value(s.output).root == root) {
+            return true;
+        }
+        for (const Step& sib : s.siblings) {
+            if (value(sib.output).root == root) {
+                return true;
+            }
+        }
+        return false;
+    };
+    // Whether step j's inputs are all written by steps already placed.
+    auto ready = [&](std::size_t j) {
+        for (int v : steps[j].inputs) {
+            for (std::size_t k = 0; k < j; ++k) {
+                if (!placed[k] && writesRoot(steps[k], value(v).root)) {
+                    return false;
+                }
+            }
+        }
+        return true;
+    };
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+        if (placed[i]) {
+            continue;
+        }
+        Step& lead = steps[i]; // not placed while its siblings are chosen: none may read what it writes
+        if (lead.kind == StepKind::Conv2d) {
+            for (std::size_t j = i + 1; j < steps.size() && 1 + lead.siblings.size() < ops::kConv2dMaxInstances; ++j) {
+                const Step& s = steps[j];
+                ops::Conv2dConfig shapes = s.conv;
+                shapes.weightSets = lead.conv.weightSets;
+                if (placed[j] || s.kind != StepKind::Conv2d || !(shapes == lead.conv) ||
+                    s.bias.empty() != lead.bias.empty() || !ready(j)) {
+                    continue;
+                }
+                Step sib = std::move(steps[j]);
+                placed[j] = true;
+                sib.weightSet = lead.conv.weightSets;
+                if (sib.weights == lead.weights && sib.bias == lead.bias) {
+                    sib.weightSet = 0;
+                }
+                for (const Step& other : lead.siblings) {
+                    if (sib.weights == other.weights && sib.bias == other.bias) {
+                        sib.weightSet = other.weightSet;
+                    }
+                }
+                if (sib.weightSet == lead.conv.weightSets) {
+                    ++lead.conv.weightSets;
+                }
+                lead.siblings.push_back(std::move(sib));
+            }
+        }
+        placed[i] = true;
+        plan_.steps.push_back(std::move(lead));
+    }
+}
+
 void Builder::computeLifetimes() {
     for (int s = 0; s < static_cast<int>(plan_.steps.size()); ++s) {
         auto touch = [&](int v) {
@@ -249,10 +315,17 @@ void Builder::computeLifetimes() {
             r.firstStep = r.firstStep < 0 ? s : std::min(r.firstStep, s);
             r.lastStep = std::max(r.lastStep, s);
         };
-        for (int v : plan_.steps[s].inputs) {
+        const Step& step = plan_.steps[s];
+        for (int v : step.inputs) {
             touch(v);
         }
-        touch(plan_.steps[s].output);
+        touch(step.output);
+        for (const Step& sib : step.siblings) {
+            for (int v : sib.inputs) {
+                touch(v);
+            }
+            touch(sib.output);
+        }
     }
 }
 
@@ -293,6 +366,14 @@ void Builder::allocateArena() {
 
 } // namespace detail
 
+std::string Step::label() const {
+    std::string out = name;
+    for (const Step& s : siblings) {
+        out += " + " + s.name;
+    }
+    return out;
+}
+
 int Plan::find(const std::string& name) const {
     for (std::size_t i = 0; i < values.size(); ++i) {
         if (values[i].name == name) {
@@ -302,11 +383,11 @@ int Plan::find(const std::string& name) const {
     return -1;
 }
 
-Result<Plan> planNetwork(const graph::Graph& graph, std::uint32_t batch) {
+Result<Plan> planNetwork(const graph::Graph& graph, std::uint32_t batch, bool mergeSiblings) {
     if (batch == 0 || batch > 65535) {
         return makeError(fmt::format("a batch of {} is out of range (1 to 65535)", batch));
     }
-    return detail::Builder(graph, batch).run();
+    return detail::Builder(graph, batch, mergeSiblings).run();
 }
 
 } // namespace vkface::plan

@@ -1,5 +1,6 @@
 // Shared by GLSL and C++: workgroup sizes and the push-constant block of every kernel, so each exists in one
-// place. Members are 4-byte scalars only, so std430 (GLSL push constants) and C++ agree on every offset.
+// place. Members are 4-byte scalars and arrays of them only, so std430 (GLSL push constants) and C++ agree on
+// every offset.
 //
 // Tensors are NCHW float32 unless a kernel says otherwise. Every tensor a kernel reads or writes is a view:
 // element `offset` of its buffer is element 0 of batch item 0, and batch item n starts `batchStride` elements
@@ -33,12 +34,18 @@ VKFACE_KERNEL_STRUCT(TensorViewParams) {
     uint batchStride;
 };
 
+// Convolutions of the same shapes on different inputs (the towers of frame t and frame t-k) share one
+// dispatch: instance i reads its input at inOffset[i], writes at outOffset[i] and uses weight set weightSet[i].
+#define VKFACE_CONV2D_MAX_INSTANCES 4
+
 VKFACE_KERNEL_STRUCT(Conv2dParams) {
     uint batch;
-    uint inOffset;
     uint inBatchStride;
-    uint outOffset;
     uint outBatchStride;
+    uint instances;
+    uint inOffset[VKFACE_CONV2D_MAX_INSTANCES];
+    uint outOffset[VKFACE_CONV2D_MAX_INSTANCES];
+    uint weightSet[VKFACE_CONV2D_MAX_INSTANCES];
 };
 
 VKFACE_KERNEL_STRUCT(MaxPool2dParams) {

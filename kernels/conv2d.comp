@@ -11,7 +11,10 @@
 // input value loaded feeds OC_VEC4*4*K_W multiply-adds and every weight vec4 OX_BLOCK of them. With a pool,
 // it computes those outputs for the POOL_H rows of one pooled row in turn, keeping the running maximum, and
 // writes OX_BLOCK / POOL_W pooled outputs: the convolution's output never reaches memory.
-// Dispatch: x/y fold over ceil(Wused/OX_BLOCK)*Hres items; z = batch * channel groups.
+// Several instances of the same shapes (p.instances: e.g. the towers of frame t and frame t-k) can share one
+// dispatch, each with its own input and output offsets and weight set (p.weightSet[i]); bindings 1, 2 and 4
+// then hold the op's weight sets one after another, and bindings 0, 3 and 5 span every instance's tensors.
+// Dispatch: x/y fold over ceil(Wused/OX_BLOCK)*Hres items; z = instances * batch * channel groups.
 #extension GL_EXT_control_flow_attributes : require
 #include "config.h"
 #include "common.glsl"
@@ -102,7 +105,7 @@ layout(push_constant) uniform Push { Conv2dParams p; };
     }                                                                                              \
     for (uint kw = 0; kw < K_W; ++kw) {                                                            \
         for (uint v = 0; v < OC_VEC4; ++v) {                                                       \
-            const uint index = (((group * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;        \
+            const uint index = (((wGroup * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;       \
             const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];  \
             for (uint x = 0; x < OX_BLOCK; ++x) {                                                  \
                 acc[v][x] += row[x * STRIDE_W + kw * DIL_W] * w;                                   \
@@ -113,11 +116,14 @@ layout(push_constant) uniform Push { Conv2dParams p; };
 
 void main() {
     const uint item = linearGroup() * WG_SIZE + gl_LocalInvocationID.x;
-    const uint n = gl_WorkGroupID.z / OC_GROUPS;
     const uint group = gl_WorkGroupID.z % OC_GROUPS;
-    if (item >= X_BLOCKS * RES_H || n >= p.batch) {
+    const uint n = (gl_WorkGroupID.z / OC_GROUPS) % p.batch;
+    const uint instance = gl_WorkGroupID.z / OC_GROUPS / p.batch;
+    if (item >= X_BLOCKS * RES_H || instance >= p.instances) {
         return;
     }
+    // The channel group counted from the first weight set: the sets before this instance's, then `group`.
+    const uint wGroup = p.weightSet[instance] * OC_GROUPS + group;
     const uint ry = item / X_BLOCKS;
     const uint ox0 = (item % X_BLOCKS) * OX_BLOCK;
     // A variable, not a constant: glslang emits the short-circuit specialization-constant expression at its
@@ -129,7 +135,7 @@ void main() {
         const uint oy = ry * POOL_H + r;
         vec4 acc[OC_VEC4][OX_BLOCK];
         for (uint v = 0; v < OC_VEC4; ++v) {
-            const vec4 b = bias[group * OC_VEC4 + v];
+            const vec4 b = bias[wGroup * OC_VEC4 + v];
             for (uint x = 0; x < OX_BLOCK; ++x) {
                 acc[v][x] = b;
             }
@@ -137,7 +143,7 @@ void main() {
 
         const int iy0 = int(oy * STRIDE_H) - PAD_TOP;
         const int ix0 = int(ox0 * STRIDE_W) - PAD_LEFT;
-        const uint inBase = p.inOffset + n * p.inBatchStride;
+        const uint inBase = p.inOffset[instance] + n * p.inBatchStride;
         // No branches on positions inside the loops: a branch that differs between lanes makes the loop
         // counters divergent, and then even the weight loads (the same for every lane) become per-lane gathers.
         // Rows and columns outside the input are read clamped and masked to zero instead.
@@ -167,7 +173,7 @@ void main() {
         }
     }
 
-    const uint outBase = p.outOffset + n * p.outBatchStride + ry * RES_W;
+    const uint outBase = p.outOffset[instance] + n * p.outBatchStride + ry * RES_W;
     const uint rx0 = ox0 / POOL_W;
     for (uint v = 0; v < OC_VEC4; ++v) {
         for (uint x = 0; x < RES_BLOCK; ++x) {

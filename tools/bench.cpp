@@ -104,7 +104,7 @@ Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
         HostTensor t;
         t.dims = net->graph().inputs[i].dims;
         t.dims[0] = 1;
-        t.values = randomValues(net->input(i).shape().elements(), o.seed + 100 + static_cast<std::uint32_t>(i));
+        t.values = randomValues(net->input(i).shape.elements(), o.seed + 100 + static_cast<std::uint32_t>(i));
         VKFACE_TRY(net->setInput(net->inputName(i), t.values));
         inputs[net->inputName(i)] = std::move(t);
     }

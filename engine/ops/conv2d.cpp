@@ -2,9 +2,12 @@
 
 #include "kernels/config.h"
 
+#include <algorithm>
 #include <fmt/format.h>
 
 namespace vkface::ops {
+
+static_assert(kConv2dMaxInstances == VKFACE_CONV2D_MAX_INSTANCES);
 
 namespace {
 std::uint32_t outSize(std::uint32_t in, std::uint32_t padA, std::uint32_t padB, std::uint32_t kernel,
@@ -30,6 +33,10 @@ Result<void> validate(const Conv2dConfig& c) {
     if (c.outHeight() == 0 || c.outWidth() == 0) {
         return makeError(fmt::format("a {}x{} kernel does not fit a {}x{} input with this padding", c.kernelH,
                                      c.kernelW, c.inHeight, c.inWidth));
+    }
+    if (c.weightSets == 0 || c.weightSets > VKFACE_CONV2D_MAX_INSTANCES) {
+        return makeError(
+            fmt::format("a convolution holds 1 to {} weight sets, not {}", VKFACE_CONV2D_MAX_INSTANCES, c.weightSets));
     }
     if (c.poolH == 0 || c.poolW == 0 || c.resultHeight() == 0 || c.resultWidth() == 0) {
         return makeError(fmt::format("a fused {}x{} max pool does not fit the convolution's {}x{} output", c.poolH,
@@ -122,24 +129,34 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
 Result<void> Conv2d::upload(std::span<const float> weights, std::span<const float> bias) {
     const Conv2dConfig& c = config_;
     const std::size_t taps = std::size_t(c.inChannels) * c.kernelH * c.kernelW;
-    if (weights.size() != std::size_t(c.outChannels) * taps) {
-        return makeError(fmt::format("'{}': {} weights given, {} expected ({}x{}x{}x{})", name_, weights.size(),
-                                     std::size_t(c.outChannels) * taps, c.outChannels, c.inChannels, c.kernelH,
-                                     c.kernelW));
+    const std::size_t perSet = std::size_t(c.outChannels) * taps;
+    if (weights.size() != perSet * c.weightSets) {
+        const std::string sets = c.weightSets > 1 ? fmt::format("{} sets of ", c.weightSets) : std::string();
+        return makeError(fmt::format("'{}': {} weights given, {} expected ({}{}x{}x{}x{})", name_, weights.size(),
+                                     perSet * c.weightSets, sets, c.outChannels, c.inChannels, c.kernelH, c.kernelW));
     }
-    if (!bias.empty() && bias.size() != c.outChannels) {
-        return makeError(fmt::format("'{}': {} bias values given, {} expected", name_, bias.size(), c.outChannels));
+    if (!bias.empty() && bias.size() != std::size_t(c.outChannels) * c.weightSets) {
+        return makeError(fmt::format("'{}': {} bias values given, {} expected ({} per set)", name_, bias.size(),
+                                     std::size_t(c.outChannels) * c.weightSets, c.outChannels));
     }
-    // [Cout/4][Cin][KH][KW][4]: the four output channels of a vec4 side by side, padded to whole groups.
+    // Per set: [Cout/4][Cin][KH][KW][4], the four output channels of a vec4 side by side, padded to whole groups.
     const std::uint32_t paddedOut = paddedOutChannels();
+    const std::size_t packedPerSet = packedWeightCount() / c.weightSets;
     std::vector<float> packed(packedWeightCount(), 0.0f);
-    for (std::uint32_t o = 0; o < c.outChannels; ++o) {
-        for (std::size_t t = 0; t < taps; ++t) {
-            packed[((o / 4) * taps + t) * 4 + o % 4] = weights[o * taps + t];
+    std::vector<float> paddedBias(std::size_t(paddedOut) * c.weightSets, 0.0f);
+    for (std::uint32_t set = 0; set < c.weightSets; ++set) {
+        const float* w = weights.data() + set * perSet;
+        float* out = packed.data() + set * packedPerSet;
+        for (std::uint32_t o = 0; o < c.outChannels; ++o) {
+            for (std::size_t t = 0; t < taps; ++t) {
+                out[((o / 4) * taps + t) * 4 + o % 4] = w[o * taps + t];
+            }
+        }
+        if (!bias.empty()) {
+            std::copy_n(bias.begin() + std::ptrdiff_t(set) * c.outChannels, c.outChannels,
+                        paddedBias.begin() + std::ptrdiff_t(set) * paddedOut);
         }
     }
-    std::vector<float> paddedBias(paddedOut, 0.0f);
-    std::copy(bias.begin(), bias.end(), paddedBias.begin());
 
     VKFACE_ASSIGN(weights_, Buffer::create(*device_, packed.size() * 4, kStorageUsage, MemoryUse::Device,
                                            fmt::format("{} weights", name_)));
@@ -165,7 +182,7 @@ std::uint32_t Conv2d::paddedOutChannels() const {
 
 std::size_t Conv2d::packedWeightCount() const {
     const Conv2dConfig& c = config_;
-    return std::size_t(paddedOutChannels()) * c.inChannels * c.kernelH * c.kernelW;
+    return std::size_t(paddedOutChannels()) * c.inChannels * c.kernelH * c.kernelW * c.weightSets;
 }
 
 std::uint64_t Conv2d::flops(std::uint32_t batch) const {
@@ -173,22 +190,129 @@ std::uint64_t Conv2d::flops(std::uint32_t batch) const {
     return 2ull * batch * c.outChannels * c.usedHeight() * c.usedWidth() * c.inChannels * c.kernelH * c.kernelW;
 }
 
+namespace {
+// The elements items [first, first + count) of every view in `views` span, as one flat view of their buffer.
+template <class Get>
+TensorView spanOf(std::span<const Conv2d::Instance> instances, Get get, std::uint32_t first, std::uint32_t count) {
+    TensorView span = get(instances[0]);
+    std::uint64_t begin = ~0ull, end = 0;
+    for (const Conv2d::Instance& i : instances) {
+        const TensorView v = get(i).items(first, count);
+        begin = std::min<std::uint64_t>(begin, v.offset);
+        end = std::max<std::uint64_t>(end, v.offset + std::uint64_t(count - 1) * v.batchStride + v.shape.perItem());
+    }
+    span.offset = static_cast<std::uint32_t>(begin);
+    span.shape = {1, static_cast<std::uint32_t>(end - begin), 1, 1};
+    span.batchStride = span.shape.c;
+    return span;
+}
+
+// Whether two views share an element. Items of the same stride (slices of one concatenation, interleaved
+// item by item) are compared exactly; other views by the hull of their items.
+bool viewsOverlap(const TensorView& a, const TensorView& b) {
+    if (a.buffer != b.buffer) {
+        return false;
+    }
+    const std::int64_t n = std::max(a.shape.n, b.shape.n);
+    const std::int64_t pa = static_cast<std::int64_t>(a.shape.perItem()),
+                       pb = static_cast<std::int64_t>(b.shape.perItem());
+    if (a.batchStride == b.batchStride || n == 1) {
+        // Item i of a and item j of b meet where -pb < d + (i - j) * stride < pa, d = b.offset - a.offset.
+        const std::int64_t d = std::int64_t(b.offset) - std::int64_t(a.offset), stride = a.batchStride;
+        for (std::int64_t k = -(n - 1); k <= n - 1; ++k) {
+            const std::int64_t at = d - k * stride;
+            if (-pb < at && at < pa) {
+                return true;
+            }
+            if (stride == 0) {
+                break;
+            }
+        }
+        return false;
+    }
+    const std::int64_t aEnd = a.offset + std::int64_t(a.shape.n - 1) * a.batchStride + pa;
+    const std::int64_t bEnd = b.offset + std::int64_t(b.shape.n - 1) * b.batchStride + pb;
+    return std::int64_t(a.offset) < bEnd && std::int64_t(b.offset) < aEnd;
+}
+
+const TensorView& inputOf(const Conv2d::Instance& i) {
+    return i.input;
+}
+const TensorView& outputOf(const Conv2d::Instance& i) {
+    return i.output;
+}
+} // namespace
+
 void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorView& output) const {
+    const Instance one{input, output, 0};
+    recordGroup(recorder, {&one, 1});
+}
+
+void Conv2d::record(Recorder& recorder, std::span<const Instance> instances) const {
+    const DeviceContext& device = recorder.device();
+    auto joins = [&](const std::vector<Instance>& group, const Instance& i) {
+        const Instance& g = group.front();
+        if (group.size() >= VKFACE_CONV2D_MAX_INSTANCES || i.input.buffer != g.input.buffer ||
+            i.output.buffer != g.output.buffer || i.input.shape != g.input.shape ||
+            i.input.batchStride != g.input.batchStride || i.output.batchStride != g.output.batchStride) {
+            return false;
+        }
+        std::vector<Instance> joined = group;
+        joined.push_back(i);
+        const std::uint32_t n = g.input.shape.n;
+        const TensorView in = spanOf(std::span<const Instance>(joined), inputOf, 0, n);
+        const TensorView out = spanOf(std::span<const Instance>(joined), outputOf, 0, n);
+        const std::uint64_t limit = device.limits().maxStorageBufferRange;
+        return in.shape.elements() * 4 + 64 <= limit && out.shape.elements() * 4 + 64 <= limit &&
+               (!tiling_.texelInput || texelViewFits(device, in.shape.elements()));
+    };
+    std::vector<std::vector<Instance>> groups;
+    for (const Instance& i : instances) {
+        auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return joins(g, i); });
+        if (it == groups.end()) {
+            groups.push_back({i});
+        } else {
+            it->push_back(i);
+        }
+    }
+    for (const std::vector<Instance>& g : groups) {
+        recordGroup(recorder, g);
+    }
+}
+
+void Conv2d::recordGroup(Recorder& recorder, std::span<const Instance> instances) const {
     VKFACE_CHECK_MSG(weights_, "Conv2d::record before upload");
+    VKFACE_CHECK(!instances.empty() && instances.size() <= VKFACE_CONV2D_MAX_INSTANCES);
     const Conv2dConfig& c = config_;
+    const TensorView& input = instances[0].input;
+    const TensorView& output = instances[0].output;
     const std::uint32_t batch = input.shape.n;
-    VKFACE_CHECK(input.shape == c.inputShape(batch));
-    VKFACE_CHECK(output.shape == c.outputShape(batch));
-    VKFACE_CHECK(input.fitsBuffer() && output.fitsBuffer());
+    for (const Instance& i : instances) {
+        VKFACE_CHECK(i.input.shape == c.inputShape(batch));
+        VKFACE_CHECK(i.output.shape == c.outputShape(batch));
+        VKFACE_CHECK(i.input.fitsBuffer() && i.output.fitsBuffer());
+        VKFACE_CHECK_MSG(i.weightSet < c.weightSets, "a convolution instance names a weight set the op lacks");
+    }
     const std::uint32_t groups = (c.outChannels + 4 * tiling_.channelVec4s - 1) / (4 * tiling_.channelVec4s);
     const std::uint64_t items = itemsPerGroup(c, tiling_);
-    const std::string shapes = toString(input.shape) + " -> " + toString(output.shape);
+    const std::uint32_t count = static_cast<std::uint32_t>(instances.size());
+    const std::string shapes = toString(input.shape) + " -> " + toString(output.shape) +
+                               (count > 1 ? fmt::format(", x{}", count) : std::string());
+    // No instance may write what another reads or writes: they run in any order within the dispatch.
+    for (const Instance& a : instances) {
+        for (const Instance& b : instances) {
+            VKFACE_CHECK_MSG(&a == &b || (!viewsOverlap(a.output, b.input) && !viewsOverlap(a.output, b.output)),
+                             "convolution instances of one dispatch overlap");
+        }
+    }
     // Read through a texel view, a batch is split into runs of items whose span fits one view (a few items
     // on a device with the spec's smallest texel buffers; the whole batch elsewhere): one dispatch each.
-    const std::uint32_t perDispatch = tiling_.texelInput ? texelBatchRun(recorder.device(), input) : batch;
+    // Instances share a dispatch only where all of them fit one view (record() groups them so).
+    const std::uint32_t perDispatch =
+        tiling_.texelInput && count == 1 ? texelBatchRun(recorder.device(), input) : batch;
     for (std::uint32_t first = 0; first < batch; first += perDispatch) {
         const std::uint32_t n = std::min(perDispatch, batch - first);
-        const TensorView inPart = input.items(first, n), outPart = output.items(first, n);
+        const TensorView inPart = spanOf(instances, inputOf, first, n), outPart = spanOf(instances, outputOf, first, n);
         const BoundView in = bindView(recorder.device(), inPart), out = bindView(recorder.device(), outPart);
         BoundView texels = in;
         if (tiling_.texelInput) {
@@ -196,14 +320,26 @@ void Conv2d::record(Recorder& recorder, const TensorView& input, const TensorVie
         } else {
             texels.binding = bind(weightTexels_); // declared by the kernel, not read
         }
-        const kernels::Conv2dParams params{n, tiling_.texelInput ? texels.view.offset : in.view.offset,
-                                           input.batchStride, out.view.offset, output.batchStride};
+        // Offsets relative to the bindings: each instance's first item, from the span's start.
+        kernels::Conv2dParams params{n, input.batchStride, output.batchStride, count, {}, {}, {}};
+        const std::uint32_t inBase = tiling_.texelInput ? texels.view.offset : in.view.offset;
+        std::uint64_t bytes = 0;
+        std::uint32_t setsRead = 0; // a bit per weight set
+        for (std::uint32_t i = 0; i < count; ++i) {
+            if (!(setsRead & (1u << instances[i].weightSet))) {
+                setsRead |= 1u << instances[i].weightSet;
+                bytes += (weights_.size() + bias_.size()) / c.weightSets;
+            }
+            const TensorView a = instances[i].input.items(first, n), b = instances[i].output.items(first, n);
+            params.inOffset[i] = inBase + (a.offset - inPart.offset);
+            params.outOffset[i] = out.view.offset + (b.offset - outPart.offset);
+            params.weightSet[i] = instances[i].weightSet;
+            bytes += (a.shape.elements() + b.shape.elements()) * 4;
+        }
         const BufferBinding buffers[] = {in.binding,  bind(weights_),      bind(bias_),
                                          out.binding, bind(weightTexels_), texels.binding};
-        const std::uint64_t bytes =
-            (inPart.shape.elements() + outPart.shape.elements()) * 4 + weights_.size() + bias_.size();
-        recorder.dispatch(pipeline_, buffers, params, groupsFor(items, tiling_.workgroupSize, n * groups),
-                          {name_, c.pooled() ? "conv2d+maxpool" : "conv2d", shapes, flops(n), bytes});
+        recorder.dispatch(pipeline_, buffers, params, groupsFor(items, tiling_.workgroupSize, count * n * groups),
+                          {name_, c.pooled() ? "conv2d+maxpool" : "conv2d", shapes, flops(n) * count, bytes});
     }
 }
 

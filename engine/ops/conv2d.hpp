@@ -9,6 +9,9 @@
 
 namespace vkface::ops {
 
+// Convolutions one dispatch can hold (instances of one op: Conv2d::record).
+inline constexpr std::uint32_t kConv2dMaxInstances = 4;
+
 struct Conv2dConfig {
     std::uint32_t inChannels = 1, inHeight = 1, inWidth = 1;
     std::uint32_t outChannels = 1;
@@ -19,6 +22,11 @@ struct Conv2dConfig {
     bool relu = false;
     // A max pool of poolH x poolW windows at that stride applied to the (ReLU's) output; 1 x 1: none.
     std::uint32_t poolH = 1, poolW = 1;
+    // Sets of weights and biases the op holds, for instances of these shapes that share a dispatch (the towers
+    // of frame t and frame t-k): each instance names the set it uses. At most kConv2dMaxInstances.
+    std::uint32_t weightSets = 1;
+
+    bool operator==(const Conv2dConfig&) const = default;
 
     std::uint32_t outHeight() const; // of the convolution
     std::uint32_t outWidth() const;
@@ -49,9 +57,20 @@ public:
     static Result<Conv2d> create(DeviceContext& device, const Conv2dConfig& config, const Conv2dTiling& tiling,
                                  std::string_view name);
 
-    // weights: OIHW (outChannels x inChannels x kernelH x kernelW); bias: outChannels values, or empty for none.
+    // weights: OIHW (outChannels x inChannels x kernelH x kernelW) for each weight set in turn; bias:
+    // outChannels values per set, or empty for none.
     Result<void> upload(std::span<const float> weights, std::span<const float> bias);
     void record(Recorder& recorder, const TensorView& input, const TensorView& output) const;
+
+    // One convolution of the op's shapes: its input, its output and the weight set it uses.
+    struct Instance {
+        TensorView input, output;
+        std::uint32_t weightSet = 0;
+    };
+    // Records the instances in as few dispatches as their views allow: instances whose inputs share a buffer,
+    // whose outputs share a buffer, with the same batch and strides, and whose spans fit one binding, go in
+    // one dispatch (up to kConv2dMaxInstances); the others get their own.
+    void record(Recorder& recorder, std::span<const Instance> instances) const;
 
     const Conv2dConfig& config() const { return config_; }
     const Conv2dTiling& tiling() const { return tiling_; }
@@ -61,7 +80,8 @@ public:
 private:
     std::uint32_t paddedOutChannels() const; // to whole channel groups
     bool rowVec4() const;                    // the input read as vec4 texels (see conv2d.comp ROW_VEC4)
-    std::size_t packedWeightCount() const;   // floats of the packed weights
+    std::size_t packedWeightCount() const;   // floats of the packed weights, all sets
+    void recordGroup(Recorder& recorder, std::span<const Instance> instances) const; // one dispatch (or a run)
 
     DeviceContext* device_ = nullptr;
     Conv2dConfig config_;

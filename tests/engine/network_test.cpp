@@ -27,7 +27,7 @@ protected:
         std::uint32_t seed = 500;
         for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
             const std::string& name = (*net)->inputName(i);
-            inputs[name] = testing::randomUniform((*net)->input(i).shape().elements(), -1.0f, 1.0f, seed++);
+            inputs[name] = testing::randomUniform((*net)->input(i).shape.elements(), -1.0f, 1.0f, seed++);
             ASSERT_TRUE((*net)->setInput(name, inputs[name]));
         }
         for (std::size_t i = 0; i < (*net)->outputCount(); ++i) {
@@ -101,6 +101,101 @@ TEST_F(NetworkTest, TowersMatchTheReferenceAndFuseAndConcatenateInPlace) {
     }
     EXPECT_EQ(plan->steps.size(), 2u * 2 + 2) << "per tower conv (+ReLU +pool), conv; then two fully connected";
     EXPECT_EQ(plan->steps.front().fused, "big.relu1,big.pool");
+}
+
+// Towers of the same shapes on different inputs (frame t and frame t-k; a third with the first one's weights):
+// each layer of the towers becomes one step whose siblings share its dispatch, with one weight set per distinct
+// initializer, and the network computes the same as the graph, and as the plan without merging.
+graph::Graph sameShapeTowers() {
+    GraphBuilder b;
+    const std::vector<std::string> towers = {"t", "tk", "t2"};
+    for (const std::string& t : towers) {
+        b.input(t, {1, 3, 17, 19});
+    }
+    std::vector<std::string> features;
+    for (const std::string& t : towers) {
+        const std::string w = t == "t2" ? "t" : t; // t2 shares t's weights
+        if (t != "t2") {
+            b.weights(w + ".w1", {6, 3, 4, 4}, 0.3f), b.weights(w + ".b1", {6}, 0.1f);
+            b.weights(w + ".w2", {5, 6, 3, 3}, 0.2f), b.weights(w + ".b2", {5}, 0.1f);
+        }
+        b.node("Conv", t + ".conv1", {t, w + ".w1", w + ".b1"}, {t + ".c1"}, convAttrs(4));
+        b.node("Relu", t + ".relu1", {t + ".c1"}, {t + ".r1"});
+        b.node("MaxPool", t + ".pool", {t + ".r1"}, {t + ".p"},
+               {{"kernel_shape", Ints{2, 2}}, {"strides", Ints{2, 2}}});
+        b.node("Conv", t + ".conv2", {t + ".p", w + ".w2", w + ".b2"}, {t + ".c2"}, convAttrs(3, {1, 1, 1, 1}));
+        b.node("Relu", t + ".relu2", {t + ".c2"}, {t + ".r2"});
+        b.node("Flatten", t + ".flatten", {t + ".r2"}, {t + ".f"}, {{"axis", std::int64_t(1)}});
+        features.push_back(t + ".f");
+    }
+    b.node("Concat", "concat", features, {"features"}, {{"axis", std::int64_t(1)}});
+    const std::int64_t k = 3 * 5 * 7 * 8;
+    b.node("Gemm", "fc", {"features", b.weights("fc.w", {11, k}, 0.05f), b.weights("fc.b", {11}, 0.1f)}, {"out"},
+           {{"transB", std::int64_t(1)}});
+    b.output("out");
+    return b.build();
+}
+
+TEST_F(NetworkTest, ConvolutionsOfTheSameShapesOnIndependentInputsShareADispatch) {
+    graph::Graph g = sameShapeTowers();
+    ASSERT_TRUE(g.validate());
+    auto plan = plan::planNetwork(g, 1);
+    ASSERT_TRUE(plan) << plan.error().message;
+    ASSERT_EQ(plan->steps.size(), 3u) << "conv1 of the three towers, conv2 of the three, the fully connected layer";
+    for (std::size_t i = 0; i < 2; ++i) {
+        const plan::Step& s = plan->steps[i];
+        const std::string layer = i == 0 ? "conv1" : "conv2";
+        EXPECT_EQ(s.label(), fmt::format("t.{0} + tk.{0} + t2.{0}", layer));
+        ASSERT_EQ(s.siblings.size(), 2u);
+        EXPECT_EQ(s.conv.weightSets, 2u) << "t2 uses t's weights";
+        EXPECT_EQ(s.weightSet, 0u);
+        EXPECT_EQ(s.siblings[0].weightSet, 1u);
+        EXPECT_EQ(s.siblings[1].weightSet, 0u);
+    }
+    auto unmerged = plan::planNetwork(g, 1, false);
+    ASSERT_TRUE(unmerged);
+    EXPECT_EQ(unmerged->steps.size(), 7u);
+
+    expectMatchesReference(g, 1, 1e-5);
+    expectMatchesReference(g, 3, 1e-5);
+
+    // The same results as the network that runs every convolution on its own, to the last bit.
+    std::vector<std::vector<float>> outputs;
+    for (bool merge : {true, false}) {
+        NetworkOptions options;
+        options.batch = 2;
+        options.mergeSiblings = merge;
+        auto net = Network::create(device(), g, options);
+        ASSERT_TRUE(net) << net.error().message;
+        for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
+            ASSERT_TRUE((*net)->setInput((*net)->inputName(i),
+                                         testing::randomUniform((*net)->input(i).shape.elements(), -1, 1, 90 + i)));
+        }
+        ASSERT_TRUE((*net)->run());
+        auto y = (*net)->readOutput("out");
+        ASSERT_TRUE(y);
+        outputs.push_back(*y);
+        EXPECT_EQ((*net)->steps().size(), merge ? 3u : 7u);
+    }
+    EXPECT_EQ(outputs[0], outputs[1]);
+}
+
+// A convolution that reads another's output is not its sibling, even with the same shapes.
+TEST_F(NetworkTest, DependentConvolutionsOfTheSameShapesStayApart) {
+    GraphBuilder b;
+    b.input("x", {1, 4, 9, 9});
+    b.node("Conv", "a", {"x", b.weights("wa", {4, 4, 3, 3}, 0.3f)}, {"ya"}, convAttrs(3, {1, 1, 1, 1}));
+    b.node("Conv", "b", {"ya", b.weights("wb", {4, 4, 3, 3}, 0.3f)}, {"yb"}, convAttrs(3, {1, 1, 1, 1}));
+    b.node("Conv", "c", {"x", b.weights("wc", {4, 4, 3, 3}, 0.3f)}, {"yc"}, convAttrs(3, {1, 1, 1, 1}));
+    b.output("yb").output("yc");
+    graph::Graph g = b.build();
+    expectMatchesReference(g, 2, 1e-5);
+    ASSERT_TRUE(g.validate());
+    auto plan = plan::planNetwork(g, 1);
+    ASSERT_TRUE(plan);
+    ASSERT_EQ(plan->steps.size(), 2u);
+    EXPECT_EQ(plan->steps[0].label(), "a + c") << "c reads only x, so it joins a";
+    EXPECT_EQ(plan->steps[1].label(), "b");
 }
 
 // Pools whose windows do not tile the convolution's output, or whose input is read elsewhere too, run on
@@ -177,7 +272,7 @@ TEST_F(NetworkTest, OutputBoundIntoASliceOfACallerBuffer) {
     ASSERT_TRUE(net) << net.error().message;
     std::map<std::string, std::vector<float>> inputs;
     for (std::size_t i = 0; i < 2; ++i) {
-        inputs[(*net)->inputName(i)] = testing::randomUniform((*net)->input(i).shape().elements(), -1, 1, 7 + i);
+        inputs[(*net)->inputName(i)] = testing::randomUniform((*net)->input(i).shape.elements(), -1, 1, 7 + i);
         ASSERT_TRUE((*net)->setInput((*net)->inputName(i), inputs[(*net)->inputName(i)]));
     }
     std::vector<float> sentinel(20, -3.0f);

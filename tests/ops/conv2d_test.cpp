@@ -204,5 +204,120 @@ TEST_F(Conv2dErrors, PoolLargerThanTheOutputIsAnError) {
     EXPECT_NE(op.error().message.find("max pool does not fit"), std::string::npos) << op.error().message;
 }
 
+// Several convolutions of the same shapes on different inputs (the towers of frame t and frame t-k), each with
+// the weight set it names, in one dispatch when their tensors share buffers: inputs and outputs at odd offsets
+// of two wide buffers, batch 2, with every way of reading the input and with rows unrolled and a fused pool.
+struct InstanceCase {
+    std::string name;
+    Conv2dConfig config;
+    Conv2dTiling tiling;
+};
+
+class Conv2dInstances : public testing::DeviceTest, public ::testing::WithParamInterface<InstanceCase> {};
+
+TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
+    Conv2dConfig c = GetParam().config;
+    c.weightSets = 2;
+    const std::uint32_t batch = 2, instances = 3;
+    const std::uint32_t inItems = c.inputShape(batch).elements(), outItems = c.outputShape(batch).elements();
+    const std::size_t perSet = std::size_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW;
+    const auto w = testing::randomUniform(perSet * 2, -0.5f, 0.5f, 41);
+    const auto b = testing::randomUniform(std::size_t(c.outChannels) * 2, -0.5f, 0.5f, 42);
+    const std::uint32_t sets[instances] = {1, 0, 1};
+    // Instance i's input at 3 + i * (inItems + 5): odd offsets, NaN in the gaps, which a stray read would show.
+    std::vector<float> wideIn(3 + std::size_t(instances) * (inItems + 5), std::nanf(""));
+    std::vector<std::vector<float>> x;
+    for (std::uint32_t i = 0; i < instances; ++i) {
+        x.push_back(testing::randomUniform(inItems, -1.0f, 1.0f, 43 + i));
+        std::copy(x[i].begin(), x[i].end(), wideIn.begin() + 3 + std::ptrdiff_t(i) * (inItems + 5));
+    }
+    auto in = testing::makeTensor(device(), {1, std::uint32_t(wideIn.size()), 1, 1}, wideIn);
+    const std::uint32_t outStride = outItems + 9;
+    auto out = testing::makePoisoned(device(), {1, 7 + instances * outStride, 1, 1});
+    std::vector<Conv2d::Instance> views;
+    for (std::uint32_t i = 0; i < instances; ++i) {
+        TensorView iv = in.view(), ov = out.view();
+        iv.offset = 3 + i * (inItems + 5), iv.shape = c.inputShape(batch), iv.batchStride = inItems / batch;
+        ov.offset = 7 + i * outStride, ov.shape = c.outputShape(batch), ov.batchStride = outItems / batch;
+        views.push_back({iv, ov, sets[i]});
+    }
+    auto op = Conv2d::create(device(), c, GetParam().tiling, GetParam().name);
+    ASSERT_TRUE(op) << op.error().message;
+    ASSERT_TRUE(op->upload(w, b));
+    std::size_t dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        op->record(r, views);
+        dispatches = r.dispatchCount();
+    }));
+    EXPECT_EQ(dispatches, 1u) << "instances in shared buffers go in one dispatch";
+    const std::vector<float> y = testing::download(out);
+    Conv2dConfig one = c;
+    one.weightSets = 1;
+    for (std::uint32_t i = 0; i < instances; ++i) {
+        const std::vector<float> got(y.begin() + 7 + std::ptrdiff_t(i) * outStride,
+                                     y.begin() + 7 + std::ptrdiff_t(i) * outStride + outItems);
+        const std::span<const float> ws(w.data() + sets[i] * perSet, perSet);
+        const std::span<const float> bs(b.data() + sets[i] * c.outChannels, c.outChannels);
+        SCOPED_TRACE(fmt::format("instance {} (weight set {})", i, sets[i]));
+        EXPECT_MATCHES_REFERENCE(got, testing::conv2dReference(one, batch, x[i], ws, bs), 1e-5);
+    }
+}
+
+std::vector<InstanceCase> instanceCases() {
+    Conv2dConfig pooled = conv(3, 13, 17, 7, 3, true);
+    pooled.poolH = pooled.poolW = 2;
+    Conv2dConfig padded = conv(6, 9, 11, 5, 3, true);
+    padded.padTop = padded.padLeft = padded.padBottom = padded.padRight = 1;
+    padded.strideW = 2;
+    return {
+        {"texel_rows_pooled", pooled, {4, 2, 0, true, true, false}},
+        {"storage_pooled", pooled, {4, 1, 0, false, false, false}},
+        {"texel_unrolled_padded_strided", padded, {4, 2, 0, true, true, true}},
+        {"storage_unrolled_padded_strided", padded, {2, 1, 0, true, false, true}},
+    };
+}
+INSTANTIATE_TEST_SUITE_P(Sets, Conv2dInstances, ::testing::ValuesIn(instanceCases()),
+                         [](const auto& p) { return p.param.name; });
+
+// Instances whose inputs live in different buffers cannot share bindings: each gets its own dispatch.
+TEST_F(Conv2dErrors, InstancesInSeparateBuffersGetTheirOwnDispatches) {
+    Conv2dConfig c = conv(4, 7, 9, 6, 3, true);
+    c.weightSets = 2;
+    const auto w = testing::randomUniform(std::size_t(2) * 6 * 4 * 9, -0.5f, 0.5f, 51);
+    const auto x0 = testing::randomUniform(4 * 7 * 9, -1.0f, 1.0f, 52);
+    const auto x1 = testing::randomUniform(4 * 7 * 9, -1.0f, 1.0f, 53);
+    auto op = Conv2d::create(device(), c, "separate");
+    ASSERT_TRUE(op);
+    ASSERT_TRUE(op->upload(w, {}));
+    auto in0 = testing::makeTensor(device(), c.inputShape(1), x0);
+    auto in1 = testing::makeTensor(device(), c.inputShape(1), x1);
+    auto out0 = testing::makePoisoned(device(), c.outputShape(1));
+    auto out1 = testing::makePoisoned(device(), c.outputShape(1));
+    const Conv2d::Instance views[] = {{in0.view(), out0.view(), 1}, {in1.view(), out1.view(), 0}};
+    std::size_t dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        op->record(r, views);
+        dispatches = r.dispatchCount();
+    }));
+    EXPECT_EQ(dispatches, 2u);
+    Conv2dConfig one = c;
+    one.weightSets = 1;
+    const std::size_t perSet = 6 * 4 * 9;
+    EXPECT_MATCHES_REFERENCE(testing::download(out0),
+                             testing::conv2dReference(one, 1, x0, std::span(w).subspan(perSet, perSet), {}), 1e-5);
+    EXPECT_MATCHES_REFERENCE(testing::download(out1),
+                             testing::conv2dReference(one, 1, x1, std::span(w).subspan(0, perSet), {}), 1e-5);
+}
+
+TEST_F(Conv2dErrors, WeightSetsOutOfRangeAreAnError) {
+    for (std::uint32_t sets : {0u, 5u}) {
+        Conv2dConfig c = conv(1, 5, 5, 4, 3);
+        c.weightSets = sets;
+        auto op = Conv2d::create(device(), c, "sets");
+        ASSERT_FALSE(op);
+        EXPECT_NE(op.error().message.find("weight sets"), std::string::npos) << op.error().message;
+    }
+}
+
 } // namespace
 } // namespace vkface

@@ -31,7 +31,7 @@ Result<std::vector<OpenCvComparison>> compareWithOpenCv(DeviceContext& device, c
         HostTensor t;
         t.dims = net->graph().inputs[i].dims;
         t.dims[0] = batch;
-        t.values = randomUniform(net->input(i).shape().elements(), -1.0f, 1.0f, seed + static_cast<std::uint32_t>(i));
+        t.values = randomUniform(net->input(i).shape.elements(), -1.0f, 1.0f, seed + static_cast<std::uint32_t>(i));
         VKFACE_TRY(net->setInput(name, t.values));
         values[name] = t.values;
         inputs[name] = std::move(t);
