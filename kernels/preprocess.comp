@@ -8,7 +8,12 @@
 // uniform texel buffer, read instead of binding 0 when TEXEL_FRAME (CPU drivers fetch texels with vector
 // gathers but load storage buffers lane by lane; p.frameByteOffset then counts from the view's start).
 // Colour outputs are RGB; a gray output from colour input is BT.601 luma.
-// Dispatch: x/y fold over OUT_W*OUT_H; one invocation writes every channel of its pixel.
+// The antialiased filter is separable, and a downscale can run it in two passes (PASS, set by the host): PASS 1
+// filters each crop row across into binding 3 (OUT_W RGB values per row, as vec4), PASS 2 filters those rows
+// down into the output, reading them through binding 4 (an RGBA32F view of the same buffer). A 640x480 crop
+// shrunk to 65x58 then takes about half the taps of the one pass (PASS 0), which sums every tap of each output.
+// Dispatch: x/y fold over OUT_W*OUT_H (PASS 1: OUT_W*cropHeight); one invocation writes every channel of
+// its pixel.
 #include "config.h"
 #include "common.glsl"
 
@@ -20,10 +25,13 @@ layout(constant_id = 2) const uint OUT_C = 3;
 layout(constant_id = 3) const uint FORMAT = VKFACE_PIXELS_RGB8;
 layout(constant_id = 4) const bool ANTIALIAS = false;
 layout(constant_id = 5) const bool TEXEL_FRAME = false;
+layout(constant_id = 6) const uint PASS = 0; // 0: the whole filter; 1: across each crop row; 2: down, from those
 
 layout(std430, binding = 0) readonly buffer Frame { uint words[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
 layout(binding = 2) uniform usamplerBuffer frameTexels;
+layout(std430, binding = 3) writeonly buffer Rows { vec4 rows[]; };
+layout(binding = 4) uniform samplerBuffer rowTexels;
 layout(push_constant) uniform Push { PreprocessParams p; };
 
 const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);
@@ -58,7 +66,34 @@ void sampleAxis(float o, float scale, float cropBegin, uint lo, uint hi, out int
     last = clamp(last, int(lo), int(hi));
 }
 
+// PASS 1: crop row r filtered across at output column ox, normalised by its weights.
+void filterRow() {
+    const uint i = linearGroup() * VKFACE_WG_PREPROCESS + gl_LocalInvocationID.x;
+    if (i >= OUT_W * p.cropHeight) {
+        return;
+    }
+    const uint ox = i % OUT_W;
+    const uint r = i / OUT_W;
+    int fx0, fx1;
+    float cx, supportX;
+    sampleAxis(float(ox), float(p.cropWidth) / float(OUT_W), float(p.cropX), p.cropX, p.cropX + p.cropWidth - 1u, fx0,
+               fx1, cx, supportX);
+    const float invX = 1.0 / supportX;
+    vec3 sum = vec3(0.0);
+    float total = 0.0;
+    for (int x = fx0; x <= fx1; ++x) {
+        const float w = max(0.0, 1.0 - abs(float(x) - cx) * invX);
+        sum += w * pixel(uint(x), p.cropY + r);
+        total += w;
+    }
+    rows[i] = vec4(sum / max(total, 1e-20), 0.0);
+}
+
 void main() {
+    if (PASS == 1) {
+        filterRow();
+        return;
+    }
     const uint i = linearGroup() * VKFACE_WG_PREPROCESS + gl_LocalInvocationID.x;
     if (i >= OUT_W * OUT_H) {
         return;
@@ -104,6 +139,19 @@ void main() {
         const vec3 top = mix(pixel(ix, iy), pixel(ix1, iy), fx);
         const vec3 bottom = mix(pixel(ix, iy1), pixel(ix1, iy1), fx);
         rgb = mix(top, bottom, fy);
+    } else if (PASS == 2) {
+        // The rows PASS 1 filtered across, filtered down.
+        int fy0, fy1;
+        float cy, supportY;
+        sampleAxis(float(oy), scaleY, float(p.cropY), y0, y1, fy0, fy1, cy, supportY);
+        const float invY = 1.0 / supportY;
+        float totalY = 0.0;
+        for (int y = fy0; y <= fy1; ++y) {
+            const float wy = max(0.0, 1.0 - abs(float(y) - cy) * invY);
+            rgb += wy * texelFetch(rowTexels, int((uint(y) - y0) * OUT_W + ox)).rgb;
+            totalY += wy;
+        }
+        rgb /= max(totalY, 1e-20);
     } else {
         int fx0, fx1, fy0, fy1;
         float cx, cy, supportX, supportY;

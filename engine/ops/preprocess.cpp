@@ -26,24 +26,51 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
     if (config.outWidth == 0 || config.outHeight == 0 || (config.outChannels != 1 && config.outChannels != 3)) {
         return makeError(fmt::format("'{}': the network input must be at least 1x1 with 1 or 3 channels", name));
     }
+    if (config.twoPass && config.maxCropRows == 0) {
+        return makeError(fmt::format("'{}': two passes need room for at least one crop row", name));
+    }
     Preprocess op;
     op.config_ = config;
     op.name_ = name;
+    const bool twoPass = config.antialias && config.twoPass;
+    const std::uint64_t rowTexels = twoPass ? std::uint64_t(config.maxCropRows) * config.outWidth : 1;
+    if (!TexelView::fits(device, rowTexels * 16)) {
+        return makeError(fmt::format("'{}': {} crop rows of {} outputs do not fit one texel view on this device; "
+                                     "lower maxCropRows",
+                                     name, config.maxCropRows, config.outWidth));
+    }
+    VKFACE_ASSIGN(op.rows_, Buffer::create(device, rowTexels * 16, kStorageUsage, MemoryUse::Device,
+                                           fmt::format("{} rows", name)));
+    VKFACE_ASSIGN(op.rowTexels_, TexelView::create(device, op.rows_, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                                   fmt::format("{} rows (texels)", name)));
     const std::vector<std::uint32_t> constants = {config.outWidth, config.outHeight, config.outChannels,
                                                   static_cast<std::uint32_t>(config.format),
                                                   config.antialias ? 1u : 0u};
-    // Both readings, so that one frame too large for a texel view does not need a new pipeline.
-    for (const bool texel : {false, true}) {
-        std::vector<std::uint32_t> c = constants;
-        c.push_back(texel ? 1u : 0u);
-        ComputePipeline& pipeline = texel ? op.texelPipeline_ : op.pipeline_;
-        VKFACE_ASSIGN(pipeline, ComputePipeline::create(device, {"preprocess", c, 3, sizeof(kernels::PreprocessParams),
-                                                                 fmt::format("{} (preprocess)", name), 0, 1u << 2}));
-        if (!config.texelFrame) {
-            break;
+    // Both readings, so that one frame too large for a texel view does not need a new pipeline. Pass 2 does
+    // not read the frame: one pipeline.
+    for (std::uint32_t pass = 0; pass < (twoPass ? 3u : 1u); ++pass) {
+        for (const bool texel : {false, true}) {
+            if (texel && (!config.texelFrame || pass == 2)) {
+                continue;
+            }
+            std::vector<std::uint32_t> c = constants;
+            c.push_back(texel ? 1u : 0u);
+            c.push_back(pass);
+            VKFACE_ASSIGN(op.pipelines_[pass][texel],
+                          ComputePipeline::create(device, {"preprocess", c, 5, sizeof(kernels::PreprocessParams),
+                                                           fmt::format("{} (preprocess{})", name,
+                                                                       pass == 0 ? "" : fmt::format(", pass {}", pass)),
+                                                           0, (1u << 2) | (1u << 4)}));
         }
     }
     return op;
+}
+
+bool Preprocess::twoPasses(const FrameLayout& frame, const Crop& crop) const {
+    const std::uint32_t cw = crop.width ? crop.width : frame.width;
+    const std::uint32_t ch = crop.width ? crop.height : frame.height;
+    return config_.antialias && config_.twoPass && (cw > config_.outWidth || ch > config_.outHeight) &&
+           ch <= config_.maxCropRows;
 }
 
 Result<void> Preprocess::check(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes) const {
@@ -101,12 +128,31 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     if (texel) {
         params.frameByteOffset = bytes.first;
     }
-    const BufferBinding buffers[] = {{frameBuffer, 0, VK_WHOLE_SIZE}, out.binding, bytes.binding};
+    const BufferBinding buffers[] = {
+        {frameBuffer, 0, VK_WHOLE_SIZE}, out.binding, bytes.binding, bind(rows_), bind(rowTexels_)};
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
+    const std::uint32_t bpp = bytesPerPixel(frame.format);
+    const std::string shapes = fmt::format("{}x{} frame -> {}", frame.width, frame.height, toString(output.shape));
+    if (!twoPasses(frame, crop)) {
+        recorder.dispatch(pipelines_[0][texel], buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
+                          {name_, "preprocess", shapes, pixels * config_.outChannels * 12,
+                           pixels * (4 * bpp + 4 * config_.outChannels)});
+        return;
+    }
+    // Taps per output along each axis, for the profile's counts: about twice the scale.
+    const std::uint64_t rowsFiltered = std::uint64_t(config_.outWidth) * params.cropHeight;
+    const std::uint64_t tapsX = 2 * (params.cropWidth + config_.outWidth - 1) / config_.outWidth + 1;
+    const std::uint64_t tapsY = 2 * (params.cropHeight + config_.outHeight - 1) / config_.outHeight + 1;
+    recorder.computeBarrier(); // an earlier recording of this op may still be reading the rows
     recorder.dispatch(
-        texel ? texelPipeline_ : pipeline_, buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
-        {name_, "preprocess", fmt::format("{}x{} frame -> {}", frame.width, frame.height, toString(output.shape)),
-         pixels * config_.outChannels * 12, pixels * (4 * bytesPerPixel(frame.format) + 4 * config_.outChannels)});
+        pipelines_[1][texel], buffers, params, groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
+        {name_ + " (rows)", "preprocess (rows)",
+         fmt::format("{}x{} frame -> {}x{} rows", frame.width, frame.height, config_.outWidth, params.cropHeight),
+         rowsFiltered * tapsX * 8, std::uint64_t(params.cropWidth) * params.cropHeight * bpp + rowsFiltered * 16});
+    recorder.computeBarrier();
+    recorder.dispatch(
+        pipelines_[2][0], buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
+        {name_, "preprocess", shapes, pixels * tapsY * 8, rowsFiltered * 16 + pixels * 4 * config_.outChannels});
 }
 
 } // namespace vkface::ops

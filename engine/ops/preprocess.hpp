@@ -43,6 +43,11 @@ struct PreprocessConfig {
     bool antialias = false;
     // Read the frame through an 8-bit texel view where it fits one (faster on CPU drivers), else as words.
     bool texelFrame = true;
+    // An antialiased downscale in two passes, across each crop row and then down (half the taps of one pass
+    // for the paper's inputs), where the crop has at most maxCropRows rows: the op keeps a buffer of that many
+    // filtered rows. Other crops take one pass.
+    bool twoPass = true;
+    std::uint32_t maxCropRows = 1080;
 };
 
 class Preprocess {
@@ -52,9 +57,13 @@ public:
     // Checks a frame and crop against this op; the error says what does not fit.
     Result<void> check(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes) const;
     // Writes item `output` (a 1 x outChannels x outHeight x outWidth view) from the frame in `frame`.
-    // The crop and normalisation are recorded with the dispatch. check() them first.
+    // The crop and normalisation are recorded with the dispatch. check() them first. In two passes, the
+    // recording adds barriers around the first (its row buffer is reused by every recording of the op).
     void record(Recorder& recorder, VkBuffer frameBuffer, const FrameLayout& frame, const Crop& crop,
                 const Normalization& norm, const TensorView& output) const;
+
+    // Whether a frame and crop take two passes.
+    bool twoPasses(const FrameLayout& frame, const Crop& crop) const;
 
     const PreprocessConfig& config() const { return config_; }
     Shape outputShape() const { return {1, config_.outChannels, config_.outHeight, config_.outWidth}; }
@@ -62,8 +71,11 @@ public:
 private:
     PreprocessConfig config_;
     std::string name_;
-    ComputePipeline pipeline_;      // reads the frame as 32-bit words
-    ComputePipeline texelPipeline_; // reads it through an 8-bit texel view (config.texelFrame)
+    // [pass][reads the frame through an 8-bit texel view (config.texelFrame), or as 32-bit words]; pass 0
+    // does the whole filter, 1 and 2 its two halves (made where config.antialias and config.twoPass).
+    ComputePipeline pipelines_[3][2];
+    Buffer rows_;         // pass 1's filtered rows: maxCropRows x outWidth vec4 (a placeholder without two passes)
+    TexelView rowTexels_; // pass 2 reads them as RGBA32F texels
 };
 
 } // namespace vkface::ops

@@ -66,6 +66,8 @@ struct PreCase {
     std::uint32_t outW, outH, outC;
     bool antialias;
     bool texelFrame = true; // false: the frame read as 32-bit words (the path for frames too large for a view)
+    bool twoPass = true;    // false: an antialiased downscale in one pass
+    std::uint32_t maxCropRows = 1080;
 };
 
 class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamInterface<PreCase> {};
@@ -73,8 +75,15 @@ class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamIn
 TEST_P(PreprocessTest, MatchesReference) {
     const PreCase& tc = GetParam();
     const Frame f = makeFrame(tc.format, tc.width, tc.height, tc.padding, tc.offset, 101);
-    const PreprocessConfig c{tc.format, tc.outW, tc.outH, tc.outC, tc.antialias, tc.texelFrame};
+    const PreprocessConfig c{tc.format,    tc.outW,       tc.outH,    tc.outC,
+                             tc.antialias, tc.texelFrame, tc.twoPass, tc.maxCropRows};
     const Normalization norm{{0.485f, 0.456f, 0.406f}, {0.229f, 0.224f, 0.225f}};
+    auto op = Preprocess::create(device(), c, "preprocess");
+    ASSERT_TRUE(op) << op.error().message;
+    const std::uint32_t cropRows = tc.crop.width ? tc.crop.height : tc.height;
+    const bool downscale = (tc.crop.width ? tc.crop.width : tc.width) > tc.outW || cropRows > tc.outH;
+    EXPECT_EQ(op->twoPasses(f.layout, tc.crop), tc.antialias && tc.twoPass && downscale && cropRows <= tc.maxCropRows)
+        << "the case is meant to test that path";
     const auto y = runPreprocess(device(), c, f, tc.crop, norm);
     EXPECT_MATCHES_REFERENCE(y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5);
 }
@@ -94,6 +103,26 @@ std::vector<PreCase> cases() {
         {"mouth_33x29_antialias_words", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 33, 29, 3, true, false},
         {"bgr_crop_odd_words", PixelFormat::Bgr8, 97, 61, 3, 8, {5, 7, 81, 43}, 13, 17, 3, false, false},
         {"gray_odd_crop_words", PixelFormat::Gray8, 101, 77, 1, 1, {10, 20, 57, 33}, 19, 11, 1, true, false},
+        // Antialiased downscales in one pass, and in one pass because the crop has more rows than the op keeps.
+        {"mouth_33x29_antialias_one_pass", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 33, 29, 3, true, true, false},
+        {"eye_gray_65x58_one_pass_words", PixelFormat::Gray8, 320, 240, 0, 0, {}, 65, 58, 1, true, false, false},
+        {"bgra_to_gray_one_pass", PixelFormat::Bgra8, 45, 39, 4, 0, {3, 2, 40, 30}, 11, 9, 1, true, true, false},
+        {"bgr_crop_rows_past_the_buffer",
+         PixelFormat::Bgr8,
+         97,
+         61,
+         3,
+         8,
+         {5, 7, 81, 43},
+         13,
+         17,
+         3,
+         true,
+         true,
+         true,
+         42},
+        // Two passes where only one axis shrinks, from an odd crop read as words.
+        {"rgb_wide_crop_two_pass_words", PixelFormat::Rgb8, 83, 29, 2, 3, {4, 1, 77, 19}, 15, 23, 3, true, false},
     };
 }
 
