@@ -12,9 +12,11 @@ endif()
 option(VKFACE_BUILD_TESTS "Build the test suite" ON)
 option(VKFACE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VKFACE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(VKFACE_PRECOMPILE "Precompile the common standard and fmt headers of each target" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Warnings)
+include(PrecompiledHeaders)
 include(Shaders)
 
 if(VKFACE_SANITIZE)

@@ -1,5 +1,7 @@
-# Warnings on and clean for the project's own targets (third-party headers are included as SYSTEM).
+# Warnings on and clean for the project's own targets (third-party headers are included as SYSTEM). Every
+# project target comes through here, so it also gets the precompiled headers (PrecompiledHeaders.cmake).
 function(vkface_warnings target)
+    vkface_precompile(${target})
     target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                              -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
                                              -Wimplicit-fallthrough -Werror

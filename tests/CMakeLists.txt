@@ -7,6 +7,7 @@ add_library(vkface_test_support STATIC
 target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_test_support PUBLIC vkface_engine vkface_tools GTest::gtest GTest::gmock)
 vkface_warnings(vkface_test_support)
+vkface_precompile(vkface_test_support <gtest/gtest.h>)
 
 # Tests run with the pipeline cache under the build folder, so they never touch a user's cache.
 set(VKFACE_TEST_ENV "VKFACE_TEST_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")
@@ -18,6 +19,7 @@ function(vkface_test_binary name)
     add_executable(${name} ${ARG_SOURCES})
     target_link_libraries(${name} PRIVATE vkface_test_support GTest::gtest_main ${ARG_LIBS})
     vkface_warnings(${name})
+    vkface_precompile(${name} <gtest/gtest.h>)
     # gtest_discover_tests flattens its PROPERTIES list, so the variables' separators must be escaped.
     set(environment ${VKFACE_TEST_ENV} ${ARG_ENVIRONMENT})
     string(REPLACE ";" "\\;" environment "${environment}")
