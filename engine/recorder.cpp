@@ -116,15 +116,17 @@ BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     return b;
 }
 
-Recorder::ByteView Recorder::byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end) {
+Recorder::ByteView Recorder::byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end, bool words) {
     VKFACE_CHECK(buffer != VK_NULL_HANDLE && end > begin);
     VKFACE_CHECK_MSG(byteViewFits(*device_, end - begin), "bytes too many for one texel view");
-    const VkDeviceSize align = std::max<VkDeviceSize>(device_->limits().minTexelBufferOffsetAlignment, 1);
+    const VkDeviceSize texel = words ? 4 : 1;
+    const VkDeviceSize align = std::max<VkDeviceSize>(device_->limits().minTexelBufferOffsetAlignment, texel);
     const VkDeviceSize base = begin / align * align;
+    end = (end + texel - 1) / texel * texel;
     ByteView b;
     b.binding = {buffer, base, end - base, VK_NULL_HANDLE};
     b.first = static_cast<std::uint32_t>(begin - base);
-    attachView(b.binding, VK_FORMAT_R8_UINT, "bytes");
+    attachView(b.binding, words ? VK_FORMAT_R32_UINT : VK_FORMAT_R8_UINT, words ? "words" : "bytes");
     return b;
 }
 

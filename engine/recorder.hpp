@@ -123,11 +123,14 @@ public:
     // Bytes [begin, end) of `buffer` read as an R8_UINT uniform texel buffer (8-bit camera frames): the view
     // starts at `begin` rounded down to minTexelBufferOffsetAlignment, and `first` is the texel of `begin` in
     // it. It lives as long as this recording's descriptor sets. The bytes must fit (byteViewFits).
+    // With `words`, an R32_UINT view of whole words instead: it starts at a multiple of 4 (and of the
+    // alignment) and ends at `end` rounded up to a multiple of 4, which the buffer must hold; `first` is then
+    // the byte offset of `begin` from the view's start.
     struct ByteView {
         BufferBinding binding;
         std::uint32_t first = 0;
     };
-    ByteView byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end);
+    ByteView byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end, bool words = false);
 
     // Makes every earlier compute write visible to later compute reads and writes.
     void computeBarrier();

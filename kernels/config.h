@@ -153,6 +153,7 @@ VKFACE_KERNEL_STRUCT(PreprocessParams) {
     float invStd1;
     float invStd2;
     uint outOffset;
+    uint frameWordsOffset; // the frame's first byte in the R32_UINT view of it (preprocess.comp binding 5)
 };
 
 #undef VKFACE_KERNEL_STRUCT

@@ -6,7 +6,8 @@
 // 640-pixel row shrunk to 65 averages every input pixel instead of skipping nine in ten.
 // Bindings: 0 the frame as 32-bit words (bytes in memory order), 1 output, 2 the frame's bytes as an R8_UINT
 // uniform texel buffer, read instead of binding 0 when TEXEL_FRAME (CPU drivers fetch texels with vector
-// gathers but load storage buffers lane by lane; p.frameByteOffset then counts from the view's start).
+// gathers but load storage buffers lane by lane; p.frameByteOffset then counts from the view's start),
+// 3 and 4 the filtered rows of two passes (below), 5 the frame as words (below).
 // Colour outputs are RGB; a gray output from colour input is BT.601 luma.
 // The antialiased filter is separable, and a downscale can run it in two passes (PASS, set by the host): PASS 1
 // filters each crop row across into binding 3 (OUT_W RGB values per row, as vec4), PASS 2 filters those rows
@@ -32,6 +33,9 @@ layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
 layout(binding = 2) uniform usamplerBuffer frameTexels;
 layout(std430, binding = 3) writeonly buffer Rows { vec4 rows[]; };
 layout(binding = 4) uniform samplerBuffer rowTexels;
+// With TEXEL_FRAME, the frame as R32_UINT texels too (p.frameWordsOffset: the frame's first byte in it): PASS 1
+// reads a row of colour pixels through a sliding pair of words, one fetch per pixel instead of one per byte.
+layout(binding = 5) uniform usamplerBuffer frameWords;
 layout(push_constant) uniform Push { PreprocessParams p; };
 
 const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);
@@ -66,6 +70,12 @@ void sampleAxis(float o, float scale, float cropBegin, uint lo, uint hi, out int
     last = clamp(last, int(lo), int(hi));
 }
 
+// Colour (the low three bytes of `v`, in memory order) as RGB in [0, 255].
+vec3 colourOf(uint v) {
+    const vec3 c = vec3(float(v & 0xffu), float((v >> 8) & 0xffu), float((v >> 16) & 0xffu));
+    return BGR_ORDER ? c.bgr : c;
+}
+
 // PASS 1: crop row r filtered across at output column ox, normalised by its weights.
 void filterRow() {
     const uint i = linearGroup() * VKFACE_WG_PREPROCESS + gl_LocalInvocationID.x;
@@ -81,10 +91,33 @@ void filterRow() {
     const float invX = 1.0 / supportX;
     vec3 sum = vec3(0.0);
     float total = 0.0;
-    for (int x = fx0; x <= fx1; ++x) {
-        const float w = max(0.0, 1.0 - abs(float(x) - cx) * invX);
-        sum += w * pixel(uint(x), p.cropY + r);
-        total += w;
+    if (TEXEL_FRAME && BYTES_PER_PIXEL > 1) {
+        // lo and hi are words wi and wi + 1, which hold the pixel at byte `a`; a pixel of at most 4 bytes
+        // moves the pair by at most one word. The fetch past the last word is clamped (and never used).
+        uint a = p.frameWordsOffset + (p.cropY + r) * p.frameRowBytes + uint(fx0) * BYTES_PER_PIXEL;
+        const int last = textureSize(frameWords) - 1;
+        uint wi = a >> 2;
+        uint lo = texelFetch(frameWords, int(wi)).x;
+        uint hi = texelFetch(frameWords, min(int(wi) + 1, last)).x;
+        for (int x = fx0; x <= fx1; ++x) {
+            const uint shift = (a & 3u) * 8u;
+            const uint v = shift == 0u ? lo : ((lo >> shift) | (hi << (32u - shift)));
+            const float w = max(0.0, 1.0 - abs(float(x) - cx) * invX);
+            sum += w * colourOf(v);
+            total += w;
+            a += BYTES_PER_PIXEL;
+            const bool step = (a >> 2) != wi;
+            wi = a >> 2;
+            const uint next = texelFetch(frameWords, min(int(wi) + 1, last)).x;
+            lo = step ? hi : lo;
+            hi = step ? next : hi;
+        }
+    } else {
+        for (int x = fx0; x <= fx1; ++x) {
+            const float w = max(0.0, 1.0 - abs(float(x) - cx) * invX);
+            sum += w * pixel(uint(x), p.cropY + r);
+            total += w;
+        }
     }
     rows[i] = vec4(sum / max(total, 1e-20), 0.0);
 }

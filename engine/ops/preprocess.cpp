@@ -57,10 +57,10 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
             c.push_back(texel ? 1u : 0u);
             c.push_back(pass);
             VKFACE_ASSIGN(op.pipelines_[pass][texel],
-                          ComputePipeline::create(device, {"preprocess", c, 5, sizeof(kernels::PreprocessParams),
+                          ComputePipeline::create(device, {"preprocess", c, 6, sizeof(kernels::PreprocessParams),
                                                            fmt::format("{} (preprocess{})", name,
                                                                        pass == 0 ? "" : fmt::format(", pass {}", pass)),
-                                                           0, (1u << 2) | (1u << 4)}));
+                                                           0, (1u << 2) | (1u << 4) | (1u << 5)}));
         }
     }
     return op;
@@ -125,11 +125,14 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     const bool texel = config_.texelFrame && byteViewFits(recorder.device(), frame.bytes());
     // The storage reading still binds a (one-byte) view: the kernel declares the binding either way.
     const Recorder::ByteView bytes = recorder.byteView(frameBuffer, texel ? frame.byteOffset : 0, texel ? end : 1);
+    const Recorder::ByteView words =
+        recorder.byteView(frameBuffer, texel ? frame.byteOffset : 0, texel ? end : 4, true);
     if (texel) {
         params.frameByteOffset = bytes.first;
+        params.frameWordsOffset = words.first;
     }
     const BufferBinding buffers[] = {
-        {frameBuffer, 0, VK_WHOLE_SIZE}, out.binding, bytes.binding, bind(rows_), bind(rowTexels_)};
+        {frameBuffer, 0, VK_WHOLE_SIZE}, out.binding, bytes.binding, bind(rows_), bind(rowTexels_), words.binding};
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
     const std::uint32_t bpp = bytesPerPixel(frame.format);
     const std::string shapes = fmt::format("{}x{} frame -> {}", frame.width, frame.height, toString(output.shape));

@@ -121,6 +121,11 @@ std::vector<PreCase> cases() {
          true,
          true,
          42},
+        // Two passes from colour frames at odd byte offsets with padded rows: the first pass reads each row
+        // through a sliding pair of 32-bit words that the pixels straddle.
+        {"rgb_odd_offset_two_pass", PixelFormat::Rgb8, 97, 61, 3, 5, {5, 7, 81, 43}, 13, 17, 3, true},
+        {"bgra_odd_offset_two_pass", PixelFormat::Bgra8, 45, 39, 2, 3, {3, 2, 40, 30}, 11, 9, 3, true},
+        {"bgr_full_frame_two_pass", PixelFormat::Bgr8, 131, 17, 1, 2, {}, 9, 5, 3, true},
         // Two passes where only one axis shrinks, from an odd crop read as words.
         {"rgb_wide_crop_two_pass_words", PixelFormat::Rgb8, 83, 29, 2, 3, {4, 1, 77, 19}, 15, 23, 3, true, false},
     };
