@@ -10,7 +10,8 @@ scripts/setup.sh
 jobs=$(nproc)
 if [ "${1:-}" = "--asan" ] || [ "${CI:-}" = "true" ]; then
     cmake --preset asan >/dev/null
-    cmake --build --preset asan -j "$jobs"
+    # Only the test programs (and what they link): the default build below makes the vkface program too.
+    cmake --build --preset asan -j "$jobs" --target vkface_tests
     ctest --preset asan --label-exclude slow
 fi
 cmake --preset default >/dev/null

@@ -49,6 +49,24 @@ foreach(dir IN LISTS test_dirs)
     endif()
 endforeach()
 
+# vkface_tests: every test program, for a build that runs the suite without building the tools (CI's
+# sanitizer pass, scripts/test.sh).
+add_custom_target(vkface_tests)
+function(vkface_collect_tests dir)
+    get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+    foreach(target IN LISTS targets)
+        get_target_property(type ${target} TYPE)
+        if(type STREQUAL "EXECUTABLE")
+            add_dependencies(vkface_tests ${target})
+        endif()
+    endforeach()
+    get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+    foreach(subdir IN LISTS subdirs)
+        vkface_collect_tests(${subdir})
+    endforeach()
+endfunction()
+vkface_collect_tests(${CMAKE_CURRENT_SOURCE_DIR})
+
 # The house style: every tracked C++ file formatted with the committed .clang-format.
 find_program(VKFACE_CLANG_FORMAT clang-format)
 if(VKFACE_CLANG_FORMAT)
