@@ -191,7 +191,8 @@ std::uint64_t Conv2d::flops(std::uint32_t batch) const {
 }
 
 namespace {
-// The elements items [first, first + count) of every view in `views` span, as one flat view of their buffer.
+// What items [first, first + count) of every instance's view (`get`: its input or output) span, as one flat
+// view of their buffer.
 template <class Get>
 TensorView spanOf(std::span<const Conv2d::Instance> instances, Get get, std::uint32_t first, std::uint32_t count) {
     TensorView span = get(instances[0]);

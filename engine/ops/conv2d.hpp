@@ -69,7 +69,8 @@ public:
     };
     // Records the instances in as few dispatches as their views allow: instances whose inputs share a buffer,
     // whose outputs share a buffer, with the same batch and strides, and whose spans fit one binding, go in
-    // one dispatch (up to kConv2dMaxInstances); the others get their own.
+    // one dispatch (up to kConv2dMaxInstances); the others get their own. The instances must be independent:
+    // none may read or write what another writes (the planner's siblings are).
     void record(Recorder& recorder, std::span<const Instance> instances) const;
 
     const Conv2dConfig& config() const { return config_; }
