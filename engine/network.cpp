@@ -246,11 +246,12 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
         // A step with siblings binds the span of its members' tensors in each buffer: its ranges are those spans.
         std::vector<ops::Conv2d::Instance> instances;
         std::vector<Range> reads, writes;
-        for (const TensorView& v : in) {
-            reads.push_back(rangeOf(v));
-        }
-        writes.push_back(rangeOf(out));
-        if (!step.siblings.empty()) {
+        if (step.siblings.empty()) {
+            for (const TensorView& v : in) {
+                reads.push_back(rangeOf(v));
+            }
+            writes.push_back(rangeOf(out));
+        } else {
             instances.push_back({in[0], out, step.weightSet});
             for (const plan::Step& sib : step.siblings) {
                 instances.push_back({viewOf(sib.inputs[0]), viewOf(sib.output), sib.weightSet});
@@ -265,8 +266,6 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
                 }
                 ranges.push_back(r);
             };
-            reads.clear();
-            writes.clear();
             for (const ops::Conv2d::Instance& i : instances) {
                 hull(reads, rangeOf(i.input));
                 hull(writes, rangeOf(i.output));

@@ -66,11 +66,17 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
     return op;
 }
 
+namespace {
+// The rectangle a crop reads: the whole frame for width 0.
+Crop cropOf(const FrameLayout& frame, const Crop& crop) {
+    return crop.width == 0 ? Crop{0, 0, frame.width, frame.height} : crop;
+}
+} // namespace
+
 bool Preprocess::twoPasses(const FrameLayout& frame, const Crop& crop) const {
-    const std::uint32_t cw = crop.width ? crop.width : frame.width;
-    const std::uint32_t ch = crop.width ? crop.height : frame.height;
-    return config_.antialias && config_.twoPass && (cw > config_.outWidth || ch > config_.outHeight) &&
-           ch <= config_.maxCropRows;
+    const Crop c = cropOf(frame, crop);
+    return config_.antialias && config_.twoPass && (c.width > config_.outWidth || c.height > config_.outHeight) &&
+           c.height <= config_.maxCropRows;
 }
 
 Result<void> Preprocess::check(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes) const {
@@ -103,16 +109,16 @@ Result<void> Preprocess::check(const FrameLayout& frame, const Crop& crop, VkDev
 void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLayout& frame, const Crop& crop,
                         const Normalization& norm, const TensorView& output) const {
     VKFACE_CHECK(output.shape == outputShape() && output.fitsBuffer());
-    const bool whole = crop.width == 0;
+    const Crop c = cropOf(frame, crop);
     kernels::PreprocessParams params{};
     params.frameByteOffset = frame.byteOffset;
     params.frameWidth = frame.width;
     params.frameHeight = frame.height;
     params.frameRowBytes = frame.stride();
-    params.cropX = whole ? 0 : crop.x;
-    params.cropY = whole ? 0 : crop.y;
-    params.cropWidth = whole ? frame.width : crop.width;
-    params.cropHeight = whole ? frame.height : crop.height;
+    params.cropX = c.x;
+    params.cropY = c.y;
+    params.cropWidth = c.width;
+    params.cropHeight = c.height;
     params.mean0 = norm.mean[0];
     params.mean1 = norm.mean[1];
     params.mean2 = norm.mean[2];
