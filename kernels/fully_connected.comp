@@ -142,7 +142,7 @@ void main() {
             for (uint j = 0; j < PER_WORD; ++j) {
                 const vec4 wv = unpackWeights(w, j);
                 for (uint b = 0; b < BATCH_TILE; ++b) {
-                    acc[b][word * PER_WORD + j] += x[b] * wv;
+                    acc[b][word * PER_WORD + j] = fma(vec4(x[b]), wv, acc[b][word * PER_WORD + j]);
                 }
             }
         }
