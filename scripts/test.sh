@@ -12,7 +12,7 @@ if [ "${1:-}" = "--asan" ] || [ "${CI:-}" = "true" ]; then
     cmake --preset asan >/dev/null
     # Only the test programs (and what they link): the default build below makes the vkface program too.
     cmake --build --preset asan -j "$jobs" --target vkface_tests
-    ctest --preset asan --label-exclude slow
+    ctest --preset asan --label-exclude 'slow|style'
 fi
 cmake --preset default >/dev/null
 cmake --build --preset default -j "$jobs"

@@ -71,4 +71,6 @@ vkface_collect_tests(${CMAKE_CURRENT_SOURCE_DIR})
 find_program(VKFACE_CLANG_FORMAT clang-format)
 if(VKFACE_CLANG_FORMAT)
     add_test(NAME style.ClangFormat COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+    # The same check in every build: the sanitizer pass of scripts/test.sh skips it.
+    set_tests_properties(style.ClangFormat PROPERTIES LABELS style)
 endif()
