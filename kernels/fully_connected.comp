@@ -19,6 +19,7 @@
 // counter per batch tile and output group of the whole layer, zero between dispatches.
 // Dispatch, phase 0: x = SLICES / WG_SIZE, y = groups, z = batch tiles; phase 1 (only where PARTIALS > 1): x/y
 // fold over features, z = batch.
+#extension GL_EXT_control_flow_attributes : require
 #include "config.h"
 #include "common.glsl"
 
@@ -46,6 +47,9 @@ layout(constant_id = 11) const bool TEXEL_WEIGHTS = false;
 layout(constant_id = 12) const bool TEXEL_INPUT = false;
 layout(constant_id = 13) const uint WG_SIZE = VKFACE_WG_FC;
 layout(constant_id = 14) const bool FUSED_SUM = false;
+// The loop over the K_STEPS input features unrolled (host's choice, see fullyConnectedTiling): CPU drivers keep
+// a loop's accumulators in memory and blend every update with the loop's lane mask.
+layout(constant_id = 15) const bool UNROLL_STEPS = false;
 
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
@@ -106,6 +110,28 @@ void reducePartials() {
     finish(n, feature, sum);
 }
 
+// Input feature step u of this invocation: written once, expanded in the unrolled and the looped form. Features
+// past K have zero weights (the host pads them); their input index is clamped.
+#define ACCUMULATE_STEP(u)                                                                          \
+{                                                                                                   \
+    const uint k = min(u * SLICES + sc, K - 1);                                                     \
+    float x[BATCH_TILE];                                                                            \
+    for (uint b = 0; b < BATCH_TILE; ++b) {                                                         \
+        x[b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];    \
+        inputSum[b] += x[b];                                                                        \
+    }                                                                                               \
+    for (uint word = 0; word < WORDS; ++word) {                                                     \
+        const uint index = ((u * GROUPS + g) * SLICES + sc) * WORDS + word;                         \
+        const uvec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];      \
+        for (uint j = 0; j < PER_WORD; ++j) {                                                       \
+            const vec4 wv = unpackWeights(w, j);                                                    \
+            for (uint b = 0; b < BATCH_TILE; ++b) {                                                 \
+                acc[b][word * PER_WORD + j] = fma(vec4(x[b]), wv, acc[b][word * PER_WORD + j]);     \
+            }                                                                                       \
+        }                                                                                           \
+    }                                                                                               \
+}
+
 void main() {
     if (PHASE == 1) {
         reducePartials();
@@ -128,23 +154,13 @@ void main() {
         inputSum[b] = 0.0;
         inBase[b] = p.inOffset + min(n0 + b, p.batch - 1) * p.inBatchStride;
     }
-    for (uint u = 0; u < K_STEPS; ++u) {
-        // Features past K have zero weights (the host pads them); their input index is clamped.
-        const uint k = min(u * SLICES + sc, K - 1);
-        float x[BATCH_TILE];
-        for (uint b = 0; b < BATCH_TILE; ++b) {
-            x[b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];
-            inputSum[b] += x[b];
+    if (UNROLL_STEPS) {
+        [[unroll]] for (uint u = 0; u < K_STEPS; ++u) {
+            ACCUMULATE_STEP(u)
         }
-        for (uint word = 0; word < WORDS; ++word) {
-            const uint index = ((u * GROUPS + g) * SLICES + sc) * WORDS + word;
-            const uvec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];
-            for (uint j = 0; j < PER_WORD; ++j) {
-                const vec4 wv = unpackWeights(w, j);
-                for (uint b = 0; b < BATCH_TILE; ++b) {
-                    acc[b][word * PER_WORD + j] = fma(vec4(x[b]), wv, acc[b][word * PER_WORD + j]);
-                }
-            }
+    } else {
+        for (uint u = 0; u < K_STEPS; ++u) {
+            ACCUMULATE_STEP(u)
         }
     }
 

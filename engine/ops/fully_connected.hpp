@@ -33,6 +33,7 @@ struct FullyConnectedTiling {
     bool texelInput = true;          // read the input through a texel view (where one item fits one view)
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: VKFACE_WG_FC
     bool fusedSum = true;            // partial sums added up by the last workgroup, not a second dispatch
+    bool unrollSteps = false;        // the loop over an invocation's kSteps input features unrolled
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 

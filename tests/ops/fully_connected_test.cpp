@@ -40,6 +40,7 @@ TEST_P(FullyConnectedTest, MatchesReference) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
         EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
         EXPECT_EQ(op->tiling().fusedSum, tc.tiling.fusedSum);
+        EXPECT_EQ(op->tiling().unrollSteps, tc.tiling.unrollSteps);
     }
     if (tc.onePass >= 0) {
         EXPECT_EQ(op->onePass(), tc.onePass == 1) << "the case is meant to test one pass or two";
@@ -76,6 +77,12 @@ std::vector<FcCase> cases() {
     v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, false}, 0});
     v.push_back({"fused_sum_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, true}, 1});
     v.push_back({"fused_sum_subgroups", 3001, 37, 3, true, true, 0, {8, 1, 1, true, true, true, 16, true}, 1});
+    // The steps' loop unrolled (as the paper's first layer is): with texel fetches and subgroup sums, with
+    // storage-buffer loads and a batch tile, and with the input features not a multiple of the steps.
+    v.push_back({"unrolled_steps", 301, 23, 5, true, true, 0, {16, 2, 1, true, true, true, 0, true, true}});
+    v.push_back(
+        {"unrolled_steps_batch_tile", 301, 23, 5, true, true, 0, {7, 1, 3, false, false, false, 0, false, true}});
+    v.push_back({"unrolled_steps_one_lane", 45, 19, 2, false, true, 0, {64, 3, 1, true, true, true, 0, true, true}, 1});
     for (std::uint32_t steps : {1u, 5u, 16u}) {
         for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
