@@ -143,7 +143,7 @@ private:
     Result<void> createInstance(const DeviceOptions& options);
     Result<void> choosePhysicalDevice(const DeviceOptions& options);
     Result<void> createDevice(const DeviceOptions& options);
-    Result<void> createPipelineCache(const DeviceOptions& options);
+    Result<void> createPipelineCache(); // from cacheDir_ (engine/device_pipeline_cache.cpp)
     static VKAPI_ATTR VkBool32 VKAPI_CALL onDebugMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                          VkDebugUtilsMessageTypeFlagsEXT types,
                                                          const VkDebugUtilsMessengerCallbackDataEXT* data, void* self);
