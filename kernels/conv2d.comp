@@ -108,7 +108,7 @@ layout(push_constant) uniform Push { Conv2dParams p; };
             const uint index = (((wGroup * OC_VEC4 + v) * C_IN + ci) * K_H + kh) * K_W + kw;       \
             const vec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];  \
             for (uint x = 0; x < OX_BLOCK; ++x) {                                                  \
-                acc[v][x] = fma(vec4(row[x * STRIDE_W + kw * DIL_W]), w, acc[v][x]);                 \
+                acc[v][x] = fma(vec4(row[x * STRIDE_W + kw * DIL_W]), w, acc[v][x]);               \
             }                                                                                      \
         }                                                                                          \
     }                                                                                              \

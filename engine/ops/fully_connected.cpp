@@ -39,9 +39,10 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     t.texelWeights = true;
     t.words = c.precision == Precision::Fp32 ? 4 : 2;
     t.kSteps = c.inFeatures >= 128 * 256 ? 128 : (c.inFeatures >= 64 * 256 ? 64 : 16);
-    // Those many features unrolled: fc1 int8 3.98 - 5.52 ms against 5.06 - 6.61 looped (2026-12-18; lavapipe keeps
-    // a loop's accumulators in memory, each update blended with the loop's lane mask). For the 1000-feature
-    // layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12 ms).
+    // Those many features unrolled: fc1 int8 3.99 - 4.73 ms against 5.22 - 5.99 looped, three alternated rounds
+    // (2026-12-18; lavapipe keeps a loop's accumulators in memory, each update blended with the loop's lane mask). For
+    // the 1000-feature layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12
+    // ms).
     t.unrollSteps = t.kSteps >= 64;
     t.batchTile = c.maxBatch >= 4 ? 4 : 1;
     if (t.batchTile > 1) {
