@@ -2,6 +2,9 @@
 // Peak multiply-add rate: 8 independent vec4 accumulators (fp32, or f16vec4 when built as
 // roofline_fma_f16), ITERATIONS rounds of acc = acc * a + b, no memory traffic but one store per invocation
 // so the work is not optimised away. With a = 1 and b = 1 each lane's sum is exactly 8 * 4 * ITERATIONS.
+// The rounds stay a loop on purpose: unrolled, lavapipe's compiler folds a chain of multiply-adds on the same
+// operands into fewer operations (a kernel like this one, unrolled, reported 270 - 370 'GFLOP/s' for work it did
+// not do; BENCHMARKS.md, 2026-12-18).
 // Bindings: 0 output (one float per invocation). Dispatch: any grid; x*64 invocations.
 #include "config.h"
 
