@@ -82,8 +82,12 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
         VKFACE_ASSIGN(cam->staging, Buffer::create(device, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload,
                                                    name + " frame upload"));
         VKFACE_ASSIGN(cam->frame, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, name + " frame"));
-        const ops::PreprocessConfig large{input.layout.format, c.largeWidth, c.largeHeight, channels, input.antialias};
-        const ops::PreprocessConfig small{input.layout.format, c.smallWidth, c.smallHeight, channels, input.antialias};
+        ops::PreprocessConfig large{input.layout.format, c.largeWidth, c.largeHeight, channels, input.antialias};
+        ops::PreprocessConfig small{input.layout.format, c.smallWidth, c.smallHeight, channels, input.antialias};
+        // The crop is known now: the first pass of each resize can run with its taps unrolled.
+        const std::uint32_t cropWidth = input.crop.width ? input.crop.width : input.layout.width;
+        large.rowTaps = ops::rowTapsFor(cropWidth, c.largeWidth);
+        small.rowTaps = ops::rowTapsFor(cropWidth, c.smallWidth);
         VKFACE_ASSIGN(cam->large, ops::Preprocess::create(device, large, name + " preprocess large"));
         VKFACE_ASSIGN(cam->small, ops::Preprocess::create(device, small, name + " preprocess small"));
         VKFACE_TRY(cam->large.check(input.layout, input.crop, bytes));

@@ -15,6 +15,7 @@
 // shrunk to 65x58 then takes about half the taps of the one pass (PASS 0), which sums every tap of each output.
 // Dispatch: x/y fold over OUT_W*OUT_H (PASS 1: OUT_W*cropHeight); one invocation writes every channel of
 // its pixel.
+#extension GL_EXT_control_flow_attributes : require
 #include "config.h"
 #include "common.glsl"
 
@@ -27,6 +28,9 @@ layout(constant_id = 3) const uint FORMAT = VKFACE_PIXELS_RGB8;
 layout(constant_id = 4) const bool ANTIALIAS = false;
 layout(constant_id = 5) const bool TEXEL_FRAME = false;
 layout(constant_id = 6) const uint PASS = 0; // 0: the whole filter; 1: across each crop row; 2: down, from those
+// PASS 1 with its taps unrolled: ROW_TAPS of them, at least as many as the crop needs (the host checks; taps past
+// the last get weight 0). 0: a loop over the crop's taps. CPU drivers keep a loop's running sums in memory.
+layout(constant_id = 7) const uint ROW_TAPS = 0;
 
 layout(std430, binding = 0) readonly buffer Frame { uint words[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
@@ -76,6 +80,30 @@ vec3 colourOf(uint v) {
     return BGR_ORDER ? c.bgr : c;
 }
 
+// One tap of the row filter at source column col, written once for the looped and the unrolled form; a tap past
+// fx1 (unrolled) weighs 0. Through words: lo and hi hold the pixel at byte a, and move on by one pixel.
+#define ROW_TAP_WORDS(col)                                                                           \
+{                                                                                                    \
+    const uint shift = (a & 3u) * 8u;                                                                \
+    const uint v = shift == 0u ? lo : ((lo >> shift) | (hi << (32u - shift)));                       \
+    const float w = (col) <= fx1 ? max(0.0, 1.0 - abs(float(col) - cx) * invX) : 0.0;                \
+    sum += w * colourOf(v);                                                                          \
+    total += w;                                                                                      \
+    a += BYTES_PER_PIXEL;                                                                            \
+    const bool step = (a >> 2) != wi;                                                                \
+    wi = a >> 2;                                                                                     \
+    const uint next = texelFetch(frameWords, min(int(wi) + 1, last)).x;                              \
+    lo = step ? hi : lo;                                                                             \
+    hi = step ? next : hi;                                                                           \
+}
+// Through pixel(): the column clamped into the crop.
+#define ROW_TAP_PIXEL(col)                                                                           \
+{                                                                                                    \
+    const float w = (col) <= fx1 ? max(0.0, 1.0 - abs(float(col) - cx) * invX) : 0.0;                \
+    sum += w * pixel(uint(min(col, fx1)), p.cropY + r);                                              \
+    total += w;                                                                                      \
+}
+
 // PASS 1: crop row r filtered across at output column ox, normalised by its weights.
 void filterRow() {
     const uint i = linearGroup() * VKFACE_WG_PREPROCESS + gl_LocalInvocationID.x;
@@ -99,24 +127,24 @@ void filterRow() {
         uint wi = a >> 2;
         uint lo = texelFetch(frameWords, int(wi)).x;
         uint hi = texelFetch(frameWords, min(int(wi) + 1, last)).x;
-        for (int x = fx0; x <= fx1; ++x) {
-            const uint shift = (a & 3u) * 8u;
-            const uint v = shift == 0u ? lo : ((lo >> shift) | (hi << (32u - shift)));
-            const float w = max(0.0, 1.0 - abs(float(x) - cx) * invX);
-            sum += w * colourOf(v);
-            total += w;
-            a += BYTES_PER_PIXEL;
-            const bool step = (a >> 2) != wi;
-            wi = a >> 2;
-            const uint next = texelFetch(frameWords, min(int(wi) + 1, last)).x;
-            lo = step ? hi : lo;
-            hi = step ? next : hi;
+        if (ROW_TAPS > 0) {
+            [[unroll]] for (uint t = 0; t < ROW_TAPS; ++t) {
+                ROW_TAP_WORDS(fx0 + int(t))
+            }
+        } else {
+            for (int x = fx0; x <= fx1; ++x) {
+                ROW_TAP_WORDS(x)
+            }
         }
     } else {
-        for (int x = fx0; x <= fx1; ++x) {
-            const float w = max(0.0, 1.0 - abs(float(x) - cx) * invX);
-            sum += w * pixel(uint(x), p.cropY + r);
-            total += w;
+        if (ROW_TAPS > 0) {
+            [[unroll]] for (uint t = 0; t < ROW_TAPS; ++t) {
+                ROW_TAP_PIXEL(fx0 + int(t))
+            }
+        } else {
+            for (int x = fx0; x <= fx1; ++x) {
+                ROW_TAP_PIXEL(x)
+            }
         }
     }
     rows[i] = vec4(sum / max(total, 1e-20), 0.0);

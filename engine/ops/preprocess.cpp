@@ -22,6 +22,14 @@ std::uint64_t FrameLayout::bytes() const {
     return height == 0 ? 0 : std::uint64_t(stride()) * (height - 1) + std::uint64_t(width) * bytesPerPixel(format);
 }
 
+namespace {
+Result<ComputePipeline> createPipeline(DeviceContext& device, const std::vector<std::uint32_t>& constants,
+                                       const std::string& label) {
+    return ComputePipeline::create(device, {"preprocess", constants, 6, sizeof(kernels::PreprocessParams), label, 0,
+                                            (1u << 2) | (1u << 4) | (1u << 5)});
+}
+} // namespace
+
 Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessConfig& config, std::string_view name) {
     if (config.outWidth == 0 || config.outHeight == 0 || (config.outChannels != 1 && config.outChannels != 3)) {
         return makeError(fmt::format("'{}': the network input must be at least 1x1 with 1 or 3 channels", name));
@@ -56,14 +64,24 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
             std::vector<std::uint32_t> c = constants;
             c.push_back(texel ? 1u : 0u);
             c.push_back(pass);
-            VKFACE_ASSIGN(op.pipelines_[pass][texel],
-                          ComputePipeline::create(device, {"preprocess", c, 6, sizeof(kernels::PreprocessParams),
-                                                           fmt::format("{} (preprocess{})", name,
-                                                                       pass == 0 ? "" : fmt::format(", pass {}", pass)),
-                                                           0, (1u << 2) | (1u << 4) | (1u << 5)}));
+            const std::string label =
+                fmt::format("{} (preprocess{})", name, pass == 0 ? "" : fmt::format(", pass {}", pass));
+            VKFACE_ASSIGN(op.pipelines_[pass][texel], createPipeline(device, c, label));
+            if (pass == 1 && config.rowTaps > 0) {
+                c.push_back(config.rowTaps);
+                VKFACE_ASSIGN(
+                    op.unrolledRows_[texel],
+                    createPipeline(device, c, fmt::format("{} (preprocess, pass 1, {} taps)", name, config.rowTaps)));
+            }
         }
     }
     return op;
+}
+
+std::uint32_t rowTapsFor(std::uint32_t cropWidth, std::uint32_t outWidth) {
+    // A triangle of half-width s = cropWidth / outWidth spans at most floor(2 s) + 1 whole pixels; one more
+    // for the kernel's float rounding of its ends.
+    return outWidth == 0 ? 0 : static_cast<std::uint32_t>(2ull * cropWidth / outWidth + 2);
 }
 
 namespace {
@@ -72,6 +90,11 @@ Crop cropOf(const FrameLayout& frame, const Crop& crop) {
     return crop.width == 0 ? Crop{0, 0, frame.width, frame.height} : crop;
 }
 } // namespace
+
+bool Preprocess::unrolledRows(const FrameLayout& frame, const Crop& crop) const {
+    return config_.rowTaps > 0 && twoPasses(frame, crop) &&
+           rowTapsFor(cropOf(frame, crop).width, config_.outWidth) <= config_.rowTaps;
+}
 
 bool Preprocess::twoPasses(const FrameLayout& frame, const Crop& crop) const {
     const Crop c = cropOf(frame, crop);
@@ -154,7 +177,8 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     const std::uint64_t tapsY = 2 * (params.cropHeight + config_.outHeight - 1) / config_.outHeight + 1;
     recorder.computeBarrier(); // an earlier recording of this op may still be reading the rows
     recorder.dispatch(
-        pipelines_[1][texel], buffers, params, groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
+        unrolledRows(frame, crop) ? unrolledRows_[texel] : pipelines_[1][texel], buffers, params,
+        groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
         {name_ + " (rows)", "preprocess (rows)",
          fmt::format("{}x{} frame -> {}x{} rows", frame.width, frame.height, config_.outWidth, params.cropHeight),
          rowsFiltered * tapsX * 8, std::uint64_t(params.cropWidth) * params.cropHeight * bpp + rowsFiltered * 16});

@@ -48,7 +48,14 @@ struct PreprocessConfig {
     // filtered rows. Other crops take one pass.
     bool twoPass = true;
     std::uint32_t maxCropRows = 1080;
+    // The first of two passes with its taps unrolled, for crops that need at most this many per output
+    // (rowTapsFor; the rest take the loop): give it the camera's crop where that is known when the op is made.
+    // 0: the loop only.
+    std::uint32_t rowTaps = 0;
 };
+// Taps across one output of an antialiased downscale of cropWidth pixels to outWidth (an upper bound, as the
+// kernel counts them).
+std::uint32_t rowTapsFor(std::uint32_t cropWidth, std::uint32_t outWidth);
 
 class Preprocess {
 public:
@@ -64,6 +71,8 @@ public:
 
     // Whether a frame and crop take two passes.
     bool twoPasses(const FrameLayout& frame, const Crop& crop) const;
+    // Whether their first pass runs with its taps unrolled (config.rowTaps).
+    bool unrolledRows(const FrameLayout& frame, const Crop& crop) const;
 
     const PreprocessConfig& config() const { return config_; }
     Shape outputShape() const { return {1, config_.outChannels, config_.outHeight, config_.outWidth}; }
@@ -74,6 +83,7 @@ private:
     // [pass][reads the frame through an 8-bit texel view (config.texelFrame), or as 32-bit words]; pass 0
     // does the whole filter, 1 and 2 its two halves (made where config.antialias and config.twoPass).
     ComputePipeline pipelines_[3][2];
+    ComputePipeline unrolledRows_[2]; // pass 1 with config.rowTaps taps unrolled, [texel] as above
     Buffer rows_;         // pass 1's filtered rows: maxCropRows x outWidth vec4 (a placeholder without two passes)
     TexelView rowTexels_; // pass 2 reads them as RGBA32F texels
 };

@@ -68,6 +68,7 @@ struct PreCase {
     bool texelFrame = true; // false: the frame read as 32-bit words (the path for frames too large for a view)
     bool twoPass = true;    // false: an antialiased downscale in one pass
     std::uint32_t maxCropRows = 1080;
+    std::uint32_t rowTaps = 0; // the first of two passes unrolled to this many taps (where the crop needs no more)
 };
 
 class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamInterface<PreCase> {};
@@ -75,14 +76,18 @@ class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamIn
 TEST_P(PreprocessTest, MatchesReference) {
     const PreCase& tc = GetParam();
     const Frame f = makeFrame(tc.format, tc.width, tc.height, tc.padding, tc.offset, 101);
-    const PreprocessConfig c{tc.format,    tc.outW,       tc.outH,    tc.outC,
-                             tc.antialias, tc.texelFrame, tc.twoPass, tc.maxCropRows};
+    const PreprocessConfig c{tc.format,     tc.outW,    tc.outH,        tc.outC,   tc.antialias,
+                             tc.texelFrame, tc.twoPass, tc.maxCropRows, tc.rowTaps};
     const Normalization norm{{0.485f, 0.456f, 0.406f}, {0.229f, 0.224f, 0.225f}};
     auto op = Preprocess::create(device(), c, "preprocess");
     ASSERT_TRUE(op) << op.error().message;
     const std::uint32_t cropRows = tc.crop.width ? tc.crop.height : tc.height;
     const bool downscale = (tc.crop.width ? tc.crop.width : tc.width) > tc.outW || cropRows > tc.outH;
     EXPECT_EQ(op->twoPasses(f.layout, tc.crop), tc.antialias && tc.twoPass && downscale && cropRows <= tc.maxCropRows)
+        << "the case is meant to test that path";
+    const std::uint32_t cropWidth = tc.crop.width ? tc.crop.width : tc.width;
+    EXPECT_EQ(op->unrolledRows(f.layout, tc.crop),
+              op->twoPasses(f.layout, tc.crop) && tc.rowTaps > 0 && ops::rowTapsFor(cropWidth, tc.outW) <= tc.rowTaps)
         << "the case is meant to test that path";
     const auto y = runPreprocess(device(), c, f, tc.crop, norm);
     EXPECT_MATCHES_REFERENCE(y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5);
@@ -128,6 +133,83 @@ std::vector<PreCase> cases() {
         {"bgr_full_frame_two_pass", PixelFormat::Bgr8, 131, 17, 1, 2, {}, 9, 5, 3, true},
         // Two passes where only one axis shrinks, from an odd crop read as words.
         {"rgb_wide_crop_two_pass_words", PixelFormat::Rgb8, 83, 29, 2, 3, {4, 1, 77, 19}, 15, 23, 3, true, false},
+        // The first pass with its taps unrolled: as many as the crop needs (the paper's inputs), more (an odd
+        // crop at an odd offset, read through words and through bytes), and too few (it takes the loop).
+        {"mouth_33x29_unrolled_rows",
+         PixelFormat::Rgb8,
+         640,
+         480,
+         0,
+         0,
+         {},
+         33,
+         29,
+         3,
+         true,
+         true,
+         true,
+         1080,
+         ops::rowTapsFor(640, 33)},
+        {"eye_gray_65x58_unrolled_rows",
+         PixelFormat::Gray8,
+         320,
+         240,
+         0,
+         0,
+         {},
+         65,
+         58,
+         1,
+         true,
+         true,
+         true,
+         1080,
+         ops::rowTapsFor(320, 65)},
+        {"rgb_odd_offset_unrolled_rows",
+         PixelFormat::Rgb8,
+         97,
+         61,
+         3,
+         5,
+         {5, 7, 81, 43},
+         13,
+         17,
+         3,
+         true,
+         true,
+         true,
+         1080,
+         ops::rowTapsFor(81, 13) + 3},
+        {"bgr_unrolled_rows_storage",
+         PixelFormat::Bgr8,
+         97,
+         61,
+         3,
+         8,
+         {5, 7, 81, 43},
+         13,
+         17,
+         3,
+         true,
+         false,
+         true,
+         1080,
+         ops::rowTapsFor(81, 13)},
+        {"bgra_too_few_row_taps",
+         PixelFormat::Bgra8,
+         45,
+         39,
+         2,
+         3,
+         {3, 2, 40, 30},
+         11,
+         9,
+         3,
+         true,
+         true,
+         true,
+         1080,
+         ops::rowTapsFor(40, 11) - 1},
     };
 }
 
