@@ -3,6 +3,7 @@
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 
+#include <algorithm>
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -94,7 +95,7 @@ TEST_P(PreprocessTest, MatchesReference) {
 }
 
 std::vector<PreCase> cases() {
-    return {
+    std::vector<PreCase> v = {
         // The paper's two input scales from a 640x480 mouth frame and a 320x240 eye frame.
         {"mouth_65x58", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 65, 58, 3, false},
         {"mouth_33x29_antialias", PixelFormat::Rgb8, 640, 480, 0, 0, {}, 33, 29, 3, true},
@@ -133,84 +134,26 @@ std::vector<PreCase> cases() {
         {"bgr_full_frame_two_pass", PixelFormat::Bgr8, 131, 17, 1, 2, {}, 9, 5, 3, true},
         // Two passes where only one axis shrinks, from an odd crop read as words.
         {"rgb_wide_crop_two_pass_words", PixelFormat::Rgb8, 83, 29, 2, 3, {4, 1, 77, 19}, 15, 23, 3, true, false},
-        // The first pass with its taps unrolled: as many as the crop needs (the paper's inputs), more (an odd
-        // crop at an odd offset, read through words and through bytes), and too few (it takes the loop).
-        {"mouth_33x29_unrolled_rows",
-         PixelFormat::Rgb8,
-         640,
-         480,
-         0,
-         0,
-         {},
-         33,
-         29,
-         3,
-         true,
-         true,
-         true,
-         1080,
-         ops::rowTapsFor(640, 33)},
-        {"eye_gray_65x58_unrolled_rows",
-         PixelFormat::Gray8,
-         320,
-         240,
-         0,
-         0,
-         {},
-         65,
-         58,
-         1,
-         true,
-         true,
-         true,
-         1080,
-         ops::rowTapsFor(320, 65)},
-        {"rgb_odd_offset_unrolled_rows",
-         PixelFormat::Rgb8,
-         97,
-         61,
-         3,
-         5,
-         {5, 7, 81, 43},
-         13,
-         17,
-         3,
-         true,
-         true,
-         true,
-         1080,
-         ops::rowTapsFor(81, 13) + 3},
-        {"bgr_unrolled_rows_storage",
-         PixelFormat::Bgr8,
-         97,
-         61,
-         3,
-         8,
-         {5, 7, 81, 43},
-         13,
-         17,
-         3,
-         true,
-         false,
-         true,
-         1080,
-         ops::rowTapsFor(81, 13)},
-        {"bgra_too_few_row_taps",
-         PixelFormat::Bgra8,
-         45,
-         39,
-         2,
-         3,
-         {3, 2, 40, 30},
-         11,
-         9,
-         3,
-         true,
-         true,
-         true,
-         1080,
-         ops::rowTapsFor(40, 11) - 1},
     };
+    // The first pass with its taps unrolled: as many as the crop needs (the paper's inputs), more (an odd crop
+    // at an odd offset, read through words and through bytes), and too few (it takes the loop).
+    const auto unrolled = [&](const std::string& base, const std::string& name, std::uint32_t extraTaps) {
+        PreCase c = *std::find_if(v.begin(), v.end(), [&](const PreCase& x) { return x.name == base; });
+        const std::uint32_t cropWidth = c.crop.width ? c.crop.width : c.width;
+        c.name = name;
+        c.rowTaps = ops::rowTapsFor(cropWidth, c.outW) + extraTaps;
+        return c;
+    };
+    v.push_back(unrolled("mouth_33x29_antialias", "mouth_33x29_unrolled_rows", 0));
+    v.push_back(unrolled("eye_gray_65x58", "eye_gray_65x58_unrolled_rows", 0));
+    v.push_back(unrolled("rgb_odd_offset_two_pass", "rgb_odd_offset_unrolled_rows", 3));
+    PreCase storage = unrolled("rgb_odd_offset_two_pass", "rgb_odd_offset_unrolled_rows_storage", 0);
+    storage.texelFrame = false;
+    v.push_back(storage);
+    PreCase tooFew = unrolled("bgra_odd_offset_two_pass", "bgra_too_few_row_taps", 0);
+    tooFew.rowTaps -= 1;
+    v.push_back(tooFew);
+    return v;
 }
 
 INSTANTIATE_TEST_SUITE_P(Frames, PreprocessTest, ::testing::ValuesIn(cases()),
