@@ -85,7 +85,7 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
         ops::PreprocessConfig large{input.layout.format, c.largeWidth, c.largeHeight, channels, input.antialias};
         ops::PreprocessConfig small{input.layout.format, c.smallWidth, c.smallHeight, channels, input.antialias};
         // The crop is known now: the first pass of each resize can run with its taps unrolled.
-        const std::uint32_t cropWidth = input.crop.width ? input.crop.width : input.layout.width;
+        const std::uint32_t cropWidth = ops::cropOf(input.layout, input.crop).width;
         large.rowTaps = ops::rowTapsFor(cropWidth, c.largeWidth);
         small.rowTaps = ops::rowTapsFor(cropWidth, c.smallWidth);
         VKFACE_ASSIGN(cam->large, ops::Preprocess::create(device, large, name + " preprocess large"));

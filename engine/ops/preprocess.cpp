@@ -67,7 +67,8 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
             const std::string label =
                 fmt::format("{} (preprocess{})", name, pass == 0 ? "" : fmt::format(", pass {}", pass));
             VKFACE_ASSIGN(op.pipelines_[pass][texel], createPipeline(device, c, label));
-            if (pass == 1 && config.rowTaps > 0) {
+            // The unrolled first pass only for the reading the op is configured for; the other takes the loop.
+            if (pass == 1 && config.rowTaps > 0 && texel == config.texelFrame) {
                 c.push_back(config.rowTaps);
                 VKFACE_ASSIGN(
                     op.unrolledRows_[texel],
@@ -84,12 +85,9 @@ std::uint32_t rowTapsFor(std::uint32_t cropWidth, std::uint32_t outWidth) {
     return outWidth == 0 ? 0 : static_cast<std::uint32_t>(2ull * cropWidth / outWidth + 2);
 }
 
-namespace {
-// The rectangle a crop reads: the whole frame for width 0.
 Crop cropOf(const FrameLayout& frame, const Crop& crop) {
     return crop.width == 0 ? Crop{0, 0, frame.width, frame.height} : crop;
 }
-} // namespace
 
 bool Preprocess::unrolledRows(const FrameLayout& frame, const Crop& crop) const {
     return config_.rowTaps > 0 && twoPasses(frame, crop) &&
@@ -115,8 +113,8 @@ Result<void> Preprocess::check(const FrameLayout& frame, const Crop& crop, VkDev
         return makeError(fmt::format("'{}': a row stride of {} bytes is shorter than a row of {} pixels", name_,
                                      frame.stride(), frame.width));
     }
-    const std::uint32_t cw = crop.width ? crop.width : frame.width;
-    const std::uint32_t ch = crop.width ? crop.height : frame.height;
+    const Crop c = cropOf(frame, crop);
+    const std::uint32_t cw = c.width, ch = c.height;
     if (cw == 0 || ch == 0 || std::uint64_t(crop.x) + cw > frame.width || std::uint64_t(crop.y) + ch > frame.height) {
         return makeError(fmt::format("'{}': the crop {}x{} at ({}, {}) does not lie inside the {}x{} frame", name_, cw,
                                      ch, crop.x, crop.y, frame.width, frame.height));
@@ -177,8 +175,8 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     const std::uint64_t tapsY = 2 * (params.cropHeight + config_.outHeight - 1) / config_.outHeight + 1;
     recorder.computeBarrier(); // an earlier recording of this op may still be reading the rows
     recorder.dispatch(
-        unrolledRows(frame, crop) ? unrolledRows_[texel] : pipelines_[1][texel], buffers, params,
-        groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
+        unrolledRows(frame, crop) && unrolledRows_[texel].pipeline() ? unrolledRows_[texel] : pipelines_[1][texel],
+        buffers, params, groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
         {name_ + " (rows)", "preprocess (rows)",
          fmt::format("{}x{} frame -> {}x{} rows", frame.width, frame.height, config_.outWidth, params.cropHeight),
          rowsFiltered * tapsX * 8, std::uint64_t(params.cropWidth) * params.cropHeight * bpp + rowsFiltered * 16});

@@ -29,6 +29,8 @@ struct FrameLayout {
 struct Crop {
     std::uint32_t x = 0, y = 0, width = 0, height = 0; // whole pixels; width 0 means the whole frame
 };
+// The rectangle a crop reads: the whole frame for width 0.
+Crop cropOf(const FrameLayout& frame, const Crop& crop);
 
 // out = (value / 255 - mean[c]) / std[c], per output channel (R, G, B; or the one gray channel).
 struct Normalization {
@@ -71,7 +73,8 @@ public:
 
     // Whether a frame and crop take two passes.
     bool twoPasses(const FrameLayout& frame, const Crop& crop) const;
-    // Whether their first pass runs with its taps unrolled (config.rowTaps).
+    // Whether their first pass runs with its taps unrolled (config.rowTaps), where the frame is read as the
+    // config says (a frame too large for a texel view takes the loop).
     bool unrolledRows(const FrameLayout& frame, const Crop& crop) const;
 
     const PreprocessConfig& config() const { return config_; }
@@ -83,7 +86,7 @@ private:
     // [pass][reads the frame through an 8-bit texel view (config.texelFrame), or as 32-bit words]; pass 0
     // does the whole filter, 1 and 2 its two halves (made where config.antialias and config.twoPass).
     ComputePipeline pipelines_[3][2];
-    ComputePipeline unrolledRows_[2]; // pass 1 with config.rowTaps taps unrolled, [texel] as above
+    ComputePipeline unrolledRows_[2]; // pass 1 with config.rowTaps taps unrolled: only [config.texelFrame]
     Buffer rows_;         // pass 1's filtered rows: maxCropRows x outWidth vec4 (a placeholder without two passes)
     TexelView rowTexels_; // pass 2 reads them as RGBA32F texels
 };
