@@ -48,7 +48,10 @@ Result<Network::Op> Network::makeOp(const plan::Step& step) {
     const graph::Graph& g = graph_;
     switch (step.kind) {
     case plan::StepKind::Conv2d: {
-        VKFACE_ASSIGN(ops::Conv2d op, ops::Conv2d::create(device, step.conv, name));
+        ops::Conv2dConfig conv = step.conv;
+        // fp16 storage under int8 too (NetworkOptions::precision).
+        conv.precision = options_.precision == Precision::Fp32 ? Precision::Fp32 : Precision::Fp16;
+        VKFACE_ASSIGN(ops::Conv2d op, ops::Conv2d::create(device, conv, name));
         // The weight sets in order: the step's, then each sibling's that is not a repeat.
         std::vector<float> weights, bias;
         std::uint32_t sets = 0;

@@ -29,8 +29,10 @@ namespace vkface {
 
 struct NetworkOptions {
     std::uint32_t batch = 1;
-    Precision precision = Precision::Fp32; // storage of fully connected weights
-    std::string name = "network";          // prefix of debug names
+    // Weight storage: fully connected layers take it as is; convolutions store fp16 for fp16 and int8 (int8 is
+    // a fully connected format), fp32 for fp32. Arithmetic is fp32 either way.
+    Precision precision = Precision::Fp32;
+    std::string name = "network"; // prefix of debug names
     // Convolutions of the same shapes on independent inputs (the towers of frame t and frame t-k) share one
     // dispatch where their tensors share buffers (plan::Step::siblings).
     bool mergeSiblings = true;

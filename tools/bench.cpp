@@ -258,7 +258,9 @@ void setupBench(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--config", o->config, "Built network configuration: paper (32 filters) or small")
         ->capture_default_str();
     cmd.add_option("--network", o->network, "Built network: mouth, neutral or eye")->capture_default_str();
-    cmd.add_option("--precision", o->precision, "Weight storage: fp32, fp16 or int8")->capture_default_str();
+    cmd.add_option("--precision", o->precision,
+                   "Weight storage: fp32, fp16 or int8 (int8 for fully connected layers, with fp16 convolutions)")
+        ->capture_default_str();
     cmd.add_option("--runs", o->runs, "Timed runs (medians are reported)")
         ->capture_default_str()
         ->check(CLI::Range(1, 100000));

@@ -3,6 +3,7 @@
 #include "kernels/config.h"
 
 #include <algorithm>
+#include <bit>
 #include <fmt/format.h>
 
 namespace vkface::ops {
@@ -38,6 +39,9 @@ Result<void> validate(const Conv2dConfig& c) {
         return makeError(
             fmt::format("a convolution holds 1 to {} weight sets, not {}", VKFACE_CONV2D_MAX_INSTANCES, c.weightSets));
     }
+    if (c.precision == Precision::Int8) {
+        return makeError("a convolution stores its weights as fp32 or fp16; int8 is for fully connected layers");
+    }
     if (c.poolH == 0 || c.poolW == 0 || c.resultHeight() == 0 || c.resultWidth() == 0) {
         return makeError(fmt::format("a fused {}x{} max pool does not fit the convolution's {}x{} output", c.poolH,
                                      c.poolW, c.outHeight(), c.outWidth()));
@@ -45,18 +49,28 @@ Result<void> validate(const Conv2dConfig& c) {
     return {};
 }
 
-// Measured on lavapipe (the project's CI device) over the paper's shapes, with inputs and weights read as
-// texels: a block of 4 columns times 8 channels per invocation (the 32 -> 32 layer: 1.31 ms against 1.47 for
-// 8 x 4, and 1.75 for 2 x 8; 12 x 4 and 8 x 8 spill registers); a narrow output takes its whole row at once
-// with 4 channels. With a fused pool, a block holds whole pool windows. The kernel's rows are unrolled where
-// there are more than 4 input channels: the 32 -> 32 layer 1.39-1.43 -> 1.23-1.26 ms, where the 3 -> 32 layer
-// with its pool went 0.80 -> 0.91 ms unrolled (alternating builds, 2026-12-17).
+// Measured on lavapipe (the project's CI device) over the paper's shapes, fp16 weights, inputs and weights read
+// as texels, alternating builds (2026-12-18): wide blocks pay. Lavapipe fetches every texel through an
+// out-of-line call that saves and restores the vector registers, so the more outputs each fetched kernel row
+// of inputs and weights feeds, the better, even past the registers (the accumulators then live in memory,
+// which costs less than the fetches). The 32 -> 32 layer: 1.44 ms at 13 columns x 8 channels with the rows
+// looped, against 1.79 at 4 x 8 unrolled (the earlier choice) and 1.47 at 25 x 4; the pooled 3 -> 32 layer:
+// 0.85 - 0.91 ms at 12 x 8 against 1.34 at 4 x 8, 0.91 - 1.18 at 8 x 8 and 0.89 - 0.94 at 20 x 4; its small
+// scale 0.34 - 0.37 at 14 x 8 against 0.42 - 0.49 at 4 x 8. So a row is cut into the fewest blocks of at most 14
+// columns, of equal width (whole pool windows), with 8 channels, or 4 where the row is narrow (the 9-wide layer: the
+// same either way). Rows stay looped but for blocks of few columns over many channels (there unrolling them measured
+// 10% faster: 2026-12-17). GPUs have not been measured: they may want narrower blocks (fewer registers).
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
+    constexpr std::uint32_t kMaxColumns = 14;
     Conv2dTiling t;
-    const std::uint32_t width = config.usedWidth();
-    t.outputsPerRow = width <= 16 ? width : (4 + config.poolW - 1) / config.poolW * config.poolW;
+    const std::uint32_t width = config.usedWidth(), poolW = config.poolW;
+    if (width == 0 || poolW == 0) {
+        return t; // a configuration create() refuses
+    }
+    const std::uint32_t blocks = (width + kMaxColumns - 1) / kMaxColumns;
+    t.outputsPerRow = ((width + blocks - 1) / blocks + poolW - 1) / poolW * poolW;
     t.channelVec4s = width <= 16 ? 1 : 2;
-    t.unrollRows = config.inChannels > 4;
+    t.unrollRows = config.inChannels > 4 && t.outputsPerRow < 8;
     return t;
 }
 
@@ -93,7 +107,7 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
         op.tiling_.workgroupSize = fitWorkgroup(itemsPerGroup(config, tiling), device);
     }
     VKFACE_CHECK(op.tiling_.workgroupSize <= device.limits().maxComputeWorkGroupInvocations);
-    op.tiling_.texelWeights = tiling.texelWeights && TexelView::fits(device, op.packedWeightCount() * 4);
+    op.tiling_.texelWeights = tiling.texelWeights && TexelView::fits(device, op.packedWordCount() * 16);
     op.tiling_.texelInput = tiling.texelInput && texelViewFits(device, config.inputShape(1).elements());
     op.name_ = name;
     const Conv2dConfig& c = config;
@@ -120,7 +134,8 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
                                                   op.rowVec4() ? 1u : 0u,
                                                   c.poolH,
                                                   c.poolW,
-                                                  tiling.unrollRows ? 1u : 0u};
+                                                  tiling.unrollRows ? 1u : 0u,
+                                                  precisionInfo(c.precision).format};
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 6, sizeof(kernels::Conv2dParams),
                                                                  fmt::format("{} (conv2d)", name), 0, 3u << 4}));
     return op;
@@ -139,22 +154,45 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
         return makeError(fmt::format("'{}': {} bias values given, {} expected ({} per set)", name_, bias.size(),
                                      std::size_t(c.outChannels) * c.weightSets, c.outChannels));
     }
-    // Per set: [Cout/4][Cin][KH][KW][4], the four output channels of a vec4 side by side, padded to whole groups.
-    const std::uint32_t paddedOut = paddedOutChannels();
-    const std::size_t packedPerSet = packedWeightCount() / c.weightSets;
-    std::vector<float> packed(packedWeightCount(), 0.0f);
-    std::vector<float> paddedBias(std::size_t(paddedOut) * c.weightSets, 0.0f);
+    // Per set: [channel groups][Cin][KH][rowWords()] 16-byte words (conv2d.comp). A kernel row's words hold its
+    // KW x channelVec4s vec4s of four output channels in [kw][v] order: one vec4 of floats per word, or (fp16)
+    // two of halves, each 32-bit word two channels' halves, low first. Channels past outChannels are zero.
+    const bool half = c.precision == Precision::Fp16;
+    const std::uint32_t vec4s = tiling_.channelVec4s, perWord = half ? 2 : 1, rowWords = this->rowWords();
+    const std::uint32_t groups = paddedOutChannels() / (4 * vec4s);
+    const std::size_t packedPerSet = packedWordCount() / c.weightSets * 4;
+    std::vector<std::uint32_t> packed(packedWordCount() * 4, 0u);
+    std::vector<float> paddedBias(std::size_t(paddedOutChannels()) * c.weightSets, 0.0f);
     for (std::uint32_t set = 0; set < c.weightSets; ++set) {
         const float* w = weights.data() + set * perSet;
-        float* out = packed.data() + set * packedPerSet;
-        for (std::uint32_t o = 0; o < c.outChannels; ++o) {
-            for (std::size_t t = 0; t < taps; ++t) {
-                out[((o / 4) * taps + t) * 4 + o % 4] = w[o * taps + t];
+        std::uint32_t* out = packed.data() + set * packedPerSet;
+        for (std::uint32_t g = 0; g < groups; ++g) {
+            for (std::uint32_t ci = 0; ci < c.inChannels; ++ci) {
+                for (std::uint32_t kh = 0; kh < c.kernelH; ++kh) {
+                    std::uint32_t* row = out + ((std::size_t(g) * c.inChannels + ci) * c.kernelH + kh) * rowWords * 4;
+                    for (std::uint32_t f = 0; f < c.kernelW * vec4s; ++f) {
+                        const std::uint32_t kw = f / vec4s, v = f % vec4s;
+                        const std::size_t tap = (std::size_t(ci) * c.kernelH + kh) * c.kernelW + kw;
+                        auto at = [&](std::uint32_t channel) {
+                            const std::uint32_t o = (g * vec4s + v) * 4 + channel;
+                            return o < c.outChannels ? w[o * taps + tap] : 0.0f;
+                        };
+                        std::uint32_t* word = row + std::size_t(f / perWord) * 4;
+                        for (std::uint32_t channel = 0; channel < 4; ++channel) {
+                            if (half) {
+                                word[2 * (f % 2) + channel / 2] |= std::uint32_t(toHalf(at(channel)))
+                                                                   << (16 * (channel % 2));
+                            } else {
+                                word[channel] = std::bit_cast<std::uint32_t>(at(channel));
+                            }
+                        }
+                    }
+                }
             }
         }
         if (!bias.empty()) {
             std::copy_n(bias.begin() + std::ptrdiff_t(set) * c.outChannels, c.outChannels,
-                        paddedBias.begin() + std::ptrdiff_t(set) * paddedOut);
+                        paddedBias.begin() + std::ptrdiff_t(set) * paddedOutChannels());
         }
     }
 
@@ -164,8 +202,12 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
                                         fmt::format("{} bias", name_)));
     // The kernel declares the texel binding whether or not it reads it, so it always gets a valid view.
     VKFACE_ASSIGN(weightTexels_,
-                  TexelView::create(*device_, tiling_.texelWeights ? weights_ : bias_, VK_FORMAT_R32G32B32A32_SFLOAT,
+                  TexelView::create(*device_, tiling_.texelWeights ? weights_ : bias_, VK_FORMAT_R32G32B32A32_UINT,
                                     fmt::format("{} weights (texels)", name_)));
+    if (!tiling_.texelInput) {
+        VKFACE_ASSIGN(placeholder_, TexelView::create(*device_, bias_, VK_FORMAT_R32G32B32A32_SFLOAT,
+                                                      fmt::format("{} input texels (not read)", name_)));
+    }
     VKFACE_TRY(uploadBytes(*device_, weights_, 0, std::as_bytes(std::span(packed))));
     return uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(paddedBias)));
 }
@@ -180,9 +222,15 @@ std::uint32_t Conv2d::paddedOutChannels() const {
     return (config_.outChannels + perGroup - 1) / perGroup * perGroup;
 }
 
-std::size_t Conv2d::packedWeightCount() const {
+std::uint32_t Conv2d::rowWords() const {
+    const std::uint32_t perWord = config_.precision == Precision::Fp16 ? 2 : 1;
+    return (config_.kernelW * tiling_.channelVec4s + perWord - 1) / perWord;
+}
+
+std::size_t Conv2d::packedWordCount() const {
     const Conv2dConfig& c = config_;
-    return std::size_t(paddedOutChannels()) * c.inChannels * c.kernelH * c.kernelW * c.weightSets;
+    const std::size_t groups = paddedOutChannels() / (4 * tiling_.channelVec4s);
+    return groups * c.inChannels * c.kernelH * rowWords() * c.weightSets;
 }
 
 std::uint64_t Conv2d::flops(std::uint32_t batch) const {
@@ -319,7 +367,7 @@ void Conv2d::recordGroup(Recorder& recorder, std::span<const Instance> instances
         if (tiling_.texelInput) {
             texels = recorder.texelView(inPart, rowVec4());
         } else {
-            texels.binding = bind(weightTexels_); // declared by the kernel, not read
+            texels.binding = bind(placeholder_); // declared by the kernel, not read
         }
         // Offsets relative to the bindings: each instance's first item, from the span's start.
         kernels::Conv2dParams params{n, input.batchStride, output.batchStride, count, {}, {}, {}};

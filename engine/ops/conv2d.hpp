@@ -25,6 +25,8 @@ struct Conv2dConfig {
     // Sets of weights and biases the op holds, for instances of these shapes that share a dispatch (the towers
     // of frame t and frame t-k): each instance names the set it uses. At most kConv2dMaxInstances.
     std::uint32_t weightSets = 1;
+    // Weight storage: fp32 or fp16 (fp32 arithmetic either way). Int8 is for fully connected layers only.
+    Precision precision = Precision::Fp32;
 
     bool operator==(const Conv2dConfig&) const = default;
 
@@ -81,7 +83,8 @@ public:
 private:
     std::uint32_t paddedOutChannels() const; // to whole channel groups
     bool rowVec4() const;                    // the input read as vec4 texels (see conv2d.comp ROW_VEC4)
-    std::size_t packedWeightCount() const;   // floats of the packed weights, all sets
+    std::uint32_t rowWords() const;          // 16-byte weight words per channel group and kernel row
+    std::size_t packedWordCount() const;     // 16-byte words of the packed weights, all sets
     void recordGroup(Recorder& recorder, std::span<const Instance> instances) const; // one dispatch (or a run)
 
     DeviceContext* device_ = nullptr;
@@ -92,6 +95,7 @@ private:
     Buffer weights_;
     Buffer bias_;
     TexelView weightTexels_; // over weights_, or over bias_ as a placeholder when !texelWeights
+    TexelView placeholder_;  // a float view over bias_ for the input's texel binding when !texelInput
 };
 
 // Checks a configuration (sizes positive, the output non-empty); the error names the problem.

@@ -19,11 +19,18 @@ struct ConvCase {
     Conv2dTiling tiling{0, 0, 0, false, false, false}; // 0: the op's own choice
 };
 
-class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
+// Every case runs with fp32 and with fp16 weight storage, against the double reference of the fp32 weights
+// within the precision's tolerance.
+class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<std::tuple<ConvCase, Precision>> {};
+
+std::string caseName(const std::string& name, Precision precision) {
+    return name + "_" + precisionInfo(precision).name;
+}
 
 TEST_P(Conv2dTest, MatchesReference) {
-    const ConvCase& tc = GetParam();
-    const Conv2dConfig& c = tc.config;
+    const ConvCase& tc = std::get<0>(GetParam());
+    Conv2dConfig c = tc.config;
+    c.precision = std::get<1>(GetParam());
     const Shape in = c.inputShape(tc.batch);
     const Shape out = c.outputShape(tc.batch);
     const auto x = testing::randomUniform(in.elements(), -1.0f, 1.0f, 21);
@@ -42,7 +49,8 @@ TEST_P(Conv2dTest, MatchesReference) {
     auto input = testing::makeTensor(device(), in, x);
     auto output = testing::makePoisoned(device(), out);
     ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
-    EXPECT_MATCHES_REFERENCE(testing::download(output), testing::conv2dReference(c, tc.batch, x, w, b), 1e-5);
+    EXPECT_MATCHES_REFERENCE(testing::download(output), testing::conv2dReference(c, tc.batch, x, w, b),
+                             precisionInfo(c.precision).relTolerance);
 }
 
 Conv2dConfig conv(std::uint32_t ci, std::uint32_t h, std::uint32_t w, std::uint32_t co, std::uint32_t k,
@@ -114,7 +122,10 @@ std::vector<ConvCase> cases() {
     return v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, Conv2dTest, ::testing::ValuesIn(cases()), [](const auto& p) { return p.param.name; });
+INSTANTIATE_TEST_SUITE_P(Shapes, Conv2dTest,
+                         ::testing::Combine(::testing::ValuesIn(cases()),
+                                            ::testing::Values(Precision::Fp32, Precision::Fp16)),
+                         [](const auto& p) { return caseName(std::get<0>(p.param).name, std::get<1>(p.param)); });
 
 class Conv2dErrors : public testing::DeviceTest {};
 
@@ -213,11 +224,14 @@ struct InstanceCase {
     Conv2dTiling tiling;
 };
 
-class Conv2dInstances : public testing::DeviceTest, public ::testing::WithParamInterface<InstanceCase> {};
+class Conv2dInstances : public testing::DeviceTest,
+                        public ::testing::WithParamInterface<std::tuple<InstanceCase, Precision>> {};
 
 TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
-    Conv2dConfig c = GetParam().config;
+    const InstanceCase& tc = std::get<0>(GetParam());
+    Conv2dConfig c = tc.config;
     c.weightSets = 2;
+    c.precision = std::get<1>(GetParam());
     const std::uint32_t batch = 2, instances = 3;
     const std::uint32_t inItems = c.inputShape(batch).elements(), outItems = c.outputShape(batch).elements();
     const std::size_t perSet = std::size_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW;
@@ -241,7 +255,7 @@ TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
         ov.offset = 7 + i * outStride, ov.shape = c.outputShape(batch), ov.batchStride = outItems / batch;
         views.push_back({iv, ov, sets[i]});
     }
-    auto op = Conv2d::create(device(), c, GetParam().tiling, GetParam().name);
+    auto op = Conv2d::create(device(), c, tc.tiling, tc.name);
     ASSERT_TRUE(op) << op.error().message;
     ASSERT_TRUE(op->upload(w, b));
     std::size_t dispatches = 0;
@@ -259,7 +273,8 @@ TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
         const std::span<const float> ws(w.data() + sets[i] * perSet, perSet);
         const std::span<const float> bs(b.data() + sets[i] * c.outChannels, c.outChannels);
         SCOPED_TRACE(fmt::format("instance {} (weight set {})", i, sets[i]));
-        EXPECT_MATCHES_REFERENCE(got, testing::conv2dReference(one, batch, x[i], ws, bs), 1e-5);
+        EXPECT_MATCHES_REFERENCE(got, testing::conv2dReference(one, batch, x[i], ws, bs),
+                                 precisionInfo(c.precision).relTolerance);
     }
 }
 
@@ -276,8 +291,10 @@ std::vector<InstanceCase> instanceCases() {
         {"storage_unrolled_padded_strided", padded, {2, 1, 0, true, false, true}},
     };
 }
-INSTANTIATE_TEST_SUITE_P(Sets, Conv2dInstances, ::testing::ValuesIn(instanceCases()),
-                         [](const auto& p) { return p.param.name; });
+INSTANTIATE_TEST_SUITE_P(Sets, Conv2dInstances,
+                         ::testing::Combine(::testing::ValuesIn(instanceCases()),
+                                            ::testing::Values(Precision::Fp32, Precision::Fp16)),
+                         [](const auto& p) { return caseName(std::get<0>(p.param).name, std::get<1>(p.param)); });
 
 // Instances whose inputs live in different buffers cannot share bindings: each gets its own dispatch.
 TEST_F(Conv2dErrors, InstancesInSeparateBuffersGetTheirOwnDispatches) {
@@ -307,6 +324,35 @@ TEST_F(Conv2dErrors, InstancesInSeparateBuffersGetTheirOwnDispatches) {
                              testing::conv2dReference(one, 1, x0, std::span(w).subspan(perSet, perSet), {}), 1e-5);
     EXPECT_MATCHES_REFERENCE(testing::download(out1),
                              testing::conv2dReference(one, 1, x1, std::span(w).subspan(0, perSet), {}), 1e-5);
+}
+
+TEST_F(Conv2dErrors, Int8WeightsAreAnError) {
+    Conv2dConfig c = conv(3, 9, 9, 8, 3);
+    c.precision = Precision::Int8;
+    auto op = Conv2d::create(device(), c, "int8");
+    ASSERT_FALSE(op);
+    EXPECT_NE(op.error().message.find("fp32 or fp16"), std::string::npos) << op.error().message;
+}
+
+// fp16 storage rounds each weight to the nearest half: a weight that is exactly a half comes through exactly,
+// so the output equals the fp32 result of the same weights (and differs from unrounded ones).
+TEST_F(Conv2dErrors, Fp16WeightsAreTheNearestHalves) {
+    Conv2dConfig c = conv(2, 5, 6, 5, 3);
+    std::vector<float> w = testing::randomUniform(5 * 2 * 9, -0.5f, 0.5f, 61);
+    for (float& v : w) {
+        v = fromHalf(toHalf(v));
+    }
+    const auto x = testing::randomUniform(2 * 5 * 6, -1.0f, 1.0f, 62);
+    const auto b = testing::randomUniform(5, -0.5f, 0.5f, 63);
+    c.precision = Precision::Fp16;
+    auto op = Conv2d::create(device(), c, "halves");
+    ASSERT_TRUE(op) << op.error().message;
+    ASSERT_TRUE(op->upload(w, b));
+    auto input = testing::makeTensor(device(), c.inputShape(1), x);
+    auto output = testing::makePoisoned(device(), c.outputShape(1));
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+    EXPECT_MATCHES_REFERENCE(testing::download(output), testing::conv2dReference(c, 1, x, w, b), 1e-5);
+    EXPECT_LT(op->weightBytes(), std::size_t(8 * 2 * 9 * 4)) << "fp16 weights take half the bytes of fp32";
 }
 
 TEST_F(Conv2dErrors, WeightSetsOutOfRangeAreAnError) {
