@@ -355,6 +355,48 @@ TEST_F(Conv2dErrors, Fp16WeightsAreTheNearestHalves) {
     EXPECT_LT(op->weightBytes(), std::size_t(8 * 2 * 9 * 4)) << "fp16 weights take half the bytes of fp32";
 }
 
+// The default tiling cuts a row into the fewest blocks of at most 14 columns, of equal width (the last may be
+// narrower), rounded up to whole pool windows: the paper's layers get 13, 12 and 14 columns, the narrow one its row.
+TEST_F(Conv2dErrors, DefaultTilingCutsRowsIntoEvenBlocks) {
+    auto pooled = [](Conv2dConfig c) {
+        c.poolH = c.poolW = 2;
+        return c;
+    };
+    const struct {
+        Conv2dConfig config;
+        std::uint32_t columns, vec4s;
+    } paper[] = {
+        {conv(32, 26, 30, 32, 6, true), 13, 2},        // 25 columns: 2 blocks
+        {pooled(conv(3, 58, 65, 32, 6, true)), 12, 2}, // 60 columns feed the pool: 5 blocks
+        {pooled(conv(3, 29, 33, 32, 6, true)), 14, 2}, // 28: 2 blocks
+        {conv(32, 12, 14, 32, 6, true), 9, 1},         // 9: one block of 4 channels
+    };
+    for (const auto& e : paper) {
+        const Conv2dTiling t = ops::conv2dTiling(e.config, device());
+        EXPECT_EQ(t.outputsPerRow, e.columns) << e.config.usedWidth() << " columns";
+        EXPECT_EQ(t.channelVec4s, e.vec4s) << e.config.usedWidth() << " columns";
+    }
+    for (std::uint32_t pool : {1u, 2u, 3u}) {
+        for (std::uint32_t width = 1; width <= 100; ++width) {
+            Conv2dConfig c = conv(4, 3 * pool, width * pool + 2, 8, 3);
+            c.poolH = c.poolW = pool;
+            const std::uint32_t used = c.usedWidth();
+            const Conv2dTiling t = ops::conv2dTiling(c, device());
+            SCOPED_TRACE(fmt::format("{} columns used, pool {}", used, pool));
+            ASSERT_GT(t.outputsPerRow, 0u);
+            EXPECT_EQ(t.outputsPerRow % pool, 0u) << "whole pool windows";
+            const std::uint32_t blocks = (used + t.outputsPerRow - 1) / t.outputsPerRow;
+            // At most 14 columns a block, rounded up to whole windows (which can only save a block).
+            EXPECT_LE(t.outputsPerRow, 14 + pool - 1);
+            EXPECT_LE(blocks, (used + 13) / 14) << "the fewest blocks of at most 14 columns";
+            if (pool <= 2) {
+                EXPECT_EQ(blocks, (used + 13) / 14);
+            }
+            EXPECT_LT(t.outputsPerRow, (used + blocks - 1) / blocks + pool) << "blocks of equal width";
+        }
+    }
+}
+
 TEST_F(Conv2dErrors, WeightSetsOutOfRangeAreAnError) {
     for (std::uint32_t sets : {0u, 5u}) {
         Conv2dConfig c = conv(1, 5, 5, 4, 3);
