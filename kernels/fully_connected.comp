@@ -51,6 +51,8 @@ layout(constant_id = 14) const bool FUSED_SUM = false;
 // a loop's accumulators in memory and blend every update with the loop's lane mask.
 layout(constant_id = 15) const bool UNROLL_STEPS = false;
 
+const uint STEP_GROUP = 2; // unrolled steps fetched at once (see FETCH_STEP)
+const uint STEP_SLOTS = UNROLL_STEPS ? STEP_GROUP : 1;
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
 const uint OUTPUTS_PER = VEC4S * 4;
@@ -110,23 +112,34 @@ void reducePartials() {
     finish(n, feature, sum);
 }
 
-// Input feature step u of this invocation: written once, expanded in the unrolled and the looped form. Features
-// past K have zero weights (the host pads them); their input index is clamped.
-#define ACCUMULATE_STEP(u)                                                                          \
+// Input feature step u of this invocation, in two parts written once and expanded in the unrolled and the
+// looped form: FETCH_STEP reads its inputs and weights into slot i, ACCUMULATE_STEP does the multiply-adds of
+// slot i. Unrolled, the steps go in groups of STEP_GROUP, all fetched before any arithmetic: lavapipe
+// fetches a texel through an out-of-line call that clobbers every vector register, so the accumulators are
+// saved and restored around each fetch, once per group instead of once per fetch. Features past K have zero
+// weights (the host pads them); their input index is clamped.
+#define FETCH_STEP(u, i)                                                                            \
 {                                                                                                   \
-    const uint k = min(u * SLICES + sc, K - 1);                                                     \
-    float x[BATCH_TILE];                                                                            \
+    const uint step = (u);                                                                          \
+    const uint k = min(step * SLICES + sc, K - 1);                                                  \
     for (uint b = 0; b < BATCH_TILE; ++b) {                                                         \
-        x[b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];    \
-        inputSum[b] += x[b];                                                                        \
+        xs[i][b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];\
     }                                                                                               \
     for (uint word = 0; word < WORDS; ++word) {                                                     \
-        const uint index = ((u * GROUPS + g) * SLICES + sc) * WORDS + word;                         \
-        const uvec4 w = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];      \
-        for (uint j = 0; j < PER_WORD; ++j) {                                                       \
-            const vec4 wv = unpackWeights(w, j);                                                    \
-            for (uint b = 0; b < BATCH_TILE; ++b) {                                                 \
-                acc[b][word * PER_WORD + j] = fma(vec4(x[b]), wv, acc[b][word * PER_WORD + j]);     \
+        const uint index = ((step * GROUPS + g) * SLICES + sc) * WORDS + word;                      \
+        ws[i][word] = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];        \
+    }                                                                                               \
+}
+#define ACCUMULATE_STEP(i)                                                                          \
+{                                                                                                   \
+    [[unroll]] for (uint b = 0; b < BATCH_TILE; ++b) {                                              \
+        inputSum[b] += xs[i][b];                                                                    \
+    }                                                                                               \
+    [[unroll]] for (uint word = 0; word < WORDS; ++word) {                                          \
+        [[unroll]] for (uint j = 0; j < PER_WORD; ++j) {                                            \
+            const vec4 wv = unpackWeights(ws[i][word], j);                                          \
+            [[unroll]] for (uint b = 0; b < BATCH_TILE; ++b) {                                      \
+                acc[b][word * PER_WORD + j] = fma(vec4(xs[i][b]), wv, acc[b][word * PER_WORD + j]); \
             }                                                                                       \
         }                                                                                           \
     }                                                                                               \
@@ -154,13 +167,25 @@ void main() {
         inputSum[b] = 0.0;
         inBase[b] = p.inOffset + min(n0 + b, p.batch - 1) * p.inBatchStride;
     }
+    float xs[STEP_SLOTS][BATCH_TILE];
+    uvec4 ws[STEP_SLOTS][WORDS];
     if (UNROLL_STEPS) {
-        [[unroll]] for (uint u = 0; u < K_STEPS; ++u) {
-            ACCUMULATE_STEP(u)
+        [[unroll]] for (uint u0 = 0; u0 < K_STEPS; u0 += STEP_GROUP) {
+            [[unroll]] for (uint i = 0; i < STEP_GROUP; ++i) {
+                if (u0 + i < K_STEPS) {
+                    FETCH_STEP(u0 + i, i)
+                }
+            }
+            [[unroll]] for (uint i = 0; i < STEP_GROUP; ++i) {
+                if (u0 + i < K_STEPS) {
+                    ACCUMULATE_STEP(i)
+                }
+            }
         }
     } else {
         for (uint u = 0; u < K_STEPS; ++u) {
-            ACCUMULATE_STEP(u)
+            FETCH_STEP(u, 0)
+            ACCUMULATE_STEP(0)
         }
     }
 
