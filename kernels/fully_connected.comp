@@ -51,7 +51,9 @@ layout(constant_id = 14) const bool FUSED_SUM = false;
 // a loop's accumulators in memory and blend every update with the loop's lane mask.
 layout(constant_id = 15) const bool UNROLL_STEPS = false;
 
-const uint STEP_GROUP = 2; // unrolled steps fetched at once (see FETCH_STEP)
+// Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, fc1 of the paper (int8), 2026-12-18: 2 steps
+// 3.44 - 3.56 ms, 4 steps 3.52 - 3.67, 8 steps 3.87 - 3.88, 1 step 3.82 - 5.01 (a loaded minute).
+const uint STEP_GROUP = 2;
 const uint STEP_SLOTS = UNROLL_STEPS ? STEP_GROUP : 1;
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
