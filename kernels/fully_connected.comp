@@ -51,8 +51,9 @@ layout(constant_id = 14) const bool FUSED_SUM = false;
 // a loop's accumulators in memory and blend every update with the loop's lane mask.
 layout(constant_id = 15) const bool UNROLL_STEPS = false;
 
-// Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, fc1 of the paper (int8), 2026-12-18: 2 steps
-// 3.44 - 3.56 ms, 4 steps 3.52 - 3.67, 8 steps 3.87 - 3.88, 1 step 3.82 - 5.01 (a loaded minute).
+// Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, the paper's fc1 (int8), alternated rounds on
+// 2026-12-18: 2 steps 3.44 - 3.56 ms against 3.52 - 3.67 for 4 and 3.87 - 3.88 for 8; in a later, loaded
+// minute 4.02 - 4.28 against 3.82 - 5.01 for 1 step.
 const uint STEP_GROUP = 2;
 const uint STEP_SLOTS = UNROLL_STEPS ? STEP_GROUP : 1;
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
