@@ -107,17 +107,17 @@ vec4 unpackWeights(uvec4 word, uint slot) {
         const uint shift = start & 3u;                                                              \
         const int last = textureSize(inputTexels) - 1;                                              \
         vec4 t[ROW_TEXELS];                                                                         \
-        for (uint i = 0; i < ROW_TEXELS; ++i) {                                          \
+        for (uint i = 0; i < ROW_TEXELS; ++i) {                                                     \
             t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));                    \
         }                                                                                           \
-        for (uint j = 0; j < IN_SPAN; ++j) {                                             \
+        for (uint j = 0; j < IN_SPAN; ++j) {                                                        \
             const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];                       \
             const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];           \
             const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));            \
             row[j] = (unpadded || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;               \
         }                                                                                           \
     } else {                                                                                        \
-        for (uint j = 0; j < IN_SPAN; ++j) {                                             \
+        for (uint j = 0; j < IN_SPAN; ++j) {                                                        \
             const int ix = ix0 + int(j);                                                            \
             const uint index = rowBase + uint(clamp(ix, 0, int(W_IN) - 1));                         \
             const float v = TEXEL_INPUT ? texelFetch(inputTexels, int(index)).x : src[index];       \
@@ -125,7 +125,7 @@ vec4 unpackWeights(uvec4 word, uint slot) {
         }                                                                                           \
     }                                                                                               \
     uvec4 words[ROW_WORDS];                                                                         \
-    for (uint i = 0; i < ROW_WORDS; ++i) {                                               \
+    for (uint i = 0; i < ROW_WORDS; ++i) {                                                          \
         const uint index = ((wGroup * C_IN + ci) * K_H + kh) * ROW_WORDS + i;                       \
         words[i] = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];           \
     }                                                                                               \

@@ -180,8 +180,8 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
                         std::uint32_t* word = row + std::size_t(f / perWord) * 4;
                         for (std::uint32_t channel = 0; channel < 4; ++channel) {
                             if (half) {
-                                word[2 * (f % 2) + channel / 2] |= std::uint32_t(toHalf(at(channel)))
-                                                                   << (16 * (channel % 2));
+                                word[2 * (f % perWord) + channel / 2] |= std::uint32_t(toHalf(at(channel)))
+                                                                         << (16 * (channel % 2));
                             } else {
                                 word[channel] = std::bit_cast<std::uint32_t>(at(channel));
                             }
