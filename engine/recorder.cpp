@@ -220,6 +220,12 @@ void Recorder::computeBarrier() {
             VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT);
 }
 
+void Recorder::fail(Error error) {
+    if (!error_) {
+        error_ = std::move(error);
+    }
+}
+
 Result<void> Recorder::finish() {
     if (error_) {
         return *error_;

@@ -143,6 +143,8 @@ public:
     std::size_t dispatchCount() const { return dispatches_; }
     // The first error met while recording, if any.
     Result<void> finish();
+    // Records an error met by an op while recording (finish() reports the first one).
+    void fail(Error error);
 
 private:
     // Makes a `format` view of the binding's range, kept with this recording's descriptor sets, and sets

@@ -5,8 +5,8 @@
 // int8 quads with one scale per output. Accumulation is fp32.
 //
 // The input features are dealt out across lanes: invocation s of output group g handles features
-// k = u * SLICES + s for u < K_STEPS, straight-line (loops of loads cost far more than straight-line code
-// on CPU drivers), with the weights stored [K_STEPS][groups][SLICES][WORDS] so that adjacent lanes read
+// k = u * SLICES + s for u < K_STEPS (or in quads, QUAD_ORDER), straight-line (loops of loads cost far more
+// than straight-line code on CPU drivers), with the weights stored [K_STEPS][groups][SLICES][WORDS] so that adjacent lanes read
 // adjacent 16-byte words. Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
 // keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds up with the bias, scale and
 // activation. Where one subgroup (or one invocation) covers all of a group's input features, PARTIALS is 1
@@ -50,11 +50,20 @@ layout(constant_id = 14) const bool FUSED_SUM = false;
 // The loop over the K_STEPS input features unrolled (host's choice, see fullyConnectedTiling): CPU drivers keep
 // a loop's accumulators in memory and blend every update with the loop's lane mask.
 layout(constant_id = 15) const bool UNROLL_STEPS = false;
+// Features in quads: step u of slice s is feature k = 4 * ((u / 4) * SLICES + s) + u % 4, so that an invocation's
+// steps 4i .. 4i + 3 take four consecutive features (the host packs the weights to match; K and K_STEPS are
+// multiples of 4). With VEC4_INPUT (and TEXEL_INPUT) the input view is RGBA32F and one fetch brings the four:
+// p.inOffset and p.inBatchStride, counted in floats from the view's start, are then multiples of 4. Without it
+// (an input view that is not so aligned) each feature is fetched on its own.
+layout(constant_id = 16) const bool QUAD_ORDER = false;
+layout(constant_id = 17) const bool VEC4_INPUT = false;
 
 // Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, the paper's fc1 (int8), alternated rounds on
 // 2026-12-18: 2 steps 3.44 - 3.56 ms against 3.52 - 3.67 for 4 and 3.87 - 3.88 for 8; in a later, loaded
-// minute 4.02 - 4.28 against 3.82 - 5.01 for 1 step.
-const uint STEP_GROUP = 2;
+// minute 4.02 - 4.28 against 3.82 - 5.01 for 1 step. With the input in quads (VEC4_INPUT), a group is a quad:
+// fc1 int8 in three alternated rounds of a loaded minute, 17.0 - 18.6 GFLOP/s with 2, 18.2 - 19.2 with 4 and
+// 17.0 - 19.6 with 8 (14.9 - 15.7 for the single-feature input before).
+const uint STEP_GROUP = VEC4_INPUT ? 4 : 2;
 const uint STEP_SLOTS = UNROLL_STEPS ? STEP_GROUP : 1;
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);
 const uint VEC4S = WORDS * PER_WORD; // vec4s of weights per invocation per feature
@@ -124,9 +133,22 @@ void reducePartials() {
 #define FETCH_STEP(u, i)                                                                            \
 {                                                                                                   \
     const uint step = (u);                                                                          \
-    const uint k = min(step * SLICES + sc, K - 1);                                                  \
-    for (uint b = 0; b < BATCH_TILE; ++b) {                                                         \
-        xs[i][b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];\
+    if (VEC4_INPUT) {                                                                               \
+        if (step % 4 == 0) {                                                                        \
+            const uint q = min((step / 4) * SLICES + sc, K / 4 - 1);                                \
+            for (uint b = 0; b < BATCH_TILE; ++b) {                                                 \
+                xq[b] = texelFetch(inputTexels, int(inBase[b] / 4 + q));                            \
+            }                                                                                       \
+        }                                                                                           \
+        for (uint b = 0; b < BATCH_TILE; ++b) {                                                     \
+            xs[i][b] = xq[b][step % 4];                                                             \
+        }                                                                                           \
+    } else {                                                                                        \
+        const uint k = min(QUAD_ORDER ? 4 * ((step / 4) * SLICES + sc) + step % 4                  \
+                                      : step * SLICES + sc, K - 1);                                 \
+        for (uint b = 0; b < BATCH_TILE; ++b) {                                                     \
+            xs[i][b] = TEXEL_INPUT ? texelFetch(inputTexels, int(inBase[b] + k)).x : src[inBase[b] + k];\
+        }                                                                                           \
     }                                                                                               \
     for (uint word = 0; word < WORDS; ++word) {                                                     \
         const uint index = ((step * GROUPS + g) * SLICES + sc) * WORDS + word;                      \
@@ -171,6 +193,7 @@ void main() {
         inBase[b] = p.inOffset + min(n0 + b, p.batch - 1) * p.inBatchStride;
     }
     float xs[STEP_SLOTS][BATCH_TILE];
+    vec4 xq[BATCH_TILE]; // VEC4_INPUT: the four features of the current quad of steps
     uvec4 ws[STEP_SLOTS][WORDS];
     if (UNROLL_STEPS) {
         [[unroll]] for (uint u0 = 0; u0 < K_STEPS; u0 += STEP_GROUP) {

@@ -44,6 +44,10 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     // the 1000-feature layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12
     // ms).
     t.unrollSteps = t.kSteps >= 64;
+    // Four input features a fetch, for those unrolled layers: fc1 int8 3.13 - 3.39 ms against 3.67 - 3.74, fp16
+    // 4.81 - 4.87 against 6.06 - 6.08 (two alternated rounds, 2026-12-18); not fp32, whose four weight words per
+    // feature made it slower (14.1 ms against 8.5 - 10.7 in three).
+    t.vec4Input = t.unrollSteps && c.precision != Precision::Fp32;
     t.batchTile = c.maxBatch >= 4 ? 4 : 1;
     if (t.batchTile > 1) {
         t.words = std::max<std::uint32_t>(1, t.words / 2);
@@ -102,6 +106,8 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
         op.tiling_.subgroupReduce = false;
     }
     op.tiling_.texelInput = tiling.texelInput && texelViewFits(device, config.inFeatures);
+    op.tiling_.vec4Input =
+        tiling.vec4Input && op.tiling_.texelInput && config.inFeatures % 4 == 0 && tiling.kSteps % 4 == 0;
     op.name_ = name;
     const FullyConnectedTiling& t = op.tiling_;
 
@@ -113,48 +119,23 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
                                      name, config.inFeatures, limit),
                          VK_ERROR_FEATURE_NOT_PRESENT);
     }
-    const std::string kernel = t.subgroupReduce ? "fully_connected" : "fully_connected_plain";
     const std::uint32_t featuresPerChunk = groupsPerChunk * op.outputsPerInvocation();
     const std::uint32_t totalGroups = ceilDiv(config.outFeatures, op.outputsPerInvocation());
     op.tiling_.texelWeights =
         tiling.texelWeights &&
         TexelView::fits(device, std::uint64_t(std::min(groupsPerChunk, totalGroups)) * groupBytes(config, t));
-    auto constants = [&](std::uint32_t outputs, std::uint32_t phase) {
-        // The second pass has one invocation per output, in workgroups of the default size.
-        const std::uint32_t wg = phase == 0 ? t.workgroupSize : VKFACE_WG_FC;
-        return std::vector<std::uint32_t>{config.inFeatures,
-                                          outputs,
-                                          config.outFeatures,
-                                          config.relu ? 1u : 0u,
-                                          t.kSteps,
-                                          t.words,
-                                          t.batchTile,
-                                          phase,
-                                          precisionInfo(config.precision).format,
-                                          t.subgroupReduce ? 1u : 0u,
-                                          op.partials(),
-                                          t.texelWeights ? 1u : 0u,
-                                          t.texelInput ? 1u : 0u,
-                                          wg,
-                                          phase == 0 && t.fusedSum && op.partials() > 1 ? 1u : 0u,
-                                          phase == 0 && t.unrollSteps ? 1u : 0u};
-    };
     for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
         Chunk chunk;
         chunk.featureBegin = begin;
         chunk.features = std::min(featuresPerChunk, config.outFeatures - begin);
         chunk.groups = ceilDiv(chunk.features, op.outputsPerInvocation());
-        const std::string label = op.chunks_.empty() ? fmt::format("{} (fully_connected)", name)
-                                                     : fmt::format("{} (from feature {})", name, begin);
-        VKFACE_ASSIGN(chunk.pipeline,
-                      ComputePipeline::create(device, {kernel, constants(chunk.features, 0), 9,
-                                                       sizeof(kernels::FullyConnectedParams), label, 0, 3u << 6}));
+        VKFACE_ASSIGN(chunk.pipeline, ComputePipeline::create(device, op.pipelineDesc(chunk, 0, t.vec4Input)));
         op.chunks_.push_back(std::move(chunk));
     }
     if (!op.onePass()) {
-        VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, {kernel, constants(config.outFeatures, 1), 9,
-                                                                   sizeof(kernels::FullyConnectedParams),
-                                                                   fmt::format("{} (sum)", name), 0, 3u << 6}));
+        Chunk all;
+        all.features = config.outFeatures;
+        VKFACE_ASSIGN(op.reduce_, ComputePipeline::create(device, op.pipelineDesc(all, 1, false)));
     }
     // With one partial sum per output it is never written, and without the fused sum the counters are not
     // used; the bindings still need buffers.
@@ -170,6 +151,48 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
     const std::vector<std::uint32_t> zeros(counters / 4, 0u);
     VKFACE_TRY(uploadBytes(device, op.counters_, 0, std::as_bytes(std::span(zeros))));
     return op;
+}
+
+PipelineDesc FullyConnected::pipelineDesc(const Chunk& chunk, std::uint32_t phase, bool vec4Input) const {
+    const FullyConnectedConfig& config = config_;
+    const FullyConnectedTiling& t = tiling_;
+    // The second pass has one invocation per output, in workgroups of the default size.
+    const std::uint32_t wg = phase == 0 ? t.workgroupSize : VKFACE_WG_FC;
+    std::vector<std::uint32_t> constants{config.inFeatures,
+                                         chunk.features,
+                                         config.outFeatures,
+                                         config.relu ? 1u : 0u,
+                                         t.kSteps,
+                                         t.words,
+                                         t.batchTile,
+                                         phase,
+                                         precisionInfo(config.precision).format,
+                                         t.subgroupReduce ? 1u : 0u,
+                                         partials(),
+                                         t.texelWeights ? 1u : 0u,
+                                         t.texelInput ? 1u : 0u,
+                                         wg,
+                                         phase == 0 && t.fusedSum && partials() > 1 ? 1u : 0u,
+                                         phase == 0 && t.unrollSteps ? 1u : 0u,
+                                         phase == 0 && t.vec4Input ? 1u : 0u,
+                                         phase == 0 && vec4Input ? 1u : 0u};
+    std::string label;
+    if (phase == 1) {
+        label = fmt::format("{} (sum)", name_);
+    } else {
+        label = chunk.featureBegin == 0 ? fmt::format("{} (fully_connected)", name_)
+                                        : fmt::format("{} (from feature {})", name_, chunk.featureBegin);
+        if (t.vec4Input && !vec4Input) {
+            label += " (unaligned input)";
+        }
+    }
+    return {t.subgroupReduce ? "fully_connected" : "fully_connected_plain",
+            std::move(constants),
+            9,
+            sizeof(kernels::FullyConnectedParams),
+            std::move(label),
+            0,
+            3u << 6};
 }
 
 Result<void> FullyConnected::upload(std::span<const float> weights, std::span<const float> bias) {
@@ -225,7 +248,7 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
         words.assign(chunkBytes[i] / 4, c.precision == Precision::Int8 ? 0x80808080u : 0u);
         for (std::uint32_t u = 0; u < steps; ++u) {
             for (std::uint32_t s = 0; s < S; ++s) {
-                const std::uint32_t k = u * S + s;
+                const std::uint32_t k = tiling_.vec4Input ? 4 * ((u / 4) * S + s) + u % 4 : u * S + s;
                 if (k >= K) {
                     continue;
                 }
@@ -299,13 +322,23 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
         const std::uint32_t n = std::min(perDispatch, batch - first);
         const TensorView inPart = input.items(first, n), outPart = output.items(first, n);
         const BoundView in = bindView(recorder.device(), inPart), out = bindView(recorder.device(), outPart);
-        const BoundView texels = tiling_.texelInput ? recorder.texelView(inPart) : in;
+        // Four features a fetch need the item's features 16-byte aligned in the view; else they come one by one.
+        const bool vec4 = tiling_.vec4Input && inPart.offset % 4 == 0 && (n == 1 || inPart.batchStride % 4 == 0);
+        const BoundView texels = tiling_.texelInput ? recorder.texelView(inPart, vec4) : in;
         // Without texel input the kernel's input texel binding is declared but not read: any float view.
         const BufferBinding inputTexels = tiling_.texelInput ? texels.binding : bind(biasTexels_);
         const std::uint32_t inOffset = tiling_.texelInput ? texels.view.offset : in.view.offset;
         const std::string suffix = n == batch ? "" : fmt::format(" (items {}-{})", first, first + n - 1);
         for (std::size_t i = 0; i < chunks_.size(); ++i) {
             const Chunk& chunk = chunks_[i];
+            if (tiling_.vec4Input && !vec4 && chunk.unalignedInput.pipeline() == VK_NULL_HANDLE) {
+                Result<ComputePipeline> pipeline = ComputePipeline::create(*device_, pipelineDesc(chunk, 0, false));
+                if (!pipeline) {
+                    recorder.fail(std::move(pipeline).error().context(name_));
+                    return;
+                }
+                chunk.unalignedInput = std::move(pipeline).value();
+            }
             const kernels::FullyConnectedParams params{
                 n, inOffset, input.batchStride, out.view.offset, output.batchStride, chunk.featureBegin};
             const BufferBinding buffers[] = {
@@ -317,7 +350,7 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
                                         partialBytes * (tiling_.fusedSum ? 2 : 1) +
                                         std::uint64_t(n) * chunk.features * 4;
             recorder.dispatch(
-                chunk.pipeline, buffers, params,
+                tiling_.vec4Input && !vec4 ? chunk.unalignedInput : chunk.pipeline, buffers, params,
                 Groups{ceilDiv(slices(), tiling_.workgroupSize), chunk.groups, ceilDiv(n, tiling_.batchTile)},
                 {(chunks_.size() == 1 ? name_ : fmt::format("{} [{}]", name_, i)) + suffix, kernel, shapes,
                  2ull * n * config_.inFeatures * chunk.features, bytes});

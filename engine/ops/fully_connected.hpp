@@ -34,6 +34,10 @@ struct FullyConnectedTiling {
     std::uint32_t workgroupSize = 0; // invocations per workgroup; 0: VKFACE_WG_FC
     bool fusedSum = true;            // partial sums added up by the last workgroup, not a second dispatch
     bool unrollSteps = false;        // the loop over an invocation's kSteps input features unrolled
+    // With texelInput, four consecutive input features per fetch (an RGBA32F view; see fully_connected.comp
+    // QUAD_ORDER): where inFeatures and kSteps are multiples of 4. An input view whose offset or batch stride
+    // is not gets its features fetched one by one, by a pipeline built when first needed.
+    bool vec4Input = false;
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
 
@@ -64,7 +68,12 @@ private:
         std::uint32_t features = 0;
         std::uint32_t groups = 0;
         ComputePipeline pipeline;
+        // With vec4Input, the same kernel fetching the input feature by feature, for input views that are not
+        // 16-byte aligned: built by the first record() that needs it.
+        mutable ComputePipeline unalignedInput;
     };
+
+    PipelineDesc pipelineDesc(const Chunk& chunk, std::uint32_t phase, bool vec4Input) const;
 
     std::uint32_t outputsPerInvocation() const;
     const TexelView& texels(std::size_t chunk) const;

@@ -41,6 +41,7 @@ TEST_P(FullyConnectedTest, MatchesReference) {
         EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
         EXPECT_EQ(op->tiling().fusedSum, tc.tiling.fusedSum);
         EXPECT_EQ(op->tiling().unrollSteps, tc.tiling.unrollSteps);
+        EXPECT_EQ(op->tiling().vec4Input, tc.tiling.vec4Input) << "the case is meant to test that input path";
     }
     if (tc.onePass >= 0) {
         EXPECT_EQ(op->onePass(), tc.onePass == 1) << "the case is meant to test one pass or two";
@@ -83,6 +84,14 @@ std::vector<FcCase> cases() {
     v.push_back(
         {"unrolled_steps_batch_tile", 301, 23, 5, true, true, 0, {7, 1, 3, false, false, false, 0, false, true}});
     v.push_back({"unrolled_steps_one_lane", 45, 19, 2, false, true, 0, {64, 3, 1, true, true, true, 0, true, true}, 1});
+    // The input four features a fetch (the paper's first layer): unrolled, with a batch tile, looped, and with
+    // more steps than the input has features.
+    v.push_back({"quad_input", 316, 23, 5, true, true, 0, {16, 2, 1, true, true, true, 0, true, true, true}});
+    v.push_back(
+        {"quad_input_batch_tile", 316, 23, 5, true, true, 0, {8, 1, 3, false, true, true, 0, true, true, true}});
+    v.push_back({"quad_input_looped", 316, 23, 3, true, true, 0, {12, 1, 1, true, true, true, 0, true, false, true}});
+    v.push_back(
+        {"quad_input_one_lane", 44, 19, 2, false, true, 0, {64, 3, 1, true, true, true, 0, true, true, true}, 1});
     for (std::uint32_t steps : {1u, 5u, 16u}) {
         for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
@@ -115,6 +124,50 @@ INSTANTIATE_TEST_SUITE_P(Shapes, FullyConnectedTest,
                          });
 
 class FullyConnectedLarge : public testing::DeviceTest {};
+
+// The paper's first layer reads its input four features a fetch with fp16 and int8 weights (measured faster on
+// lavapipe), not with fp32; the 1000-input layers keep one feature a step.
+TEST_F(FullyConnectedLarge, DefaultTilingReadsQuadsWhereItPays) {
+    for (Precision precision : {Precision::Fp32, Precision::Fp16, Precision::Int8}) {
+        SCOPED_TRACE(precisionInfo(precision).name);
+        FullyConnectedConfig c;
+        c.inFeatures = 37632, c.outFeatures = 1000, c.precision = precision;
+        const FullyConnectedTiling fc1 = ops::fullyConnectedTiling(c, device());
+        EXPECT_TRUE(fc1.unrollSteps);
+        EXPECT_EQ(fc1.vec4Input, precision != Precision::Fp32);
+        c.inFeatures = 1000;
+        EXPECT_FALSE(ops::fullyConnectedTiling(c, device()).vec4Input);
+    }
+}
+
+// A layer that reads its input four features a fetch, given input views that start, or whose items start,
+// off a 16-byte boundary (a slice of a wider tensor): those come feature by feature, with the same weights.
+TEST_F(FullyConnectedLarge, QuadInputReadsUnalignedViews) {
+    FullyConnectedConfig c;
+    c.inFeatures = 316, c.outFeatures = 37, c.maxBatch = 3, c.relu = true, c.precision = Precision::Fp16;
+    const auto w = testing::randomUniform(std::size_t(c.inFeatures) * c.outFeatures, -0.1f, 0.1f, 72);
+    const auto b = testing::randomUniform(c.outFeatures, -0.5f, 0.5f, 73);
+    auto op = FullyConnected::create(device(), c, {16, 2, 1, true, true, true, 0, true, true, true}, "fc");
+    ASSERT_TRUE(op) << op.error().message;
+    ASSERT_TRUE(op->tiling().vec4Input);
+    ASSERT_TRUE(op->upload(w, b));
+    // (width, first feature): offset and stride both unaligned, both off by two, and both aligned.
+    for (const auto& [width, first] : {std::pair{317u, 1u}, std::pair{318u, 2u}, std::pair{324u, 4u}}) {
+        SCOPED_TRACE(fmt::format("input features {} - {} of {}", first, first + c.inFeatures - 1, width));
+        const auto wide = testing::randomUniform(std::size_t(3) * width, -1.0f, 1.0f, 71 + width);
+        std::vector<float> x;
+        for (std::uint32_t n = 0; n < 3; ++n) {
+            x.insert(x.end(), wide.begin() + n * width + first, wide.begin() + n * width + first + c.inFeatures);
+        }
+        auto input = testing::makeTensor(device(), {3, width, 1, 1}, wide);
+        auto output = testing::makePoisoned(device(), {3, c.outFeatures, 1, 1});
+        ASSERT_TRUE(testing::runRecorded(
+            device(), [&](Recorder& r) { op->record(r, input.view().features(first, c.inFeatures), output.view()); }));
+        EXPECT_MATCHES_REFERENCE(testing::download(output),
+                                 testing::fullyConnectedReference(c.inFeatures, c.outFeatures, true, 3, x, w, b),
+                                 precisionInfo(c.precision).relTolerance);
+    }
+}
 
 // The paper network's first layer: 37632 inputs (two frames' towers at two scales) to 1000 outputs.
 // In fp32 its weights are 150 MB, more than one storage-buffer binding on lavapipe (128 MiB), so they split.
