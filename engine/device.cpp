@@ -280,6 +280,7 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     props.pNext = &props11;
     vkGetPhysicalDeviceProperties2(physicalDevice_, &props);
     driverName_ = fmt::format("{} {}", driver.driverName, driver.driverInfo);
+    driverId_ = driver.driverID;
     std::memcpy(pipelineCacheUuid_, props.properties.pipelineCacheUUID, VK_UUID_SIZE);
     vendorId_ = props.properties.vendorID;
     deviceId_ = props.properties.deviceID;

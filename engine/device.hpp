@@ -105,6 +105,7 @@ public:
     const DeviceFeatures& features() const { return features_; }
     const DeviceLimits& limits() const { return limits_; }
     Validation validation() const { return validation_; }
+    VkDriverId driverId() const { return driverId_; } // VK_DRIVER_ID_MESA_LLVMPIPE for lavapipe
     // "llvmpipe (LLVM 15.0.6, 256 bits), CPU, Vulkan 1.3, Mesa 22.3.6"
     std::string describe() const;
     // A file-name-safe key for per-device caches (pipeline cache, roofline).
@@ -160,6 +161,7 @@ private:
     std::uint32_t queueFamily_ = 0;
     PhysicalDeviceInfo info_;
     std::string driverName_;
+    VkDriverId driverId_ = VkDriverId(0);
     std::uint8_t pipelineCacheUuid_[VK_UUID_SIZE] = {};
     std::uint32_t vendorId_ = 0;
     std::uint32_t deviceId_ = 0;

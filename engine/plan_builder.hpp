@@ -56,6 +56,7 @@ public:
         if (mergeSiblings_) {
             mergeSiblings();
         }
+        scheduleByDepth();
         computeLifetimes();
         allocateArena();
         return std::move(plan_);
@@ -183,6 +184,7 @@ private:
     Result<void> lowerReshape(const Node& n);
     Result<void> placeOutputs();
     void mergeSiblings();
+    void scheduleByDepth();
     void computeLifetimes();
     void allocateArena();
 };

@@ -308,6 +308,56 @@ void Builder::mergeSiblings() {
     }
 }
 
+// The steps ordered by their depth in the graph, stably: a step comes after every step whose output storage it
+// reads and every step that reads the storage it writes (steps that write parts of one root, the branches of a
+// concatenation, need no order). Independent branches then interleave, the large-scale and small-scale layers
+// of the towers, and one barrier serves a layer of each where the graph's order needed one per step: on lavapipe
+// each barrier after a timestamp costs a wake-up of its rasterizer threads (the profiler's overhead), and GPUs
+// can overlap the branches.
+void Builder::scheduleByDepth() {
+    const std::size_t n = plan_.steps.size();
+    std::vector<std::set<int>> reads(n), writes(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        auto add = [&](const Step& s) {
+            for (int v : s.inputs) {
+                reads[i].insert(value(v).root);
+            }
+            writes[i].insert(value(s.output).root);
+        };
+        add(plan_.steps[i]);
+        for (const Step& sib : plan_.steps[i].siblings) {
+            add(sib);
+        }
+    }
+    auto meets = [](const std::set<int>& a, const std::set<int>& b) {
+        for (int r : a) {
+            if (b.count(r)) {
+                return true;
+            }
+        }
+        return false;
+    };
+    std::vector<std::size_t> depth(n, 0);
+    for (std::size_t j = 0; j < n; ++j) {
+        for (std::size_t i = 0; i < j; ++i) {
+            if (meets(reads[j], writes[i]) || meets(writes[j], reads[i])) {
+                depth[j] = std::max(depth[j], depth[i] + 1);
+            }
+        }
+    }
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        order[i] = i;
+    }
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return depth[a] < depth[b]; });
+    std::vector<Step> steps;
+    steps.reserve(n);
+    for (std::size_t i : order) {
+        steps.push_back(std::move(plan_.steps[i]));
+    }
+    plan_.steps = std::move(steps);
+}
+
 void Builder::computeLifetimes() {
     for (int s = 0; s < static_cast<int>(plan_.steps.size()); ++s) {
         auto touch = [&](int v) {

@@ -27,6 +27,15 @@ Result<std::unique_ptr<Profiler>> Profiler::create(DeviceContext& device, std::u
     p->device_ = &device;
     p->maxDispatches_ = maxDispatches;
     p->periodNs_ = device.limits().timestampPeriodNs;
+    // lavapipe runs each dispatch to its end before it reads the next command, and takes a timestamp at the top
+    // of the pipe when it reads it, where at a later stage it first flushes its rasterizer, whose threads then
+    // wake for an empty scene. Its pipeline barriers do that flush too, so that at the top of the pipe a run of
+    // dispatches between two barriers costs one wake-up instead of one per timestamp (one barrier every four
+    // dispatches, 2026-12-18: 11 us a timestamp against 20). Elsewhere the top of the pipe would not wait for
+    // the dispatch.
+    if (device.driverId() == VK_DRIVER_ID_MESA_LLVMPIPE) {
+        p->endStage_ = VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT;
+    }
     std::uint32_t familyCount = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(device.physicalDevice(), &familyCount, nullptr);
     std::vector<VkQueueFamilyProperties> families(familyCount);
@@ -62,16 +71,17 @@ void Profiler::beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) {
     VKFACE_CHECK_MSG(recording_->used < maxDispatches_, "more dispatches than the profiler was made for");
     recording_->kernels.push_back({info, {}});
     // One timestamp between two dispatches, not two: the end of one is the start of the next (a timestamp
-    // written at the compute stage waits for every earlier command anyway). Timestamps are not free (on
-    // lavapipe each wakes its rasterizer threads), so this halves the profiler's cost. Only the first dispatch
-    // writes its own start, once every earlier command has finished.
+    // written at the compute stage waits for every earlier command anyway; on lavapipe see endStage_).
+    // Timestamps are not free (on lavapipe they wake its rasterizer threads), so this halves the profiler's
+    // cost. Only the first dispatch writes its own start, at the compute stage, once every earlier command
+    // (a draw included) has finished.
     if (recording_->used == 0) {
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), 0);
     }
 }
 
 void Profiler::afterDispatch(VkCommandBuffer cmd, const DispatchInfo&) {
-    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, recording_->pool.get(), recording_->used + 1);
+    vkCmdWriteTimestamp(cmd, endStage_, recording_->pool.get(), recording_->used + 1);
     ++recording_->used;
 }
 

@@ -64,6 +64,7 @@ private:
     double periodNs_ = 1.0;
     std::vector<Slot> slots_;
     Slot* recording_ = nullptr;
+    VkPipelineStageFlagBits endStage_ = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT; // of the timestamp after a dispatch
 };
 
 double median(std::vector<double> values);

@@ -212,6 +212,7 @@ void Recorder::barrier(VkPipelineStageFlags srcStages, VkAccessFlags srcAccess, 
     VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     b.srcAccessMask = srcAccess;
     b.dstAccessMask = dstAccess;
+    ++barriers_;
     vkCmdPipelineBarrier(cmd_, srcStages, dstStages, 0, 1, &b, 0, nullptr, 0, nullptr);
 }
 

@@ -141,6 +141,7 @@ public:
     VkCommandBuffer commandBuffer() const { return cmd_; }
     DeviceContext& device() const { return *device_; }
     std::size_t dispatchCount() const { return dispatches_; }
+    std::size_t barrierCount() const { return barriers_; }
     // The first error met while recording, if any.
     Result<void> finish();
     // Records an error met by an op while recording (finish() reports the first one).
@@ -156,6 +157,7 @@ private:
     DescriptorArena* arena_;
     DispatchObserver* observer_;
     std::size_t dispatches_ = 0;
+    std::size_t barriers_ = 0;
     std::optional<Error> error_;
 };
 

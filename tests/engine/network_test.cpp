@@ -103,6 +103,29 @@ TEST_F(NetworkTest, TowersMatchTheReferenceAndFuseAndConcatenateInPlace) {
     EXPECT_EQ(plan->steps.front().fused, "big.relu1,big.pool");
 }
 
+// The large- and small-scale towers are independent: their layers interleave in the plan, so that one barrier
+// serves a layer of both (in the graph's order each layer needs its own).
+TEST_F(NetworkTest, IndependentBranchesShareBarriers) {
+    const graph::Graph g = twoTowers(3);
+    auto plan = plan::planNetwork(g, 1);
+    ASSERT_TRUE(plan) << plan.error().message;
+    std::vector<std::string> order;
+    for (const plan::Step& s : plan->steps) {
+        order.push_back(s.label());
+    }
+    EXPECT_EQ(order, (std::vector<std::string>{"big.conv1", "small.conv1", "big.conv2", "small.conv2", "fc1", "fc2"}));
+    auto net = Network::create(device(), g, {});
+    ASSERT_TRUE(net) << net.error().message;
+    std::size_t barriers = 0, dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        EXPECT_TRUE((*net)->record(r));
+        barriers = r.barrierCount(), dispatches = r.dispatchCount();
+    }));
+    EXPECT_EQ(dispatches, 6u);
+    EXPECT_EQ(barriers, 4u) << "one first, then before the second convolutions, fc1 and fc2";
+    expectMatchesReference(g, 2, 1e-5);
+}
+
 // Towers of the same shapes on different inputs (frame t and frame t-k; a third with the first one's weights):
 // each layer of the towers becomes one step whose siblings share its dispatch, with one weight set per distinct
 // initializer, and the network computes the same as the graph, and as the plan without merging.
