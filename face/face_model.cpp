@@ -156,9 +156,12 @@ Result<void> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64
     const std::uint32_t slots = config_.frameOffset + 1;
     const bool first = frame == 0;
     const ops::FrameLayout& layout = cam.input.layout;
+    // Both scales' first passes between the same barriers, then both second passes.
     auto preprocess = [&](const TensorView& large, const TensorView& small) {
-        cam.large.record(r, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large);
-        cam.small.record(r, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small);
+        const ops::Preprocess::Job jobs[] = {
+            {&cam.large, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large},
+            {&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small}};
+        ops::Preprocess::record(r, jobs);
     };
     std::vector<NetworkBinding> inputs;
     if (!config_.sharedTowers) {

@@ -1,5 +1,6 @@
 #include "engine/ops/preprocess.hpp"
 
+#include <algorithm>
 #include <fmt/format.h>
 
 namespace vkface::ops {
@@ -129,6 +130,49 @@ Result<void> Preprocess::check(const FrameLayout& frame, const Crop& crop, VkDev
 
 void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLayout& frame, const Crop& crop,
                         const Normalization& norm, const TensorView& output) const {
+    const Job job{this, frameBuffer, frame, crop, norm, output};
+    record(recorder, std::span(&job, 1));
+}
+
+void Preprocess::record(Recorder& recorder, std::span<const Job> jobs) {
+    for (std::size_t begin = 0; begin < jobs.size();) {
+        // A round: jobs up to the next repeat of an op.
+        std::size_t end = begin + 1;
+        while (end < jobs.size() && std::none_of(jobs.begin() + begin, jobs.begin() + end,
+                                                 [&](const Job& j) { return j.op == jobs[end].op; })) {
+            ++end;
+        }
+        const std::span<const Job> round = jobs.subspan(begin, end - begin);
+        auto twoPass = [](const Job& j) { return j.op->twoPasses(j.frame, j.crop); };
+        for (const Job& j : round) {
+            if (!twoPass(j)) {
+                j.op->recordPass(recorder, j, 0);
+            }
+        }
+        if (std::any_of(round.begin(), round.end(), twoPass)) {
+            recorder.computeBarrier(); // an earlier recording of these ops may still be reading their rows
+            for (const Job& j : round) {
+                if (twoPass(j)) {
+                    j.op->recordPass(recorder, j, 1);
+                }
+            }
+            recorder.computeBarrier();
+            for (const Job& j : round) {
+                if (twoPass(j)) {
+                    j.op->recordPass(recorder, j, 2);
+                }
+            }
+        }
+        begin = end;
+    }
+}
+
+void Preprocess::recordPass(Recorder& recorder, const Job& job, std::uint32_t pass) const {
+    const FrameLayout& frame = job.frame;
+    const Crop& crop = job.crop;
+    const Normalization& norm = job.norm;
+    const TensorView& output = job.output;
+    const VkBuffer frameBuffer = job.frameBuffer;
     VKFACE_CHECK(output.shape == outputShape() && output.fitsBuffer());
     const Crop c = cropOf(frame, crop);
     kernels::PreprocessParams params{};
@@ -163,7 +207,7 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
     const std::uint32_t bpp = bytesPerPixel(frame.format);
     const std::string shapes = fmt::format("{}x{} frame -> {}", frame.width, frame.height, toString(output.shape));
-    if (!twoPasses(frame, crop)) {
+    if (pass == 0) {
         recorder.dispatch(pipelines_[0][texel], buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
                           {name_, "preprocess", shapes, pixels * config_.outChannels * 12,
                            pixels * (4 * bpp + 4 * config_.outChannels)});
@@ -173,14 +217,15 @@ void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLay
     const std::uint64_t rowsFiltered = std::uint64_t(config_.outWidth) * params.cropHeight;
     const std::uint64_t tapsX = 2 * (params.cropWidth + config_.outWidth - 1) / config_.outWidth + 1;
     const std::uint64_t tapsY = 2 * (params.cropHeight + config_.outHeight - 1) / config_.outHeight + 1;
-    recorder.computeBarrier(); // an earlier recording of this op may still be reading the rows
-    recorder.dispatch(
-        unrolledRows(frame, crop) && unrolledRows_[texel].pipeline() ? unrolledRows_[texel] : pipelines_[1][texel],
-        buffers, params, groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
-        {name_ + " (rows)", "preprocess (rows)",
-         fmt::format("{}x{} frame -> {}x{} rows", frame.width, frame.height, config_.outWidth, params.cropHeight),
-         rowsFiltered * tapsX * 8, std::uint64_t(params.cropWidth) * params.cropHeight * bpp + rowsFiltered * 16});
-    recorder.computeBarrier();
+    if (pass == 1) {
+        recorder.dispatch(
+            unrolledRows(frame, crop) && unrolledRows_[texel].pipeline() ? unrolledRows_[texel] : pipelines_[1][texel],
+            buffers, params, groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
+            {name_ + " (rows)", "preprocess (rows)",
+             fmt::format("{}x{} frame -> {}x{} rows", frame.width, frame.height, config_.outWidth, params.cropHeight),
+             rowsFiltered * tapsX * 8, std::uint64_t(params.cropWidth) * params.cropHeight * bpp + rowsFiltered * 16});
+        return;
+    }
     recorder.dispatch(
         pipelines_[2][0], buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
         {name_, "preprocess", shapes, pixels * tapsY * 8, rowsFiltered * 16 + pixels * 4 * config_.outChannels});

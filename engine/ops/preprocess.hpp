@@ -71,6 +71,19 @@ public:
     void record(Recorder& recorder, VkBuffer frameBuffer, const FrameLayout& frame, const Crop& crop,
                 const Normalization& norm, const TensorView& output) const;
 
+    // Several preprocessings (a camera's two scales), their first passes together between the same two barriers,
+    // then their second passes: two barriers where each op on its own takes two. An op that appears more than
+    // once starts a new round (its row buffer is its own).
+    struct Job {
+        const Preprocess* op = nullptr;
+        VkBuffer frameBuffer = VK_NULL_HANDLE;
+        FrameLayout frame;
+        Crop crop;
+        Normalization norm;
+        TensorView output;
+    };
+    static void record(Recorder& recorder, std::span<const Job> jobs);
+
     // Whether a frame and crop take two passes.
     bool twoPasses(const FrameLayout& frame, const Crop& crop) const;
     // Whether their first pass runs with its taps unrolled (config.rowTaps), where the frame is read as the
@@ -81,6 +94,9 @@ public:
     Shape outputShape() const { return {1, config_.outChannels, config_.outHeight, config_.outWidth}; }
 
 private:
+    // The pass (0: the whole filter in one, else 1 or 2) of one job.
+    void recordPass(Recorder& recorder, const Job& job, std::uint32_t pass) const;
+
     PreprocessConfig config_;
     std::string name_;
     // [pass][reads the frame through an 8-bit texel view (config.texelFrame), or as 32-bit words]; pass 0

@@ -161,6 +161,46 @@ INSTANTIATE_TEST_SUITE_P(Frames, PreprocessTest, ::testing::ValuesIn(cases()),
 
 class PreprocessChecks : public testing::DeviceTest {};
 
+// A camera's two scales recorded together: both first passes between the same two barriers, then both second
+// passes, with the outputs of the ops recorded one by one; an op given twice starts a new round.
+TEST_F(PreprocessChecks, JobsShareBarriersAndMatchSeparateRecordings) {
+    const Frame f = makeFrame(PixelFormat::Rgb8, 640, 480, 0, 0, 103);
+    auto large = Preprocess::create(device(), {PixelFormat::Rgb8, 65, 58, 3, true, true, true, 1080, 24}, "large");
+    auto small = Preprocess::create(device(), {PixelFormat::Rgb8, 33, 29, 3, true}, "small");
+    auto bilinear = Preprocess::create(device(), {PixelFormat::Rgb8, 17, 13, 3, false}, "bilinear");
+    ASSERT_TRUE(large && small && bilinear);
+    auto frame = Buffer::create(device(), f.bytes.size(), kStorageUsage, MemoryUse::Device, "frame");
+    ASSERT_TRUE(frame);
+    ASSERT_TRUE(uploadBytes(device(), *frame, 0, std::as_bytes(std::span(f.bytes))));
+    const Crop crop{};
+    const Normalization norm{{0.5f, 0.4f, 0.3f}, {0.2f, 0.25f, 0.3f}};
+    std::vector<Tensor> apart, together;
+    for (const Preprocess* op : {&*large, &*small, &*bilinear, &*small}) {
+        apart.push_back(std::move(testing::makePoisoned(device(), op->outputShape())));
+        together.push_back(std::move(testing::makePoisoned(device(), op->outputShape())));
+    }
+    std::size_t barriers = 0, dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        const Preprocess* ops[] = {&*large, &*small, &*bilinear, &*small};
+        for (std::size_t i = 0; i < 4; ++i) {
+            ops[i]->record(r, frame->handle(), f.layout, crop, norm, apart[i].view());
+        }
+        r.computeBarrier();
+        const std::size_t barriersBefore = r.barrierCount(), dispatchesBefore = r.dispatchCount();
+        std::vector<Preprocess::Job> jobs;
+        for (std::size_t i = 0; i < 4; ++i) {
+            jobs.push_back({ops[i], frame->handle(), f.layout, crop, norm, together[i].view()});
+        }
+        Preprocess::record(r, jobs);
+        barriers = r.barrierCount() - barriersBefore, dispatches = r.dispatchCount() - dispatchesBefore;
+    }));
+    EXPECT_EQ(dispatches, 7u) << "two passes for each antialiased scale, one for the bilinear";
+    EXPECT_EQ(barriers, 4u) << "two for large, small and bilinear together, two for small again";
+    for (std::size_t i = 0; i < 4; ++i) {
+        EXPECT_EQ(testing::download(together[i]), testing::download(apart[i])) << "job " << i;
+    }
+}
+
 // OpenCV's resize on a float image is an independent implementation of the same bilinear sampling.
 TEST_F(PreprocessChecks, BilinearAgreesWithOpenCV) {
     const Frame f = makeFrame(PixelFormat::Rgb8, 640, 480, 0, 0, 102);
