@@ -148,33 +148,29 @@ Result<void> FaceModel::setFrames(std::span<const std::uint8_t> mouth, std::span
     return {};
 }
 
-Result<void> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64_t frame) const {
+void FaceModel::recordUpload(Recorder& r, const Camera& cam) const {
     VkBufferCopy region{0, 0, cam.staging.size()};
     vkCmdCopyBuffer(r.commandBuffer(), cam.staging.handle(), cam.frame.handle(), 1, &region);
-    r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-              VK_ACCESS_SHADER_READ_BIT);
+}
+
+void FaceModel::preprocessJobs(const Camera& cam, std::uint64_t slot, std::vector<ops::Preprocess::Job>& jobs) const {
+    const ops::FrameLayout& layout = cam.input.layout;
+    const TensorView large = config_.sharedTowers ? cam.largeInput.view() : cam.largeRing->slot(slot);
+    const TensorView small = config_.sharedTowers ? cam.smallInput.view() : cam.smallRing->slot(slot);
+    jobs.push_back({&cam.large, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large});
+    jobs.push_back({&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small});
+}
+
+Result<void> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64_t frame) const {
     const std::uint32_t slots = config_.frameOffset + 1;
     const bool first = frame == 0;
-    const ops::FrameLayout& layout = cam.input.layout;
-    // Both scales' first passes between the same barriers, then both second passes.
-    auto preprocess = [&](const TensorView& large, const TensorView& small) {
-        const ops::Preprocess::Job jobs[] = {
-            {&cam.large, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large},
-            {&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small}};
-        ops::Preprocess::record(r, jobs);
-    };
     std::vector<NetworkBinding> inputs;
     if (!config_.sharedTowers) {
-        // The first frame fills every slot, so I^(t-k) exists from the start.
-        for (std::uint64_t s = first ? 0 : frame; s < (first ? slots : frame + 1); ++s) {
-            preprocess(cam.largeRing->slot(s), cam.smallRing->slot(s));
-        }
         inputs = {{frameInput(false, true), cam.largeRing->slot(frame)},
                   {frameInput(false, false), cam.smallRing->slot(frame)},
                   {frameInput(true, true), cam.largeRing->slot(frame + 1)},
                   {frameInput(true, false), cam.smallRing->slot(frame + 1)}};
     } else {
-        preprocess(cam.largeInput.view(), cam.smallInput.view());
         for (std::uint64_t s = first ? 0 : frame; s < (first ? slots : frame + 1); ++s) {
             const NetworkBinding towerIo[] = {{frameInput(false, true), cam.largeInput.view()},
                                               {frameInput(false, false), cam.smallInput.view()},
@@ -200,6 +196,26 @@ Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
     // Work of the previous frame (reading the rings, the frame buffers) finishes before this one writes them.
     r.barrier(kAllWork, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT, kAllWork,
               VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+    // Both cameras' frames uploaded behind one barrier, then both cameras' preprocessing (each scale's first
+    // passes together, then the second: Preprocess::record), then the networks.
+    recordUpload(r, *mouth_);
+    recordUpload(r, *eye_);
+    r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+              VK_ACCESS_SHADER_READ_BIT);
+    std::vector<ops::Preprocess::Job> jobs;
+    if (config_.sharedTowers) {
+        preprocessJobs(*mouth_, 0, jobs);
+        preprocessJobs(*eye_, 0, jobs);
+    } else {
+        // The first frame fills every slot, so I^(t-k) exists from the start; slot by slot, so that each round of
+        // Preprocess::record has all four ops.
+        const std::uint64_t slots = config_.frameOffset + 1;
+        for (std::uint64_t s = frame == 0 ? 0 : frame; s < (frame == 0 ? slots : frame + 1); ++s) {
+            preprocessJobs(*mouth_, s, jobs);
+            preprocessJobs(*eye_, s, jobs);
+        }
+    }
+    ops::Preprocess::record(r, jobs);
     VKFACE_TRY(recordCamera(r, *mouth_, frame));
     VKFACE_TRY(recordCamera(r, *eye_, frame));
     std::vector<NetworkBinding> neutralIo;

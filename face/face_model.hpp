@@ -90,6 +90,10 @@ private:
     FaceModel() = default;
     struct Camera; // one camera's upload, preprocessing, history and networks
     Result<void> setUp(FaceNetworks networks);
+    void recordUpload(Recorder& r, const Camera& c) const;
+    // The preprocessing of camera c's frame into ring slot `slot` (with shared towers, into its inputs).
+    void preprocessJobs(const Camera& c, std::uint64_t slot, std::vector<ops::Preprocess::Job>& jobs) const;
+    // Camera c's networks, from its preprocessed inputs.
     Result<void> recordCamera(Recorder& r, const Camera& c, std::uint64_t frame) const;
 
     DeviceContext* device_ = nullptr;
