@@ -240,7 +240,8 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
     }
 
     // Layout [kSteps][groups][slices][words] of uvec4, each holding consecutive outputs of its group for
-    // input feature k = step * slices + slice; features past K and outputs past the chunk have weight zero.
+    // input feature k = step * slices + slice (with vec4Input, in quads: k = 4 * ((step / 4) * slices + slice) +
+    // step % 4); features past K and outputs past the chunk have weight zero.
     std::vector<std::uint32_t> words;
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
