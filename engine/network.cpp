@@ -44,7 +44,7 @@ Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::G
 
 Result<Network::Op> Network::makeOp(const plan::Step& step) {
     DeviceContext& device = *device_;
-    const std::string name = step.label();
+    const std::string name = options_.kernelPrefix + step.label();
     const graph::Graph& g = graph_;
     switch (step.kind) {
     case plan::StepKind::Conv2d: {
@@ -193,7 +193,12 @@ Result<std::size_t> Network::outputIndex(std::string_view name) const {
     return makeError(fmt::format("{} has no output named '{}'", options_.name, name));
 }
 
-Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding> bindings) const {
+// The byte ranges written and read since the last barrier, shared by the networks recorded together.
+struct Network::Hazards {
+    std::vector<Range> written, read;
+};
+
+Result<std::vector<TensorView>> Network::rootViews(std::span<const NetworkBinding> bindings) const {
     std::vector<TensorView> roots(plan_.roots.size());
     for (std::size_t r = 0; r < plan_.roots.size(); ++r) {
         const plan::Root& root = plan_.roots[r];
@@ -229,6 +234,44 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
             return makeError(fmt::format("{} has no input or output named '{}'", options_.name, b.tensor));
         }
     }
+    return roots;
+}
+
+Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding> bindings) const {
+    const NetworkRun run{this, bindings};
+    return recordAll(recorder, std::span(&run, 1));
+}
+
+Result<void> Network::recordAll(Recorder& recorder, std::span<const NetworkRun> runs) {
+    std::vector<std::vector<TensorView>> roots;
+    for (const NetworkRun& run : runs) {
+        VKFACE_ASSIGN(std::vector<TensorView> views, run.network->rootViews(run.bindings));
+        roots.push_back(std::move(views));
+    }
+    recorder.computeBarrier();
+    Hazards hazards;
+    // Depth by depth (the plans are in order of depth), every network's steps of that depth.
+    std::vector<std::size_t> next(runs.size(), 0);
+    for (std::uint32_t depth = 0;; ++depth) {
+        bool left = false;
+        for (std::size_t i = 0; i < runs.size(); ++i) {
+            const Network& net = *runs[i].network;
+            const std::vector<plan::Step>& steps = net.plan_.steps;
+            for (; next[i] < steps.size() && steps[next[i]].depth <= depth; ++next[i]) {
+                net.recordStep(recorder, roots[i], next[i], hazards);
+            }
+            left = left || next[i] < steps.size();
+        }
+        if (!left) {
+            return {};
+        }
+    }
+}
+
+void Network::recordStep(Recorder& recorder, const std::vector<TensorView>& roots, std::size_t s,
+                         Hazards& hazards) const {
+    std::vector<Range>& written = hazards.written;
+    std::vector<Range>& read = hazards.read;
     auto viewOf = [&](int id) {
         const plan::Value& v = plan_.values[id];
         TensorView out = roots[v.root];
@@ -236,10 +279,7 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
         out.shape = v.shape;
         return out;
     };
-
-    recorder.computeBarrier();
-    std::vector<Range> written, read;
-    for (std::size_t s = 0; s < plan_.steps.size(); ++s) {
+    {
         const plan::Step& step = plan_.steps[s];
         std::vector<TensorView> in;
         for (int v : step.inputs) {
@@ -317,7 +357,6 @@ Result<void> Network::record(Recorder& recorder, std::span<const NetworkBinding>
             },
             ops_[s]);
     }
-    return {};
 }
 
 Result<void> Network::run() {

@@ -33,6 +33,9 @@ struct NetworkOptions {
     // a fully connected format), fp32 for fp32. Arithmetic is fp32 either way.
     Precision precision = Precision::Fp32;
     std::string name = "network"; // prefix of debug names
+    // Put before each kernel's name in profiles ("mouth: fc1"), where several networks with the same node names
+    // are recorded together (the face model's).
+    std::string kernelPrefix;
     // Convolutions of the same shapes on independent inputs (the towers of frame t and frame t-k) share one
     // dispatch where their tensors share buffers (plan::Step::siblings).
     bool mergeSiblings = true;
@@ -41,6 +44,13 @@ struct NetworkOptions {
 struct NetworkBinding {
     std::string tensor; // a graph input or output name
     TensorView view;
+};
+
+class Network;
+// A network and its bindings, for Network::recordAll.
+struct NetworkRun {
+    const Network* network = nullptr;
+    std::span<const NetworkBinding> bindings;
 };
 
 struct NetworkMemory {
@@ -82,6 +92,11 @@ public:
 
     // Records every step; the error says which binding does not fit.
     Result<void> record(Recorder& recorder, std::span<const NetworkBinding> bindings = {}) const;
+    // Records several networks together, depth by depth (plan::Step::depth): every network's first layer, then
+    // every network's second, so that one barrier serves a layer of each (the face model's three networks: a
+    // GPU may overlap them; on lavapipe each barrier after a profiler's timestamp costs a wake-up). The networks
+    // must be independent: none may read what another writes.
+    static Result<void> recordAll(Recorder& recorder, std::span<const NetworkRun> runs);
 
     // Runs once on the network's own tensors (recorded on the first call), waiting for the result.
     Result<void> run();
@@ -98,6 +113,12 @@ private:
     Network() = default;
     Result<void> instantiate();
     Result<Op> makeOp(const plan::Step& step);
+    struct Hazards;
+    // The view of each plan root: the arena's, the network's own inputs and outputs, or the bindings'.
+    Result<std::vector<TensorView>> rootViews(std::span<const NetworkBinding> bindings) const;
+    // Step s, after a barrier where it reads or writes what a step recorded since the last barrier wrote (or
+    // writes what one read).
+    void recordStep(Recorder& recorder, const std::vector<TensorView>& roots, std::size_t s, Hazards& hazards) const;
 
     DeviceContext* device_ = nullptr;
     graph::Graph graph_;

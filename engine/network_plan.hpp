@@ -66,6 +66,8 @@ struct Step {
     // initializers share a set), and conv.weightSets of the leading step counts them.
     std::vector<Step> siblings;
     std::uint32_t weightSet = 0;
+    // 0 for a step that reads no other step's output; else one more than the deepest step it must follow.
+    std::uint32_t depth = 0;
 
     std::string label() const; // the name, and the siblings' names: "a + b"
 };

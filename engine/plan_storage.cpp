@@ -354,6 +354,7 @@ void Builder::scheduleByDepth() {
     steps.reserve(n);
     for (std::size_t i : order) {
         steps.push_back(std::move(plan_.steps[i]));
+        steps.back().depth = static_cast<std::uint32_t>(depth[i]);
     }
     plan_.steps = std::move(steps);
 }

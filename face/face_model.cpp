@@ -24,11 +24,13 @@ namespace {
 
 constexpr VkPipelineStageFlags kAllWork = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
 
+// `camera` names the network's kernels in profiles, where the three networks' node names are the same.
 Result<std::unique_ptr<Network>> compile(DeviceContext& device, graph::Graph g, Precision precision,
-                                         const std::string& name) {
+                                         const std::string& name, const std::string& camera) {
     NetworkOptions options;
     options.precision = precision;
     options.name = name;
+    options.kernelPrefix = camera + ": ";
     return Network::create(device, std::move(g), options);
 }
 
@@ -98,7 +100,7 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
                           TensorRing::create(device, cam->small.outputShape(), slots, name + " frames small"));
             cam->largeRing = std::move(lr);
             cam->smallRing = std::move(sr);
-            VKFACE_ASSIGN(cam->net, compile(device, std::move(g), options_.precision, name + " network"));
+            VKFACE_ASSIGN(cam->net, compile(device, std::move(g), options_.precision, name + " network", name));
             return cam;
         }
         const std::string out =
@@ -112,8 +114,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
                                              {towerFeatures(false, true), towerFeatures(false, false),
                                               towerFeatures(true, true), towerFeatures(true, false)},
                                              {out}, name + " head"));
-        VKFACE_ASSIGN(cam->towers, compile(device, std::move(towers), options_.precision, name + " towers"));
-        VKFACE_ASSIGN(cam->net, compile(device, std::move(head), options_.precision, name + " head"));
+        VKFACE_ASSIGN(cam->towers, compile(device, std::move(towers), options_.precision, name + " towers", name));
+        VKFACE_ASSIGN(cam->net, compile(device, std::move(head), options_.precision, name + " head", name));
         VKFACE_ASSIGN(cam->largeInput, Tensor::create(device, {cam->large.outputShape()}, name + " input large"));
         VKFACE_ASSIGN(cam->smallInput, Tensor::create(device, {cam->small.outputShape()}, name + " input small"));
         const Shape lf = cam->towers->output(0).shape(), sf = cam->towers->output(1).shape();
@@ -125,7 +127,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     };
     VKFACE_ASSIGN(mouth_, makeCamera("mouth", options_.mouth, std::move(networks.mouth), 3));
     VKFACE_ASSIGN(eye_, makeCamera("eye", options_.eye, std::move(networks.eye), 1));
-    VKFACE_ASSIGN(neutral_, compile(device, std::move(networks.neutral), options_.precision, "neutral network"));
+    VKFACE_ASSIGN(neutral_,
+                  compile(device, std::move(networks.neutral), options_.precision, "neutral network", "neutral"));
     VKFACE_ASSIGN(gate_, ops::Gate::create(device, outputCount(NetworkKind::MouthExpression), "gate"));
     VKFACE_TRY(gate_.setControls(options_.gate));
     VKFACE_ASSIGN(expression_,
@@ -161,7 +164,7 @@ void FaceModel::preprocessJobs(const Camera& cam, std::uint64_t slot, std::vecto
     jobs.push_back({&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small});
 }
 
-Result<void> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64_t frame) const {
+Result<std::vector<NetworkBinding>> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64_t frame) const {
     const std::uint32_t slots = config_.frameOffset + 1;
     const bool first = frame == 0;
     std::vector<NetworkBinding> inputs;
@@ -189,7 +192,7 @@ Result<void> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64
     } else {
         inputs.push_back({networkOutput(NetworkKind::EyeExpression), weights_.view().features(50, 7)});
     }
-    return cam.net->record(r, inputs);
+    return inputs;
 }
 
 Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
@@ -216,8 +219,8 @@ Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
         }
     }
     ops::Preprocess::record(r, jobs);
-    VKFACE_TRY(recordCamera(r, *mouth_, frame));
-    VKFACE_TRY(recordCamera(r, *eye_, frame));
+    VKFACE_ASSIGN(const std::vector<NetworkBinding> mouthIo, recordCamera(r, *mouth_, frame));
+    VKFACE_ASSIGN(const std::vector<NetworkBinding> eyeIo, recordCamera(r, *eye_, frame));
     std::vector<NetworkBinding> neutralIo;
     if (!config_.sharedTowers) {
         neutralIo = {{frameInput(false, true), mouth_->largeRing->slot(frame)},
@@ -227,7 +230,9 @@ Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
                      {frameInput(false, false), mouth_->smallInput.view()}};
     }
     neutralIo.push_back({networkOutput(NetworkKind::Neutral), logit_.view()});
-    VKFACE_TRY(neutral_->record(r, neutralIo));
+    // The three networks layer by layer: one barrier for each layer of all three.
+    const NetworkRun runs[] = {{mouth_->net.get(), mouthIo}, {eye_->net.get(), eyeIo}, {neutral_.get(), neutralIo}};
+    VKFACE_TRY(Network::recordAll(r, runs));
     r.computeBarrier();
     gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
     // The weights are read next by the renderer (vertex or compute), a copy or the host.

@@ -126,6 +126,41 @@ TEST_F(NetworkTest, IndependentBranchesShareBarriers) {
     expectMatchesReference(g, 2, 1e-5);
 }
 
+// Two networks recorded together, layer by layer: one barrier for each layer of both, the same outputs as each
+// recorded on its own.
+TEST_F(NetworkTest, NetworksRecordedTogetherShareBarriers) {
+    const graph::Graph g = twoTowers(3);
+    std::vector<std::unique_ptr<Network>> nets;
+    std::vector<std::vector<float>> alone;
+    for (std::uint32_t n = 0; n < 2; ++n) {
+        auto net = Network::create(device(), g, {});
+        ASSERT_TRUE(net) << net.error().message;
+        for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
+            const auto x = testing::randomUniform((*net)->input(i).shape.elements(), -1.0f, 1.0f, 70 + 10 * n + i);
+            ASSERT_TRUE((*net)->setInput((*net)->inputName(i), x));
+        }
+        ASSERT_TRUE((*net)->run());
+        auto y = (*net)->readOutput("out");
+        ASSERT_TRUE(y);
+        alone.push_back(*y);
+        ASSERT_TRUE(const_cast<Tensor&>((*net)->output(0)).poison());
+        nets.push_back(std::move(net).value());
+    }
+    const NetworkRun runs[] = {{nets[0].get(), {}}, {nets[1].get(), {}}};
+    std::size_t barriers = 0, dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        EXPECT_TRUE(Network::recordAll(r, runs));
+        barriers = r.barrierCount(), dispatches = r.dispatchCount();
+    }));
+    EXPECT_EQ(dispatches, 12u);
+    EXPECT_EQ(barriers, 4u) << "one first, then before each depth: the second convolutions, fc1, fc2";
+    for (std::size_t n = 0; n < 2; ++n) {
+        auto y = nets[n]->readOutput("out");
+        ASSERT_TRUE(y);
+        EXPECT_EQ(*y, alone[n]) << "network " << n;
+    }
+}
+
 // Towers of the same shapes on different inputs (frame t and frame t-k; a third with the first one's weights):
 // each layer of the towers becomes one step whose siblings share its dispatch, with one weight set per distinct
 // initializer, and the network computes the same as the graph, and as the plan without merging.
