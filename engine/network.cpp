@@ -279,84 +279,82 @@ void Network::recordStep(Recorder& recorder, const std::vector<TensorView>& root
         out.shape = v.shape;
         return out;
     };
-    {
-        const plan::Step& step = plan_.steps[s];
-        std::vector<TensorView> in;
-        for (int v : step.inputs) {
-            in.push_back(viewOf(v));
-        }
-        const TensorView out = viewOf(step.output);
-        // A step with siblings binds the span of its members' tensors in each buffer: its ranges are those spans.
-        std::vector<ops::Conv2d::Instance> instances;
-        std::vector<Range> reads, writes;
-        if (step.siblings.empty()) {
-            for (const TensorView& v : in) {
-                reads.push_back(rangeOf(v));
-            }
-            writes.push_back(rangeOf(out));
-        } else {
-            instances.push_back({in[0], out, step.weightSet});
-            for (const plan::Step& sib : step.siblings) {
-                instances.push_back({viewOf(sib.inputs[0]), viewOf(sib.output), sib.weightSet});
-            }
-            auto hull = [](std::vector<Range>& ranges, const Range& r) {
-                for (Range& o : ranges) {
-                    if (o.buffer == r.buffer) {
-                        o.begin = std::min(o.begin, r.begin);
-                        o.end = std::max(o.end, r.end);
-                        return;
-                    }
-                }
-                ranges.push_back(r);
-            };
-            for (const ops::Conv2d::Instance& i : instances) {
-                hull(reads, rangeOf(i.input));
-                hull(writes, rangeOf(i.output));
-            }
-        }
-        bool hazard = false;
-        for (const Range& w : written) {
-            for (const Range& r : reads) {
-                hazard = hazard || w.overlaps(r);
-            }
-            for (const Range& o : writes) {
-                hazard = hazard || w.overlaps(o);
-            }
-        }
-        for (const Range& r : read) {
-            for (const Range& o : writes) {
-                hazard = hazard || r.overlaps(o);
-            }
-        }
-        if (hazard) {
-            recorder.computeBarrier();
-            written.clear();
-            read.clear();
-        }
-        read.insert(read.end(), reads.begin(), reads.end());
-        written.insert(written.end(), writes.begin(), writes.end());
-
-        std::visit(
-            [&](const auto& op) {
-                using T = std::decay_t<decltype(op)>;
-                if constexpr (std::is_same_v<T, ops::Elementwise>) {
-                    if (in.size() == 1) {
-                        op.record(recorder, in[0], out);
-                    } else {
-                        op.record(recorder, in[0], in[1], out);
-                    }
-                } else if constexpr (std::is_same_v<T, ops::Conv2d>) {
-                    if (instances.empty()) {
-                        op.record(recorder, in[0], out);
-                    } else {
-                        op.record(recorder, instances);
-                    }
-                } else {
-                    op.record(recorder, in[0], out);
-                }
-            },
-            ops_[s]);
+    const plan::Step& step = plan_.steps[s];
+    std::vector<TensorView> in;
+    for (int v : step.inputs) {
+        in.push_back(viewOf(v));
     }
+    const TensorView out = viewOf(step.output);
+    // A step with siblings binds the span of its members' tensors in each buffer: its ranges are those spans.
+    std::vector<ops::Conv2d::Instance> instances;
+    std::vector<Range> reads, writes;
+    if (step.siblings.empty()) {
+        for (const TensorView& v : in) {
+            reads.push_back(rangeOf(v));
+        }
+        writes.push_back(rangeOf(out));
+    } else {
+        instances.push_back({in[0], out, step.weightSet});
+        for (const plan::Step& sib : step.siblings) {
+            instances.push_back({viewOf(sib.inputs[0]), viewOf(sib.output), sib.weightSet});
+        }
+        auto hull = [](std::vector<Range>& ranges, const Range& r) {
+            for (Range& o : ranges) {
+                if (o.buffer == r.buffer) {
+                    o.begin = std::min(o.begin, r.begin);
+                    o.end = std::max(o.end, r.end);
+                    return;
+                }
+            }
+            ranges.push_back(r);
+        };
+        for (const ops::Conv2d::Instance& i : instances) {
+            hull(reads, rangeOf(i.input));
+            hull(writes, rangeOf(i.output));
+        }
+    }
+    bool hazard = false;
+    for (const Range& w : written) {
+        for (const Range& r : reads) {
+            hazard = hazard || w.overlaps(r);
+        }
+        for (const Range& o : writes) {
+            hazard = hazard || w.overlaps(o);
+        }
+    }
+    for (const Range& r : read) {
+        for (const Range& o : writes) {
+            hazard = hazard || r.overlaps(o);
+        }
+    }
+    if (hazard) {
+        recorder.computeBarrier();
+        written.clear();
+        read.clear();
+    }
+    read.insert(read.end(), reads.begin(), reads.end());
+    written.insert(written.end(), writes.begin(), writes.end());
+
+    std::visit(
+        [&](const auto& op) {
+            using T = std::decay_t<decltype(op)>;
+            if constexpr (std::is_same_v<T, ops::Elementwise>) {
+                if (in.size() == 1) {
+                    op.record(recorder, in[0], out);
+                } else {
+                    op.record(recorder, in[0], in[1], out);
+                }
+            } else if constexpr (std::is_same_v<T, ops::Conv2d>) {
+                if (instances.empty()) {
+                    op.record(recorder, in[0], out);
+                } else {
+                    op.record(recorder, instances);
+                }
+            } else {
+                op.record(recorder, in[0], out);
+            }
+        },
+        ops_[s]);
 }
 
 Result<void> Network::run() {
