@@ -164,7 +164,8 @@ void FaceModel::preprocessJobs(const Camera& cam, std::uint64_t slot, std::vecto
     jobs.push_back({&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small});
 }
 
-Result<std::vector<NetworkBinding>> FaceModel::recordCamera(Recorder& r, const Camera& cam, std::uint64_t frame) const {
+Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, const Camera& cam,
+                                                               std::uint64_t frame) const {
     const std::uint32_t slots = config_.frameOffset + 1;
     const bool first = frame == 0;
     std::vector<NetworkBinding> inputs;
@@ -219,8 +220,8 @@ Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
         }
     }
     ops::Preprocess::record(r, jobs);
-    VKFACE_ASSIGN(const std::vector<NetworkBinding> mouthIo, recordCamera(r, *mouth_, frame));
-    VKFACE_ASSIGN(const std::vector<NetworkBinding> eyeIo, recordCamera(r, *eye_, frame));
+    VKFACE_ASSIGN(const std::vector<NetworkBinding> mouthIo, networkBindings(r, *mouth_, frame));
+    VKFACE_ASSIGN(const std::vector<NetworkBinding> eyeIo, networkBindings(r, *eye_, frame));
     std::vector<NetworkBinding> neutralIo;
     if (!config_.sharedTowers) {
         neutralIo = {{frameInput(false, true), mouth_->largeRing->slot(frame)},

@@ -94,7 +94,7 @@ private:
     // The preprocessing of camera c's frame into ring slot `slot` (with shared towers, into its inputs).
     void preprocessJobs(const Camera& c, std::uint64_t slot, std::vector<ops::Preprocess::Job>& jobs) const;
     // With shared towers, records camera c's towers; the bindings of its network (recorded with the others).
-    Result<std::vector<NetworkBinding>> recordCamera(Recorder& r, const Camera& c, std::uint64_t frame) const;
+    Result<std::vector<NetworkBinding>> networkBindings(Recorder& r, const Camera& c, std::uint64_t frame) const;
 
     DeviceContext* device_ = nullptr;
     FaceModelOptions options_;

@@ -6,8 +6,8 @@
 //
 // The input features are dealt out across lanes: invocation s of output group g handles features
 // k = u * SLICES + s for u < K_STEPS (or in quads, QUAD_ORDER), straight-line (loops of loads cost far more
-// than straight-line code on CPU drivers), with the weights stored [K_STEPS][groups][SLICES][WORDS] so that adjacent lanes read
-// adjacent 16-byte words. Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
+// than straight-line code on CPU drivers), with the weights stored [K_STEPS][groups][SLICES][WORDS] so that
+// adjacent lanes read adjacent 16-byte words. Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
 // keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds up with the bias, scale and
 // activation. Where one subgroup (or one invocation) covers all of a group's input features, PARTIALS is 1
 // and phase 0 finishes the outputs itself: there is no second pass.
