@@ -73,7 +73,9 @@ TEST(V4l2Camera, StreamsYuyvAtTheRequestedModeWithKernelTimestamps) {
     Frame frame;
     std::int64_t last = 0;
     for (std::uint64_t i = 0; i < 5; ++i) {
-        const std::int64_t before = monotonicNs();
+        // V4L2 stamps a buffer in whole microseconds (a timeval), so a frame stamped in the same microsecond
+        // as `before` reads up to 999 ns earlier than it.
+        const std::int64_t before = monotonicNs() / 1000 * 1000;
         ASSERT_EQ(nextEvent(*camera, frame), SourceEvent::Frame);
         EXPECT_EQ(frame.sequence, i);
         EXPECT_EQ(frame.droppedBefore, 0u);
