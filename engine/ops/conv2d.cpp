@@ -56,20 +56,27 @@ Result<void> validate(const Conv2dConfig& c) {
 // which costs less than the fetches). The 32 -> 32 layer: 1.44 ms at 13 columns x 8 channels with the rows
 // looped, against 1.79 at 4 x 8 unrolled (the earlier choice) and 1.47 at 25 x 4; the pooled 3 -> 32 layer:
 // 0.85 - 0.91 ms at 12 x 8 against 1.34 at 4 x 8, 0.91 - 1.18 at 8 x 8 and 0.89 - 0.94 at 20 x 4; its small
-// scale 0.34 - 0.37 at 14 x 8 against 0.42 - 0.49 at 4 x 8. So a row is cut into the fewest blocks of at most 14
-// columns, of equal width (whole pool windows), with 8 channels, or 4 where the row is narrow (the 9-wide layer: the
-// same either way). Rows stay looped but for blocks of few columns over many channels (there unrolling them measured
-// 10% faster: 2026-12-17). GPUs have not been measured: they may want narrower blocks (fewer registers).
+// scale 0.34 - 0.37 at 14 x 8 against 0.42 - 0.49 at 4 x 8. Unpooled layers take wider blocks still (one
+// dispatch of the two towers, timed alone, 2026-12-18 09:30): the 32 -> 32 layer 1.13 - 1.15 ms at its whole row
+// (25 x 8) against 1.32 - 1.33 at 13 x 8, 1.34 - 1.47 at 25 x 4, 1.86 - 2.60 at 25 x 12 and 1.93 at 13 x 16; its
+// small scale (9 columns) 0.19 ms at 9 x 16 against 0.20 at 9 x 8, 0.23 at 9 x 4 and 0.33 at 9 x 32. Pooled
+// blocks past 14 columns fall off (the 3 -> 32 layer 2.9 ms at 30 x 8; 20 x 8 0.80 - 1.17). So a row is cut into
+// the fewest blocks of at most 14 columns with a pool, 25 without, of equal width (whole pool windows), with 8
+// channels, or 16 for an unpooled row of 16 or fewer (4 for a pooled one), but never more channel groups than
+// the layer has. Rows stay looped but for blocks of few columns over many channels (there unrolling them
+// measured 10% faster: 2026-12-17). GPUs have not been measured: they may want narrower blocks (fewer
+// registers, more invocations).
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
-    constexpr std::uint32_t kMaxColumns = 14;
+    const bool pooled = config.pooled();
+    const std::uint32_t maxColumns = pooled ? 14 : 25;
     Conv2dTiling t;
     const std::uint32_t width = config.usedWidth(), poolW = config.poolW;
     if (width == 0 || poolW == 0) {
         return t; // a configuration create() refuses
     }
-    const std::uint32_t blocks = (width + kMaxColumns - 1) / kMaxColumns;
+    const std::uint32_t blocks = (width + maxColumns - 1) / maxColumns;
     t.outputsPerRow = ((width + blocks - 1) / blocks + poolW - 1) / poolW * poolW;
-    t.channelVec4s = width <= 16 ? 1 : 2;
+    t.channelVec4s = std::min(width > 16 ? 2u : (pooled ? 1u : 4u), (config.outChannels + 3) / 4);
     t.unrollRows = config.inChannels > 4 && t.outputsPerRow < 8;
     return t;
 }

@@ -355,8 +355,10 @@ TEST_F(Conv2dErrors, Fp16WeightsAreTheNearestHalves) {
     EXPECT_LT(op->weightBytes(), std::size_t(8 * 2 * 9 * 4)) << "fp16 weights take half the bytes of fp32";
 }
 
-// The default tiling cuts a row into the fewest blocks of at most 14 columns, of equal width (the last may be
-// narrower), rounded up to whole pool windows: the paper's layers get 13, 12 and 14 columns, the narrow one its row.
+// The default tiling cuts a row into the fewest blocks of at most 14 columns with a pool, 25 without, of equal
+// width (the last may be narrower), rounded up to whole pool windows: the paper's pooled layers get 12 and 14
+// columns, the others their whole row; 8 channels, or 16 for an unpooled row of 16 or fewer, never more than
+// the layer has (in fours).
 TEST_F(Conv2dErrors, DefaultTilingCutsRowsIntoEvenBlocks) {
     auto pooled = [](Conv2dConfig c) {
         c.poolH = c.poolW = 2;
@@ -366,10 +368,12 @@ TEST_F(Conv2dErrors, DefaultTilingCutsRowsIntoEvenBlocks) {
         Conv2dConfig config;
         std::uint32_t columns, vec4s;
     } paper[] = {
-        {conv(32, 26, 30, 32, 6, true), 13, 2},        // 25 columns: 2 blocks
+        {conv(32, 26, 30, 32, 6, true), 25, 2},        // 25 columns: 1 block
         {pooled(conv(3, 58, 65, 32, 6, true)), 12, 2}, // 60 columns feed the pool: 5 blocks
         {pooled(conv(3, 29, 33, 32, 6, true)), 14, 2}, // 28: 2 blocks
-        {conv(32, 12, 14, 32, 6, true), 9, 1},         // 9: one block of 4 channels
+        {conv(32, 12, 14, 32, 6, true), 9, 4},         // 9: one block of 16 channels
+        {conv(32, 12, 14, 5, 6, true), 9, 2},          // as many channels as there are, in fours
+        {conv(3, 12, 40, 3, 6, true), 18, 1},
     };
     for (const auto& e : paper) {
         const Conv2dTiling t = ops::conv2dTiling(e.config, device());
@@ -377,6 +381,7 @@ TEST_F(Conv2dErrors, DefaultTilingCutsRowsIntoEvenBlocks) {
         EXPECT_EQ(t.channelVec4s, e.vec4s) << e.config.usedWidth() << " columns";
     }
     for (std::uint32_t pool : {1u, 2u, 3u}) {
+        const std::uint32_t most = pool == 1 ? 25 : 14;
         for (std::uint32_t width = 1; width <= 100; ++width) {
             Conv2dConfig c = conv(4, 3 * pool, width * pool + 2, 8, 3);
             c.poolH = c.poolW = pool;
@@ -385,12 +390,13 @@ TEST_F(Conv2dErrors, DefaultTilingCutsRowsIntoEvenBlocks) {
             SCOPED_TRACE(fmt::format("{} columns used, pool {}", used, pool));
             ASSERT_GT(t.outputsPerRow, 0u);
             EXPECT_EQ(t.outputsPerRow % pool, 0u) << "whole pool windows";
+            EXPECT_LE(t.channelVec4s, 2u) << "8 output channels hold 2 vec4s";
             const std::uint32_t blocks = (used + t.outputsPerRow - 1) / t.outputsPerRow;
-            // At most 14 columns a block, rounded up to whole windows (which can only save a block).
-            EXPECT_LE(t.outputsPerRow, 14 + pool - 1);
-            EXPECT_LE(blocks, (used + 13) / 14) << "the fewest blocks of at most 14 columns";
+            // At most `most` columns a block, rounded up to whole windows (which can only save a block).
+            EXPECT_LE(t.outputsPerRow, most + pool - 1);
+            EXPECT_LE(blocks, (used + most - 1) / most) << "the fewest blocks of at most " << most << " columns";
             if (pool <= 2) {
-                EXPECT_EQ(blocks, (used + 13) / 14);
+                EXPECT_EQ(blocks, (used + most - 1) / most);
             }
             EXPECT_LT(t.outputsPerRow, (used + blocks - 1) / blocks + pool) << "blocks of equal width";
         }
