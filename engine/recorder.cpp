@@ -116,17 +116,20 @@ BoundView Recorder::texelView(const TensorView& v, bool vec4) {
     return b;
 }
 
-Recorder::ByteView Recorder::byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end, bool words) {
+Recorder::ByteView Recorder::byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end, std::uint32_t texelBytes) {
     VKFACE_CHECK(buffer != VK_NULL_HANDLE && end > begin);
+    VKFACE_CHECK(texelBytes == 1 || texelBytes == 4 || texelBytes == 16);
     VKFACE_CHECK_MSG(byteViewFits(*device_, end - begin), "bytes too many for one texel view");
-    const VkDeviceSize texel = words ? 4 : 1;
+    const VkDeviceSize texel = texelBytes;
     const VkDeviceSize align = std::max<VkDeviceSize>(device_->limits().minTexelBufferOffsetAlignment, texel);
     const VkDeviceSize base = begin / align * align;
     end = (end + texel - 1) / texel * texel;
     ByteView b;
     b.binding = {buffer, base, end - base, VK_NULL_HANDLE};
     b.first = static_cast<std::uint32_t>(begin - base);
-    attachView(b.binding, words ? VK_FORMAT_R32_UINT : VK_FORMAT_R8_UINT, words ? "words" : "bytes");
+    const VkFormat format =
+        texelBytes == 1 ? VK_FORMAT_R8_UINT : (texelBytes == 4 ? VK_FORMAT_R32_UINT : VK_FORMAT_R32G32B32A32_UINT);
+    attachView(b.binding, format, texelBytes == 1 ? "bytes" : (texelBytes == 4 ? "words" : "16-byte texels"));
     return b;
 }
 

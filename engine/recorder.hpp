@@ -123,14 +123,14 @@ public:
     // Bytes [begin, end) of `buffer` read as an R8_UINT uniform texel buffer (8-bit camera frames): the view
     // starts at `begin` rounded down to minTexelBufferOffsetAlignment, and `first` is the texel of `begin` in
     // it. It lives as long as this recording's descriptor sets. The bytes must fit (byteViewFits).
-    // With `words`, an R32_UINT view of whole words instead: it starts at a multiple of 4 (and of the
-    // alignment) and ends at `end` rounded up to a multiple of 4, which the buffer must hold; `first` is then
-    // the byte offset of `begin` from the view's start.
+    // With `texelBytes` 4 or 16, an R32_UINT view of whole words or an RGBA32UI view of whole 16-byte texels
+    // instead: it starts at a multiple of the texel (and of the alignment) and ends at `end` rounded up to a
+    // whole texel, which the buffer must hold; `first` is then the byte offset of `begin` from the view's start.
     struct ByteView {
         BufferBinding binding;
         std::uint32_t first = 0;
     };
-    ByteView byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end, bool words = false);
+    ByteView byteView(VkBuffer buffer, VkDeviceSize begin, VkDeviceSize end, std::uint32_t texelBytes = 1);
 
     // Makes every earlier compute write visible to later compute reads and writes.
     void computeBarrier();

@@ -160,8 +160,10 @@ void FaceModel::preprocessJobs(const Camera& cam, std::uint64_t slot, std::vecto
     const ops::FrameLayout& layout = cam.input.layout;
     const TensorView large = config_.sharedTowers ? cam.largeInput.view() : cam.largeRing->slot(slot);
     const TensorView small = config_.sharedTowers ? cam.smallInput.view() : cam.smallRing->slot(slot);
-    jobs.push_back({&cam.large, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large});
-    jobs.push_back({&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small});
+    jobs.push_back({&cam.large, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, large,
+                    cam.frame.allocatedSize()});
+    jobs.push_back({&cam.small, cam.frame.handle(), layout, cam.input.crop, cam.input.normalization, small,
+                    cam.frame.allocatedSize()});
 }
 
 Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, const Camera& cam,

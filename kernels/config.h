@@ -153,7 +153,7 @@ VKFACE_KERNEL_STRUCT(PreprocessParams) {
     float invStd1;
     float invStd2;
     uint outOffset;
-    uint frameWordsOffset; // the frame's first byte in the R32_UINT view of it (preprocess.comp binding 5)
+    uint frameWordsOffset; // the frame's first byte in its R32_UINT view (binding 5), or RGBA32UI (6) for QUAD_FRAME
 };
 
 #undef VKFACE_KERNEL_STRUCT

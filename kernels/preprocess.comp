@@ -7,7 +7,7 @@
 // Bindings: 0 the frame as 32-bit words (bytes in memory order), 1 output, 2 the frame's bytes as an R8_UINT
 // uniform texel buffer, read instead of binding 0 when TEXEL_FRAME (CPU drivers fetch texels with vector
 // gathers but load storage buffers lane by lane; p.frameByteOffset then counts from the view's start),
-// 3 and 4 the filtered rows of two passes (below), 5 the frame as words (below).
+// 3 and 4 the filtered rows of two passes (below), 5 the frame as words, 6 as 16-byte texels (below).
 // Colour outputs are RGB; a gray output from colour input is BT.601 luma.
 // The antialiased filter is separable, and a downscale can run it in two passes (PASS, set by the host): PASS 1
 // filters each crop row across into binding 3 (OUT_W RGB values per row, as vec4), PASS 2 filters those rows
@@ -40,6 +40,13 @@ layout(binding = 4) uniform samplerBuffer rowTexels;
 // With TEXEL_FRAME, the frame as R32_UINT texels too (p.frameWordsOffset: the frame's first byte in it): PASS 1
 // reads a row of colour pixels through a sliding pair of words, one fetch per pixel instead of one per byte.
 layout(binding = 5) uniform usamplerBuffer frameWords;
+// With QUAD_FRAME (PASS 1 with its taps unrolled), the frame as RGBA32UI texels instead (p.frameWordsOffset: the
+// frame's first byte in this view): an output's ROW_TAPS pixels are fetched 16 bytes at a time before any
+// arithmetic, then moved into place by the window's offset in the first texel. On lavapipe a fetch is an
+// out-of-line call that saves and restores the registers live across it, so the paper's 640-pixel rows take 5
+// fetches per output instead of 23.
+layout(binding = 6) uniform usamplerBuffer frameQuads;
+layout(constant_id = 8) const bool QUAD_FRAME = false;
 layout(push_constant) uniform Push { PreprocessParams p; };
 
 const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);
@@ -119,7 +126,43 @@ void filterRow() {
     const float invX = 1.0 / supportX;
     vec3 sum = vec3(0.0);
     float total = 0.0;
-    if (TEXEL_FRAME && BYTES_PER_PIXEL > 1) {
+    if (QUAD_FRAME && ROW_TAPS > 0) {
+        // The taps' bytes as a stream of words starting at byte a: window word j is word m + j of the fetched
+        // texels (m: a's word in the first), shifted down by a's byte in its word and topped up from the next.
+        // (At least one: an array of none is not valid SPIR-V in the pipelines that take the other paths.)
+        const uint SPAN_WORDS = ROW_TAPS > 0 ? (ROW_TAPS * BYTES_PER_PIXEL + 3) / 4 : 1;
+        const uint WINDOW_WORDS = SPAN_WORDS + 1;
+        const uint QUADS = (WINDOW_WORDS + 3 + 3) / 4;
+        const uint a = p.frameWordsOffset + (p.cropY + r) * p.frameRowBytes + uint(fx0) * BYTES_PER_PIXEL;
+        const int last = textureSize(frameQuads) - 1;
+        uvec4 q[QUADS];
+        [[unroll]] for (uint i = 0; i < QUADS; ++i) {
+            q[i] = texelFetch(frameQuads, min(int(a >> 4) + int(i), last));
+        }
+        const uint m = (a >> 2) & 3u;
+        uint window[WINDOW_WORDS];
+        [[unroll]] for (uint j = 0; j < WINDOW_WORDS; ++j) {
+            const uint w0 = q[j / 4][j % 4], w1 = q[(j + 1) / 4][(j + 1) % 4];
+            const uint w2 = q[(j + 2) / 4][(j + 2) % 4], w3 = q[(j + 3) / 4][(j + 3) % 4];
+            window[j] = m == 0u ? w0 : (m == 1u ? w1 : (m == 2u ? w2 : w3));
+        }
+        const uint shift = (a & 3u) * 8u;
+        uint stream[SPAN_WORDS];
+        [[unroll]] for (uint j = 0; j < SPAN_WORDS; ++j) {
+            stream[j] = shift == 0u ? window[j] : ((window[j] >> shift) | (window[j + 1] << (32u - shift)));
+        }
+        [[unroll]] for (uint t = 0; t < ROW_TAPS; ++t) {
+            const uint b = t * BYTES_PER_PIXEL, k = b / 4, bits = (b % 4) * 8;
+            // The pixel's bytes, low first; one that straddles two stream words takes the second's low bytes.
+            const uint v = (bits == 0 || bits + 8 * BYTES_PER_PIXEL <= 32 || k + 1 >= SPAN_WORDS)
+                               ? stream[k] >> bits
+                               : ((stream[k] >> bits) | (stream[k + 1] << (32u - bits)));
+            const int col = fx0 + int(t);
+            const float w = col <= fx1 ? max(0.0, 1.0 - abs(float(col) - cx) * invX) : 0.0;
+            sum += w * (BYTES_PER_PIXEL == 1 ? vec3(float(v & 0xffu)) : colourOf(v));
+            total += w;
+        }
+    } else if (TEXEL_FRAME && BYTES_PER_PIXEL > 1) {
         // lo and hi are words wi and wi + 1, which hold the pixel at byte `a`; a pixel of at most 4 bytes
         // moves the pair by at most one word. The fetch past the last word is clamped (and never used).
         uint a = p.frameWordsOffset + (p.cropY + r) * p.frameRowBytes + uint(fx0) * BYTES_PER_PIXEL;

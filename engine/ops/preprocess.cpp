@@ -26,8 +26,8 @@ std::uint64_t FrameLayout::bytes() const {
 namespace {
 Result<ComputePipeline> createPipeline(DeviceContext& device, const std::vector<std::uint32_t>& constants,
                                        const std::string& label) {
-    return ComputePipeline::create(device, {"preprocess", constants, 6, sizeof(kernels::PreprocessParams), label, 0,
-                                            (1u << 2) | (1u << 4) | (1u << 5)});
+    return ComputePipeline::create(device, {"preprocess", constants, 7, sizeof(kernels::PreprocessParams), label, 0,
+                                            (1u << 2) | (1u << 4) | (1u << 5) | (1u << 6)});
 }
 } // namespace
 
@@ -74,6 +74,13 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
                 VKFACE_ASSIGN(
                     op.unrolledRows_[texel],
                     createPipeline(device, c, fmt::format("{} (preprocess, pass 1, {} taps)", name, config.rowTaps)));
+                if (texel) {
+                    c.push_back(1u); // QUAD_FRAME
+                    VKFACE_ASSIGN(op.quadRows_,
+                                  createPipeline(device, c,
+                                                 fmt::format("{} (preprocess, pass 1, {} taps, 16-byte fetches)", name,
+                                                             config.rowTaps)));
+                }
             }
         }
     }
@@ -93,6 +100,15 @@ Crop cropOf(const FrameLayout& frame, const Crop& crop) {
 bool Preprocess::unrolledRows(const FrameLayout& frame, const Crop& crop) const {
     return config_.rowTaps > 0 && twoPasses(frame, crop) &&
            rowTapsFor(cropOf(frame, crop).width, config_.outWidth) <= config_.rowTaps;
+}
+
+bool Preprocess::quadRows(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes,
+                          const DeviceContext& device) const {
+    if (!unrolledRows(frame, crop) || !config_.texelFrame || !byteViewFits(device, frame.bytes())) {
+        return false;
+    }
+    const std::uint64_t end = std::uint64_t(frame.byteOffset) + frame.bytes();
+    return (end + 15) / 16 * 16 <= frameBufferBytes;
 }
 
 bool Preprocess::twoPasses(const FrameLayout& frame, const Crop& crop) const {
@@ -129,8 +145,8 @@ Result<void> Preprocess::check(const FrameLayout& frame, const Crop& crop, VkDev
 }
 
 void Preprocess::record(Recorder& recorder, VkBuffer frameBuffer, const FrameLayout& frame, const Crop& crop,
-                        const Normalization& norm, const TensorView& output) const {
-    const Job job{this, frameBuffer, frame, crop, norm, output};
+                        const Normalization& norm, const TensorView& output, VkDeviceSize frameBufferBytes) const {
+    const Job job{this, frameBuffer, frame, crop, norm, output, frameBufferBytes};
     record(recorder, std::span(&job, 1));
 }
 
@@ -196,14 +212,21 @@ void Preprocess::recordPass(Recorder& recorder, const Job& job, std::uint32_t pa
     const bool texel = config_.texelFrame && byteViewFits(recorder.device(), frame.bytes());
     // The storage reading still binds a (one-byte) view: the kernel declares the binding either way.
     const Recorder::ByteView bytes = recorder.byteView(frameBuffer, texel ? frame.byteOffset : 0, texel ? end : 1);
-    const Recorder::ByteView words =
-        recorder.byteView(frameBuffer, texel ? frame.byteOffset : 0, texel ? end : 4, true);
+    const Recorder::ByteView words = recorder.byteView(frameBuffer, texel ? frame.byteOffset : 0, texel ? end : 4, 4);
+    // The 16-byte texels only for the pass that reads them (the words view stands in, not read, otherwise).
+    const bool quads = pass == 1 && quadRows(frame, crop, job.frameBufferBytes, recorder.device());
+    const Recorder::ByteView quadView = quads ? recorder.byteView(frameBuffer, frame.byteOffset, end, 16) : words;
     if (texel) {
         params.frameByteOffset = bytes.first;
-        params.frameWordsOffset = words.first;
+        params.frameWordsOffset = quads ? quadView.first : words.first;
     }
-    const BufferBinding buffers[] = {
-        {frameBuffer, 0, VK_WHOLE_SIZE}, out.binding, bytes.binding, bind(rows_), bind(rowTexels_), words.binding};
+    const BufferBinding buffers[] = {{frameBuffer, 0, VK_WHOLE_SIZE},
+                                     out.binding,
+                                     bytes.binding,
+                                     bind(rows_),
+                                     bind(rowTexels_),
+                                     words.binding,
+                                     quadView.binding};
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
     const std::uint32_t bpp = bytesPerPixel(frame.format);
     const std::string shapes = fmt::format("{}x{} frame -> {}", frame.width, frame.height, toString(output.shape));
@@ -219,7 +242,9 @@ void Preprocess::recordPass(Recorder& recorder, const Job& job, std::uint32_t pa
     const std::uint64_t tapsY = 2 * (params.cropHeight + config_.outHeight - 1) / config_.outHeight + 1;
     if (pass == 1) {
         recorder.dispatch(
-            unrolledRows(frame, crop) && unrolledRows_[texel].pipeline() ? unrolledRows_[texel] : pipelines_[1][texel],
+            quads ? quadRows_
+                  : (unrolledRows(frame, crop) && unrolledRows_[texel].pipeline() ? unrolledRows_[texel]
+                                                                                  : pipelines_[1][texel]),
             buffers, params, groupsFor(rowsFiltered, VKFACE_WG_PREPROCESS),
             {name_ + " (rows)", "preprocess (rows)",
              fmt::format("{}x{} frame -> {}x{} rows", frame.width, frame.height, config_.outWidth, params.cropHeight),

@@ -69,7 +69,7 @@ public:
     // The crop and normalisation are recorded with the dispatch. check() them first. In two passes, the
     // recording adds barriers around the first (its row buffer is reused by every recording of the op).
     void record(Recorder& recorder, VkBuffer frameBuffer, const FrameLayout& frame, const Crop& crop,
-                const Normalization& norm, const TensorView& output) const;
+                const Normalization& norm, const TensorView& output, VkDeviceSize frameBufferBytes = 0) const;
 
     // Several preprocessings (a camera's two scales), their first passes together between the same two barriers,
     // then their second passes: two barriers where each op on its own takes two. An op that appears more than
@@ -81,6 +81,9 @@ public:
         Crop crop;
         Normalization norm;
         TensorView output;
+        // The frame buffer's size where known (0: not): the unrolled first pass reads the frame 16 bytes a fetch
+        // where the buffer holds the frame's last byte rounded up to a whole 16-byte texel, else 4.
+        VkDeviceSize frameBufferBytes = 0;
     };
     static void record(Recorder& recorder, std::span<const Job> jobs);
 
@@ -89,6 +92,10 @@ public:
     // Whether their first pass runs with its taps unrolled (config.rowTaps), where the frame is read as the
     // config says (a frame too large for a texel view takes the loop).
     bool unrolledRows(const FrameLayout& frame, const Crop& crop) const;
+    // Whether that unrolled pass reads 16-byte texels: through texel views (config.texelFrame, a frame that
+    // fits one), from a buffer of frameBufferBytes that holds the frame's end rounded up to a whole texel.
+    bool quadRows(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes,
+                  const DeviceContext& device) const;
 
     const PreprocessConfig& config() const { return config_; }
     Shape outputShape() const { return {1, config_.outChannels, config_.outHeight, config_.outWidth}; }
@@ -103,6 +110,7 @@ private:
     // does the whole filter, 1 and 2 its two halves (made where config.antialias and config.twoPass).
     ComputePipeline pipelines_[3][2];
     ComputePipeline unrolledRows_[2]; // pass 1 with config.rowTaps taps unrolled: only [config.texelFrame]
+    ComputePipeline quadRows_;        // the same reading 16-byte texels (Job::frameBufferBytes; config.texelFrame)
     Buffer rows_;         // pass 1's filtered rows: maxCropRows x outWidth vec4 (a placeholder without two passes)
     TexelView rowTexels_; // pass 2 reads them as RGBA32F texels
 };

@@ -44,8 +44,9 @@ Frame makeFrame(PixelFormat format, std::uint32_t w, std::uint32_t h, std::uint3
     return f;
 }
 
+// The frame buffer's size goes to the recording as given (0: its allocation, whole 16-byte texels).
 std::vector<float> runPreprocess(DeviceContext& device, const PreprocessConfig& c, const Frame& f, const Crop& crop,
-                                 const Normalization& norm) {
+                                 const Normalization& norm, VkDeviceSize bufferBytes = 0) {
     auto op = Preprocess::create(device, c, "preprocess");
     EXPECT_TRUE(op) << op.error().message;
     auto frame = Buffer::create(device, f.bytes.size(), kStorageUsage, MemoryUse::Device, "frame");
@@ -54,8 +55,9 @@ std::vector<float> runPreprocess(DeviceContext& device, const PreprocessConfig& 
     auto check = op->check(f.layout, crop, frame->size());
     EXPECT_TRUE(check) << check.error().message;
     auto out = testing::makePoisoned(device, op->outputShape());
+    const VkDeviceSize told = bufferBytes ? bufferBytes : frame->allocatedSize();
     EXPECT_TRUE(testing::runRecorded(
-        device, [&](Recorder& r) { op->record(r, frame->handle(), f.layout, crop, norm, out.view()); }));
+        device, [&](Recorder& r) { op->record(r, frame->handle(), f.layout, crop, norm, out.view(), told); }));
     return testing::download(out);
 }
 
@@ -70,6 +72,9 @@ struct PreCase {
     bool twoPass = true;    // false: an antialiased downscale in one pass
     std::uint32_t maxCropRows = 1080;
     std::uint32_t rowTaps = 0; // the first of two passes unrolled to this many taps (where the crop needs no more)
+    // The frame buffer's size told to the recording: 0, its allocation (whole 16-byte texels, so an unrolled
+    // first pass through texel views reads 16 bytes a fetch); else the frame's end exactly (it reads words).
+    bool exactBufferSize = false;
 };
 
 class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamInterface<PreCase> {};
@@ -90,7 +95,15 @@ TEST_P(PreprocessTest, MatchesReference) {
     EXPECT_EQ(op->unrolledRows(f.layout, tc.crop),
               op->twoPasses(f.layout, tc.crop) && tc.rowTaps > 0 && ops::rowTapsFor(cropWidth, tc.outW) <= tc.rowTaps)
         << "the case is meant to test that path";
-    const auto y = runPreprocess(device(), c, f, tc.crop, norm);
+    const VkDeviceSize exact = f.layout.byteOffset + f.layout.bytes();
+    const VkDeviceSize told = tc.exactBufferSize ? exact : (f.bytes.size() + 15) / 16 * 16;
+    if (tc.exactBufferSize) {
+        ASSERT_NE(exact % 16, 0u) << "the case is meant to end short of a whole texel";
+    }
+    EXPECT_EQ(op->quadRows(f.layout, tc.crop, told, device()),
+              op->unrolledRows(f.layout, tc.crop) && tc.texelFrame && (exact + 15) / 16 * 16 <= told)
+        << "the case is meant to test that path";
+    const auto y = runPreprocess(device(), c, f, tc.crop, norm, told);
     EXPECT_MATCHES_REFERENCE(y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5);
 }
 
@@ -150,6 +163,16 @@ std::vector<PreCase> cases() {
     PreCase storage = unrolled("rgb_odd_offset_two_pass", "rgb_odd_offset_unrolled_rows_storage", 0);
     storage.texelFrame = false;
     v.push_back(storage);
+    // The unrolled pass from 16-byte texels (the cases above) and from words, where the buffer ends with the
+    // frame short of a whole texel: colour at odd offsets with padded rows, gray, four bytes a pixel.
+    PreCase exact = unrolled("bgra_odd_offset_two_pass", "bgra_odd_offset_unrolled_rows_words", 0);
+    exact.exactBufferSize = true;
+    v.push_back(exact);
+    v.push_back(unrolled("bgra_odd_offset_two_pass", "bgra_odd_offset_unrolled_rows", 0));
+    v.push_back(unrolled("bgr_full_frame_two_pass", "bgr_full_frame_unrolled_rows", 1));
+    PreCase gray = unrolled("gray_odd_crop", "gray_odd_crop_unrolled_rows", 2);
+    gray.antialias = true;
+    v.push_back(gray);
     PreCase tooFew = unrolled("bgra_odd_offset_two_pass", "bgra_too_few_row_taps", 0);
     tooFew.rowTaps -= 1;
     v.push_back(tooFew);
