@@ -41,12 +41,18 @@ std::string kernelTable(const std::vector<KernelRow>& rows) {
     for (const KernelRow& r : rows) {
         const KernelStats& s = r.stats;
         total += s.medianNs;
+        if (s.info.kernel == kBarrier) {
+            out += fmt::format("{:<{}}  {:<{}}  {:<{}}  {:>10.1f}  {:>10.1f}  {:>10.1f}  {:>9}  {:>8}  {:>8}\n",
+                               s.info.label, nameWidth, "", kernelWidth, "", shapeWidth, s.medianNs / 1e3,
+                               s.minNs / 1e3, s.maxNs / 1e3, "-", "-", "-");
+            continue;
+        }
         out += fmt::format("{:<{}}  {:<{}}  {:<{}}  {:>10.1f}  {:>10.1f}  {:>10.1f}  {:>9.2f}  {:>8.2f}  {:>7.0f}%\n",
                            s.info.label, nameWidth, s.info.kernel, kernelWidth, s.info.shapes, shapeWidth,
                            s.medianNs / 1e3, s.minNs / 1e3, s.maxNs / 1e3, r.gflops, r.gbps, 100 * r.roofline);
     }
-    out += fmt::format("{:<{}}  {:>{}.1f} us (sum of kernel medians)\n", "total", nameWidth, total / 1e3,
-                       kernelWidth + shapeWidth + 14);
+    out += fmt::format("{:<{}}  {:>{}.1f} us (sum of the medians: kernels and barriers)\n", "total", nameWidth,
+                       total / 1e3, kernelWidth + shapeWidth + 14);
     return out;
 }
 

@@ -46,7 +46,7 @@ Result<std::unique_ptr<Profiler>> Profiler::create(DeviceContext& device, std::u
     for (std::uint32_t i = 0; i < slots; ++i) {
         VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        info.queryCount = maxDispatches + 1;
+        info.queryCount = 2 * maxDispatches + 1;
         VkQueryPool pool = VK_NULL_HANDLE;
         VK_TRY(vkCreateQueryPool(device.device(), &info, nullptr, &pool), "creating a timestamp query pool");
         p->slots_[i].pool = UniqueQueryPool(device.device(), pool);
@@ -63,12 +63,14 @@ void Profiler::begin(VkCommandBuffer cmd, std::uint32_t slot) {
     recording_->kernels.clear();
     recording_->lastRun.clear();
     recording_->used = 0;
-    vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, maxDispatches_ + 1);
+    recording_->dispatches = 0;
+    recording_->afterDispatch = false;
+    vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, 2 * maxDispatches_ + 1);
 }
 
 void Profiler::beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) {
     VKFACE_CHECK_MSG(recording_, "Profiler::begin was not called for this command buffer");
-    VKFACE_CHECK_MSG(recording_->used < maxDispatches_, "more dispatches than the profiler was made for");
+    VKFACE_CHECK_MSG(recording_->dispatches < maxDispatches_, "more dispatches than the profiler was made for");
     recording_->kernels.push_back({info, {}});
     // One timestamp between two dispatches, not two: the end of one is the start of the next (a timestamp
     // written at the compute stage waits for every earlier command anyway; on lavapipe see endStage_).
@@ -83,6 +85,20 @@ void Profiler::beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) {
 void Profiler::afterDispatch(VkCommandBuffer cmd, const DispatchInfo&) {
     vkCmdWriteTimestamp(cmd, endStage_, recording_->pool.get(), recording_->used + 1);
     ++recording_->used;
+    ++recording_->dispatches;
+    recording_->afterDispatch = true;
+}
+
+void Profiler::afterBarrier(VkCommandBuffer cmd) {
+    // A barrier is timed after a dispatch: not before the first (nothing was timed before it); one right after
+    // another, with no dispatch between them, is counted in the kernel after them.
+    if (!recording_ || !recording_->afterDispatch) {
+        return;
+    }
+    recording_->afterDispatch = false;
+    recording_->kernels.push_back({{std::string(kBarrier), std::string(kBarrier), "", 0, 0}, {}});
+    vkCmdWriteTimestamp(cmd, endStage_, recording_->pool.get(), recording_->used + 1);
+    ++recording_->used;
 }
 
 Result<bool> Profiler::collect(std::uint32_t slot) {
@@ -90,7 +106,7 @@ Result<bool> Profiler::collect(std::uint32_t slot) {
     if (s.used == 0) {
         return true;
     }
-    const std::uint32_t queries = s.used + 1;     // the first start, then each dispatch's end
+    const std::uint32_t queries = s.used + 1;     // the first start, then each dispatch's (and barrier's) end
     std::vector<std::uint64_t> data(2 * queries); // (value, availability) per query
     const VkResult r = vkGetQueryPoolResults(
         device_->device(), s.pool.get(), 0, queries, data.size() * sizeof(std::uint64_t), data.data(),

@@ -1,8 +1,10 @@
 // Per-kernel timing with timestamp queries. Attached to a Recorder (as its DispatchObserver), the profiler
 // brackets every dispatch with timestamps and remembers what the dispatch was (its node name, shapes and
 // the op's count of arithmetic and bytes). Neighbouring dispatches share the timestamp between them: a
-// kernel's time runs from the end of the previous command (a barrier before it included) to its own end.
-// A recording without a profiler attached contains no queries.
+// kernel's time runs from the end of the previous command to its own end. A pipeline barrier after a
+// dispatch gets a timestamp of its own and an entry named kBarrier, so that what a barrier costs (on lavapipe,
+// with timestamps pending, a wake-up of its rasterizer threads: mostly the profiler's own cost) is not counted
+// in the kernel after it. A recording without a profiler attached contains no queries.
 //
 // Each recorded command buffer uses one slot of the profiler: begin(cmd, slot) resets that slot's queries
 // inside the command buffer, so it can be replayed any number of times. collect(slot) reads the slot's
@@ -14,9 +16,13 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace vkface {
+
+// The label and kernel of the entries that time a pipeline barrier (between the dispatches around it).
+inline constexpr std::string_view kBarrier = "barrier";
 
 struct KernelSamples {
     DispatchInfo info;
@@ -31,6 +37,7 @@ struct KernelStats {
 
 class Profiler : public DispatchObserver {
 public:
+    // Room for maxDispatches dispatches and as many barriers in each slot's recording.
     static Result<std::unique_ptr<Profiler>> create(DeviceContext& device, std::uint32_t maxDispatches,
                                                     std::uint32_t slots = 2);
     ~Profiler() override;
@@ -39,13 +46,14 @@ public:
     void begin(VkCommandBuffer cmd, std::uint32_t slot);
     void beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) override;
     void afterDispatch(VkCommandBuffer cmd, const DispatchInfo& info) override;
+    void afterBarrier(VkCommandBuffer cmd) override;
 
     // Adds the timings of slot's last finished run; false when they are not available yet.
     Result<bool> collect(std::uint32_t slot);
-    // The dispatches recorded in slot `slot`, in order, with every collected sample.
+    // The dispatches (and barriers) recorded in slot `slot`, in order, with every collected sample.
     const std::vector<KernelSamples>& samples(std::uint32_t slot) const { return slots_[slot].kernels; }
     std::vector<KernelStats> stats(std::uint32_t slot) const;
-    // Start and end of each dispatch of the last collected run, in ns from the first one (for traces).
+    // Start and end of each entry of the last collected run, in ns from the first one (for traces).
     const std::vector<std::pair<double, double>>& lastRun(std::uint32_t slot) const { return slots_[slot].lastRun; }
     void clearSamples();
 
@@ -54,7 +62,9 @@ private:
         UniqueQueryPool pool;
         std::vector<KernelSamples> kernels;
         std::vector<std::pair<double, double>> lastRun;
-        std::uint32_t used = 0;
+        std::uint32_t used = 0;       // entries timed: dispatches and barriers
+        std::uint32_t dispatches = 0; // of them, dispatches
+        bool afterDispatch = false;   // the last command seen was a dispatch
     };
     Profiler() = default;
 

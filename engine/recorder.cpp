@@ -217,6 +217,9 @@ void Recorder::barrier(VkPipelineStageFlags srcStages, VkAccessFlags srcAccess, 
     b.dstAccessMask = dstAccess;
     ++barriers_;
     vkCmdPipelineBarrier(cmd_, srcStages, dstStages, 0, 1, &b, 0, nullptr, 0, nullptr);
+    if (observer_) {
+        observer_->afterBarrier(cmd_);
+    }
 }
 
 void Recorder::computeBarrier() {

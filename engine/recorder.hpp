@@ -93,6 +93,8 @@ public:
     virtual ~DispatchObserver() = default;
     virtual void beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) = 0;
     virtual void afterDispatch(VkCommandBuffer cmd, const DispatchInfo& info) = 0;
+    // After each pipeline barrier the recorder records.
+    virtual void afterBarrier(VkCommandBuffer) {}
 };
 
 class Recorder {

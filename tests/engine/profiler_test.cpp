@@ -44,18 +44,28 @@ TEST_F(ProfilerTest, TimesEveryKernelUnderItsNodeName) {
         EXPECT_TRUE(*ready);
     }
     const std::vector<KernelStats> stats = (*profiler)->stats(1);
-    // conv (with the ReLU and the pool fused) and fc (split over the input features, with its sum fused).
-    ASSERT_EQ(stats.size(), 2u);
+    // conv (with the ReLU and the pool fused), the barrier between them (timed on its own), and fc (split over
+    // the input features, with its sum fused). The barrier the network records before its first dispatch is
+    // not timed.
+    ASSERT_EQ(stats.size(), 3u);
     EXPECT_EQ(stats[0].info.label, "conv");
     EXPECT_EQ(stats[0].info.kernel, "conv2d+maxpool");
-    EXPECT_EQ(stats[1].info.label, "fc");
+    EXPECT_EQ(stats[1].info.label, kBarrier);
+    EXPECT_EQ(stats[1].info.kernel, kBarrier);
+    EXPECT_EQ(stats[1].info.flops + stats[1].info.bytes, 0u);
+    EXPECT_EQ(stats[2].info.label, "fc");
     for (const KernelStats& s : stats) {
         EXPECT_EQ(s.samples, 3u);
-        EXPECT_GT(s.medianNs, 0.0);
+        EXPECT_GE(s.medianNs, 0.0);
         EXPECT_LE(s.minNs, s.medianNs);
         EXPECT_GE(s.maxNs, s.medianNs);
-        EXPECT_GT(s.info.bytes, 0u);
+        if (s.info.kernel != kBarrier) {
+            EXPECT_GT(s.medianNs, 0.0);
+            EXPECT_GT(s.info.bytes, 0u);
+        }
     }
+    const std::string table = kernelTable(kernelRows(stats, Roofline{}));
+    EXPECT_NE(table.find("barrier"), std::string::npos) << table;
     EXPECT_EQ(stats[0].info.flops, 2ull * 5 * 30 * 32 * 3 * 3 * 3) << "the convolution's outputs the pool reads";
     EXPECT_TRUE((*profiler)->samples(0).empty()) << "slot 0 was not used";
 }
