@@ -250,17 +250,36 @@ Result<void> Network::recordAll(Recorder& recorder, std::span<const NetworkRun> 
     }
     recorder.computeBarrier();
     Hazards hazards;
-    // Depth by depth (the plans are in order of depth), every network's steps of that depth.
+    // Depth by depth (the plans are in order of depth), every network's steps of that depth. Steps of one depth
+    // do not depend on each other, but one may still need a barrier after another (a merged dispatch binds the
+    // span of its members' tensors, which can enclose another step's): those wait until every step of the depth
+    // that needs none is recorded, so that one barrier serves them all and the next depth's steps that read
+    // only the others need none of their own.
     std::vector<std::size_t> next(runs.size(), 0);
     for (std::uint32_t depth = 0;; ++depth) {
         bool left = false;
+        std::vector<std::pair<std::size_t, std::size_t>> pending; // (run, step) of this depth, in order
         for (std::size_t i = 0; i < runs.size(); ++i) {
-            const Network& net = *runs[i].network;
-            const std::vector<plan::Step>& steps = net.plan_.steps;
+            const std::vector<plan::Step>& steps = runs[i].network->plan_.steps;
             for (; next[i] < steps.size() && steps[next[i]].depth <= depth; ++next[i]) {
-                net.recordStep(recorder, roots[i], next[i], hazards);
+                pending.emplace_back(i, next[i]);
             }
             left = left || next[i] < steps.size();
+        }
+        // Every step that needs no barrier, then a barrier for the first that does, and again.
+        while (!pending.empty()) {
+            std::vector<std::pair<std::size_t, std::size_t>> waiting;
+            for (const auto& [i, s] : pending) {
+                if (!runs[i].network->recordStep(recorder, roots[i], s, hazards, true)) {
+                    waiting.emplace_back(i, s);
+                }
+            }
+            if (!waiting.empty() && waiting.size() == pending.size()) {
+                runs[waiting[0].first].network->recordStep(recorder, roots[waiting[0].first], waiting[0].second,
+                                                           hazards, false);
+                waiting.erase(waiting.begin());
+            }
+            pending = std::move(waiting);
         }
         if (!left) {
             return {};
@@ -268,8 +287,8 @@ Result<void> Network::recordAll(Recorder& recorder, std::span<const NetworkRun> 
     }
 }
 
-void Network::recordStep(Recorder& recorder, const std::vector<TensorView>& roots, std::size_t s,
-                         Hazards& hazards) const {
+bool Network::recordStep(Recorder& recorder, const std::vector<TensorView>& roots, std::size_t s, Hazards& hazards,
+                         bool unlessBarrier) const {
     std::vector<Range>& written = hazards.written;
     std::vector<Range>& read = hazards.read;
     auto viewOf = [&](int id) {
@@ -327,6 +346,9 @@ void Network::recordStep(Recorder& recorder, const std::vector<TensorView>& root
             hazard = hazard || r.overlaps(o);
         }
     }
+    if (hazard && unlessBarrier) {
+        return false;
+    }
     if (hazard) {
         recorder.computeBarrier();
         written.clear();
@@ -355,6 +377,7 @@ void Network::recordStep(Recorder& recorder, const std::vector<TensorView>& root
             }
         },
         ops_[s]);
+    return true;
 }
 
 Result<void> Network::run() {

@@ -117,8 +117,9 @@ private:
     // The view of each plan root: the arena's, the network's own inputs and outputs, or the bindings'.
     Result<std::vector<TensorView>> rootViews(std::span<const NetworkBinding> bindings) const;
     // Step s, after a barrier where it reads or writes what a step recorded since the last barrier wrote (or
-    // writes what one read).
-    void recordStep(Recorder& recorder, const std::vector<TensorView>& roots, std::size_t s, Hazards& hazards) const;
+    // writes what one read); with `unlessBarrier`, a step that would need one is not recorded. Whether it was.
+    bool recordStep(Recorder& recorder, const std::vector<TensorView>& roots, std::size_t s, Hazards& hazards,
+                    bool unlessBarrier) const;
 
     DeviceContext* device_ = nullptr;
     graph::Graph graph_;

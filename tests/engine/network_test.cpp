@@ -49,12 +49,18 @@ std::map<std::string, Attribute> convAttrs(std::int64_t k, Ints pads = {0, 0, 0,
     return {{"kernel_shape", Ints{k, k}}, {"pads", pads}, {"strides", Ints{1, 1}}};
 }
 
-// Two towers of the paper's shape (conv, ReLU, pool, conv, ReLU), flattened, concatenated, two Gemms.
-graph::Graph twoTowers(std::uint32_t channels) {
+// Towers of the paper's shape (conv, ReLU, pool, conv, ReLU), flattened, concatenated in the order given, two
+// Gemms. A tower whose name ends in "big" reads a 23x27 input, the others 13x15.
+graph::Graph towers(std::uint32_t channels, const std::vector<std::string>& names) {
     GraphBuilder b;
-    b.input("big", {1, 3, 23, 27}).input("small", {1, 3, 13, 15});
+    auto big = [](const std::string& t) { return t.size() >= 3 && t.compare(t.size() - 3, 3, "big") == 0; };
+    std::int64_t bigs = 0;
+    for (const std::string& t : names) {
+        b.input(t, big(t) ? std::vector<std::int64_t>{1, 3, 23, 27} : std::vector<std::int64_t>{1, 3, 13, 15});
+        bigs += big(t) ? 1 : 0;
+    }
     std::vector<std::string> features;
-    for (std::string t : {"big", "small"}) {
+    for (const std::string& t : names) {
         b.node("Conv", t + ".conv1",
                {t, b.weights(t + ".w1", {channels, 3, 4, 4}, 0.3f), b.weights(t + ".b1", {channels}, 0.1f)},
                {t + ".c1"}, convAttrs(4));
@@ -70,14 +76,18 @@ graph::Graph twoTowers(std::uint32_t channels) {
         features.push_back(t + ".f");
     }
     b.node("Concat", "concat", features, {"features"}, {{"axis", std::int64_t(1)}});
-    // channels * (8*10) + channels * (3*4) features.
-    const std::int64_t k = std::int64_t(channels) * (8 * 10 + 3 * 4);
+    // channels * (8*10) features a big tower, channels * (3*4) a small one.
+    const std::int64_t k = std::int64_t(channels) * (8 * 10 * bigs + 3 * 4 * (std::int64_t(names.size()) - bigs));
     b.node("Gemm", "fc1", {"features", b.weights("fc1.w", {40, k}, 0.05f), b.weights("fc1.b", {40}, 0.1f)}, {"h1"},
            {{"transB", std::int64_t(1)}});
     b.node("Relu", "fc1.relu", {"h1"}, {"h1r"});
     b.node("Gemm", "fc2", {"h1r", b.weights("fc2.w", {40, 9}, 0.2f), b.weights("fc2.b", {9}, 0.1f)}, {"out"});
     b.output("out");
     return b.build();
+}
+
+graph::Graph twoTowers(std::uint32_t channels) {
+    return towers(channels, {"big", "small"});
 }
 
 TEST_F(NetworkTest, TowersMatchTheReferenceAndFuseAndConcatenateInPlace) {
@@ -154,6 +164,44 @@ TEST_F(NetworkTest, NetworksRecordedTogetherShareBarriers) {
     }));
     EXPECT_EQ(dispatches, 12u);
     EXPECT_EQ(barriers, 4u) << "one first, then before each depth: the second convolutions, fc1, fc2";
+    for (std::size_t n = 0; n < 2; ++n) {
+        auto y = nets[n]->readOutput("out");
+        ASSERT_TRUE(y);
+        EXPECT_EQ(*y, alone[n]) << "network " << n;
+    }
+}
+
+// The paper's four towers (two frames at two scales), concatenated frame by frame, in two networks recorded
+// together. Each scale's two towers share a dispatch that binds the span of their outputs, which encloses the
+// other scale's first output: the small scale's second layer needs a barrier after the large scale's. Steps that
+// need one wait for the rest of their depth: both networks' large-scale layers, one barrier, both small-scale
+// layers (one barrier fewer than each network's pair in turn), and the outputs are those of separate runs.
+TEST_F(NetworkTest, StepsThatNeedABarrierWaitForTheRestOfTheirDepth) {
+    const graph::Graph g = towers(3, {"t.big", "t.small", "tk.big", "tk.small"});
+    std::vector<std::unique_ptr<Network>> nets;
+    std::vector<std::vector<float>> alone;
+    for (std::uint32_t n = 0; n < 2; ++n) {
+        auto net = Network::create(device(), g, {});
+        ASSERT_TRUE(net) << net.error().message;
+        for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
+            const auto x = testing::randomUniform((*net)->input(i).shape.elements(), -1.0f, 1.0f, 90 + 10 * n + i);
+            ASSERT_TRUE((*net)->setInput((*net)->inputName(i), x));
+        }
+        ASSERT_TRUE((*net)->run());
+        auto y = (*net)->readOutput("out");
+        ASSERT_TRUE(y);
+        alone.push_back(*y);
+        ASSERT_TRUE(const_cast<Tensor&>((*net)->output(0)).poison());
+        nets.push_back(std::move(net).value());
+    }
+    const NetworkRun runs[] = {{nets[0].get(), {}}, {nets[1].get(), {}}};
+    std::size_t barriers = 0, dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        EXPECT_TRUE(Network::recordAll(r, runs));
+        barriers = r.barrierCount(), dispatches = r.dispatchCount();
+    }));
+    EXPECT_EQ(dispatches, 12u) << "each layer of a scale's two towers in one dispatch, then fc1 and fc2";
+    EXPECT_EQ(barriers, 5u) << "one first, before the large and the small second convolutions, fc1 and fc2";
     for (std::size_t n = 0; n < 2; ++n) {
         auto y = nets[n]->readOutput("out");
         ASSERT_TRUE(y);
