@@ -86,10 +86,12 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
         VKFACE_ASSIGN(cam->frame, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, name + " frame"));
         ops::PreprocessConfig large{input.layout.format, c.largeWidth, c.largeHeight, channels, input.antialias};
         ops::PreprocessConfig small{input.layout.format, c.smallWidth, c.smallHeight, channels, input.antialias};
-        // The crop is known now: the first pass of each resize can run with its taps unrolled.
-        const std::uint32_t cropWidth = ops::cropOf(input.layout, input.crop).width;
-        large.rowTaps = ops::rowTapsFor(cropWidth, c.largeWidth);
-        small.rowTaps = ops::rowTapsFor(cropWidth, c.smallWidth);
+        // The crop is known now: both passes of each resize can run with their taps unrolled.
+        const ops::Crop crop = ops::cropOf(input.layout, input.crop);
+        large.rowTaps = ops::rowTapsFor(crop.width, c.largeWidth);
+        small.rowTaps = ops::rowTapsFor(crop.width, c.smallWidth);
+        large.columnTaps = ops::rowTapsFor(crop.height, c.largeHeight);
+        small.columnTaps = ops::rowTapsFor(crop.height, c.smallHeight);
         VKFACE_ASSIGN(cam->large, ops::Preprocess::create(device, large, name + " preprocess large"));
         VKFACE_ASSIGN(cam->small, ops::Preprocess::create(device, small, name + " preprocess small"));
         VKFACE_TRY(cam->large.check(input.layout, input.crop, bytes));

@@ -47,6 +47,9 @@ layout(binding = 5) uniform usamplerBuffer frameWords;
 // fetches per output instead of 23.
 layout(binding = 6) uniform usamplerBuffer frameQuads;
 layout(constant_id = 8) const bool QUAD_FRAME = false;
+// PASS 2 with its taps unrolled: COLUMN_TAPS filtered rows, at least as many as the crop needs (the host checks;
+// taps past the last get weight 0), all fetched before the arithmetic. 0: a loop over the crop's rows.
+layout(constant_id = 9) const uint COLUMN_TAPS = 0;
 layout(push_constant) uniform Push { PreprocessParams p; };
 
 const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);
@@ -250,10 +253,25 @@ void main() {
         sampleAxis(float(oy), scaleY, float(p.cropY), y0, y1, fy0, fy1, cy, supportY);
         const float invY = 1.0 / supportY;
         float totalY = 0.0;
-        for (int y = fy0; y <= fy1; ++y) {
-            const float wy = max(0.0, 1.0 - abs(float(y) - cy) * invY);
-            rgb += wy * texelFetch(rowTexels, int((uint(y) - y0) * OUT_W + ox)).rgb;
-            totalY += wy;
+        if (COLUMN_TAPS > 0) {
+            // (At least one texel: an array of none is not valid SPIR-V in the pipelines that take the loop.)
+            vec4 taps[COLUMN_TAPS > 0 ? COLUMN_TAPS : 1];
+            [[unroll]] for (uint t = 0; t < COLUMN_TAPS; ++t) {
+                const uint y = uint(min(fy0 + int(t), fy1));
+                taps[t] = texelFetch(rowTexels, int((y - y0) * OUT_W + ox));
+            }
+            [[unroll]] for (uint t = 0; t < COLUMN_TAPS; ++t) {
+                const int y = fy0 + int(t);
+                const float wy = y <= fy1 ? max(0.0, 1.0 - abs(float(y) - cy) * invY) : 0.0;
+                rgb += wy * taps[t].rgb;
+                totalY += wy;
+            }
+        } else {
+            for (int y = fy0; y <= fy1; ++y) {
+                const float wy = max(0.0, 1.0 - abs(float(y) - cy) * invY);
+                rgb += wy * texelFetch(rowTexels, int((uint(y) - y0) * OUT_W + ox)).rgb;
+                totalY += wy;
+            }
         }
         rgb /= max(totalY, 1e-20);
     } else {

@@ -68,6 +68,12 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
             const std::string label =
                 fmt::format("{} (preprocess{})", name, pass == 0 ? "" : fmt::format(", pass {}", pass));
             VKFACE_ASSIGN(op.pipelines_[pass][texel], createPipeline(device, c, label));
+            if (pass == 2 && config.columnTaps > 0) {
+                c.insert(c.end(), {0u, 0u, config.columnTaps}); // no ROW_TAPS, no QUAD_FRAME, COLUMN_TAPS
+                VKFACE_ASSIGN(op.unrolledColumns_,
+                              createPipeline(device, c,
+                                             fmt::format("{} (preprocess, pass 2, {} taps)", name, config.columnTaps)));
+            }
             // The unrolled first pass only for the reading the op is configured for; the other takes the loop.
             if (pass == 1 && config.rowTaps > 0 && texel == config.texelFrame) {
                 c.push_back(config.rowTaps);
@@ -100,6 +106,11 @@ Crop cropOf(const FrameLayout& frame, const Crop& crop) {
 bool Preprocess::unrolledRows(const FrameLayout& frame, const Crop& crop) const {
     return config_.rowTaps > 0 && twoPasses(frame, crop) &&
            rowTapsFor(cropOf(frame, crop).width, config_.outWidth) <= config_.rowTaps;
+}
+
+bool Preprocess::unrolledColumns(const FrameLayout& frame, const Crop& crop) const {
+    return config_.columnTaps > 0 && twoPasses(frame, crop) &&
+           rowTapsFor(cropOf(frame, crop).height, config_.outHeight) <= config_.columnTaps;
 }
 
 bool Preprocess::quadRows(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes,
@@ -252,7 +263,8 @@ void Preprocess::recordPass(Recorder& recorder, const Job& job, std::uint32_t pa
         return;
     }
     recorder.dispatch(
-        pipelines_[2][0], buffers, params, groupsFor(pixels, VKFACE_WG_PREPROCESS),
+        unrolledColumns(frame, crop) ? unrolledColumns_ : pipelines_[2][0], buffers, params,
+        groupsFor(pixels, VKFACE_WG_PREPROCESS),
         {name_, "preprocess", shapes, pixels * tapsY * 8, rowsFiltered * 16 + pixels * 4 * config_.outChannels});
 }
 

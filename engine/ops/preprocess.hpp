@@ -54,6 +54,9 @@ struct PreprocessConfig {
     // (rowTapsFor; the rest take the loop): give it the camera's crop where that is known when the op is made.
     // 0: the loop only.
     std::uint32_t rowTaps = 0;
+    // The second pass likewise, for crops that need at most this many rows per output (rowTapsFor of the crop's
+    // height and outHeight). 0: the loop only.
+    std::uint32_t columnTaps = 0;
 };
 // Taps across one output of an antialiased downscale of cropWidth pixels to outWidth (an upper bound, as the
 // kernel counts them).
@@ -92,6 +95,8 @@ public:
     // Whether their first pass runs with its taps unrolled (config.rowTaps), where the frame is read as the
     // config says (a frame too large for a texel view takes the loop).
     bool unrolledRows(const FrameLayout& frame, const Crop& crop) const;
+    // Whether their second pass runs with its taps unrolled (config.columnTaps).
+    bool unrolledColumns(const FrameLayout& frame, const Crop& crop) const;
     // Whether that unrolled pass reads 16-byte texels: through texel views (config.texelFrame, a frame that
     // fits one), from a buffer of frameBufferBytes that holds the frame's end rounded up to a whole texel.
     bool quadRows(const FrameLayout& frame, const Crop& crop, VkDeviceSize frameBufferBytes,
@@ -111,6 +116,7 @@ private:
     ComputePipeline pipelines_[3][2];
     ComputePipeline unrolledRows_[2]; // pass 1 with config.rowTaps taps unrolled: only [config.texelFrame]
     ComputePipeline quadRows_;        // the same reading 16-byte texels (Job::frameBufferBytes; config.texelFrame)
+    ComputePipeline unrolledColumns_; // pass 2 with config.columnTaps taps unrolled
     Buffer rows_;         // pass 1's filtered rows: maxCropRows x outWidth vec4 (a placeholder without two passes)
     TexelView rowTexels_; // pass 2 reads them as RGBA32F texels
 };

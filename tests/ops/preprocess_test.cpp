@@ -71,7 +71,8 @@ struct PreCase {
     bool texelFrame = true; // false: the frame read as 32-bit words (the path for frames too large for a view)
     bool twoPass = true;    // false: an antialiased downscale in one pass
     std::uint32_t maxCropRows = 1080;
-    std::uint32_t rowTaps = 0; // the first of two passes unrolled to this many taps (where the crop needs no more)
+    std::uint32_t rowTaps = 0;    // the first of two passes unrolled to this many taps (where the crop needs no more)
+    std::uint32_t columnTaps = 0; // the second likewise
     // The frame buffer's size told to the recording: 0, its allocation (whole 16-byte texels, so an unrolled
     // first pass through texel views reads 16 bytes a fetch); else the frame's end exactly (it reads words).
     bool exactBufferSize = false;
@@ -82,8 +83,8 @@ class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamIn
 TEST_P(PreprocessTest, MatchesReference) {
     const PreCase& tc = GetParam();
     const Frame f = makeFrame(tc.format, tc.width, tc.height, tc.padding, tc.offset, 101);
-    const PreprocessConfig c{tc.format,     tc.outW,    tc.outH,        tc.outC,   tc.antialias,
-                             tc.texelFrame, tc.twoPass, tc.maxCropRows, tc.rowTaps};
+    const PreprocessConfig c{tc.format,     tc.outW,    tc.outH,        tc.outC,    tc.antialias,
+                             tc.texelFrame, tc.twoPass, tc.maxCropRows, tc.rowTaps, tc.columnTaps};
     const Normalization norm{{0.485f, 0.456f, 0.406f}, {0.229f, 0.224f, 0.225f}};
     auto op = Preprocess::create(device(), c, "preprocess");
     ASSERT_TRUE(op) << op.error().message;
@@ -94,6 +95,9 @@ TEST_P(PreprocessTest, MatchesReference) {
     const std::uint32_t cropWidth = tc.crop.width ? tc.crop.width : tc.width;
     EXPECT_EQ(op->unrolledRows(f.layout, tc.crop),
               op->twoPasses(f.layout, tc.crop) && tc.rowTaps > 0 && ops::rowTapsFor(cropWidth, tc.outW) <= tc.rowTaps)
+        << "the case is meant to test that path";
+    EXPECT_EQ(op->unrolledColumns(f.layout, tc.crop), op->twoPasses(f.layout, tc.crop) && tc.columnTaps > 0 &&
+                                                          ops::rowTapsFor(cropRows, tc.outH) <= tc.columnTaps)
         << "the case is meant to test that path";
     const VkDeviceSize exact = f.layout.byteOffset + f.layout.bytes();
     const VkDeviceSize told = tc.exactBufferSize ? exact : (f.bytes.size() + 15) / 16 * 16;
@@ -155,6 +159,7 @@ std::vector<PreCase> cases() {
         const std::uint32_t cropWidth = c.crop.width ? c.crop.width : c.width;
         c.name = name;
         c.rowTaps = ops::rowTapsFor(cropWidth, c.outW) + extraTaps;
+        c.columnTaps = ops::rowTapsFor(c.crop.width ? c.crop.height : c.height, c.outH) + extraTaps;
         return c;
     };
     v.push_back(unrolled("mouth_33x29_antialias", "mouth_33x29_unrolled_rows", 0));
@@ -173,8 +178,11 @@ std::vector<PreCase> cases() {
     PreCase gray = unrolled("gray_odd_crop", "gray_odd_crop_unrolled_rows", 2);
     gray.antialias = true;
     v.push_back(gray);
+    // Rows shrunk while the columns grow (the second pass then interpolates between two rows).
+    v.push_back(unrolled("rgb_wide_crop_two_pass_words", "rgb_wide_crop_unrolled", 0));
     PreCase tooFew = unrolled("bgra_odd_offset_two_pass", "bgra_too_few_row_taps", 0);
     tooFew.rowTaps -= 1;
+    tooFew.columnTaps -= 1;
     v.push_back(tooFew);
     return v;
 }
