@@ -86,11 +86,14 @@ Result<Network::Op> Network::makeOp(const plan::Step& step) {
         VKFACE_ASSIGN(ops::FullyConnected op, ops::FullyConnected::create(device, c, name));
         const std::vector<float>& src = constant(g, step.weights).values;
         std::vector<float> w(std::size_t(c.inFeatures) * c.outFeatures);
+        // Column s of the layer's weights multiplies stored input feature s: the graph's feature inputOrder[s].
+        VKFACE_CHECK(step.inputOrder.empty() || step.inputOrder.size() == c.inFeatures);
         for (std::uint32_t o = 0; o < c.outFeatures; ++o) {
-            for (std::uint32_t k = 0; k < c.inFeatures; ++k) {
+            for (std::uint32_t s = 0; s < c.inFeatures; ++s) {
+                const std::uint32_t k = step.inputOrder.empty() ? s : step.inputOrder[s];
                 const float v = step.transposeWeights ? src[std::size_t(k) * c.outFeatures + o]
                                                       : src[std::size_t(o) * c.inFeatures + k];
-                w[std::size_t(o) * c.inFeatures + k] = v * step.weightScale;
+                w[std::size_t(o) * c.inFeatures + s] = v * step.weightScale;
             }
         }
         std::vector<float> b;

@@ -55,7 +55,11 @@ struct Step {
     // Fully connected: weights as [out][in] after folding transB and alpha; bias scaled by beta.
     std::uint32_t inFeatures = 0, outFeatures = 0;
     bool relu = false;
-    std::string weights, bias;     // initializer names
+    std::string weights, bias; // initializer names
+    // Where the input's features are stored in another order than the graph's (a concatenation whose equal-shaped
+    // inputs, the outputs of one merged convolution, lie side by side): stored feature s is the graph's feature
+    // inputOrder[s], and the weights' columns follow. Empty: the graph's order.
+    std::vector<std::uint32_t> inputOrder;
     bool transposeWeights = false; // the initializer is [in][out]
     float weightScale = 1.0f, biasScale = 1.0f;
     std::string constant; // elementwise constant operand

@@ -70,6 +70,10 @@ private:
     std::map<std::string, int> uses_; // node inputs plus graph outputs reading each tensor
     std::set<std::string> fusedAway_;
     std::set<std::string> lowered_;
+    // Values whose features are stored in another order than the graph's (a concatenation that puts its
+    // equal-shaped inputs side by side for the fully connected layer that alone reads it): stored feature s holds
+    // graph feature order[s].
+    std::map<int, std::vector<std::uint32_t>> featureOrder_;
 
     const TensorData* initializer(const std::string& name) const {
         auto it = g_.initializers.find(name);

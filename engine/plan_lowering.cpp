@@ -292,6 +292,9 @@ Result<void> Builder::lowerGemm(const Node& n) {
     s.inFeatures = static_cast<std::uint32_t>(k), s.outFeatures = static_cast<std::uint32_t>(o);
     s.weights = n.inputs[1];
     s.transposeWeights = transB == 0;
+    if (auto order = featureOrder_.find(in); order != featureOrder_.end()) {
+        s.inputOrder = order->second;
+    }
     s.weightScale = alpha;
     if (n.inputs.size() > 2 && !n.inputs[2].empty()) {
         const TensorData* c = initializer(n.inputs[2]);
@@ -324,6 +327,9 @@ Result<void> Builder::lowerMatMul(const Node& n) {
     s.inFeatures = static_cast<std::uint32_t>(w->dims[0]), s.outFeatures = static_cast<std::uint32_t>(w->dims[1]);
     s.weights = n.inputs[1];
     s.transposeWeights = true;
+    if (auto order = featureOrder_.find(in); order != featureOrder_.end()) {
+        s.inputOrder = order->second;
+    }
     std::string outName = n.outputs[0];
     // MatMul + Add of a constant vector is a Gemm with a bias.
     if (const Node* add = soleConsumer(n.outputs[0]); add && add->op == "Add" && add->inputs.size() == 2) {

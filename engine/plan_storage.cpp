@@ -178,8 +178,51 @@ Result<void> Builder::lowerConcat(const Node& n) {
     VKFACE_ASSIGN(int result, addValue(n.outputs[0], out, -1, 0));
     const int root = value(result).root;
 
-    std::uint32_t begin = 0;
+    // The inputs' places: the graph's order, or, where a fully connected layer alone reads the result (and can
+    // take its weights' columns in any order), inputs of equal shapes side by side, each group where its first
+    // member is. The towers of frame t and t-k at one scale share a dispatch that binds the span of their
+    // outputs: side by side, that span holds nothing else, and the other scale's layer needs no barrier after it.
+    std::vector<std::size_t> place(inputs.size());
     for (std::size_t i = 0; i < inputs.size(); ++i) {
+        place[i] = i;
+    }
+    const Node* reader = soleConsumer(n.outputs[0]);
+    if (reader && (reader->op == "Gemm" || reader->op == "MatMul") && reader->inputs[0] == n.outputs[0]) {
+        std::vector<std::size_t> order;
+        std::vector<bool> taken(inputs.size(), false);
+        for (std::size_t i = 0; i < inputs.size(); ++i) {
+            if (taken[i]) {
+                continue;
+            }
+            for (std::size_t j = i; j < inputs.size(); ++j) {
+                if (!taken[j] && value(inputs[j]).dims == value(inputs[i]).dims) {
+                    taken[j] = true;
+                    order.push_back(j);
+                }
+            }
+        }
+        for (std::size_t slot = 0; slot < order.size(); ++slot) {
+            place[slot] = order[slot];
+        }
+    }
+    std::vector<std::uint32_t> graphBegin(inputs.size(), 0);
+    for (std::size_t i = 1; i < inputs.size(); ++i) {
+        graphBegin[i] = graphBegin[i - 1] + static_cast<std::uint32_t>(value(inputs[i - 1]).shape.perItem());
+    }
+    std::vector<std::uint32_t> stored;
+    for (std::size_t slot = 0; slot < place.size(); ++slot) {
+        const std::uint32_t width = static_cast<std::uint32_t>(value(inputs[place[slot]]).shape.perItem());
+        for (std::uint32_t f = 0; f < width; ++f) {
+            stored.push_back(graphBegin[place[slot]] + f);
+        }
+    }
+    if (!std::is_sorted(stored.begin(), stored.end())) {
+        featureOrder_[result] = stored;
+    }
+
+    std::uint32_t begin = 0;
+    for (std::size_t slot = 0; slot < place.size(); ++slot) {
+        const std::size_t i = place[slot];
         const int v = inputs[i];
         const Value& x = value(v);
         const std::uint32_t width = static_cast<std::uint32_t>(x.shape.perItem());

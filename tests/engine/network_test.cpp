@@ -50,8 +50,9 @@ std::map<std::string, Attribute> convAttrs(std::int64_t k, Ints pads = {0, 0, 0,
 }
 
 // Towers of the paper's shape (conv, ReLU, pool, conv, ReLU), flattened, concatenated in the order given, two
-// Gemms. A tower whose name ends in "big" reads a 23x27 input, the others 13x15.
-graph::Graph towers(std::uint32_t channels, const std::vector<std::string>& names) {
+// Gemms. A tower whose name ends in "big" reads a 23x27 input, the others 13x15. With `scaleFeatures`, the
+// concatenation is doubled (Add to itself) before the first Gemm.
+graph::Graph towers(std::uint32_t channels, const std::vector<std::string>& names, bool scaleFeatures = false) {
     GraphBuilder b;
     auto big = [](const std::string& t) { return t.size() >= 3 && t.compare(t.size() - 3, 3, "big") == 0; };
     std::int64_t bigs = 0;
@@ -76,10 +77,14 @@ graph::Graph towers(std::uint32_t channels, const std::vector<std::string>& name
         features.push_back(t + ".f");
     }
     b.node("Concat", "concat", features, {"features"}, {{"axis", std::int64_t(1)}});
+    if (scaleFeatures) {
+        b.node("Add", "double", {"features", "features"}, {"doubled"});
+    }
     // channels * (8*10) features a big tower, channels * (3*4) a small one.
     const std::int64_t k = std::int64_t(channels) * (8 * 10 * bigs + 3 * 4 * (std::int64_t(names.size()) - bigs));
-    b.node("Gemm", "fc1", {"features", b.weights("fc1.w", {40, k}, 0.05f), b.weights("fc1.b", {40}, 0.1f)}, {"h1"},
-           {{"transB", std::int64_t(1)}});
+    b.node("Gemm", "fc1",
+           {scaleFeatures ? "doubled" : "features", b.weights("fc1.w", {40, k}, 0.05f), b.weights("fc1.b", {40}, 0.1f)},
+           {"h1"}, {{"transB", std::int64_t(1)}});
     b.node("Relu", "fc1.relu", {"h1"}, {"h1r"});
     b.node("Gemm", "fc2", {"h1r", b.weights("fc2.w", {40, 9}, 0.2f), b.weights("fc2.b", {9}, 0.1f)}, {"out"});
     b.output("out");
@@ -171,13 +176,49 @@ TEST_F(NetworkTest, NetworksRecordedTogetherShareBarriers) {
     }
 }
 
-// The paper's four towers (two frames at two scales), concatenated frame by frame, in two networks recorded
-// together. Each scale's two towers share a dispatch that binds the span of their outputs, which encloses the
-// other scale's first output: the small scale's second layer needs a barrier after the large scale's. Steps that
-// need one wait for the rest of their depth: both networks' large-scale layers, one barrier, both small-scale
-// layers (one barrier fewer than each network's pair in turn), and the outputs are those of separate runs.
-TEST_F(NetworkTest, StepsThatNeedABarrierWaitForTheRestOfTheirDepth) {
+// The paper's four towers (two frames at two scales), concatenated frame by frame and read by a fully connected
+// layer alone. Each scale's two towers share a dispatch that binds the span of their outputs; the concatenation
+// puts them side by side (fc1's weight columns follow), so that span holds nothing of the other scale's and the
+// second convolutions of both scales need one barrier, not two.
+TEST_F(NetworkTest, EqualShapedInputsOfAConcatenationLieSideBySideForTheLayerThatReadsIt) {
     const graph::Graph g = towers(3, {"t.big", "t.small", "tk.big", "tk.small"});
+    auto plan = plan::planNetwork(g, 1);
+    ASSERT_TRUE(plan) << plan.error().message;
+    const plan::Step* fc1 = nullptr;
+    for (const plan::Step& s : plan->steps) {
+        fc1 = s.name == "fc1" ? &s : fc1;
+    }
+    ASSERT_NE(fc1, nullptr);
+    const std::uint32_t big = 3 * 8 * 10, small = 3 * 3 * 4;
+    ASSERT_EQ(fc1->inputOrder.size(), std::size_t(2 * (big + small)));
+    EXPECT_EQ(fc1->inputOrder[big], big + small) << "frame t-k's large scale after frame t's";
+    EXPECT_EQ(fc1->inputOrder[2 * big], big) << "then frame t's small scale";
+    auto net = Network::create(device(), g, {});
+    ASSERT_TRUE(net) << net.error().message;
+    std::size_t barriers = 0, dispatches = 0;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        EXPECT_TRUE((*net)->record(r));
+        barriers = r.barrierCount(), dispatches = r.dispatchCount();
+    }));
+    EXPECT_EQ(dispatches, 6u) << "each layer of a scale's two towers in one dispatch, then fc1 and fc2";
+    EXPECT_EQ(barriers, 4u) << "one first, then before the second convolutions, fc1 and fc2";
+    expectMatchesReference(g, 1, 1e-5);
+    expectMatchesReference(g, 2, 1e-5);
+    // Read by another op first, the concatenation keeps the graph's order.
+    auto kept = plan::planNetwork(towers(3, {"t.big", "t.small", "tk.big", "tk.small"}, true), 1);
+    ASSERT_TRUE(kept) << kept.error().message;
+    for (const plan::Step& s : kept->steps) {
+        EXPECT_TRUE(s.inputOrder.empty()) << s.name;
+    }
+}
+
+// The same towers, their concatenation doubled before fc1 (so kept in the graph's order), in two networks
+// recorded together: each scale's merged dispatch binds a span that encloses the other scale's first output, so
+// the small scale's second layer needs a barrier after the large scale's. Steps that need one wait for the rest
+// of their depth: both networks' large-scale layers, one barrier, both small-scale layers (one barrier fewer
+// than each network's pair in turn), and the outputs are those of separate runs.
+TEST_F(NetworkTest, StepsThatNeedABarrierWaitForTheRestOfTheirDepth) {
+    const graph::Graph g = towers(3, {"t.big", "t.small", "tk.big", "tk.small"}, true);
     std::vector<std::unique_ptr<Network>> nets;
     std::vector<std::vector<float>> alone;
     for (std::uint32_t n = 0; n < 2; ++n) {
@@ -200,8 +241,9 @@ TEST_F(NetworkTest, StepsThatNeedABarrierWaitForTheRestOfTheirDepth) {
         EXPECT_TRUE(Network::recordAll(r, runs));
         barriers = r.barrierCount(), dispatches = r.dispatchCount();
     }));
-    EXPECT_EQ(dispatches, 12u) << "each layer of a scale's two towers in one dispatch, then fc1 and fc2";
-    EXPECT_EQ(barriers, 5u) << "one first, before the large and the small second convolutions, fc1 and fc2";
+    EXPECT_EQ(dispatches, 14u) << "each layer of a scale's two towers in one dispatch, the Add, fc1 and fc2";
+    EXPECT_EQ(barriers, 6u) << "one first, before the large and the small second convolutions, the Add, fc1 and "
+                               "fc2 (7 with the networks' second convolutions in turn)";
     for (std::size_t n = 0; n < 2; ++n) {
         auto y = nets[n]->readOutput("out");
         ASSERT_TRUE(y);
