@@ -15,6 +15,47 @@ using Ints = std::vector<std::int64_t>;
 
 class NetworkTest : public testing::DeviceTest {
 protected:
+    struct Counts {
+        std::size_t dispatches = 0, barriers = 0;
+    };
+    // Two networks of `g` on random inputs (from `seed`), each run on its own, then recorded together
+    // (Network::recordAll): the together recording's dispatches and barriers; its outputs must equal the
+    // separate runs'.
+    Counts recordTwoTogether(const graph::Graph& g, std::uint32_t seed) {
+        std::vector<std::unique_ptr<Network>> nets;
+        std::vector<std::vector<float>> alone;
+        Counts counts;
+        for (std::uint32_t n = 0; n < 2; ++n) {
+            auto net = Network::create(device(), g, {});
+            EXPECT_TRUE(net) << net.error().message;
+            if (!net) {
+                return counts;
+            }
+            for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
+                const auto x =
+                    testing::randomUniform((*net)->input(i).shape.elements(), -1.0f, 1.0f, seed + 10 * n + i);
+                EXPECT_TRUE((*net)->setInput((*net)->inputName(i), x));
+            }
+            EXPECT_TRUE((*net)->run());
+            auto y = (*net)->readOutput("out");
+            EXPECT_TRUE(y);
+            alone.push_back(y ? *y : std::vector<float>{});
+            EXPECT_TRUE(const_cast<Tensor&>((*net)->output(0)).poison());
+            nets.push_back(std::move(net).value());
+        }
+        const NetworkRun runs[] = {{nets[0].get(), {}}, {nets[1].get(), {}}};
+        EXPECT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+            EXPECT_TRUE(Network::recordAll(r, runs));
+            counts = {r.dispatchCount(), r.barrierCount()};
+        }));
+        for (std::size_t n = 0; n < 2; ++n) {
+            auto y = nets[n]->readOutput("out");
+            EXPECT_TRUE(y);
+            EXPECT_EQ(y ? *y : std::vector<float>{}, alone[n]) << "network " << n;
+        }
+        return counts;
+    }
+
     // Compiles and runs `g` on random inputs; compares every output with the double-precision interpreter.
     void expectMatchesReference(const graph::Graph& g, std::uint32_t batch, double tolerance,
                                 Precision precision = Precision::Fp32) {
@@ -144,36 +185,9 @@ TEST_F(NetworkTest, IndependentBranchesShareBarriers) {
 // Two networks recorded together, layer by layer: one barrier for each layer of both, the same outputs as each
 // recorded on its own.
 TEST_F(NetworkTest, NetworksRecordedTogetherShareBarriers) {
-    const graph::Graph g = twoTowers(3);
-    std::vector<std::unique_ptr<Network>> nets;
-    std::vector<std::vector<float>> alone;
-    for (std::uint32_t n = 0; n < 2; ++n) {
-        auto net = Network::create(device(), g, {});
-        ASSERT_TRUE(net) << net.error().message;
-        for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
-            const auto x = testing::randomUniform((*net)->input(i).shape.elements(), -1.0f, 1.0f, 70 + 10 * n + i);
-            ASSERT_TRUE((*net)->setInput((*net)->inputName(i), x));
-        }
-        ASSERT_TRUE((*net)->run());
-        auto y = (*net)->readOutput("out");
-        ASSERT_TRUE(y);
-        alone.push_back(*y);
-        ASSERT_TRUE(const_cast<Tensor&>((*net)->output(0)).poison());
-        nets.push_back(std::move(net).value());
-    }
-    const NetworkRun runs[] = {{nets[0].get(), {}}, {nets[1].get(), {}}};
-    std::size_t barriers = 0, dispatches = 0;
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
-        EXPECT_TRUE(Network::recordAll(r, runs));
-        barriers = r.barrierCount(), dispatches = r.dispatchCount();
-    }));
-    EXPECT_EQ(dispatches, 12u);
-    EXPECT_EQ(barriers, 4u) << "one first, then before each depth: the second convolutions, fc1, fc2";
-    for (std::size_t n = 0; n < 2; ++n) {
-        auto y = nets[n]->readOutput("out");
-        ASSERT_TRUE(y);
-        EXPECT_EQ(*y, alone[n]) << "network " << n;
-    }
+    const Counts counts = recordTwoTogether(twoTowers(3), 70);
+    EXPECT_EQ(counts.dispatches, 12u);
+    EXPECT_EQ(counts.barriers, 4u) << "one first, then before each depth: the second convolutions, fc1, fc2";
 }
 
 // The paper's four towers (two frames at two scales), concatenated frame by frame and read by a fully connected
@@ -218,37 +232,10 @@ TEST_F(NetworkTest, EqualShapedInputsOfAConcatenationLieSideBySideForTheLayerTha
 // of their depth: both networks' large-scale layers, one barrier, both small-scale layers (one barrier fewer
 // than each network's pair in turn), and the outputs are those of separate runs.
 TEST_F(NetworkTest, StepsThatNeedABarrierWaitForTheRestOfTheirDepth) {
-    const graph::Graph g = towers(3, {"t.big", "t.small", "tk.big", "tk.small"}, true);
-    std::vector<std::unique_ptr<Network>> nets;
-    std::vector<std::vector<float>> alone;
-    for (std::uint32_t n = 0; n < 2; ++n) {
-        auto net = Network::create(device(), g, {});
-        ASSERT_TRUE(net) << net.error().message;
-        for (std::size_t i = 0; i < (*net)->inputCount(); ++i) {
-            const auto x = testing::randomUniform((*net)->input(i).shape.elements(), -1.0f, 1.0f, 90 + 10 * n + i);
-            ASSERT_TRUE((*net)->setInput((*net)->inputName(i), x));
-        }
-        ASSERT_TRUE((*net)->run());
-        auto y = (*net)->readOutput("out");
-        ASSERT_TRUE(y);
-        alone.push_back(*y);
-        ASSERT_TRUE(const_cast<Tensor&>((*net)->output(0)).poison());
-        nets.push_back(std::move(net).value());
-    }
-    const NetworkRun runs[] = {{nets[0].get(), {}}, {nets[1].get(), {}}};
-    std::size_t barriers = 0, dispatches = 0;
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
-        EXPECT_TRUE(Network::recordAll(r, runs));
-        barriers = r.barrierCount(), dispatches = r.dispatchCount();
-    }));
-    EXPECT_EQ(dispatches, 14u) << "each layer of a scale's two towers in one dispatch, the Add, fc1 and fc2";
-    EXPECT_EQ(barriers, 6u) << "one first, before the large and the small second convolutions, the Add, fc1 and "
-                               "fc2 (7 with the networks' second convolutions in turn)";
-    for (std::size_t n = 0; n < 2; ++n) {
-        auto y = nets[n]->readOutput("out");
-        ASSERT_TRUE(y);
-        EXPECT_EQ(*y, alone[n]) << "network " << n;
-    }
+    const Counts counts = recordTwoTogether(towers(3, {"t.big", "t.small", "tk.big", "tk.small"}, true), 90);
+    EXPECT_EQ(counts.dispatches, 14u) << "each layer of a scale's two towers in one dispatch, the Add, fc1 and fc2";
+    EXPECT_EQ(counts.barriers, 6u) << "one first, before the large and the small second convolutions, the Add, fc1 "
+                                      "and fc2 (7 with the networks' second convolutions in turn)";
 }
 
 // Towers of the same shapes on different inputs (frame t and frame t-k; a third with the first one's weights):
