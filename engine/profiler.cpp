@@ -65,12 +65,21 @@ void Profiler::begin(VkCommandBuffer cmd, std::uint32_t slot) {
     recording_->used = 0;
     recording_->dispatches = 0;
     recording_->afterDispatch = false;
+    recording_->barrierPending = false;
     vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, 2 * maxDispatches_ + 1);
 }
 
 void Profiler::beforeDispatch(VkCommandBuffer cmd, const DispatchInfo& info) {
     VKFACE_CHECK_MSG(recording_, "Profiler::begin was not called for this command buffer");
     VKFACE_CHECK_MSG(recording_->dispatches < maxDispatches_, "more dispatches than the profiler was made for");
+    // A barrier since the last dispatch ends where this dispatch starts: its entry's timestamp is written here,
+    // so that a barrier with no dispatch after it (at the end of a recording) costs no timestamp.
+    if (recording_->barrierPending) {
+        recording_->barrierPending = false;
+        recording_->kernels.push_back({{std::string(kBarrier), std::string(kBarrier), "", 0, 0}, {}});
+        vkCmdWriteTimestamp(cmd, endStage_, recording_->pool.get(), recording_->used + 1);
+        ++recording_->used;
+    }
     recording_->kernels.push_back({info, {}});
     // One timestamp between two dispatches, not two: the end of one is the start of the next (a timestamp
     // written at the compute stage waits for every earlier command anyway; on lavapipe see endStage_).
@@ -89,16 +98,13 @@ void Profiler::afterDispatch(VkCommandBuffer cmd, const DispatchInfo&) {
     recording_->afterDispatch = true;
 }
 
-void Profiler::afterBarrier(VkCommandBuffer cmd) {
-    // A barrier is timed after a dispatch: not before the first (nothing was timed before it); one right after
-    // another, with no dispatch between them, is counted in the kernel after them.
-    if (!recording_ || !recording_->afterDispatch) {
-        return;
+void Profiler::afterBarrier(VkCommandBuffer) {
+    // Timed after a dispatch only: not before the first (nothing was timed before it). Barriers with no dispatch
+    // between them share an entry.
+    if (recording_ && recording_->afterDispatch) {
+        recording_->afterDispatch = false;
+        recording_->barrierPending = true;
     }
-    recording_->afterDispatch = false;
-    recording_->kernels.push_back({{std::string(kBarrier), std::string(kBarrier), "", 0, 0}, {}});
-    vkCmdWriteTimestamp(cmd, endStage_, recording_->pool.get(), recording_->used + 1);
-    ++recording_->used;
 }
 
 Result<bool> Profiler::collect(std::uint32_t slot) {

@@ -1,10 +1,11 @@
 // Per-kernel timing with timestamp queries. Attached to a Recorder (as its DispatchObserver), the profiler
 // brackets every dispatch with timestamps and remembers what the dispatch was (its node name, shapes and
 // the op's count of arithmetic and bytes). Neighbouring dispatches share the timestamp between them: a
-// kernel's time runs from the end of the previous command to its own end. A pipeline barrier after a
-// dispatch gets a timestamp of its own and an entry named kBarrier, so that what a barrier costs (on lavapipe,
-// with timestamps pending, a wake-up of its rasterizer threads: mostly the profiler's own cost) is not counted
-// in the kernel after it. A recording without a profiler attached contains no queries.
+// kernel's time runs from the end of the previous command to its own end. Pipeline barriers between two
+// dispatches get an entry of their own, named kBarrier, timed to the start of the next dispatch, so that what
+// a barrier costs (on lavapipe, with timestamps pending, a wake-up of its rasterizer threads: mostly the
+// profiler's own cost) is not counted in the kernel after it. A recording without a profiler attached contains
+// no queries.
 //
 // Each recorded command buffer uses one slot of the profiler: begin(cmd, slot) resets that slot's queries
 // inside the command buffer, so it can be replayed any number of times. collect(slot) reads the slot's
@@ -65,6 +66,7 @@ private:
         std::uint32_t used = 0;       // entries timed: dispatches and barriers
         std::uint32_t dispatches = 0; // of them, dispatches
         bool afterDispatch = false;   // the last command seen was a dispatch
+        bool barrierPending = false;  // a barrier followed the last dispatch: timed before the next
     };
     Profiler() = default;
 
