@@ -201,9 +201,7 @@ Result<void> Builder::lowerConcat(const Node& n) {
                 }
             }
         }
-        for (std::size_t slot = 0; slot < order.size(); ++slot) {
-            place[slot] = order[slot];
-        }
+        place = std::move(order);
     }
     std::vector<std::uint32_t> graphBegin(inputs.size(), 0);
     for (std::size_t i = 1; i < inputs.size(); ++i) {
