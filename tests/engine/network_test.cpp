@@ -18,6 +18,19 @@ protected:
     struct Counts {
         std::size_t dispatches = 0, barriers = 0;
     };
+    // One network of `g` recorded: its dispatches and barriers.
+    Counts recordAlone(const graph::Graph& g) {
+        Counts counts;
+        auto net = Network::create(device(), g, {});
+        EXPECT_TRUE(net) << net.error().message;
+        if (net) {
+            EXPECT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+                EXPECT_TRUE((*net)->record(r));
+                counts = {r.dispatchCount(), r.barrierCount()};
+            }));
+        }
+        return counts;
+    }
     // Two networks of `g` on random inputs (from `seed`), each run on its own, then recorded together
     // (Network::recordAll): the together recording's dispatches and barriers; its outputs must equal the
     // separate runs'.
@@ -170,15 +183,9 @@ TEST_F(NetworkTest, IndependentBranchesShareBarriers) {
         order.push_back(s.label());
     }
     EXPECT_EQ(order, (std::vector<std::string>{"big.conv1", "small.conv1", "big.conv2", "small.conv2", "fc1", "fc2"}));
-    auto net = Network::create(device(), g, {});
-    ASSERT_TRUE(net) << net.error().message;
-    std::size_t barriers = 0, dispatches = 0;
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
-        EXPECT_TRUE((*net)->record(r));
-        barriers = r.barrierCount(), dispatches = r.dispatchCount();
-    }));
-    EXPECT_EQ(dispatches, 6u);
-    EXPECT_EQ(barriers, 4u) << "one first, then before the second convolutions, fc1 and fc2";
+    const Counts counts = recordAlone(g);
+    EXPECT_EQ(counts.dispatches, 6u);
+    EXPECT_EQ(counts.barriers, 4u) << "one first, then before the second convolutions, fc1 and fc2";
     expectMatchesReference(g, 2, 1e-5);
 }
 
@@ -207,15 +214,9 @@ TEST_F(NetworkTest, EqualShapedInputsOfAConcatenationLieSideBySideForTheLayerTha
     ASSERT_EQ(fc1->inputOrder.size(), std::size_t(2 * (big + small)));
     EXPECT_EQ(fc1->inputOrder[big], big + small) << "frame t-k's large scale after frame t's";
     EXPECT_EQ(fc1->inputOrder[2 * big], big) << "then frame t's small scale";
-    auto net = Network::create(device(), g, {});
-    ASSERT_TRUE(net) << net.error().message;
-    std::size_t barriers = 0, dispatches = 0;
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
-        EXPECT_TRUE((*net)->record(r));
-        barriers = r.barrierCount(), dispatches = r.dispatchCount();
-    }));
-    EXPECT_EQ(dispatches, 6u) << "each layer of a scale's two towers in one dispatch, then fc1 and fc2";
-    EXPECT_EQ(barriers, 4u) << "one first, then before the second convolutions, fc1 and fc2";
+    const Counts counts = recordAlone(g);
+    EXPECT_EQ(counts.dispatches, 6u) << "each layer of a scale's two towers in one dispatch, then fc1 and fc2";
+    EXPECT_EQ(counts.barriers, 4u) << "one first, then before the second convolutions, fc1 and fc2";
     expectMatchesReference(g, 1, 1e-5);
     expectMatchesReference(g, 2, 1e-5);
     // Read by another op first, the concatenation keeps the graph's order.
