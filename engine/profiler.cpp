@@ -64,7 +64,6 @@ void Profiler::begin(VkCommandBuffer cmd, std::uint32_t slot) {
     recording_->lastRun.clear();
     recording_->used = 0;
     recording_->dispatches = 0;
-    recording_->afterDispatch = false;
     recording_->barrierPending = false;
     vkCmdResetQueryPool(cmd, recording_->pool.get(), 0, 2 * maxDispatches_ + 1);
 }
@@ -95,14 +94,12 @@ void Profiler::afterDispatch(VkCommandBuffer cmd, const DispatchInfo&) {
     vkCmdWriteTimestamp(cmd, endStage_, recording_->pool.get(), recording_->used + 1);
     ++recording_->used;
     ++recording_->dispatches;
-    recording_->afterDispatch = true;
 }
 
 void Profiler::afterBarrier(VkCommandBuffer) {
     // Timed after a dispatch only: not before the first (nothing was timed before it). Barriers with no dispatch
     // between them share an entry.
-    if (recording_ && recording_->afterDispatch) {
-        recording_->afterDispatch = false;
+    if (recording_ && recording_->dispatches > 0) {
         recording_->barrierPending = true;
     }
 }

@@ -65,7 +65,6 @@ private:
         std::vector<std::pair<double, double>> lastRun;
         std::uint32_t used = 0;       // entries timed: dispatches and barriers
         std::uint32_t dispatches = 0; // of them, dispatches
-        bool afterDispatch = false;   // the last command seen was a dispatch
         bool barrierPending = false;  // a barrier followed the last dispatch: timed before the next
     };
     Profiler() = default;
