@@ -26,9 +26,27 @@ const graph::TensorData& constant(const graph::Graph& g, const std::string& name
     return it->second;
 }
 
+// Convolutions one dispatch of the step holds: the step's and its siblings'.
+std::uint32_t instancesOf(const plan::Step& step) {
+    return static_cast<std::uint32_t>(step.siblings.size() + 1);
+}
+
 } // namespace
 
 Network::~Network() = default;
+
+std::vector<TunableLayer> Network::tunableLayers() const {
+    std::vector<TunableLayer> layers;
+    for (std::size_t i = 0; i < ops_.size(); ++i) {
+        const plan::Step& step = plan_.steps[i];
+        if (const auto* conv = std::get_if<ops::Conv2d>(&ops_[i])) {
+            layers.push_back({step.label(), conv->config(), instancesOf(step), plan_.batch});
+        } else if (const auto* fc = std::get_if<ops::FullyConnected>(&ops_[i])) {
+            layers.push_back({step.label(), fc->config(), 1, plan_.batch});
+        }
+    }
+    return layers;
+}
 
 Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::Graph graph,
                                                  const NetworkOptions& options) {
@@ -39,6 +57,7 @@ Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::G
     VKFACE_ASSIGN(net->plan_, plan::planNetwork(graph, options.batch, options.mergeSiblings));
     net->graph_ = std::move(graph);
     VKFACE_TRY(net->instantiate());
+    net->options_.tunings = nullptr; // read by instantiate() only; the caller's may not outlive the network
     return net;
 }
 
@@ -51,7 +70,11 @@ Result<Network::Op> Network::makeOp(const plan::Step& step) {
         ops::Conv2dConfig conv = step.conv;
         // fp16 storage under int8 too (NetworkOptions::precision).
         conv.precision = options_.precision == Precision::Fp32 ? Precision::Fp32 : Precision::Fp16;
-        VKFACE_ASSIGN(ops::Conv2d op, ops::Conv2d::create(device, conv, name));
+        const std::optional<ops::Conv2dTiling> tuned =
+            options_.tunings ? options_.tunings->conv2d(conv, instancesOf(step), plan_.batch) : std::nullopt;
+        tunedLayers_ += tuned.has_value();
+        VKFACE_ASSIGN(ops::Conv2d op, tuned ? ops::Conv2d::create(device, conv, *tuned, name)
+                                            : ops::Conv2d::create(device, conv, name));
         // The weight sets in order: the step's, then each sibling's that is not a repeat.
         std::vector<float> weights, bias;
         std::uint32_t sets = 0;
@@ -83,7 +106,11 @@ Result<Network::Op> Network::makeOp(const plan::Step& step) {
         ops::FullyConnectedConfig c;
         c.inFeatures = step.inFeatures, c.outFeatures = step.outFeatures, c.relu = step.relu;
         c.precision = options_.precision, c.maxBatch = plan_.batch;
-        VKFACE_ASSIGN(ops::FullyConnected op, ops::FullyConnected::create(device, c, name));
+        const std::optional<ops::FullyConnectedTiling> tuned =
+            options_.tunings ? options_.tunings->fullyConnected(c) : std::nullopt;
+        tunedLayers_ += tuned.has_value();
+        VKFACE_ASSIGN(ops::FullyConnected op, tuned ? ops::FullyConnected::create(device, c, *tuned, name)
+                                                    : ops::FullyConnected::create(device, c, name));
         const std::vector<float>& src = constant(g, step.weights).values;
         std::vector<float> w(std::size_t(c.inFeatures) * c.outFeatures);
         // Column s of the layer's weights multiplies stored input feature s: the graph's feature inputOrder[s].

@@ -20,6 +20,7 @@
 #include "engine/ops/fully_connected.hpp"
 #include "engine/ops/maxpool2d.hpp"
 #include "engine/recorded_commands.hpp"
+#include "engine/tuning.hpp"
 
 #include <memory>
 #include <span>
@@ -39,6 +40,9 @@ struct NetworkOptions {
     // Convolutions of the same shapes on independent inputs (the towers of frame t and frame t-k) share one
     // dispatch where their tensors share buffers (plan::Step::siblings).
     bool mergeSiblings = true;
+    // Tilings tuned on this device (tuning.hpp: loadTunings), used by the layers whose shapes they were tuned
+    // for; the others, and every layer without them, take the ops' rules. Read while the network is created.
+    const Tunings* tunings = nullptr;
 };
 
 struct NetworkBinding {
@@ -106,6 +110,10 @@ public:
     NetworkMemory memory() const { return memory_; }
     std::vector<StepInfo> steps() const;
     std::uint64_t flops() const;
+    // The convolutions and fully connected layers, with the shapes they run at (for tuneLayer), and how many of
+    // them run with a tuned tiling (NetworkOptions::tunings).
+    std::vector<TunableLayer> tunableLayers() const;
+    std::size_t tunedLayerCount() const { return tunedLayers_; }
 
 private:
     using Op =
@@ -131,6 +139,7 @@ private:
     std::vector<TensorView> inputs_; // into inputStorage_
     std::vector<Tensor> outputs_;
     NetworkMemory memory_;
+    std::size_t tunedLayers_ = 0;
 
     // For run(): recorded on first use.
     std::unique_ptr<RecordedCommands> runCommands_;

@@ -22,6 +22,7 @@ Result<double> timeKernel(DeviceContext& device, std::uint32_t runs, const std::
                           const std::function<Result<void>()>& check) {
     VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 4, 1));
     VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, "roofline"));
+    std::vector<double> ns; // one per timed run: begin() starts the profiler's entries afresh each recording
     for (std::uint32_t run = 0; run <= runs; ++run) { // run 0 warms up and is checked
         VKFACE_TRY(device.submitAndWait(
             [&](VkCommandBuffer cmd) {
@@ -37,10 +38,11 @@ Result<double> timeKernel(DeviceContext& device, std::uint32_t runs, const std::
         }
         if (run == 0) {
             VKFACE_TRY(check());
-            profiler->clearSamples();
+            continue;
         }
+        ns.push_back(profiler->samples(0).front().nanoseconds.back());
     }
-    return median(profiler->samples(0).front().nanoseconds);
+    return median(ns);
 }
 
 Result<void> expectAll(DeviceContext& device, const Buffer& out, std::uint64_t count, float expected,

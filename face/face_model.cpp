@@ -25,10 +25,11 @@ namespace {
 constexpr VkPipelineStageFlags kAllWork = VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
 
 // `camera` names the network's kernels in profiles, where the three networks' node names are the same.
-Result<std::unique_ptr<Network>> compile(DeviceContext& device, graph::Graph g, Precision precision,
+Result<std::unique_ptr<Network>> compile(DeviceContext& device, graph::Graph g, const FaceModelOptions& model,
                                          const std::string& name, const std::string& camera) {
     NetworkOptions options;
-    options.precision = precision;
+    options.precision = model.precision;
+    options.tunings = model.tunings;
     options.name = name;
     options.kernelPrefix = camera + ": ";
     return Network::create(device, std::move(g), options);
@@ -64,6 +65,7 @@ Result<std::unique_ptr<FaceModel>> FaceModel::create(DeviceContext& device, Face
     model->options_ = options;
     VKFACE_ASSIGN(model->config_, networkConfig(networks.mouth));
     VKFACE_TRY(model->setUp(std::move(networks)));
+    model->options_.tunings = nullptr; // read by setUp() only; the caller's may not outlive the model
     return model;
 }
 
@@ -102,7 +104,7 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
                           TensorRing::create(device, cam->small.outputShape(), slots, name + " frames small"));
             cam->largeRing = std::move(lr);
             cam->smallRing = std::move(sr);
-            VKFACE_ASSIGN(cam->net, compile(device, std::move(g), options_.precision, name + " network", name));
+            VKFACE_ASSIGN(cam->net, compile(device, std::move(g), options_, name + " network", name));
             return cam;
         }
         const std::string out =
@@ -116,8 +118,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
                                              {towerFeatures(false, true), towerFeatures(false, false),
                                               towerFeatures(true, true), towerFeatures(true, false)},
                                              {out}, name + " head"));
-        VKFACE_ASSIGN(cam->towers, compile(device, std::move(towers), options_.precision, name + " towers", name));
-        VKFACE_ASSIGN(cam->net, compile(device, std::move(head), options_.precision, name + " head", name));
+        VKFACE_ASSIGN(cam->towers, compile(device, std::move(towers), options_, name + " towers", name));
+        VKFACE_ASSIGN(cam->net, compile(device, std::move(head), options_, name + " head", name));
         VKFACE_ASSIGN(cam->largeInput, Tensor::create(device, {cam->large.outputShape()}, name + " input large"));
         VKFACE_ASSIGN(cam->smallInput, Tensor::create(device, {cam->small.outputShape()}, name + " input small"));
         const Shape lf = cam->towers->output(0).shape(), sf = cam->towers->output(1).shape();
@@ -129,8 +131,7 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     };
     VKFACE_ASSIGN(mouth_, makeCamera("mouth", options_.mouth, std::move(networks.mouth), 3));
     VKFACE_ASSIGN(eye_, makeCamera("eye", options_.eye, std::move(networks.eye), 1));
-    VKFACE_ASSIGN(neutral_,
-                  compile(device, std::move(networks.neutral), options_.precision, "neutral network", "neutral"));
+    VKFACE_ASSIGN(neutral_, compile(device, std::move(networks.neutral), options_, "neutral network", "neutral"));
     VKFACE_ASSIGN(gate_, ops::Gate::create(device, outputCount(NetworkKind::MouthExpression), "gate"));
     VKFACE_TRY(gate_.setControls(options_.gate));
     VKFACE_ASSIGN(expression_,

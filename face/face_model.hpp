@@ -34,6 +34,9 @@ struct CameraInput {
 
 struct FaceModelOptions {
     Precision precision = Precision::Fp32;
+    // Tilings tuned on this device (engine/tuning.hpp), for the networks' layers they were tuned for; read
+    // while the model is created.
+    const Tunings* tunings = nullptr;
     ops::GateControls gate; // the paper's alpha = 1, beta = 0
     CameraInput mouth{{ops::PixelFormat::Rgb8, 640, 480, 0, 0}, {}, {}, true};
     CameraInput eye{{ops::PixelFormat::Gray8, 320, 240, 0, 0}, {}, {}, true};

@@ -3,6 +3,7 @@
 // per-kernel timings with the roofline, device memory, and OpenCV's latency on the same input.
 #include "engine/network.hpp"
 #include "engine/onnx.hpp"
+#include "engine/tuning.hpp"
 #include "face/face_model.hpp"
 #include "tools/commands.hpp"
 #include "tools/lib/bench_report.hpp"
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <random>
+#include <set>
 
 namespace vkface::tools {
 
@@ -27,6 +29,9 @@ struct BenchOptions {
     std::uint32_t seed = 1;
     bool allNetworks = false;
     bool remeasure = false;
+    bool tune = false;
+    bool untuned = false;
+    std::uint32_t tuneRuns = 15;
 };
 
 // Outputs of the same model from vkface and OpenCV agree to this fraction of the output's scale.
@@ -73,6 +78,70 @@ void printTimings(const ProfiledTiming& t, std::size_t warmup) {
     }
 }
 
+// The device's cached tunings, unless --untuned; a cache that cannot be read is reported and left out.
+std::optional<Tunings> cachedTunings(const DeviceContext& device, const BenchOptions& o) {
+    if (o.untuned) {
+        return std::nullopt;
+    }
+    Result<std::optional<Tunings>> cached = loadTunings(device);
+    if (!cached) {
+        fmt::print(stderr, "warning: {}\n", cached.error().message);
+        return std::nullopt;
+    }
+    return std::move(cached).value();
+}
+
+// --tune: each distinct layer timed alone with candidate tilings (progress on stderr), the results merged into
+// the device's cache and saved; the table goes to stdout.
+Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& all, std::optional<Tunings>& tunings,
+                        const BenchOptions& o) {
+    std::vector<TunableLayer> layers;
+    std::set<std::string> keys;
+    for (const TunableLayer& l : all) {
+        if (keys.insert(tuningKey(l)).second) {
+            layers.push_back(l);
+        }
+    }
+    TuningOptions options;
+    options.runs = o.tuneRuns;
+    options.seed = o.seed;
+    options.progress = [](const std::string& line) { fmt::print(stderr, "  tuning {}\n", line); };
+    if (!tunings) {
+        tunings.emplace();
+    }
+    fmt::print("\ntuning {} layers alone on this device ({} runs per tiling, a tiling kept where {:.0f}% faster than "
+               "the best before it, every output checked against the rule's):\n",
+               layers.size(), options.runs, 100 * options.minGain);
+    fmt::print("{:<44} {:<22} {:>10} {:<26} {:>10} {:>7} {:>6}\n", "layer", "rule tiling", "rule us", "tuned tiling",
+               "tuned us", "gain", "tried");
+    for (const TunableLayer& layer : layers) {
+        VKFACE_ASSIGN(LayerTuning t, tuneLayer(device, layer, options));
+        fmt::print("{:<44} {:<22} {:>10.1f} {:<26} {:>10.1f} {:>6.0f}% {:>6}{}\n", layer.name, t.ruleTiling,
+                   t.entry.ruleMicroseconds, t.tunedTiling, t.entry.microseconds,
+                   100.0 * (1.0 - t.entry.microseconds / t.entry.ruleMicroseconds), t.candidates,
+                   t.rejected ? fmt::format(" ({} rejected)", t.rejected) : std::string());
+        tunings->entries[t.key] = t.entry;
+    }
+    const std::filesystem::path path = tuningsPath(device);
+    if (path.empty()) {
+        fmt::print("tunings not saved: the cache folder is off (VKFACE_CACHE_DIR=none); used for this run only\n");
+        return {};
+    }
+    VKFACE_TRY(saveTunings(device, *tunings, path));
+    fmt::print("tunings saved: {}\n", path.string());
+    return {};
+}
+
+void printTilings(std::size_t tuned, std::size_t layers, const DeviceContext& device, const BenchOptions& o) {
+    if (tuned > 0) {
+        fmt::print("tilings: tuned on this device for {} of {} layers ({}), the rules for the rest\n", tuned, layers,
+                   tuningsPath(device).string());
+    } else {
+        fmt::print("tilings: the ops' built-in rules{}\n",
+                   o.untuned ? " (--untuned)" : "; `vkface bench --tune` measures this device's own");
+    }
+}
+
 Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
     VKFACE_ASSIGN(Precision precision, parsePrecision(o.precision));
     graph::Graph g;
@@ -92,10 +161,19 @@ Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
     }
     VKFACE_ASSIGN(Roofline roofline, deviceRoofline(*device, o.remeasure));
     printHeader(*device, roofline);
+    std::optional<Tunings> tunings = cachedTunings(*device, o);
     NetworkOptions options;
     options.precision = precision;
     options.name = "bench";
+    options.tunings = tunings ? &*tunings : nullptr;
     VKFACE_ASSIGN(std::unique_ptr<Network> net, Network::create(*device, g, options));
+    if (o.tune) {
+        VKFACE_TRY(tuneLayers(*device, net->tunableLayers(), tunings, o));
+        options.tunings = &*tunings;
+        net.reset();
+        VKFACE_ASSIGN(net, Network::create(*device, g, options));
+    }
+    printTilings(net->tunedLayerCount(), net->tunableLayers().size(), *device, o);
     fmt::print("network: {} ({} weights), batch 1, {:.1f} M parameters, {:.3f} GFLOP per run\n", what, o.precision,
                net->graph().parameterCount() / 1e6, net->flops() / 1e9);
 
@@ -161,9 +239,29 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
     }
     VKFACE_ASSIGN(Roofline roofline, deviceRoofline(*device, o.remeasure));
     printHeader(*device, roofline);
+    std::optional<Tunings> tunings = cachedTunings(*device, o);
     face::FaceModelOptions options;
     options.precision = precision;
+    options.tunings = tunings ? &*tunings : nullptr;
     VKFACE_ASSIGN(std::unique_ptr<face::FaceModel> model, face::FaceModel::create(*device, networks, options));
+    auto layersOf = [](const face::FaceModel& m) {
+        std::vector<TunableLayer> layers;
+        std::size_t tuned = 0;
+        for (const Network* n : m.networks()) {
+            std::vector<TunableLayer> l = n->tunableLayers();
+            layers.insert(layers.end(), l.begin(), l.end());
+            tuned += n->tunedLayerCount();
+        }
+        return std::pair{layers, tuned};
+    };
+    if (o.tune) {
+        VKFACE_TRY(tuneLayers(*device, layersOf(*model).first, tunings, o));
+        options.tunings = &*tunings;
+        model.reset();
+        VKFACE_ASSIGN(model, face::FaceModel::create(*device, networks, options));
+    }
+    const auto [frameLayers, frameTuned] = layersOf(*model);
+    printTilings(frameTuned, frameLayers.size(), *device, o);
     const auto& mouth = options.mouth.layout;
     const auto& eye = options.eye.layout;
     std::vector<std::uint8_t> mouthFrame(mouth.bytes()), eyeFrame(eye.bytes());
@@ -269,6 +367,14 @@ void setupBench(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--seed", o->seed, "Seed of the random weights and inputs")->capture_default_str();
     cmd.add_flag("--all-networks", o->allNetworks, "Run a whole frame: mouth, neutral and eye networks and the gate");
     cmd.add_flag("--remeasure-roofline", o->remeasure, "Measure the device's roofline again instead of the cache");
+    cmd.add_flag("--tune", o->tune,
+                 "First tune each layer's tiling on this device (minutes on a CPU driver) and cache it; later runs "
+                 "use the cache");
+    cmd.add_flag("--untuned", o->untuned, "Use the ops' built-in tilings, not the device's tuned ones")
+        ->excludes("--tune");
+    cmd.add_option("--tune-runs", o->tuneRuns, "Timed runs per candidate tiling when tuning")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
     cmd.callback([o, &global] {
         Result<void> r = o->allNetworks ? benchFrame(global, *o) : benchNetwork(global, *o);
         if (!r && exitCode() == 0) {
