@@ -40,9 +40,9 @@ std::vector<TunableLayer> Network::tunableLayers() const {
     for (std::size_t i = 0; i < ops_.size(); ++i) {
         const plan::Step& step = plan_.steps[i];
         if (const auto* conv = std::get_if<ops::Conv2d>(&ops_[i])) {
-            layers.push_back({step.label(), conv->config(), instancesOf(step), plan_.batch});
+            layers.push_back({options_.kernelPrefix + step.label(), conv->config(), instancesOf(step), plan_.batch});
         } else if (const auto* fc = std::get_if<ops::FullyConnected>(&ops_[i])) {
-            layers.push_back({step.label(), fc->config(), 1, plan_.batch});
+            layers.push_back({options_.kernelPrefix + step.label(), fc->config(), 1, plan_.batch});
         }
     }
     return layers;

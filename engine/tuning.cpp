@@ -19,8 +19,11 @@ constexpr int kFormat = 1;
 // Outputs of a candidate tiling agree with the rule's to this fraction of the output's scale: the same weights
 // in the same storage, summed in another order.
 constexpr double kTolerance = 1e-3;
-// Rounds of the rule and the best candidate timed in turns before the best is kept.
-constexpr std::uint32_t kConfirmRounds = 3;
+// Rounds of the rule and the best candidate timed in turns before the best is kept, and how many of them the
+// best must win (with no real difference, 4 or 5 wins of 5 come one time in 5; with the margin on the medians
+// as well, a winner of a noisy minute seldom stays).
+constexpr std::uint32_t kConfirmRounds = 5;
+constexpr std::uint32_t kConfirmWins = 4;
 
 std::uint32_t ceilDiv(std::uint64_t a, std::uint64_t b) {
     return static_cast<std::uint32_t>((a + b - 1) / b);
@@ -253,7 +256,7 @@ struct Axis {
 std::vector<Axis<ops::Conv2dTiling>> convAxes(const ops::Conv2dConfig& c, const DeviceContext& device) {
     std::vector<std::uint32_t> columns;
     const std::uint32_t width = c.usedWidth();
-    for (std::uint32_t blocks = 1; blocks <= std::min<std::uint32_t>(width, 12); ++blocks) {
+    for (std::uint32_t blocks = 1; blocks <= width; ++blocks) { // down to one column an invocation (GPUs)
         const std::uint32_t v = ceilDiv(ceilDiv(width, blocks), c.poolW) * c.poolW;
         if (v <= 32 && std::find(columns.begin(), columns.end(), v) == columns.end()) {
             columns.push_back(v);
@@ -383,22 +386,26 @@ Result<LayerTuning> search(DeviceContext& device, LayerBench& bench, const Tunab
     // only where it still wins by the margin.
     if (bestEffective != result.ruleTiling) {
         std::vector<double> bestRounds, ruleRounds;
+        std::uint32_t wins = 0;
         for (std::uint32_t round = 0; round < kConfirmRounds; ++round) {
             VKFACE_ASSIGN(std::optional<double> r, bench.time(rule, options.runs, reference));
             VKFACE_ASSIGN(std::optional<double> b, bench.time(best, options.runs, reference));
             ruleRounds.push_back(r.value()), bestRounds.push_back(b.value());
+            wins += b.value() < r.value();
         }
         ruleUs = median(ruleRounds), bestUs = median(bestRounds);
+        const bool kept = wins >= kConfirmWins && bestUs < ruleUs * (1.0 - options.minGain);
         if (options.progress) {
-            options.progress(fmt::format("{}: {} {:.1f} us against the rule's {:.1f} in {} alternated rounds{}",
-                                         layer.name, bestEffective, bestUs, ruleUs, kConfirmRounds,
-                                         bestUs < ruleUs * (1.0 - options.minGain) ? "" : ": the rule stays"));
+            options.progress(fmt::format("{}: {} {:.1f} us against the rule's {:.1f} in {} alternated rounds, {} won{}",
+                                         layer.name, bestEffective, bestUs, ruleUs, kConfirmRounds, wins,
+                                         kept ? "" : ": the rule stays"));
         }
-        if (!(bestUs < ruleUs * (1.0 - options.minGain))) {
+        if (!kept) {
             best = rule, bestUs = ruleUs, bestEffective = result.ruleTiling;
         }
     }
     result.entry = {best, bestUs, ruleUs};
+    result.rule = rule;
     result.tunedTiling = bestEffective;
     return result;
 }
@@ -556,6 +563,76 @@ Result<LayerTuning> tuneLayer(DeviceContext& device, const TunableLayer& layer, 
     }
     const auto& f = std::get<ops::FullyConnectedConfig>(layer.config);
     return search(device, bench, layer, f, ops::fullyConnectedTiling(f, device), fcAxes(f, device), options);
+}
+
+Result<std::vector<InPlaceCheck>> confirmInPlace(std::vector<LayerTuning>& results,
+                                                 const std::vector<TunableLayer>& layers, const TimeWorkload& time,
+                                                 const TuningOptions& options) {
+    std::vector<LayerTuning*> checked;
+    for (LayerTuning& r : results) {
+        if (r.tunedTiling != r.ruleTiling) {
+            checked.push_back(&r);
+        }
+    }
+    std::vector<InPlaceCheck> checks(checked.size());
+    if (checked.empty()) {
+        return checks;
+    }
+    // The rows of every layer with the key, summed.
+    auto timeOf = [&](const LayerTimes& rows, const std::string& key) {
+        double sum = 0;
+        for (const TunableLayer& layer : layers) {
+            if (tuningKey(layer) != key) {
+                continue;
+            }
+            for (const auto& [label, us] : rows) {
+                if (label == layer.name || label.starts_with(layer.name + " (")) {
+                    sum += us;
+                }
+            }
+        }
+        return sum;
+    };
+    std::vector<std::vector<double>> ruleRounds(checked.size()), tunedRounds(checked.size());
+    for (std::uint32_t round = 0; round < kConfirmRounds; ++round) {
+        VKFACE_ASSIGN(LayerTimes rules, time(false));
+        VKFACE_ASSIGN(LayerTimes tuned, time(true));
+        for (std::size_t i = 0; i < checked.size(); ++i) {
+            const double r = timeOf(rules, checked[i]->key), t = timeOf(tuned, checked[i]->key);
+            if (r <= 0 || t <= 0) {
+                return makeError(fmt::format("'{}' has no timed rows in the workload: its dispatches are not named "
+                                             "after it",
+                                             checked[i]->name));
+            }
+            ruleRounds[i].push_back(r), tunedRounds[i].push_back(t);
+            checks[i].wins += t < r;
+        }
+    }
+    for (std::size_t i = 0; i < checked.size(); ++i) {
+        InPlaceCheck& c = checks[i];
+        c.name = checked[i]->name;
+        const auto sharing = std::count_if(layers.begin(), layers.end(),
+                                           [&](const TunableLayer& l) { return tuningKey(l) == checked[i]->key; });
+        if (sharing > 1) {
+            c.name += fmt::format(" (+{} of the same shapes)", sharing - 1);
+        }
+        c.rounds = kConfirmRounds;
+        c.ruleUs = median(ruleRounds[i]), c.tunedUs = median(tunedRounds[i]);
+        c.kept = c.wins >= kConfirmWins && c.tunedUs < c.ruleUs * (1.0 - options.minGain);
+        if (options.progress) {
+            options.progress(fmt::format("{}: in place {} {:.1f} us against the rule's {:.1f}, {} of {} rounds won{}",
+                                         c.name, checked[i]->tunedTiling, c.tunedUs, c.ruleUs, c.wins, c.rounds,
+                                         c.kept ? "" : ": the rule stays"));
+        }
+        LayerTuning& r = *checked[i];
+        if (c.kept) {
+            r.entry.microseconds = c.tunedUs, r.entry.ruleMicroseconds = c.ruleUs;
+        } else {
+            r.entry = {r.rule, c.ruleUs, c.ruleUs};
+            r.tunedTiling = r.ruleTiling;
+        }
+    }
+    return checks;
 }
 
 std::string describe(const ops::Conv2dTiling& t) {

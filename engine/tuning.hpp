@@ -67,13 +67,34 @@ struct LayerTuning {
     std::string name;
     std::string key;
     TunedEntry entry;
-    std::string ruleTiling, tunedTiling; // described for people
-    std::uint32_t candidates = 0;        // tilings timed
-    std::uint32_t rejected = 0;          // tilings the op refused or whose outputs differed from the rule's
+    std::variant<ops::Conv2dTiling, ops::FullyConnectedTiling> rule; // the ops' own choice
+    std::string ruleTiling, tunedTiling;                             // described for people
+    std::uint32_t candidates = 0;                                    // tilings timed
+    std::uint32_t rejected = 0; // tilings the op refused or whose outputs differed from the rule's
 };
 // Times the layer alone with the rule's tiling and with candidates varied from it one parameter at a time
 // (coordinate descent), each output checked against the rule's; the fastest is kept.
 Result<LayerTuning> tuneLayer(DeviceContext& device, const TunableLayer& layer, const TuningOptions& options);
+
+// A layer's time inside a whole workload differs from its time alone (on lavapipe a small layer's unrolled
+// code was faster alone and 1.6x slower after the layers before it), so tunings are confirmed in place: the
+// workload built with the rules and built with every tuned tiling, timed in turns. A layer keeps its tuned
+// tiling only where its own rows (its dispatches, by name: "<name>", "<name> (sum)", ...) ran faster in
+// kConfirmWins of kConfirmRounds rounds and by the margin on the medians; the others go back to the rule.
+using LayerTimes = std::map<std::string, double>; // a profiled run's rows: label -> median microseconds
+// Times the workload built with the rules (false) or with the tunings (true).
+using TimeWorkload = std::function<Result<LayerTimes>(bool tuned)>;
+struct InPlaceCheck {
+    std::string name;
+    double ruleUs = 0, tunedUs = 0; // medians over the rounds of the layer's rows, summed
+    std::uint32_t wins = 0, rounds = 0;
+    bool kept = false;
+};
+// `results` are the layers' tunings (tuneLayer); `layers` every layer of the workload (a key may serve
+// several). Results whose tiling is the rule's are not checked. Those not kept get the rule's tiling.
+Result<std::vector<InPlaceCheck>> confirmInPlace(std::vector<LayerTuning>& results,
+                                                 const std::vector<TunableLayer>& layers, const TimeWorkload& time,
+                                                 const TuningOptions& options);
 
 std::string describe(const ops::Conv2dTiling& t);
 std::string describe(const ops::FullyConnectedTiling& t);

@@ -91,10 +91,25 @@ std::optional<Tunings> cachedTunings(const DeviceContext& device, const BenchOpt
     return std::move(cached).value();
 }
 
-// --tune: each distinct layer timed alone with candidate tilings (progress on stderr), the results merged into
-// the device's cache and saved; the table goes to stdout.
+// Builds the workload (the network, the frame) with the rules and with `tunings`, for confirmInPlace.
+using WorkloadPair = std::function<Result<TimeWorkload>(const Tunings& tunings)>;
+
+// The rows of one profiled run of `body`: label -> median microseconds.
+Result<LayerTimes> layerTimes(DeviceContext& device, const Roofline& roofline,
+                              const std::function<Result<void>(Recorder&)>& body) {
+    VKFACE_ASSIGN(ProfiledTiming t, profileCommands(device, "tuning in place", 2, 10, roofline, body));
+    LayerTimes times;
+    for (const KernelRow& row : t.rows) {
+        times[row.stats.info.label] += row.stats.medianNs / 1000.0;
+    }
+    return times;
+}
+
+// --tune: each distinct layer timed alone with candidate tilings (progress on stderr), the winners confirmed in
+// place (the whole workload with the rules and with them, in turns), merged into the device's cache and saved;
+// the tables go to stdout.
 Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& all, std::optional<Tunings>& tunings,
-                        const BenchOptions& o) {
+                        const BenchOptions& o, const WorkloadPair& workload) {
     std::vector<TunableLayer> layers;
     std::set<std::string> keys;
     for (const TunableLayer& l : all) {
@@ -110,16 +125,39 @@ Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& 
         tunings.emplace();
     }
     fmt::print("\ntuning {} layers alone on this device ({} runs per tiling, a tiling kept where {:.0f}% faster than "
-               "the best before it, every output checked against the rule's):\n",
+               "the best before it, every output checked against the rule's, the best timed against the rule in "
+               "alternated rounds):\n",
                layers.size(), options.runs, 100 * options.minGain);
-    fmt::print("{:<44} {:<22} {:>10} {:<26} {:>10} {:>7} {:>6}\n", "layer", "rule tiling", "rule us", "tuned tiling",
-               "tuned us", "gain", "tried");
+    fmt::print("{:<50} {:<28} {:>10} {:<28} {:>10} {:>7} {:>6}\n", "layer", "rule tiling", "rule us", "best tiling",
+               "best us", "gain", "tried");
+    std::vector<LayerTuning> results;
     for (const TunableLayer& layer : layers) {
         VKFACE_ASSIGN(LayerTuning t, tuneLayer(device, layer, options));
-        fmt::print("{:<44} {:<22} {:>10.1f} {:<26} {:>10.1f} {:>6.0f}% {:>6}{}\n", layer.name, t.ruleTiling,
+        fmt::print("{:<50} {:<28} {:>10.1f} {:<28} {:>10.1f} {:>6.0f}% {:>6}{}\n", layer.name, t.ruleTiling,
                    t.entry.ruleMicroseconds, t.tunedTiling, t.entry.microseconds,
                    100.0 * (1.0 - t.entry.microseconds / t.entry.ruleMicroseconds), t.candidates,
                    t.rejected ? fmt::format(" ({} rejected)", t.rejected) : std::string());
+        results.push_back(std::move(t));
+    }
+    Tunings candidate = *tunings;
+    for (const LayerTuning& t : results) {
+        candidate.entries[t.key] = t.entry;
+    }
+    VKFACE_ASSIGN(TimeWorkload time, workload(candidate));
+    VKFACE_ASSIGN(std::vector<InPlaceCheck> checks, confirmInPlace(results, all, time, options));
+    if (!checks.empty()) {
+        fmt::print("\nin place: the whole workload with the rules and with the best tilings, {} alternated rounds; a "
+                   "tiling kept where its layer's rows won {} of them and by {:.0f}% on the medians:\n",
+                   checks.front().rounds, checks.front().rounds - 1, 100 * options.minGain);
+        fmt::print("{:<50} {:>10} {:>10} {:>6}  {}\n", "layer", "rule us", "best us", "won", "kept");
+        for (const InPlaceCheck& c : checks) {
+            fmt::print("{:<50} {:>10.1f} {:>10.1f} {:>3} of {}  {}\n", c.name, c.ruleUs, c.tunedUs, c.wins, c.rounds,
+                       c.kept ? "yes" : "no (the rule stays)");
+        }
+    } else {
+        fmt::print("the rules were the best tilings of every layer\n");
+    }
+    for (const LayerTuning& t : results) {
         tunings->entries[t.key] = t.entry;
     }
     const std::filesystem::path path = tuningsPath(device);
@@ -168,7 +206,17 @@ Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
     options.tunings = tunings ? &*tunings : nullptr;
     VKFACE_ASSIGN(std::unique_ptr<Network> net, Network::create(*device, g, options));
     if (o.tune) {
-        VKFACE_TRY(tuneLayers(*device, net->tunableLayers(), tunings, o));
+        auto workload = [&](const Tunings& t) -> Result<TimeWorkload> {
+            NetworkOptions rulesOptions = options, tunedOptions = options;
+            rulesOptions.tunings = nullptr, tunedOptions.tunings = &t;
+            VKFACE_ASSIGN(std::shared_ptr<Network> rules, Network::create(*device, g, rulesOptions));
+            VKFACE_ASSIGN(std::shared_ptr<Network> tuned, Network::create(*device, g, tunedOptions));
+            return TimeWorkload([&device, &roofline, rules, tuned](bool useTuned) {
+                const Network& n = useTuned ? *tuned : *rules;
+                return layerTimes(*device, roofline, [&](Recorder& r) { return n.record(r); });
+            });
+        };
+        VKFACE_TRY(tuneLayers(*device, net->tunableLayers(), tunings, o, workload));
         options.tunings = &*tunings;
         net.reset();
         VKFACE_ASSIGN(net, Network::create(*device, g, options));
@@ -243,7 +291,29 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
     face::FaceModelOptions options;
     options.precision = precision;
     options.tunings = tunings ? &*tunings : nullptr;
-    VKFACE_ASSIGN(std::unique_ptr<face::FaceModel> model, face::FaceModel::create(*device, networks, options));
+    const auto& mouth = options.mouth.layout;
+    const auto& eye = options.eye.layout;
+    std::vector<std::uint8_t> mouthFrame(mouth.bytes()), eyeFrame(eye.bytes());
+    std::mt19937 rng(o.seed);
+    for (auto& b : mouthFrame) {
+        b = static_cast<std::uint8_t>(rng());
+    }
+    for (auto& b : eyeFrame) {
+        b = static_cast<std::uint8_t>(rng());
+    }
+    // A model with the tilings `t`, its rings filled with the frames (a steady state of recordFrame).
+    auto makeModel = [&](const Tunings* t) -> Result<std::unique_ptr<face::FaceModel>> {
+        face::FaceModelOptions modelOptions = options;
+        modelOptions.tunings = t;
+        VKFACE_ASSIGN(std::unique_ptr<face::FaceModel> m, face::FaceModel::create(*device, networks, modelOptions));
+        VKFACE_TRY(m->setFrames(mouthFrame, eyeFrame));
+        for (std::uint32_t i = 0; i <= config.frameOffset; ++i) {
+            VKFACE_TRY(m->step());
+        }
+        return m;
+    };
+    const std::uint64_t frame = config.frameOffset + 1; // a steady-state phase of the rings
+    VKFACE_ASSIGN(std::unique_ptr<face::FaceModel> model, makeModel(options.tunings));
     auto layersOf = [](const face::FaceModel& m) {
         std::vector<TunableLayer> layers;
         std::size_t tuned = 0;
@@ -255,27 +325,20 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
         return std::pair{layers, tuned};
     };
     if (o.tune) {
-        VKFACE_TRY(tuneLayers(*device, layersOf(*model).first, tunings, o));
-        options.tunings = &*tunings;
+        auto workload = [&](const Tunings& t) -> Result<TimeWorkload> {
+            VKFACE_ASSIGN(std::shared_ptr<face::FaceModel> rules, makeModel(nullptr));
+            VKFACE_ASSIGN(std::shared_ptr<face::FaceModel> tuned, makeModel(&t));
+            return TimeWorkload([&device, &roofline, rules, tuned, frame](bool useTuned) {
+                const face::FaceModel& m = useTuned ? *tuned : *rules;
+                return layerTimes(*device, roofline, [&](Recorder& r) { return m.recordFrame(r, frame); });
+            });
+        };
+        VKFACE_TRY(tuneLayers(*device, layersOf(*model).first, tunings, o, workload));
         model.reset();
-        VKFACE_ASSIGN(model, face::FaceModel::create(*device, networks, options));
+        VKFACE_ASSIGN(model, makeModel(&*tunings));
     }
     const auto [frameLayers, frameTuned] = layersOf(*model);
     printTilings(frameTuned, frameLayers.size(), *device, o);
-    const auto& mouth = options.mouth.layout;
-    const auto& eye = options.eye.layout;
-    std::vector<std::uint8_t> mouthFrame(mouth.bytes()), eyeFrame(eye.bytes());
-    std::mt19937 rng(o.seed);
-    for (auto& b : mouthFrame) {
-        b = static_cast<std::uint8_t>(rng());
-    }
-    for (auto& b : eyeFrame) {
-        b = static_cast<std::uint8_t>(rng());
-    }
-    VKFACE_TRY(model->setFrames(mouthFrame, eyeFrame));
-    for (std::uint32_t i = 0; i <= config.frameOffset; ++i) {
-        VKFACE_TRY(model->step());
-    }
     fmt::print("frame: mouth {}x{} RGB + eye {}x{} gray -> preprocess, mouth, neutral and eye networks ({}, {} "
                "weights), gate -> 57 weights\n",
                mouth.width, mouth.height, eye.width, eye.height, o.config, o.precision);
@@ -324,7 +387,6 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
         return makeError("vkface's weights differ from OpenCV's; not timing a wrong result");
     }
 
-    const std::uint64_t frame = config.frameOffset + 1; // a steady-state phase of the rings
     VKFACE_ASSIGN(ProfiledTiming t, profileCommands(*device, "bench frame", o.warmup, o.runs, roofline,
                                                     [&](Recorder& r) { return model->recordFrame(r, frame); }));
     printTimings(t, o.warmup);

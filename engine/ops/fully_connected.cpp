@@ -38,7 +38,11 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     // Smaller layers keep fewer features per invocation, so that enough invocations share the work.
     t.texelWeights = true;
     t.words = c.precision == Precision::Fp32 ? 4 : 2;
-    t.kSteps = c.inFeatures >= 128 * 256 ? 128 : (c.inFeatures >= 64 * 256 ? 64 : 16);
+    // From 64 x 256 inputs, 128 too: the neutral network's fc1 (18816 -> 1000, int8), found by `vkface bench --tune`
+    // and timed in the frame in three alternated rounds (2026-12-18 12:52): 1.65 - 1.79 ms at 128 features and a
+    // workgroup of 32 against 2.03 - 2.06 at 64 and 64 (and 1.95 - 2.02 at 128 and 64, whose 192 lanes for 147
+    // slices leave 45 idle: see below).
+    t.kSteps = c.inFeatures >= 64 * 256 ? 128 : 16;
     // Those many features unrolled: fc1 int8 3.99 - 4.73 ms against 5.22 - 5.99 looped, three alternated rounds
     // (2026-12-18; lavapipe keeps a loop's accumulators in memory, each update blended with the loop's lane mask). For
     // the 1000-feature layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12
@@ -53,6 +57,18 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
         t.words = std::max<std::uint32_t>(1, t.words / 2);
     }
     t.subgroupReduce = device.features().subgroupArithmetic && device.limits().subgroupSize <= VKFACE_WG_FC;
+    // Lanes past the last slice do a whole share of the work (zero weights, in-bounds loads) to take part in the
+    // subgroup sums, so the workgroup is the largest multiple of the subgroup, up to the default, whose idle
+    // lanes are at most a tenth of the slices (the smallest where none is).
+    const std::uint32_t sub = std::max<std::uint32_t>(device.limits().subgroupSize, 1);
+    const std::uint32_t slices = ceilDiv(c.inFeatures, t.kSteps);
+    t.workgroupSize = 0;
+    for (std::uint32_t wg = VKFACE_WG_FC; wg >= sub && wg % sub == 0; wg /= 2) {
+        t.workgroupSize = wg;
+        if ((ceilDiv(slices, wg) * wg - slices) * 10 <= slices) {
+            break;
+        }
+    }
     // A layer of up to 128 input features per lane of one subgroup (the paper's 1000 -> 1000 and 1000 -> 50)
     // is one subgroup per output group, summed in registers and finished in one pass: on lavapipe the second
     // dispatch cost more than the layer (fc2: 0.10 ms of 0.37).

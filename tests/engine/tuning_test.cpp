@@ -187,6 +187,60 @@ TEST_F(TuningTest, TuningKeepsATilingCheckedAgainstTheRulesAndNoSlower) {
     EXPECT_FALSE(tuneLayer(device(), {"fc", fcConfig(), 1, 1}, options));
 }
 
+// Two tuned layers checked in place against a workload whose rows say the first's tiling wins and the
+// second's loses (the key of the second serves two layers, whose rows are summed).
+TEST(TuningInPlace, KeepsOnlyTilingsThatWinInsideTheWorkload) {
+    ops::FullyConnectedConfig other = fcConfig();
+    other.outFeatures = 50;
+    const std::vector<TunableLayer> layers{
+        {"mouth: fc", fcConfig(), 1, 1}, {"mouth: fc3", other, 1, 1}, {"eye: fc3", other, 1, 1}};
+    ops::FullyConnectedTiling rule, faster, slower;
+    faster.kSteps = 8, slower.kSteps = 4;
+    auto result = [&](const TunableLayer& layer, const ops::FullyConnectedTiling& best) {
+        LayerTuning t;
+        t.name = layer.name, t.key = tuningKey(layer);
+        t.entry = {best, 1.0, 2.0};
+        t.rule = rule;
+        t.ruleTiling = describe(rule), t.tunedTiling = describe(best);
+        return t;
+    };
+    std::vector<LayerTuning> results{result(layers[0], faster), result(layers[1], slower)};
+    std::uint32_t calls = 0;
+    const TimeWorkload time = [&](bool tuned) -> Result<LayerTimes> {
+        ++calls;
+        // The first layer: 80 us tuned against 100 (two-pass: its sum dispatch counts too); the second's two
+        // layers: 30 + 30 tuned against 25 + 25.
+        return LayerTimes{{"mouth: fc", tuned ? 70.0 : 90.0},
+                          {"mouth: fc (sum)", 10.0},
+                          {"mouth: fc3", tuned ? 30.0 : 25.0},
+                          {"eye: fc3", tuned ? 30.0 : 25.0},
+                          {std::string(kBarrier), 40.0}};
+    };
+    auto checks = confirmInPlace(results, layers, time, {});
+    ASSERT_TRUE(checks) << checks.error().message;
+    ASSERT_EQ(checks->size(), 2u);
+    EXPECT_EQ(calls, 2 * (*checks)[0].rounds);
+    EXPECT_TRUE((*checks)[0].kept);
+    EXPECT_DOUBLE_EQ((*checks)[0].tunedUs, 80.0);
+    EXPECT_DOUBLE_EQ((*checks)[0].ruleUs, 100.0);
+    EXPECT_EQ((*checks)[0].wins, (*checks)[0].rounds);
+    EXPECT_EQ((*checks)[1].name, "mouth: fc3 (+1 of the same shapes)");
+    EXPECT_FALSE((*checks)[1].kept);
+    EXPECT_DOUBLE_EQ((*checks)[1].tunedUs, 60.0);
+    EXPECT_EQ((*checks)[1].wins, 0u);
+    EXPECT_EQ(std::get<ops::FullyConnectedTiling>(results[0].entry.tiling).kSteps, 8u);
+    EXPECT_DOUBLE_EQ(results[0].entry.microseconds, 80.0);
+    // The loser goes back to the rule's tiling.
+    EXPECT_EQ(std::get<ops::FullyConnectedTiling>(results[1].entry.tiling).kSteps, rule.kSteps);
+    EXPECT_EQ(results[1].tunedTiling, results[1].ruleTiling);
+
+    // A layer the workload's rows do not name cannot be judged.
+    std::vector<LayerTuning> unnamed{result(layers[0], faster)};
+    auto missing = confirmInPlace(unnamed, layers, [](bool) -> Result<LayerTimes> { return LayerTimes{}; }, {});
+    ASSERT_FALSE(missing);
+    EXPECT_NE(missing.error().message.find("mouth: fc"), std::string::npos) << missing.error().message;
+}
+
 // The entries (dispatches and barriers) one run of the network records.
 std::vector<std::string> profiledEntries(DeviceContext& device, const Network& net) {
     auto profiler = Profiler::create(device, 16, 1);

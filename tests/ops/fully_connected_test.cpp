@@ -1,9 +1,11 @@
 #include "engine/ops/fully_connected.hpp"
+
 #include "tests/support/cpu_reference.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 
 #include <fmt/format.h>
+#include <tuple>
 
 namespace vkface {
 namespace {
@@ -137,6 +139,30 @@ TEST_F(FullyConnectedLarge, DefaultTilingReadsQuadsWhereItPays) {
         EXPECT_EQ(fc1.vec4Input, precision != Precision::Fp32);
         c.inFeatures = 1000;
         EXPECT_FALSE(ops::fullyConnectedTiling(c, device()).vec4Input);
+    }
+}
+
+// Lanes past the last slice of input features do a whole share of the work, so the default workgroup is the
+// largest (up to the default size) that leaves at most a tenth of the slices' lanes idle.
+TEST_F(FullyConnectedLarge, DefaultWorkgroupLeavesFewLanesIdle) {
+    if (device().limits().subgroupSize != 8) {
+        GTEST_SKIP() << "the sizes below are for a subgroup of 8 lanes (lavapipe's)";
+    }
+    FullyConnectedConfig c;
+    c.outFeatures = 1000, c.precision = Precision::Int8;
+    // (input features, features per lane, workgroup): the mouth and eye networks' fc1 (294 slices: 320 lanes in
+    // workgroups of 64, 26 idle); the neutral network's (147 slices: 192 lanes in workgroups of 64 would leave 45
+    // idle, 160 in workgroups of 32 leave 13); a 1200-feature layer (75 slices: 80 lanes in workgroups of 16).
+    for (const auto& [in, steps, wg] :
+         {std::tuple{37632u, 128u, 64u}, std::tuple{18816u, 128u, 32u}, std::tuple{1200u, 16u, 16u}}) {
+        SCOPED_TRACE(in);
+        c.inFeatures = in;
+        const FullyConnectedTiling t = ops::fullyConnectedTiling(c, device());
+        EXPECT_EQ(t.kSteps, steps);
+        EXPECT_EQ(t.workgroupSize, wg);
+        const std::uint32_t slices = (in + steps - 1) / steps;
+        const std::uint32_t lanes = (slices + wg - 1) / wg * wg;
+        EXPECT_LE((lanes - slices) * 10, slices);
     }
 }
 
