@@ -172,8 +172,9 @@ Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& 
 
 void printTilings(std::size_t tuned, std::size_t layers, const DeviceContext& device, const BenchOptions& o) {
     if (tuned > 0) {
+        const std::filesystem::path path = tuningsPath(device);
         fmt::print("tilings: tuned on this device for {} of {} layers ({}), the rules for the rest\n", tuned, layers,
-                   tuningsPath(device).string());
+                   path.empty() ? std::string("this run only: the cache folder is off") : path.string());
     } else {
         fmt::print("tilings: the ops' built-in rules{}\n",
                    o.untuned ? " (--untuned)" : "; `vkface bench --tune` measures this device's own");
