@@ -151,6 +151,38 @@ std::vector<KernelStats> Profiler::stats(std::uint32_t slot) const {
     return out;
 }
 
+Result<std::vector<double>> profileRecordings(DeviceContext& device, std::uint32_t runs,
+                                              const std::function<void(Recorder&)>& record,
+                                              const std::function<Result<void>()>& check, std::string_view what) {
+    VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 64, 1));
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, what));
+    std::vector<double> totals; // begin() starts the profiler's entries afresh at each recording
+    for (std::uint32_t run = 0; run <= runs; ++run) {
+        VKFACE_TRY(device.submitAndWait(
+            [&](VkCommandBuffer cmd) {
+                profiler->begin(cmd, 0);
+                Recorder r(device, cmd, arena, profiler.get());
+                record(r);
+            },
+            what));
+        arena.reset();
+        VKFACE_ASSIGN(bool ready, profiler->collect(0));
+        if (!ready) {
+            return makeError(fmt::format("the timestamps of {} were not available after it finished", what));
+        }
+        if (run == 0) {
+            VKFACE_TRY(check());
+            continue;
+        }
+        double total = 0;
+        for (const KernelSamples& k : profiler->samples(0)) {
+            total += k.nanoseconds.empty() ? 0.0 : k.nanoseconds.back();
+        }
+        totals.push_back(total);
+    }
+    return totals;
+}
+
 void Profiler::clearSamples() {
     for (Slot& s : slots_) {
         for (KernelSamples& k : s.kernels) {

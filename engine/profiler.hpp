@@ -15,6 +15,7 @@
 
 #include "engine/recorder.hpp"
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -79,5 +80,13 @@ private:
 };
 
 double median(std::vector<double> values);
+
+// Records `record` into a fresh command buffer with a profiler attached and runs it runs + 1 times, recording
+// it anew each time (for work that is built per run, such as a microkernel or a layer being tuned); the first
+// run warms up and is checked by `check`, the others are timed. Returns each timed run's total over its
+// entries (dispatches and the barriers between them), in nanoseconds. `what` names the work in errors.
+Result<std::vector<double>> profileRecordings(DeviceContext& device, std::uint32_t runs,
+                                              const std::function<void(Recorder&)>& record,
+                                              const std::function<Result<void>()>& check, std::string_view what);
 
 } // namespace vkface

@@ -16,32 +16,10 @@ constexpr std::uint32_t kFmaGroups = 512;
 constexpr std::uint32_t kReadLoads = 8;
 constexpr std::uint64_t kReadBytes = 64ull << 20;
 
-// Records `dispatch` into a command buffer with the profiler attached, runs it `runs` times and returns the
-// median time of the dispatch, after checking the output with `check`.
+// The median time of `dispatch` over `runs` runs, after a checked one (profileRecordings).
 Result<double> timeKernel(DeviceContext& device, std::uint32_t runs, const std::function<void(Recorder&)>& dispatch,
                           const std::function<Result<void>()>& check) {
-    VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 4, 1));
-    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, "roofline"));
-    std::vector<double> ns; // one per timed run: begin() starts the profiler's entries afresh each recording
-    for (std::uint32_t run = 0; run <= runs; ++run) { // run 0 warms up and is checked
-        VKFACE_TRY(device.submitAndWait(
-            [&](VkCommandBuffer cmd) {
-                profiler->begin(cmd, 0);
-                Recorder r(device, cmd, arena, profiler.get());
-                dispatch(r);
-            },
-            "a roofline microkernel"));
-        arena.reset();
-        VKFACE_ASSIGN(bool ready, profiler->collect(0));
-        if (!ready) {
-            return makeError("the roofline microkernel's timestamps were not available after it finished");
-        }
-        if (run == 0) {
-            VKFACE_TRY(check());
-            continue;
-        }
-        ns.push_back(profiler->samples(0).front().nanoseconds.back());
-    }
+    VKFACE_ASSIGN(std::vector<double> ns, profileRecordings(device, runs, dispatch, check, "a roofline microkernel"));
     return median(ns);
 }
 

@@ -11,6 +11,14 @@
 #include <random>
 #include <set>
 
+// The tilings in the cache file, under their members' names (a missing one is an error that names it).
+namespace vkface::ops {
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(Conv2dTiling, outputsPerRow, channelVec4s, workgroupSize, texelWeights, texelInput,
+                                   unrollRows)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FullyConnectedTiling, kSteps, words, batchTile, subgroupReduce, texelWeights,
+                                   texelInput, workgroupSize, fusedSum, unrollSteps, vec4Input)
+} // namespace vkface::ops
+
 namespace vkface {
 
 namespace {
@@ -27,51 +35,6 @@ constexpr std::uint32_t kConfirmWins = 4;
 
 std::uint32_t ceilDiv(std::uint64_t a, std::uint64_t b) {
     return static_cast<std::uint32_t>((a + b - 1) / b);
-}
-
-nlohmann::json toJson(const ops::Conv2dTiling& t) {
-    return {{"outputs_per_row", t.outputsPerRow}, {"channel_vec4s", t.channelVec4s},
-            {"workgroup_size", t.workgroupSize},  {"texel_weights", t.texelWeights},
-            {"texel_input", t.texelInput},        {"unroll_rows", t.unrollRows}};
-}
-
-nlohmann::json toJson(const ops::FullyConnectedTiling& t) {
-    return {{"k_steps", t.kSteps},
-            {"words", t.words},
-            {"batch_tile", t.batchTile},
-            {"subgroup_reduce", t.subgroupReduce},
-            {"texel_weights", t.texelWeights},
-            {"texel_input", t.texelInput},
-            {"workgroup_size", t.workgroupSize},
-            {"fused_sum", t.fusedSum},
-            {"unroll_steps", t.unrollSteps},
-            {"vec4_input", t.vec4Input}};
-}
-
-ops::Conv2dTiling convFromJson(const nlohmann::json& j) {
-    ops::Conv2dTiling t;
-    t.outputsPerRow = j.at("outputs_per_row").get<std::uint32_t>();
-    t.channelVec4s = j.at("channel_vec4s").get<std::uint32_t>();
-    t.workgroupSize = j.at("workgroup_size").get<std::uint32_t>();
-    t.texelWeights = j.at("texel_weights").get<bool>();
-    t.texelInput = j.at("texel_input").get<bool>();
-    t.unrollRows = j.at("unroll_rows").get<bool>();
-    return t;
-}
-
-ops::FullyConnectedTiling fcFromJson(const nlohmann::json& j) {
-    ops::FullyConnectedTiling t;
-    t.kSteps = j.at("k_steps").get<std::uint32_t>();
-    t.words = j.at("words").get<std::uint32_t>();
-    t.batchTile = j.at("batch_tile").get<std::uint32_t>();
-    t.subgroupReduce = j.at("subgroup_reduce").get<bool>();
-    t.texelWeights = j.at("texel_weights").get<bool>();
-    t.texelInput = j.at("texel_input").get<bool>();
-    t.workgroupSize = j.at("workgroup_size").get<std::uint32_t>();
-    t.fusedSum = j.at("fused_sum").get<bool>();
-    t.unrollSteps = j.at("unroll_steps").get<bool>();
-    t.vec4Input = j.at("vec4_input").get<bool>();
-    return t;
 }
 
 // Whether the device could run the tiling at all (what create() would refuse with an abort, not an error).
@@ -94,37 +57,12 @@ std::vector<float> randomValues(std::size_t n, float scale, std::mt19937& rng) {
     return v;
 }
 
-// Runs `record` once (checked by the caller from the output it leaves), then `runs` times with timestamps;
-// the median over runs of the sum of its dispatches and barriers, in microseconds.
+// The median over `runs` runs of the sum of the recording's dispatches and barriers, in microseconds, after a
+// run checked by `check`.
 Result<double> timeRecording(DeviceContext& device, std::uint32_t runs, const std::function<void(Recorder&)>& record,
                              const std::function<Result<void>()>& check) {
-    VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(device, 64, 1));
-    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, "tuning"));
-    std::vector<double> totals; // each run's, of every entry: begin() starts the profiler's entries afresh
-    for (std::uint32_t run = 0; run <= runs; ++run) {
-        VKFACE_TRY(device.submitAndWait(
-            [&](VkCommandBuffer cmd) {
-                profiler->begin(cmd, 0);
-                Recorder r(device, cmd, arena, profiler.get());
-                record(r);
-            },
-            "a layer being tuned"));
-        arena.reset();
-        VKFACE_ASSIGN(bool ready, profiler->collect(0));
-        if (!ready) {
-            return makeError("the tuned layer's timestamps were not available after it finished");
-        }
-        if (run == 0) {
-            VKFACE_TRY(check());
-            continue;
-        }
-        double total = 0;
-        for (const KernelSamples& k : profiler->samples(0)) {
-            total += k.nanoseconds.empty() ? 0.0 : k.nanoseconds.back();
-        }
-        totals.push_back(total);
-    }
-    return median(totals) / 1000.0;
+    VKFACE_ASSIGN(std::vector<double> ns, profileRecordings(device, runs, record, check, "a layer being tuned"));
+    return median(ns) / 1000.0;
 }
 
 double scaledDifference(const std::vector<float>& a, const std::vector<float>& b) {
@@ -496,9 +434,9 @@ Result<std::optional<Tunings>> loadTunings(const DeviceContext& device, const st
             TunedEntry entry;
             const std::string op = e.at("op").get<std::string>();
             if (op == "conv2d") {
-                entry.tiling = convFromJson(e.at("tiling"));
+                entry.tiling = e.at("tiling").get<ops::Conv2dTiling>();
             } else if (op == "fully_connected") {
-                entry.tiling = fcFromJson(e.at("tiling"));
+                entry.tiling = e.at("tiling").get<ops::FullyConnectedTiling>();
             } else {
                 throw nlohmann::json::other_error::create(501, "unknown op '" + op + "'", &e);
             }
@@ -520,8 +458,8 @@ Result<void> saveTunings(const DeviceContext& device, const Tunings& tunings, co
         const bool conv = std::holds_alternative<ops::Conv2dTiling>(entry.tiling);
         layers.push_back({{"key", key},
                           {"op", conv ? "conv2d" : "fully_connected"},
-                          {"tiling", conv ? toJson(std::get<ops::Conv2dTiling>(entry.tiling))
-                                          : toJson(std::get<ops::FullyConnectedTiling>(entry.tiling))},
+                          {"tiling", conv ? nlohmann::json(std::get<ops::Conv2dTiling>(entry.tiling))
+                                          : nlohmann::json(std::get<ops::FullyConnectedTiling>(entry.tiling))},
                           {"us", entry.microseconds},
                           {"rule_us", entry.ruleMicroseconds}});
     }

@@ -127,14 +127,14 @@ TEST_F(TuningTest, DamagedTuningsAreAClearErrorAndOtherKernelsTuningsAreNotUsed)
     EXPECT_NE(cut.error().message.find("vkface bench --tune"), std::string::npos) << cut.error().message;
 
     nlohmann::json j = nlohmann::json::parse(text);
-    j["layers"][0]["tiling"].erase("k_steps");
+    j["layers"][0]["tiling"].erase("kSteps");
     {
         std::ofstream out(dir / "missing.json");
         out << j.dump();
     }
     auto missing = loadTunings(device(), dir / "missing.json");
     ASSERT_FALSE(missing);
-    EXPECT_NE(missing.error().message.find("k_steps"), std::string::npos) << missing.error().message;
+    EXPECT_NE(missing.error().message.find("kSteps"), std::string::npos) << missing.error().message;
 
     j = nlohmann::json::parse(text);
     j["kernels"] = "0000000000000000";
