@@ -1,9 +1,10 @@
 // Work splits (tilings) measured on the device in use. The ops choose theirs by rules measured on lavapipe
 // (conv2dTiling, fullyConnectedTiling); a device whose costs differ (a GPU wants more, smaller invocations)
 // gets its own by tuning: each layer's shapes are run alone with candidate tilings, every candidate's output
-// checked against the rule's, and the fastest kept. `vkface bench --tune` tunes a network's layers and
-// caches them per device (tunings-<device key>.json in the cache folder, beside the roofline), with the kernels'
-// build: a cache made by other kernels is not used. Networks take them through NetworkOptions::tunings.
+// checked against the rule's (tuneLayer), and the fastest confirmed inside the whole workload (confirmInPlace).
+// `vkface bench --tune` tunes a network's layers and caches them per device (tunings-<device key>.json in the
+// cache folder, beside the roofline), with the kernels' build: a cache made by other kernels is not used.
+// Networks take them through NetworkOptions::tunings.
 #pragma once
 
 #include "engine/ops/conv2d.hpp"
@@ -31,8 +32,8 @@ std::string tuningKey(const TunableLayer& layer);
 
 struct TunedEntry {
     std::variant<ops::Conv2dTiling, ops::FullyConnectedTiling> tiling;
-    double microseconds = 0;     // the tuned tiling's median, alone
-    double ruleMicroseconds = 0; // the rule's, in the same tuning
+    double microseconds = 0;     // the tuned tiling's median: alone, or in place once confirmInPlace judged it
+    double ruleMicroseconds = 0; // the rule's, measured the same way
 };
 
 struct Tunings {
