@@ -145,11 +145,10 @@ public:
         if constexpr (std::is_same_v<Tiling, ops::Conv2dTiling>) {
             const auto& c = std::get<ops::Conv2dConfig>(layer_.config);
             VKFACE_ASSIGN(ops::Conv2d op, ops::Conv2d::create(*device_, c, tiling, layer_.name));
-            lastEffective_ = describe(op.tiling());
-            if (seen && !seen->insert(lastEffective_).second) {
+            VKFACE_ASSIGN(bool fresh, prepare(op, seen));
+            if (!fresh) {
                 return std::optional<double>();
             }
-            VKFACE_TRY(op.upload(weights_, bias_));
             std::vector<ops::Conv2d::Instance> instances;
             for (std::uint32_t i = 0; i < layer_.instances; ++i) {
                 instances.push_back({input_.view().items(i * layer_.batch, layer_.batch),
@@ -161,11 +160,10 @@ public:
         } else {
             const auto& f = std::get<ops::FullyConnectedConfig>(layer_.config);
             VKFACE_ASSIGN(ops::FullyConnected op, ops::FullyConnected::create(*device_, f, tiling, layer_.name));
-            lastEffective_ = describe(op.tiling());
-            if (seen && !seen->insert(lastEffective_).second) {
+            VKFACE_ASSIGN(bool fresh, prepare(op, seen));
+            if (!fresh) {
                 return std::optional<double>();
             }
-            VKFACE_TRY(op.upload(weights_, bias_));
             VKFACE_ASSIGN(double us, timeRecording(
                                          *device_, runs,
                                          [&](Recorder& r) { op.record(r, input_.view(), output_.view()); }, check));
@@ -177,6 +175,17 @@ public:
     const std::string& lastEffective() const { return lastEffective_; }
 
 private:
+    // Notes the tiling as the op made it; false where `seen` has it already, else the weights are uploaded.
+    template <typename Op>
+    Result<bool> prepare(Op& op, std::set<std::string>* seen) {
+        lastEffective_ = describe(op.tiling());
+        if (seen && !seen->insert(lastEffective_).second) {
+            return false;
+        }
+        VKFACE_TRY(op.upload(weights_, bias_));
+        return true;
+    }
+
     DeviceContext* device_ = nullptr;
     TunableLayer layer_;
     std::string lastEffective_;
