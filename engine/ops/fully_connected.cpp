@@ -38,11 +38,12 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     // Smaller layers keep fewer features per invocation, so that enough invocations share the work.
     t.texelWeights = true;
     t.words = c.precision == Precision::Fp32 ? 4 : 2;
-    // From 64 x 256 inputs, 128 too: the neutral network's fc1 (18816 -> 1000, int8), found by `vkface bench --tune`
-    // and timed in the frame in three alternated rounds (2026-12-18 12:52): 1.65 - 1.79 ms at 128 features and a
-    // workgroup of 32 against 2.03 - 2.06 at 64 and 64 (and 1.95 - 2.02 at 128 and 64, whose 192 lanes for 147
-    // slices leave 45 idle: see below).
-    t.kSteps = c.inFeatures >= 64 * 256 ? 128 : 16;
+    // From 2048 inputs, 128 too, found by `vkface bench --tune` and timed in place in three alternated rounds
+    // (2026-12-18): the neutral network's fc1 (18816 -> 1000, int8) in the frame 1.65 - 1.79 ms at 128 features
+    // and workgroups of 32 against 2.03 - 2.06 at 64 and 64 (and 1.95 - 2.02 at 128 and 64: see the workgroup
+    // below); the small configuration's fc1 (7056 -> 48) 78 - 83 us, unrolled with quads, against 174 - 189 at 16,
+    // and its neutral network's (3528 -> 48) 65 - 72 us against 115 - 133. Below 2048 not measured.
+    t.kSteps = c.inFeatures >= 2048 ? 128 : 16;
     // Those many features unrolled: fc1 int8 3.99 - 4.73 ms against 5.22 - 5.99 looped, three alternated rounds
     // (2026-12-18; lavapipe keeps a loop's accumulators in memory, each update blended with the loop's lane mask). For
     // the 1000-feature layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12
@@ -58,15 +59,21 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     }
     t.subgroupReduce = device.features().subgroupArithmetic && device.limits().subgroupSize <= VKFACE_WG_FC;
     // Lanes past the last slice do a whole share of the work (zero weights, in-bounds loads) to take part in the
-    // subgroup sums, so the workgroup is the largest multiple of the subgroup, up to the default, whose idle
-    // lanes are at most a tenth of the slices (the smallest where none is).
+    // subgroup sums, and each workgroup costs about two lanes' work more (its start, its share of the fused
+    // sum), so the workgroup is the multiple of the subgroup, up to the default, that costs the fewest lanes for
+    // the slices of an output group (the largest of those that tie). In place on lavapipe (2026-12-18): 147
+    // slices (the neutral fc1) in workgroups of 32 (160 lanes, 5 workgroups) rather than 64 (192, 3): above; 56
+    // slices (the small fc1) in 64 (64 lanes, 1) 78 - 83 us against 76 - 122 in 8 (56, 7) and 85 - 120 in 32; 294
+    // slices (the paper's fc1) in 64 (320, 5): 8 (296, 37) was faster in the mouth network and not in the frame.
     const std::uint32_t sub = std::max<std::uint32_t>(device.limits().subgroupSize, 1);
     const std::uint32_t slices = ceilDiv(c.inFeatures, t.kSteps);
+    constexpr std::uint32_t kWorkgroupLanes = 2;
     t.workgroupSize = 0;
+    std::uint32_t cheapest = ~0u;
     for (std::uint32_t wg = VKFACE_WG_FC; wg >= sub && wg % sub == 0; wg /= 2) {
-        t.workgroupSize = wg;
-        if ((ceilDiv(slices, wg) * wg - slices) * 10 <= slices) {
-            break;
+        const std::uint32_t groups = ceilDiv(slices, wg), cost = groups * wg + groups * kWorkgroupLanes;
+        if (cost < cheapest) {
+            t.workgroupSize = wg, cheapest = cost;
         }
     }
     // A layer of up to 128 input features per lane of one subgroup (the paper's 1000 -> 1000 and 1000 -> 50)

@@ -142,27 +142,28 @@ TEST_F(FullyConnectedLarge, DefaultTilingReadsQuadsWhereItPays) {
     }
 }
 
-// Lanes past the last slice of input features do a whole share of the work, so the default workgroup is the
-// largest (up to the default size) that leaves at most a tenth of the slices' lanes idle.
-TEST_F(FullyConnectedLarge, DefaultWorkgroupLeavesFewLanesIdle) {
+// Lanes past the last slice of input features do a whole share of the work and a workgroup costs about two
+// lanes more, so the default workgroup is the one (up to the default size) that costs the fewest lanes.
+TEST_F(FullyConnectedLarge, DefaultWorkgroupCostsTheFewestLanes) {
     if (device().limits().subgroupSize != 8) {
         GTEST_SKIP() << "the sizes below are for a subgroup of 8 lanes (lavapipe's)";
     }
     FullyConnectedConfig c;
     c.outFeatures = 1000, c.precision = Precision::Int8;
-    // (input features, features per lane, workgroup): the mouth and eye networks' fc1 (294 slices: 320 lanes in
-    // workgroups of 64, 26 idle); the neutral network's (147 slices: 192 lanes in workgroups of 64 would leave 45
-    // idle, 160 in workgroups of 32 leave 13); a 1200-feature layer (75 slices: 80 lanes in workgroups of 16).
-    for (const auto& [in, steps, wg] :
-         {std::tuple{37632u, 128u, 64u}, std::tuple{18816u, 128u, 32u}, std::tuple{1200u, 16u, 16u}}) {
+    // (input features, features per lane, workgroup, lanes + 2 per workgroup): the mouth and eye networks' fc1
+    // (294 slices: 5 workgroups of 64, 330; in 8s 370), the neutral network's (147: 5 of 32, 170; 3 of 64 would
+    // be 198), the small configuration's (56: 1 of 64, 66; 7 of 8, 70) and its neutral network's (28: 1 of 32,
+    // 34), a 1200-feature layer (16 features a lane, 75 slices: 5 of 16, 90).
+    for (const auto& [in, steps, wg, cost] :
+         {std::tuple{37632u, 128u, 64u, 330u}, std::tuple{18816u, 128u, 32u, 170u}, std::tuple{7056u, 128u, 64u, 66u},
+          std::tuple{3528u, 128u, 32u, 34u}, std::tuple{1200u, 16u, 16u, 90u}}) {
         SCOPED_TRACE(in);
         c.inFeatures = in;
         const FullyConnectedTiling t = ops::fullyConnectedTiling(c, device());
         EXPECT_EQ(t.kSteps, steps);
         EXPECT_EQ(t.workgroupSize, wg);
-        const std::uint32_t slices = (in + steps - 1) / steps;
-        const std::uint32_t lanes = (slices + wg - 1) / wg * wg;
-        EXPECT_LE((lanes - slices) * 10, slices);
+        const std::uint32_t slices = (in + steps - 1) / steps, groups = (slices + wg - 1) / wg;
+        EXPECT_EQ(groups * wg + 2 * groups, cost);
     }
 }
 
