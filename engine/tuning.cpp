@@ -37,17 +37,6 @@ std::uint32_t ceilDiv(std::uint64_t a, std::uint64_t b) {
     return static_cast<std::uint32_t>((a + b - 1) / b);
 }
 
-// Whether the device could run the tiling at all (what create() would refuse with an abort, not an error).
-bool usable(const ops::Conv2dTiling& t, const ops::Conv2dConfig& c, const DeviceContext& device) {
-    return t.outputsPerRow > 0 && t.channelVec4s > 0 && t.outputsPerRow % c.poolW == 0 &&
-           t.workgroupSize <= device.limits().maxComputeWorkGroupInvocations;
-}
-
-bool usable(const ops::FullyConnectedTiling& t, const DeviceContext& device) {
-    return t.kSteps > 0 && t.words > 0 && t.batchTile > 0 &&
-           t.workgroupSize <= device.limits().maxComputeWorkGroupInvocations;
-}
-
 std::vector<float> randomValues(std::size_t n, float scale, std::mt19937& rng) {
     std::uniform_real_distribution<float> dist(-scale, scale);
     std::vector<float> v(n);
@@ -265,14 +254,18 @@ std::vector<Axis<ops::FullyConnectedTiling>> fcAxes(const ops::FullyConnectedCon
     };
 }
 
-// Tilings worth building: within the register and compile-time budget of a kernel (straight-line code of a
-// few hundred multiply-add blocks; more spills on every device and takes seconds to compile on CPU drivers).
+// Tilings worth building: ones the op can take (create() aborts on the others rather than failing) within the
+// register and compile-time budget of a kernel (straight-line code of a few hundred multiply-add blocks; more
+// spills on every device and takes seconds to compile on CPU drivers).
 bool worthTrying(const ops::Conv2dTiling& t, const ops::Conv2dConfig& c, const DeviceContext& device) {
-    return usable(t, c, device) && t.outputsPerRow * t.channelVec4s * 4 <= 256;
+    return t.outputsPerRow > 0 && t.channelVec4s > 0 && t.outputsPerRow % c.poolW == 0 &&
+           t.workgroupSize <= device.limits().maxComputeWorkGroupInvocations &&
+           t.outputsPerRow * t.channelVec4s * 4 <= 256;
 }
 
 bool worthTrying(const ops::FullyConnectedTiling& t, const ops::FullyConnectedConfig&, const DeviceContext& device) {
-    return usable(t, device) && t.words * t.batchTile <= 8 &&
+    return t.kSteps > 0 && t.words > 0 && t.batchTile > 0 &&
+           t.workgroupSize <= device.limits().maxComputeWorkGroupInvocations && t.words * t.batchTile <= 8 &&
            (!t.unrollSteps || t.kSteps * t.words * t.batchTile <= 512);
 }
 
