@@ -4,6 +4,7 @@
 #include "tests/support/reference.hpp"
 
 #include <cmath>
+#include <optional>
 #include <random>
 
 namespace vkface::face {
@@ -18,39 +19,53 @@ std::vector<std::uint8_t> randomFrame(const ops::FrameLayout& l, std::uint32_t s
     return bytes;
 }
 
-// Preprocesses `bytes` the way the model does and returns the network input tensors (large, small).
-std::pair<Tensor, Tensor> preprocessed(DeviceContext& device, const CameraInput& cam, const NetworkConfig& c,
-                                       std::uint32_t channels, const std::vector<std::uint8_t>& bytes) {
-    auto frame = Buffer::create(device, (bytes.size() + 3) / 4 * 4, kStorageUsage, MemoryUse::Device, "frame");
-    EXPECT_TRUE(frame);
-    EXPECT_TRUE(uploadBytes(device, *frame, 0, std::as_bytes(std::span(bytes))));
-    auto large = ops::Preprocess::create(
-        device, {cam.layout.format, c.largeWidth, c.largeHeight, channels, cam.antialias}, "large");
-    auto small = ops::Preprocess::create(
-        device, {cam.layout.format, c.smallWidth, c.smallHeight, channels, cam.antialias}, "small");
-    EXPECT_TRUE(large && small);
-    Tensor a = testing::makePoisoned(device, large->outputShape());
-    Tensor b = testing::makePoisoned(device, small->outputShape());
-    EXPECT_TRUE(testing::runRecorded(device, [&](Recorder& r) {
-        large->record(r, frame->handle(), cam.layout, cam.crop, cam.normalization, a.view());
-        small->record(r, frame->handle(), cam.layout, cam.crop, cam.normalization, b.view());
-    }));
-    return {std::move(a), std::move(b)};
-}
-
-// The network run on freshly preprocessed frames t and t-k (no ring).
-std::vector<float> runFresh(DeviceContext& device, const graph::Graph& g, const std::pair<Tensor, Tensor>& now,
-                            const std::pair<Tensor, Tensor>* before) {
-    auto net = Network::create(device, g, {});
-    EXPECT_TRUE(net) << net.error().message;
-    EXPECT_TRUE((*net)->setInput(frameInput(false, true), testing::download(now.first)));
-    EXPECT_TRUE((*net)->setInput(frameInput(false, false), testing::download(now.second)));
-    if (before) {
-        EXPECT_TRUE((*net)->setInput(frameInput(true, true), testing::download(before->first)));
-        EXPECT_TRUE((*net)->setInput(frameInput(true, false), testing::download(before->second)));
+// Preprocesses frames of one camera the way the model does, into the network input tensors (large, small).
+// The ops are made once: making one compiles its pipeline.
+class Preprocessor {
+public:
+    Preprocessor(DeviceContext& device, const CameraInput& cam, const NetworkConfig& c, std::uint32_t channels)
+        : device_(device)
+        , cam_(cam) {
+        auto large = ops::Preprocess::create(
+            device, {cam.layout.format, c.largeWidth, c.largeHeight, channels, cam.antialias}, "large");
+        auto small = ops::Preprocess::create(
+            device, {cam.layout.format, c.smallWidth, c.smallHeight, channels, cam.antialias}, "small");
+        EXPECT_TRUE(large && small);
+        large_.emplace(std::move(*large));
+        small_.emplace(std::move(*small));
     }
-    EXPECT_TRUE((*net)->run());
-    return (*net)->readOutput((*net)->outputName(0)).value();
+
+    std::pair<Tensor, Tensor> operator()(const std::vector<std::uint8_t>& bytes) {
+        auto frame = Buffer::create(device_, (bytes.size() + 3) / 4 * 4, kStorageUsage, MemoryUse::Device, "frame");
+        EXPECT_TRUE(frame);
+        EXPECT_TRUE(uploadBytes(device_, *frame, 0, std::as_bytes(std::span(bytes))));
+        Tensor a = testing::makePoisoned(device_, large_->outputShape());
+        Tensor b = testing::makePoisoned(device_, small_->outputShape());
+        EXPECT_TRUE(testing::runRecorded(device_, [&](Recorder& r) {
+            large_->record(r, frame->handle(), cam_.layout, cam_.crop, cam_.normalization, a.view());
+            small_->record(r, frame->handle(), cam_.layout, cam_.crop, cam_.normalization, b.view());
+        }));
+        return {std::move(a), std::move(b)};
+    }
+
+private:
+    DeviceContext& device_;
+    CameraInput cam_;
+    std::optional<ops::Preprocess> large_, small_;
+};
+
+// The network run on freshly preprocessed frames t and t-k (no ring). Built once and given each frame's inputs
+// anew: building a network compiles its pipelines, which is most of the time this test would take otherwise.
+std::vector<float> runFresh(Network& net, const std::pair<Tensor, Tensor>& now,
+                            const std::pair<Tensor, Tensor>* before) {
+    EXPECT_TRUE(net.setInput(frameInput(false, true), testing::download(now.first)));
+    EXPECT_TRUE(net.setInput(frameInput(false, false), testing::download(now.second)));
+    if (before) {
+        EXPECT_TRUE(net.setInput(frameInput(true, true), testing::download(before->first)));
+        EXPECT_TRUE(net.setInput(frameInput(true, false), testing::download(before->second)));
+    }
+    EXPECT_TRUE(net.run());
+    return net.readOutput(net.outputName(0)).value();
 }
 
 class FaceModelTest : public testing::DeviceTest, public ::testing::WithParamInterface<bool> {};
@@ -70,6 +85,13 @@ TEST_P(FaceModelTest, RingMatchesFreshFrames) {
     auto model = FaceModel::create(device(), *networks, options);
     ASSERT_TRUE(model) << model.error().message;
 
+    auto freshMouthNet = Network::create(device(), networks->mouth, {});
+    auto freshNeutralNet = Network::create(device(), networks->neutral, {});
+    auto freshEyeNet = Network::create(device(), networks->eye, {});
+    ASSERT_TRUE(freshMouthNet && freshNeutralNet && freshEyeNet);
+
+    Preprocessor preprocessMouth(device(), options.mouth, config, 3), preprocessEye(device(), options.eye, config, 1);
+
     std::vector<std::pair<Tensor, Tensor>> mouthInputs, eyeInputs;
     const std::uint32_t k = config.frameOffset;
     for (std::uint32_t t = 0; t < 2 * k + 2; ++t) {
@@ -77,14 +99,14 @@ TEST_P(FaceModelTest, RingMatchesFreshFrames) {
         const auto eye = randomFrame(options.eye.layout, 200 + t);
         ASSERT_TRUE((*model)->setFrames(mouth, eye));
         ASSERT_TRUE((*model)->step());
-        mouthInputs.push_back(preprocessed(device(), options.mouth, config, 3, mouth));
-        eyeInputs.push_back(preprocessed(device(), options.eye, config, 1, eye));
+        mouthInputs.push_back(preprocessMouth(mouth));
+        eyeInputs.push_back(preprocessEye(eye));
         const std::uint32_t before = t >= k ? t - k : 0;
 
         const auto expression = (*model)->readExpression().value();
-        const auto freshMouth = runFresh(device(), networks->mouth, mouthInputs[t], &mouthInputs[before]);
-        const auto freshLogit = runFresh(device(), networks->neutral, mouthInputs[t], nullptr);
-        const auto freshEye = runFresh(device(), networks->eye, eyeInputs[t], &eyeInputs[before]);
+        const auto freshMouth = runFresh(**freshMouthNet, mouthInputs[t], &mouthInputs[before]);
+        const auto freshLogit = runFresh(**freshNeutralNet, mouthInputs[t], nullptr);
+        const auto freshEye = runFresh(**freshEyeNet, eyeInputs[t], &eyeInputs[before]);
         const auto weights = (*model)->readWeights().value();
         ASSERT_EQ(weights.size(), 57u);
         for (std::size_t i = 0; i < 50; ++i) {
