@@ -2,7 +2,8 @@
 # Sets up a fresh machine (Debian packages), builds vkface and runs the whole test suite on the Vulkan device
 # (lavapipe where there is no GPU) with the validation layer on. The last line is ctest's summary.
 #   scripts/test.sh          the default build
-#   scripts/test.sh --asan   also run the suite under AddressSanitizer + UBSan first (CI does)
+#   scripts/test.sh --asan   also run the suite under AddressSanitizer + UBSan first (CI does; one process
+#                            per gtest suite there, docs/DEVELOPING.md)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh

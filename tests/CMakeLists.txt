@@ -1,6 +1,6 @@
 # Tests mirror the module folders: tests/<module>/ holds that module's tests, with a CMakeLists.txt that
 # calls vkface_test_binary. ctest runs every test case in its own process (gtest_discover_tests), so one
-# crash fails one test and the summary counts cases.
+# crash fails one test and the summary counts cases (the sanitizer build: one process per suite, below).
 add_library(vkface_test_support STATIC
     support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp
     support/graph_reference.cpp support/graph_builder.cpp support/opencv_reference.cpp support/temp_dir.cpp)
@@ -12,6 +12,10 @@ vkface_precompile(vkface_test_support <gtest/gtest.h>)
 # Tests run with the pipeline cache under the build folder, so they never touch a user's cache.
 set(VKFACE_TEST_ENV "VKFACE_TEST_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")
 
+# VKFACE_TESTS_PER_SUITE (the sanitizer preset) registers one ctest entry per gtest suite instead of one per
+# case (cmake/GTestSuites.cmake): there, starting each case's process costs more than most cases.
+option(VKFACE_TESTS_PER_SUITE "Register each gtest suite, not each case, as one ctest test" OFF)
+
 #   vkface_test_binary(name SOURCES files... [LIBS libs...] [ENVIRONMENT VAR=value...] [SLOW pattern])
 # Test cases matching the gtest filter SLOW get the label `slow`, which the sanitizer pass leaves out.
 function(vkface_test_binary name)
@@ -20,8 +24,19 @@ function(vkface_test_binary name)
     target_link_libraries(${name} PRIVATE vkface_test_support GTest::gtest_main ${ARG_LIBS})
     vkface_warnings(${name})
     vkface_precompile(${name} <gtest/gtest.h>)
-    # gtest_discover_tests flattens its PROPERTIES list, so the variables' separators must be escaped.
     set(environment ${VKFACE_TEST_ENV} ${ARG_ENVIRONMENT})
+    if(VKFACE_TESTS_PER_SUITE)
+        set(test_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_suites.cmake)
+        string(REPLACE ";" "$<SEMICOLON>" environment "${environment}")
+        add_custom_command(TARGET ${name} POST_BUILD
+            COMMAND ${CMAKE_COMMAND} -D TEST_EXECUTABLE=$<TARGET_FILE:${name}> -D TEST_FILE=${test_file}
+                -D TEST_WORKING_DIR=${PROJECT_SOURCE_DIR} "-DTEST_ENVIRONMENT=${environment}"
+                "-DTEST_SLOW=${ARG_SLOW}" -P ${PROJECT_SOURCE_DIR}/cmake/GTestSuites.cmake
+            VERBATIM)
+        set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${test_file})
+        return()
+    endif()
+    # gtest_discover_tests flattens its PROPERTIES list, so the variables' separators must be escaped.
     string(REPLACE ";" "\\;" environment "${environment}")
     set(fast_filter "*")
     if(ARG_SLOW)
