@@ -1,5 +1,6 @@
 #include "align/labels.hpp"
 
+#include "core/files.hpp"
 #include "rig/rig.hpp"
 
 #include <algorithm>
@@ -177,20 +178,8 @@ std::string formatLabels(const LabelTable& labels) {
 }
 
 Result<void> writeLabels(const std::filesystem::path& path, const LabelTable& labels) {
-    const std::filesystem::path temporary = path.string() + ".partial";
-    {
-        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-        out << formatLabels(labels);
-        out.flush();
-        if (!out) {
-            return makeError(fmt::format("cannot write {} (is the folder there and writable, the disk not full?)",
-                                         temporary.string()));
-        }
-    }
-    std::error_code error;
-    std::filesystem::rename(temporary, path, error);
-    if (error) {
-        return makeError(fmt::format("cannot move {} to {}: {}", temporary.string(), path.string(), error.message()));
+    if (Result<void> written = replaceFile(path, formatLabels(labels)); !written) {
+        return std::move(written).error().context(fmt::format("writing the labels {}", path.string()));
     }
     return {};
 }

@@ -1,5 +1,6 @@
 #include "align/plot.hpp"
 
+#include "core/files.hpp"
 #include "rig/rig.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -126,22 +127,18 @@ Result<void> writeAlignmentPlot(const std::filesystem::path& png, const Alignmen
              {kMargin + 10, y - 6});
     }
     // Written beside the target and renamed, so a failed write never leaves a truncated picture.
-    const std::filesystem::path partial = png.string() + ".partial.png";
-    bool written = false;
-    try {
-        written = cv::imwrite(partial.string(), image);
-    } catch (const cv::Exception& e) {
-        return makeError(fmt::format("cannot write {}: {}", png.string(), e.what()));
-    }
-    if (!written) {
-        return makeError(fmt::format("cannot write {} (is the folder there and writable?)", partial.string()));
-    }
-    std::error_code error;
-    std::filesystem::rename(partial, png, error);
-    if (error) {
-        return makeError(fmt::format("cannot move {} to {}: {}", partial.string(), png.string(), error.message()));
-    }
-    return {};
+    return replaceFileWith(png, [&](const std::filesystem::path& partial) -> Result<void> {
+        bool written = false;
+        try {
+            written = cv::imwrite(partial.string(), image);
+        } catch (const cv::Exception& e) {
+            return makeError(fmt::format("cannot write {}: {}", png.string(), e.what()));
+        }
+        if (!written) {
+            return makeError(fmt::format("cannot write {} (is the folder there and writable?)", partial.string()));
+        }
+        return {};
+    });
 }
 
 } // namespace vkface::align

@@ -1,15 +1,12 @@
 #include "capture/session.hpp"
 
 #include "capture/clock.hpp"
+#include "core/files.hpp"
 
-#include <cerrno>
 #include <chrono>
-#include <cstring>
-#include <fcntl.h>
 #include <fmt/chrono.h>
 #include <fmt/format.h>
 #include <iterator>
-#include <unistd.h>
 #include <zstd.h>
 
 namespace vkface::capture {
@@ -21,20 +18,6 @@ constexpr int kManifestVersion = 1;
 struct FreeZstd {
     void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
 };
-
-Result<void> syncPath(const std::filesystem::path& path, int flags) {
-    const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
-    if (fd < 0) {
-        return makeError(fmt::format("cannot open {}: {}", path.string(), std::strerror(errno)));
-    }
-    const int r = ::fsync(fd);
-    const int error = errno;
-    ::close(fd);
-    if (r != 0) {
-        return makeError(fmt::format("cannot sync {}: {}", path.string(), std::strerror(error)));
-    }
-    return {};
-}
 
 struct StreamEntry {
     StreamId id;
@@ -163,35 +146,10 @@ Result<void> SessionWriter::writeManifest(bool complete, const std::string& stop
     }
     // Written to a temporary file and renamed over the old one, so a reader never sees half a manifest.
     const std::filesystem::path target = folder_ / "manifest.json";
-    const std::filesystem::path temporary = folder_ / "manifest.json.tmp";
-    const std::string text = manifest_.dump(2) + "\n";
-    const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        return makeError(fmt::format("cannot write {}: {}", temporary.string(), std::strerror(errno)));
+    if (Result<void> written = replaceFile(target, manifest_.dump(2) + "\n"); !written) {
+        return std::move(written).error().context(fmt::format("writing the session manifest {}", target.string()));
     }
-    std::size_t done = 0;
-    int error = 0;
-    while (done < text.size() && error == 0) {
-        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
-        if (n < 0 && errno != EINTR) {
-            error = errno;
-        } else if (n > 0) {
-            done += static_cast<std::size_t>(n);
-        }
-    }
-    if (error == 0 && ::fsync(fd) != 0) {
-        error = errno;
-    }
-    ::close(fd);
-    if (error == 0 && std::rename(temporary.c_str(), target.c_str()) != 0) {
-        error = errno;
-    }
-    if (error != 0) {
-        std::filesystem::remove(temporary);
-        return makeError(
-            fmt::format("cannot write the session manifest {}: {}", target.string(), std::strerror(error)));
-    }
-    return syncPath(folder_, O_RDONLY | O_DIRECTORY);
+    return {};
 }
 
 Result<void> SessionWriter::writeFrame(StreamId id, const Frame& frame) {

@@ -1,5 +1,6 @@
 // The on-disk pipeline cache of a DeviceContext: one file per device and driver build, checked before the
 // driver sees it, and replaced atomically when the context closes.
+#include "core/files.hpp"
 #include "engine/device.hpp"
 
 #include <cstring>
@@ -66,23 +67,8 @@ Result<void> DeviceContext::savePipelineCache() {
         return makeError(fmt::format("could not create the cache folder {}: {}", cacheDir_.string(), ec.message()));
     }
     // Written beside the old file and renamed over it, so a full disk or a crash never leaves a torn cache.
-    const std::filesystem::path temp = pipelineCachePath_.string() + ".tmp";
-    {
-        std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-        out.write(data.data(), static_cast<std::streamsize>(size));
-        out.flush();
-        if (!out) {
-            out.close();
-            std::filesystem::remove(temp, ec);
-            return makeError(
-                fmt::format("could not write the pipeline cache {} (disk full or not writable?)", temp.string()));
-        }
-    }
-    std::filesystem::rename(temp, pipelineCachePath_, ec);
-    if (ec) {
-        std::filesystem::remove(temp, ec);
-        return makeError(
-            fmt::format("could not replace the pipeline cache {}: {}", pipelineCachePath_.string(), ec.message()));
+    if (Result<void> written = replaceFile(pipelineCachePath_, std::as_bytes(std::span(data.data(), size))); !written) {
+        return makeError(fmt::format("saving the pipeline cache: {}", written.error().message));
     }
     return {};
 }

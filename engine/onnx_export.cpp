@@ -1,16 +1,14 @@
 #include "engine/onnx.hpp"
 
+#include "core/files.hpp"
 #include "engine/network_plan.hpp"
 
 #include <onnx/onnx_pb.h>
 
 #include <bit>
-#include <cerrno>
 #include <climits>
 #include <cstring>
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <unistd.h>
 
 namespace vkface {
 
@@ -107,44 +105,6 @@ std::vector<std::vector<std::int64_t>> outputShapes(const graph::Graph& g) {
     return shapes;
 }
 
-std::string errnoText(int error) {
-    return std::strerror(error);
-}
-
-// Writes all of `bytes` to a new file `tmp`, flushed to the disk. Removes `tmp` on failure.
-Result<void> writeNewFile(const std::filesystem::path& tmp, std::span<const std::byte> bytes) {
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0) {
-        return makeError(fmt::format("cannot create {}: {}", tmp.string(), errnoText(errno)));
-    }
-    auto fail = [&](const char* what, int error) -> Result<void> {
-        ::close(fd);
-        ::unlink(tmp.c_str());
-        return makeError(fmt::format("{} {} failed: {}{}", what, tmp.string(), errnoText(error),
-                                     error == ENOSPC || error == EDQUOT ? " (the disk is full)" : ""));
-    };
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) {
-            continue;
-        }
-        if (n <= 0) {
-            return fail("writing", n < 0 ? errno : EIO);
-        }
-        done += static_cast<std::size_t>(n);
-    }
-    if (::fsync(fd) != 0) {
-        return fail("flushing", errno);
-    }
-    if (::close(fd) != 0) {
-        const int error = errno;
-        ::unlink(tmp.c_str());
-        return makeError(fmt::format("closing {} failed: {}", tmp.string(), errnoText(error)));
-    }
-    return {};
-}
-
 } // namespace
 
 Result<std::vector<std::byte>> exportOnnx(const graph::Graph& g) {
@@ -206,20 +166,8 @@ Result<void> saveOnnx(const graph::Graph& graph, const std::filesystem::path& pa
     if (!bytes) {
         return std::move(bytes).error().context(where);
     }
-    if (path.filename().empty()) {
-        return makeError("the path names a directory, not a file").context(where);
-    }
-    std::filesystem::path tmp = path;
-    tmp.replace_filename(fmt::format(".{}.{}.tmp", path.filename().string(), ::getpid()));
-    ::unlink(tmp.c_str()); // a leftover of an earlier process with the same id
-    if (Result<void> written = writeNewFile(tmp, *bytes); !written) {
+    if (Result<void> written = replaceFile(path, *bytes); !written) {
         return std::move(written).error().context(where);
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        const int error = errno;
-        ::unlink(tmp.c_str());
-        return makeError(fmt::format("renaming {} to {} failed: {}", tmp.string(), path.string(), errnoText(error)))
-            .context(where);
     }
     return {};
 }

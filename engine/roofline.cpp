@@ -1,5 +1,6 @@
 #include "engine/roofline.hpp"
 
+#include "core/files.hpp"
 #include "engine/profiler.hpp"
 #include "kernels/config.h"
 
@@ -149,20 +150,13 @@ Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
     if (!path.empty()) {
         std::error_code ec;
         std::filesystem::create_directories(path.parent_path(), ec);
-        const std::filesystem::path temp = path.string() + ".tmp";
-        std::ofstream out(temp);
-        out << nlohmann::json{{"device", device.describe()},
-                              {"fp32_gflops", r.fp32Gflops},
-                              {"fp16_gflops", r.fp16Gflops},
-                              {"storage_read_gbps", r.storageReadGBps},
-                              {"texel_read_gbps", r.texelReadGBps}}
-                   .dump(2);
-        out.close();
-        if (out) {
-            std::filesystem::rename(temp, path, ec);
-        } else {
-            std::filesystem::remove(temp, ec);
-        }
+        // A cache that cannot be written costs only a new measurement next time.
+        (void)replaceFile(path, nlohmann::json{{"device", device.describe()},
+                                               {"fp32_gflops", r.fp32Gflops},
+                                               {"fp16_gflops", r.fp16Gflops},
+                                               {"storage_read_gbps", r.storageReadGBps},
+                                               {"texel_read_gbps", r.texelReadGBps}}
+                                    .dump(2));
     }
     return r;
 }

@@ -1,5 +1,6 @@
 #include "engine/tuning.hpp"
 
+#include "core/files.hpp"
 #include "engine/profiler.hpp"
 #include "kernels/shaders.hpp"
 
@@ -472,23 +473,9 @@ Result<void> saveTunings(const DeviceContext& device, const Tunings& tunings, co
                            {"layers", layers}};
     std::error_code ec;
     std::filesystem::create_directories(path.parent_path(), ec);
-    const std::filesystem::path temp = path.string() + ".tmp";
-    {
-        std::ofstream out(temp);
-        out << j.dump(2) << '\n';
-        out.close();
-        if (!out) {
-            std::filesystem::remove(temp, ec);
-            return makeError(fmt::format("could not write the tuned tilings to {} (is the disk full?); the previous "
-                                         "file, if any, is unchanged",
-                                         temp.string()));
-        }
-    }
-    std::filesystem::rename(temp, path, ec);
-    if (ec) {
-        std::filesystem::remove(temp, ec);
-        return makeError(
-            fmt::format("could not replace {} with the new tuned tilings: {}", path.string(), ec.message()));
+    if (Result<void> written = replaceFile(path, j.dump(2) + "\n"); !written) {
+        return std::move(written).error().context(
+            fmt::format("saving the tuned tilings to {} (the previous file, if any, is unchanged)", path.string()));
     }
     return {};
 }

@@ -2,6 +2,7 @@
 // (align/speech_corpus.hpp: phonemeLabels), so the transferred labels can be compared with the subject's own.
 #include "align/label_transfer.hpp"
 #include "align/speech_corpus.hpp"
+#include "core/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
@@ -97,7 +98,8 @@ TEST(LabelTransfer, TransferredLabelsMatchTheSubjectsOwn) {
     const cv::Mat plot = cv::imread(job.plot.string());
     ASSERT_FALSE(plot.empty()) << "no readable PNG at " << job.plot;
     EXPECT_GT(plot.rows, 500);
-    EXPECT_FALSE(std::filesystem::exists(job.outLabels.string() + ".partial"));
+    EXPECT_FALSE(std::filesystem::exists(temporaryFileFor(job.outLabels)));
+    EXPECT_FALSE(std::filesystem::exists(temporaryFileFor(job.plot)));
 }
 
 TEST(LabelTransfer, ALabelFileOfTheWrongLengthWritesNothing) {

@@ -1,3 +1,4 @@
+#include "core/files.hpp"
 #include "engine/network.hpp"
 #include "engine/profiler.hpp"
 #include "engine/recorded_commands.hpp"
@@ -148,7 +149,7 @@ TEST_F(TuningTest, DamagedTuningsAreAClearErrorAndOtherKernelsTuningsAreNotUsed)
 
     // A save that cannot write leaves the old file as it was.
     const std::filesystem::path blocked = dir / "blocked.json";
-    std::filesystem::create_directories(blocked.string() + ".tmp"); // the temporary file's name is taken
+    std::filesystem::create_directories(temporaryFileFor(blocked)); // the temporary file's name is taken
     EXPECT_FALSE(saveTunings(device(), t, blocked));
     EXPECT_FALSE(std::filesystem::exists(blocked));
 }

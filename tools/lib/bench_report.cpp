@@ -1,7 +1,8 @@
 #include "tools/lib/bench_report.hpp"
 
+#include "core/files.hpp"
+
 #include <fmt/format.h>
-#include <fstream>
 
 namespace vkface::tools {
 
@@ -48,18 +49,8 @@ Result<ProfiledTiming> profileCommands(DeviceContext& device, const std::string&
 }
 
 Result<void> writeTrace(const std::string& path, const ProfiledTiming& t, const std::string& device) {
-    const std::string text = chromeTrace(t.rows, t.trace, device);
-    const std::string temp = path + ".tmp";
-    std::ofstream out(temp, std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) {
-        std::remove(temp.c_str());
-        return makeError(fmt::format("could not write the trace to {} (disk full or not writable?)", path));
-    }
-    if (std::rename(temp.c_str(), path.c_str()) != 0) {
-        std::remove(temp.c_str());
-        return makeError(fmt::format("could not write the trace to {}", path));
+    if (Result<void> written = replaceFile(path, chromeTrace(t.rows, t.trace, device)); !written) {
+        return std::move(written).error().context(fmt::format("could not write the trace to {}", path));
     }
     return {};
 }
