@@ -1,5 +1,7 @@
 #include "capture/frame_image.hpp"
 
+#include "core/files.hpp"
+
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -24,17 +26,20 @@ Result<void> writeFrameImage(const std::filesystem::path& path, const Frame& fra
     default:
         ordered = image;
     }
-    bool written = false;
-    try {
-        written = cv::imwrite(path.string(), ordered);
-    } catch (const cv::Exception& e) {
-        return makeError(fmt::format("cannot write {}: {}", path.string(), e.what()));
-    }
-    if (!written) {
-        return makeError(
-            fmt::format("cannot write {} (is the folder there, and the extension an image format?)", path.string()));
-    }
-    return {};
+    // Written beside the target and renamed, so a failed write never leaves a truncated image.
+    return replaceFileWith(path, [&](const std::filesystem::path& partial) -> Result<void> {
+        bool written = false;
+        try {
+            written = cv::imwrite(partial.string(), ordered);
+        } catch (const cv::Exception& e) {
+            return makeError(fmt::format("cannot write {}: {}", path.string(), e.what()));
+        }
+        if (!written) {
+            return makeError(fmt::format("cannot write {} (is the folder there, and the extension an image format?)",
+                                         path.string()));
+        }
+        return {};
+    });
 }
 
 } // namespace vkface::capture

@@ -1,5 +1,7 @@
 #include "renderer/image_io.hpp"
 
+#include "core/files.hpp"
+
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -38,19 +40,22 @@ std::string lowerExtension(const std::filesystem::path& path) {
 
 Result<void> writePng(const std::filesystem::path& path, const Image& image) {
     const cv::Mat bgr = toBgr(image);
-    bool ok = false;
-    std::string reason;
-    try {
-        ok = cv::imwrite(path.string(), bgr);
-    } catch (const cv::Exception& e) {
-        reason = e.what();
-    }
-    if (!ok) {
-        return makeError(fmt::format("could not write the image {}{}{} (does the folder exist, is it writable, is "
-                                     "the disk full?)",
-                                     path.string(), reason.empty() ? "" : ": ", reason));
-    }
-    return {};
+    // Written beside the target and renamed, so a failed write never leaves a truncated image.
+    return replaceFileWith(path, [&](const std::filesystem::path& partial) -> Result<void> {
+        bool ok = false;
+        std::string reason;
+        try {
+            ok = cv::imwrite(partial.string(), bgr);
+        } catch (const cv::Exception& e) {
+            reason = e.what();
+        }
+        if (!ok) {
+            return makeError(fmt::format("could not write the image {}{}{} (does the folder exist, is it writable, "
+                                         "is the disk full?)",
+                                         path.string(), reason.empty() ? "" : ": ", reason));
+        }
+        return {};
+    });
 }
 
 Result<Image> readPng(const std::filesystem::path& path, std::uint32_t channels) {

@@ -5,10 +5,8 @@
 
 #include <gtest/gtest.h>
 
-#include <csignal>
 #include <fstream>
 #include <iterator>
-#include <sys/resource.h>
 
 namespace vkface {
 namespace {
@@ -49,16 +47,8 @@ TEST(ReplaceFile, AFailedWriteLeavesTheOldContents) {
     const auto path = dir / "cache.bin";
     ASSERT_TRUE(replaceFile(path, std::string_view("old contents")));
 
-    rlimit old{};
-    ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
-    rlimit limit = old;
-    limit.rlim_cur = 4096;
-    const auto previous = std::signal(SIGXFSZ, SIG_IGN);
-    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
-    const std::string big(10000, 'x');
-    auto written = replaceFile(path, big);
-    setrlimit(RLIMIT_FSIZE, &old);
-    std::signal(SIGXFSZ, previous);
+    Result<void> written;
+    testing::withFileSizeLimit(4096, [&] { written = replaceFile(path, std::string(10000, 'x')); });
 
     ASSERT_FALSE(written);
     EXPECT_NE(written.error().message.find("writing " + temporaryFileFor(path).string() + " failed: File too large"),

@@ -1,8 +1,9 @@
-// Shared by the ONNX tests: models as protobuf messages, to edit into the cases a file can hold, and a
-// temporary folder.
+// Shared by the ONNX tests: models as protobuf messages, to edit into the cases a file can hold, and the
+// temporary folders of tests/support.
 #pragma once
 
 #include "engine/onnx.hpp"
+#include "tests/support/temp_dir.hpp"
 
 #include <onnx/onnx_pb.h>
 
@@ -11,10 +12,8 @@
 #include <algorithm>
 #include <cstddef>
 #include <filesystem>
-#include <fmt/format.h>
 #include <fstream>
 #include <iterator>
-#include <unistd.h>
 #include <vector>
 
 namespace vkface::testing {
@@ -60,31 +59,5 @@ inline std::vector<std::byte> readBytes(const std::filesystem::path& path) {
     std::transform(chars.begin(), chars.end(), out.begin(), [](char c) { return std::byte(c); });
     return out;
 }
-
-// A fresh folder for one test, removed with its contents at the end.
-class TempDir {
-public:
-    TempDir() {
-        const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-        path_ = std::filesystem::temp_directory_path() /
-                fmt::format("vkface-{}-{}-{}", test ? test->name() : "test", ::getpid(), counter()++);
-        std::filesystem::remove_all(path_);
-        std::filesystem::create_directories(path_);
-    }
-    ~TempDir() {
-        std::error_code ec;
-        std::filesystem::remove_all(path_, ec);
-    }
-    TempDir(const TempDir&) = delete;
-    TempDir& operator=(const TempDir&) = delete;
-    const std::filesystem::path& path() const { return path_; }
-
-private:
-    static int& counter() {
-        static int n = 0;
-        return n;
-    }
-    std::filesystem::path path_;
-};
 
 } // namespace vkface::testing

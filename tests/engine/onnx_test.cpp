@@ -7,10 +7,8 @@
 
 #include <onnx/checker.h>
 
-#include <csignal>
 #include <cstring>
 #include <limits>
-#include <sys/resource.h>
 
 namespace vkface {
 namespace {
@@ -187,15 +185,8 @@ TEST(OnnxFile, AFailedWriteLeavesThePreviousModelIntact) {
     ASSERT_TRUE(saveOnnx(small.build(), path));
     const std::vector<std::byte> before = testing::readBytes(path);
 
-    rlimit old{};
-    ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
-    rlimit limit = old;
-    limit.rlim_cur = 4096;
-    const auto previous = std::signal(SIGXFSZ, SIG_IGN);
-    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
-    auto saved = saveOnnx(everyOp(), path); // about 10 KB
-    setrlimit(RLIMIT_FSIZE, &old);
-    std::signal(SIGXFSZ, previous);
+    Result<void> saved;
+    testing::withFileSizeLimit(4096, [&] { saved = saveOnnx(everyOp(), path); }); // about 10 KB
 
     ASSERT_FALSE(saved);
     EXPECT_NE(saved.error().message.find("saving " + path.string() + ": writing"), std::string::npos)

@@ -1,7 +1,10 @@
-// A fresh folder under the system's temporary directory, removed with everything in it on destruction.
+// A fresh folder under the system's temporary directory, removed with everything in it on destruction; and
+// a file size limit for tests of writes that fail halfway.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string_view>
 
 namespace vkface::testing {
@@ -19,5 +22,9 @@ public:
 private:
     std::filesystem::path path_;
 };
+
+// Runs `body` with this process's files limited to `bytes` (RLIMIT_FSIZE): a write past it fails with EFBIG
+// ("File too large"), as a full disk fails with ENOSPC, instead of raising SIGXFSZ. Both are restored after.
+void withFileSizeLimit(std::size_t bytes, const std::function<void()>& body);
 
 } // namespace vkface::testing
