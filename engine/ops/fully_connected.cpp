@@ -38,12 +38,15 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     // Smaller layers keep fewer features per invocation, so that enough invocations share the work.
     t.texelWeights = true;
     t.words = c.precision == Precision::Fp32 ? 4 : 2;
-    // From 2048 inputs, 128 too, found by `vkface bench --tune` and timed in place in three alternated rounds
+    // From 1025 inputs, 128 too, found by `vkface bench --tune` and timed in place in three alternated rounds
     // (2026-12-18): the neutral network's fc1 (18816 -> 1000, int8) in the frame 1.65 - 1.79 ms at 128 features
     // and workgroups of 32 against 2.03 - 2.06 at 64 and 64 (and 1.95 - 2.02 at 128 and 64: see the workgroup
     // below); the small configuration's fc1 (7056 -> 48) 78 - 83 us, unrolled with quads, against 174 - 189 at 16,
-    // and its neutral network's (3528 -> 48) 65 - 72 us against 115 - 133. Below 2048 not measured.
-    t.kSteps = c.inFeatures >= 2048 ? 128 : 16;
+    // and its neutral network's (3528 -> 48) 65 - 72 us against 115 - 133. Layers of 1032 - 2040 inputs, alone
+    // (int8, 1000 outputs, three alternated rounds): 164 - 171 us against 250 - 400 at 16 features looped; 64
+    // features were 5 - 9% faster than 128 at 1032 and 1536 inputs and 9 - 20% slower at 1792 - 2040 (BENCHMARKS.md,
+    // "1024 to 2048 inputs"). Up to 1024 inputs one subgroup covers the layer on lavapipe (below).
+    t.kSteps = c.inFeatures > 1024 ? 128 : 16;
     // Those many features unrolled: fc1 int8 3.99 - 4.73 ms against 5.22 - 5.99 looped, three alternated rounds
     // (2026-12-18; lavapipe keeps a loop's accumulators in memory, each update blended with the loop's lane mask). For
     // the 1000-feature layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12

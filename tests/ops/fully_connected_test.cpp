@@ -69,6 +69,11 @@ std::vector<FcCase> cases() {
     v.push_back({"no_bias", 77, 9, 2, false, false});
     v.push_back({"tiny", 1, 1, 1});
     v.push_back({"paper_fc2", 1000, 1000, 1, true});
+    // Past what one subgroup covers on lavapipe (1024): 128 features a lane, unrolled, in quads (the last
+    // slice partly past the input), batch 1 and a batch tile; an odd count takes its features one by one.
+    v.push_back({"rule_past_one_subgroup", 1540, 45, 1, true});
+    v.push_back({"rule_past_one_subgroup_batch4", 1540, 45, 4, true});
+    v.push_back({"rule_past_one_subgroup_odd", 1539, 45, 2, true});
     // Three output groups per chunk: a group is kSteps * ceil(129 / kSteps) features x 16 bytes.
     v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true, true}});
     v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false, false}});
@@ -133,10 +138,14 @@ TEST_F(FullyConnectedLarge, DefaultTilingReadsQuadsWhereItPays) {
     for (Precision precision : {Precision::Fp32, Precision::Fp16, Precision::Int8}) {
         SCOPED_TRACE(precisionInfo(precision).name);
         FullyConnectedConfig c;
-        c.inFeatures = 37632, c.outFeatures = 1000, c.precision = precision;
-        const FullyConnectedTiling fc1 = ops::fullyConnectedTiling(c, device());
-        EXPECT_TRUE(fc1.unrollSteps);
-        EXPECT_EQ(fc1.vec4Input, precision != Precision::Fp32);
+        c.outFeatures = 1000, c.precision = precision;
+        for (std::uint32_t in : {37632u, 1536u}) { // the paper's fc1; a layer past what one subgroup covers
+            c.inFeatures = in;
+            const FullyConnectedTiling t = ops::fullyConnectedTiling(c, device());
+            EXPECT_EQ(t.kSteps, 128u) << in;
+            EXPECT_TRUE(t.unrollSteps) << in;
+            EXPECT_EQ(t.vec4Input, precision != Precision::Fp32) << in;
+        }
         c.inFeatures = 1000;
         EXPECT_FALSE(ops::fullyConnectedTiling(c, device()).vec4Input);
     }
@@ -153,10 +162,10 @@ TEST_F(FullyConnectedLarge, DefaultWorkgroupCostsTheFewestLanes) {
     // (input features, features per lane, workgroup, lanes + 2 per workgroup): the mouth and eye networks' fc1
     // (294 slices: 5 workgroups of 64, 330; in 8s 370), the neutral network's (147: 5 of 32, 170; 3 of 64 would
     // be 198), the small configuration's (56: 1 of 64, 66; 7 of 8, 70) and its neutral network's (28: 1 of 32,
-    // 34), a 1200-feature layer (16 features a lane, 75 slices: 5 of 16, 90).
+    // 34), a 1200-feature layer (10 slices: 1 of 16, 18; 2 of 8 would be 20).
     for (const auto& [in, steps, wg, cost] :
          {std::tuple{37632u, 128u, 64u, 330u}, std::tuple{18816u, 128u, 32u, 170u}, std::tuple{7056u, 128u, 64u, 66u},
-          std::tuple{3528u, 128u, 32u, 34u}, std::tuple{1200u, 16u, 16u, 90u}}) {
+          std::tuple{3528u, 128u, 32u, 34u}, std::tuple{1200u, 128u, 16u, 18u}}) {
         SCOPED_TRACE(in);
         c.inFeatures = in;
         const FullyConnectedTiling t = ops::fullyConnectedTiling(c, device());
