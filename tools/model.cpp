@@ -1,10 +1,13 @@
 // vkface model info FILE: what a model is (inputs, outputs with their blendshape names, ops, parameters, work
 // and device memory). vkface model init: writes a randomly initialised network of a chosen configuration.
+// vkface model fc: writes a stack of fully connected layers of given sizes, to time a layer shape that no face
+// network has with `vkface bench --model` (and to tune it with --tune).
 #include "engine/network.hpp"
 #include "engine/onnx.hpp"
 #include "face/networks.hpp"
 #include "tools/commands.hpp"
 #include "tools/lib/bench_report.hpp"
+#include "tools/lib/fc_stack.hpp"
 
 #include <fmt/format.h>
 #include <map>
@@ -104,6 +107,24 @@ Result<void> init(const InitOptions& o) {
     return {};
 }
 
+struct FcOptions {
+    std::vector<std::uint32_t> sizes;
+    std::string out;
+    std::uint32_t seed = 1;
+};
+
+Result<void> writeFullyConnected(const FcOptions& o) {
+    VKFACE_ASSIGN(graph::Graph g, fullyConnectedStack(o.sizes, o.seed));
+    VKFACE_TRY(saveOnnx(g, o.out));
+    std::string sizes;
+    for (std::uint32_t n : o.sizes) {
+        sizes += fmt::format("{}{}", sizes.empty() ? "" : " -> ", n);
+    }
+    fmt::print("wrote {}: fully connected layers {}, {:.1f} M parameters (seed {})\n", o.out, sizes,
+               g.parameterCount() / 1e6, o.seed);
+    return {};
+}
+
 void setupModel(CLI::App& cmd, GlobalOptions& global) {
     cmd.description("Inspect or create network models (ONNX)");
     cmd.require_subcommand(1);
@@ -128,6 +149,20 @@ void setupModel(CLI::App& cmd, GlobalOptions& global) {
     initCmd->add_flag("--shared-towers", in->sharedTowers, "Share tower weights between frames t and t-k");
     initCmd->callback([in] {
         if (Result<void> r = init(*in); !r) {
+            fail(r.error().message);
+        }
+    });
+
+    auto fc = std::make_shared<FcOptions>();
+    CLI::App* fcCmd = cmd.add_subcommand(
+        "fc", "Write fully connected layers of given sizes (ReLU between), to time a layer shape with `bench --model`");
+    fcCmd->add_option("--sizes", fc->sizes, "Input features, then each layer's outputs: 1536,1000 or 2040,1000,50")
+        ->required()
+        ->delimiter(',');
+    fcCmd->add_option("--out", fc->out, "The ONNX file to write")->required();
+    fcCmd->add_option("--seed", fc->seed, "Seed of the random weights")->capture_default_str();
+    fcCmd->callback([fc] {
+        if (Result<void> r = writeFullyConnected(*fc); !r) {
             fail(r.error().message);
         }
     });
