@@ -17,8 +17,7 @@ foreach(var TEST_EXECUTABLE TEST_FILE TEST_WORKING_DIR)
     endif()
 endforeach()
 
-# The program's cases matching `filter`, as a list of "suite;case" pairs flattened into `out` (suite names
-# keep their trailing dot).
+# The program's cases matching `filter`, by full name (Suite.Case, as gtest filters take them), into `out`.
 function(list_cases filter out)
     execute_process(COMMAND ${TEST_EXECUTABLE} --gtest_list_tests "--gtest_filter=${filter}"
         WORKING_DIRECTORY ${TEST_WORKING_DIR}
