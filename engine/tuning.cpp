@@ -243,6 +243,11 @@ std::vector<Axis<ops::FullyConnectedTiling>> fcAxes(const ops::FullyConnectedCon
     }
     return {
         {[](ops::FullyConnectedTiling& t, std::uint32_t v) { t.kSteps = v; }, steps},
+        // The rule's form for layers of many inputs, as one move: one parameter at a time never reaches it from
+        // a looped rule whose features a lane are not a multiple of 4 (the 1000-input layers: quads need one,
+        // and unrolled or longer alone each lose).
+        {[](ops::FullyConnectedTiling& t, std::uint32_t v) { t.kSteps = v, t.unrollSteps = true, t.vec4Input = true; },
+         {64, 128}},
         {[](ops::FullyConnectedTiling& t, std::uint32_t v) { t.words = v; }, {1, 2, 4}},
         {[](ops::FullyConnectedTiling& t, std::uint32_t v) { t.unrollSteps = v != 0; }, {0, 1}},
         {[](ops::FullyConnectedTiling& t, std::uint32_t v) { t.vec4Input = v != 0; }, {0, 1}},
