@@ -20,7 +20,7 @@ std::string describeErrno(int error) {
 }
 
 Error failure(std::string what, const std::filesystem::path& file, int error) {
-    return Error{what + " " + file.string() + " failed: " + describeErrno(error)};
+    return makeError(what + " " + file.string() + " failed: " + describeErrno(error));
 }
 
 // Flushes the file or folder at `path` to the disk.
@@ -44,7 +44,7 @@ Result<void> writeNewFile(const std::filesystem::path& temp, std::span<const std
         if (error == ENOENT) {
             message += " (is the folder " + temp.parent_path().string() + " there?)";
         }
-        return Error{message};
+        return makeError(message);
     }
     auto fail = [&](const char* what, int error) -> Result<void> {
         ::close(fd);
@@ -78,19 +78,19 @@ Result<void> moveOver(const std::filesystem::path& temp, const std::filesystem::
     if (std::rename(temp.c_str(), path.c_str()) != 0) {
         const int error = errno;
         ::unlink(temp.c_str());
-        return Error{"renaming " + temp.string() + " to " + path.string() + " failed: " + describeErrno(error)};
+        return makeError("renaming " + temp.string() + " to " + path.string() + " failed: " + describeErrno(error));
     }
     const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
     if (const int error = syncPath(folder, O_RDONLY | O_DIRECTORY); error != 0) {
-        return Error{path.string() +
-                     " was written, but flushing its folder to the disk failed: " + describeErrno(error)};
+        return makeError(path.string() +
+                         " was written, but flushing its folder to the disk failed: " + describeErrno(error));
     }
     return {};
 }
 
 Result<void> checkTarget(const std::filesystem::path& path) {
     if (path.filename().empty()) {
-        return Error{path.string() + " names a folder, not a file"};
+        return makeError(path.string() + " names a folder, not a file");
     }
     return {};
 }
@@ -132,7 +132,7 @@ Result<void> replaceFileWith(const std::filesystem::path& path,
     }
     if (const int error = syncPath(temp, O_RDONLY); error != 0) {
         ::unlink(temp.c_str());
-        return error == ENOENT ? Error{"the writer of " + path.string() + " made no file"}
+        return error == ENOENT ? makeError("the writer of " + path.string() + " made no file")
                                : failure("flushing", temp, error);
     }
     return moveOver(temp, path);
