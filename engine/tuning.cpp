@@ -510,15 +510,19 @@ Result<std::vector<InPlaceCheck>> confirmInPlace(std::vector<LayerTuning>& resul
     if (checked.empty()) {
         return checks;
     }
+    std::vector<std::string> keys;
+    for (const TunableLayer& layer : layers) {
+        keys.push_back(tuningKey(layer));
+    }
     // The rows of every layer with the key, summed.
     auto timeOf = [&](const LayerTimes& rows, const std::string& key) {
         double sum = 0;
-        for (const TunableLayer& layer : layers) {
-            if (tuningKey(layer) != key) {
+        for (std::size_t l = 0; l < layers.size(); ++l) {
+            if (keys[l] != key) {
                 continue;
             }
             for (const auto& [label, us] : rows) {
-                if (label == layer.name || label.starts_with(layer.name + " (")) {
+                if (label == layers[l].name || label.starts_with(layers[l].name + " (")) {
                     sum += us;
                 }
             }
@@ -543,8 +547,7 @@ Result<std::vector<InPlaceCheck>> confirmInPlace(std::vector<LayerTuning>& resul
     for (std::size_t i = 0; i < checked.size(); ++i) {
         InPlaceCheck& c = checks[i];
         c.name = checked[i]->name;
-        const auto sharing = std::count_if(layers.begin(), layers.end(),
-                                           [&](const TunableLayer& l) { return tuningKey(l) == checked[i]->key; });
+        const auto sharing = std::count(keys.begin(), keys.end(), checked[i]->key);
         if (sharing > 1) {
             c.name += fmt::format(" (+{} of the same shapes)", sharing - 1);
         }
