@@ -6,8 +6,8 @@
 //
 // The input features are dealt out across lanes: invocation s of output group g handles features
 // k = u * SLICES + s for u < K_STEPS (or in quads, QUAD_ORDER), straight-line (loops of loads cost far more
-// than straight-line code on CPU drivers), with the weights stored [K_STEPS][groups][SLICES][WORDS] so that
-// adjacent lanes read adjacent 16-byte words. Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
+// than straight-line code on CPU drivers), with the weights stored so that adjacent lanes read adjacent 16-byte
+// words and each subgroup one contiguous stream (WEIGHT_INDEX). Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
 // keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds up with the bias, scale and
 // activation. Where one subgroup (or one invocation) covers all of a group's input features, PARTIALS is 1
 // and phase 0 finishes the outputs itself: there is no second pass.
@@ -57,6 +57,9 @@ layout(constant_id = 15) const bool UNROLL_STEPS = false;
 // (an input view that is not so aligned) each feature is fetched on its own.
 layout(constant_id = 16) const bool QUAD_ORDER = false;
 layout(constant_id = 17) const bool VEC4_INPUT = false;
+// Slices per block of the weight layout (the host's choice: the subgroup size): the weights of LANE_BLOCK adjacent
+// slices are stored step after step, so that each subgroup reads one contiguous stream (see WEIGHT_INDEX).
+layout(constant_id = 18) const uint LANE_BLOCK = 1;
 
 // Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, the paper's fc1 (int8), alternated rounds on
 // 2026-12-18: 2 steps 3.44 - 3.56 ms against 3.52 - 3.67 for 4 and 3.87 - 3.88 for 8; in a later, loaded
@@ -71,6 +74,7 @@ const uint OUTPUTS_PER = VEC4S * 4;
 const uint GROUPS = (OUTPUTS + OUTPUTS_PER - 1) / OUTPUTS_PER;
 const uint SLICES = (K + K_STEPS - 1) / K_STEPS;
 const uint LAYER_GROUPS = (FEATURES + OUTPUTS_PER - 1) / OUTPUTS_PER; // output groups of the whole layer
+const uint SLICE_BLOCKS = (SLICES + LANE_BLOCK - 1) / LANE_BLOCK;
 
 layout(std430, binding = 0) readonly buffer Input { float src[]; };
 layout(std430, binding = 1) readonly buffer Weights { uvec4 weights[]; };
@@ -124,6 +128,14 @@ void reducePartials() {
     finish(n, feature, sum);
 }
 
+// The uvec4 of weights for `word` of input feature step `step` of this invocation, in the layout
+// [groups][slice blocks][K_STEPS][LANE_BLOCK][WORDS]: a subgroup whose lanes take adjacent slices of one block
+// reads adjacent 16-byte words at each step (coalesced on GPUs) and, step after step, one contiguous stream of
+// memory, which CPU drivers' hardware prefetchers follow (a layout with the steps outermost made every step of a
+// subgroup a new stream, far apart: the paper's fc1 then waited on memory at nearly every fetch).
+#define WEIGHT_INDEX(step, word) \
+    ((((g * SLICE_BLOCKS + sc / LANE_BLOCK) * K_STEPS + (step)) * LANE_BLOCK + sc % LANE_BLOCK) * WORDS + (word))
+
 // Input feature step u of this invocation, in two parts written once and expanded in the unrolled and the
 // looped form: FETCH_STEP reads its inputs and weights into slot i, ACCUMULATE_STEP does the multiply-adds of
 // slot i. Unrolled, the steps go in groups of STEP_GROUP, all fetched before any arithmetic: lavapipe
@@ -151,7 +163,7 @@ void reducePartials() {
         }                                                                                           \
     }                                                                                               \
     for (uint word = 0; word < WORDS; ++word) {                                                     \
-        const uint index = ((step * GROUPS + g) * SLICES + sc) * WORDS + word;                      \
+        const uint index = WEIGHT_INDEX(step, word);                                                \
         ws[i][word] = TEXEL_WEIGHTS ? texelFetch(weightTexels, int(index)) : weights[index];        \
     }                                                                                               \
 }

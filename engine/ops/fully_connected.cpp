@@ -2,6 +2,7 @@
 
 #include "kernels/config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>
@@ -22,9 +23,16 @@ std::uint32_t slicesOf(const FullyConnectedConfig& c, const FullyConnectedTiling
     return ceilDiv(c.inFeatures, t.kSteps);
 }
 
-// Weight bytes of one output group (one invocation's outputs) over all input features, as padded.
-std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTiling& t) {
-    return std::uint64_t(t.kSteps) * slicesOf(c, t) * t.words * 16;
+// Slices per block of the weight layout (fully_connected.comp LANE_BLOCK): a subgroup's, so that each subgroup
+// reads one contiguous stream of weights.
+std::uint32_t laneBlockOf(const DeviceContext& device, const FullyConnectedTiling& t) {
+    return std::clamp<std::uint32_t>(device.limits().subgroupSize, 1, std::max<std::uint32_t>(t.workgroupSize, 1));
+}
+
+// Weight bytes of one output group (one invocation's outputs) over all input features, as padded (the slices to
+// whole lane blocks).
+std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTiling& t, std::uint32_t laneBlock) {
+    return std::uint64_t(t.kSteps) * ceilDiv(slicesOf(c, t), laneBlock) * laneBlock * t.words * 16;
 }
 
 } // namespace
@@ -135,10 +143,11 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
     op.tiling_.vec4Input =
         tiling.vec4Input && op.tiling_.texelInput && config.inFeatures % 4 == 0 && tiling.kSteps % 4 == 0;
     op.name_ = name;
+    op.laneBlock_ = laneBlockOf(device, op.tiling_);
     const FullyConnectedTiling& t = op.tiling_;
 
     const std::uint64_t limit = config.maxChunkBytes ? config.maxChunkBytes : device.limits().maxStorageBufferRange;
-    const std::uint32_t groupsPerChunk = static_cast<std::uint32_t>(limit / groupBytes(config, t));
+    const std::uint32_t groupsPerChunk = static_cast<std::uint32_t>(limit / groupBytes(config, t, op.laneBlock_));
     if (groupsPerChunk == 0) {
         return makeError(fmt::format("'{}': one output feature's {} input weights exceed the device's largest "
                                      "storage-buffer binding ({} bytes)",
@@ -148,8 +157,8 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
     const std::uint32_t featuresPerChunk = groupsPerChunk * op.outputsPerInvocation();
     const std::uint32_t totalGroups = ceilDiv(config.outFeatures, op.outputsPerInvocation());
     op.tiling_.texelWeights =
-        tiling.texelWeights &&
-        TexelView::fits(device, std::uint64_t(std::min(groupsPerChunk, totalGroups)) * groupBytes(config, t));
+        tiling.texelWeights && TexelView::fits(device, std::uint64_t(std::min(groupsPerChunk, totalGroups)) *
+                                                           groupBytes(config, t, op.laneBlock_));
     for (std::uint32_t begin = 0; begin < config.outFeatures; begin += featuresPerChunk) {
         Chunk chunk;
         chunk.featureBegin = begin;
@@ -201,7 +210,8 @@ PipelineDesc FullyConnected::pipelineDesc(const Chunk& chunk, std::uint32_t phas
                                          phase == 0 && t.fusedSum && partials() > 1 ? 1u : 0u,
                                          phase == 0 && t.unrollSteps ? 1u : 0u,
                                          phase == 0 && t.vec4Input ? 1u : 0u,
-                                         phase == 0 && vec4Input ? 1u : 0u};
+                                         phase == 0 && vec4Input ? 1u : 0u,
+                                         laneBlock_};
     std::string label;
     if (phase == 1) {
         label = fmt::format("{} (sum)", name_);
@@ -244,12 +254,13 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
     }
     const std::uint32_t perWord = precisionInfo(c.precision).weightsPerWord;
     const std::uint32_t width = outputsPerInvocation(); // outputs of one group, held in `words` uvec4s
-    const std::uint32_t S = slices(), steps = tiling_.kSteps, W = tiling_.words;
+    const std::uint32_t S = slices(), steps = tiling_.kSteps, W = tiling_.words, L = laneBlock_;
+    const std::uint32_t blocks = ceilDiv(S, L);
 
     std::vector<std::uint64_t> chunkBytes;
     std::uint64_t total = 0;
     for (const Chunk& chunk : chunks_) {
-        chunkBytes.push_back(std::uint64_t(chunk.groups) * groupBytes(c, tiling_));
+        chunkBytes.push_back(std::uint64_t(chunk.groups) * groupBytes(c, tiling_, laneBlock_));
         total += chunkBytes.back();
     }
     const std::uint64_t fullChunk = chunkBytes.front();
@@ -265,9 +276,10 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
         }
     }
 
-    // Layout [kSteps][groups][slices][words] of uvec4, each holding consecutive outputs of its group for
-    // input feature k = step * slices + slice (with vec4Input, in quads: k = 4 * ((step / 4) * slices + slice) +
-    // step % 4); features past K and outputs past the chunk have weight zero.
+    // Layout [groups][slice blocks][kSteps][laneBlock][words] of uvec4 (slice s in block s / laneBlock), each
+    // holding consecutive outputs of its group for input feature k = step * slices + slice (with vec4Input, in
+    // quads: k = 4 * ((step / 4) * slices + slice) + step % 4); features past K, slices past the last and outputs
+    // past the chunk have weight zero.
     std::vector<std::uint32_t> words;
     for (std::size_t i = 0; i < chunks_.size(); ++i) {
         const Chunk& chunk = chunks_[i];
@@ -282,7 +294,8 @@ Result<void> FullyConnected::upload(std::span<const float> weights, std::span<co
                 for (std::uint32_t o = 0; o < chunk.features; ++o) {
                     const std::uint32_t feature = chunk.featureBegin + o;
                     const std::uint32_t g = o / width, e = o % width; // e-th weight of the group's W uvec4s
-                    const std::size_t uvec = ((std::size_t(u) * chunk.groups + g) * S + s) * W + e / (4 * perWord);
+                    const std::size_t uvec =
+                        (((std::size_t(g) * blocks + s / L) * steps + u) * L + s % L) * W + e / (4 * perWord);
                     const std::uint32_t inUvec = e % (4 * perWord);
                     std::uint32_t& word = words[uvec * 4 + inUvec / perWord];
                     const std::uint32_t slot = inUvec % perWord;

@@ -83,6 +83,7 @@ private:
     DeviceContext* device_ = nullptr;
     FullyConnectedConfig config_;
     FullyConnectedTiling tiling_;
+    std::uint32_t laneBlock_ = 1; // slices per block of the weight layout (fully_connected.comp LANE_BLOCK)
     std::string name_;
     std::vector<Chunk> chunks_;
     ComputePipeline reduce_;

@@ -1,9 +1,11 @@
 #include "engine/ops/fully_connected.hpp"
 
+#include "kernels/config.h"
 #include "tests/support/cpu_reference.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 
+#include <algorithm>
 #include <fmt/format.h>
 #include <tuple>
 
@@ -19,7 +21,7 @@ struct FcCase {
     std::uint32_t in, out, batch;
     bool relu = false;
     bool bias = true;
-    std::uint64_t maxChunkBytes = 0;
+    std::uint32_t chunkGroups = 0; // output groups per chunk of weights; 0: the device's largest binding
     FullyConnectedTiling tiling{0, 0, 0, false, false, false}; // kSteps 0: the op's own choice
     int onePass = -1; // 0 or 1: the case is meant to take two dispatches or one; -1: either
 };
@@ -30,8 +32,16 @@ class FullyConnectedTest : public testing::DeviceTest,
 TEST_P(FullyConnectedTest, MatchesReference) {
     const auto& [tc, precision] = GetParam();
     FullyConnectedConfig c;
-    c.inFeatures = tc.in, c.outFeatures = tc.out, c.relu = tc.relu, c.precision = precision, c.maxBatch = tc.batch,
-    c.maxChunkBytes = tc.maxChunkBytes;
+    c.inFeatures = tc.in, c.outFeatures = tc.out, c.relu = tc.relu, c.precision = precision, c.maxBatch = tc.batch;
+    if (tc.chunkGroups) {
+        // A group's weights: kSteps x its slices, padded to whole blocks of a subgroup's (at most a workgroup's)
+        // slices, x words x 16 bytes (fully_connected.comp WEIGHT_INDEX).
+        const std::uint32_t wg = tc.tiling.workgroupSize ? tc.tiling.workgroupSize : VKFACE_WG_FC;
+        const std::uint32_t block = std::clamp<std::uint32_t>(device().limits().subgroupSize, 1, wg);
+        const std::uint32_t slices = (tc.in + tc.tiling.kSteps - 1) / tc.tiling.kSteps;
+        c.maxChunkBytes = std::uint64_t(tc.chunkGroups) * tc.tiling.kSteps * ((slices + block - 1) / block * block) *
+                          tc.tiling.words * 16;
+    }
     const auto x = testing::randomUniform(std::size_t(tc.batch) * tc.in, -1.0f, 1.0f, 41);
     const auto w = testing::randomUniform(std::size_t(tc.in) * tc.out, -0.1f, 0.1f, 42);
     const auto b = tc.bias ? testing::randomUniform(tc.out, -0.5f, 0.5f, 43) : std::vector<float>{};
@@ -49,7 +59,7 @@ TEST_P(FullyConnectedTest, MatchesReference) {
         EXPECT_EQ(op->onePass(), tc.onePass == 1) << "the case is meant to test one pass or two";
     }
     ASSERT_TRUE(op->upload(w, b));
-    if (tc.maxChunkBytes) {
+    if (tc.chunkGroups) {
         EXPECT_GT(op->chunkCount(), 1u) << "the case is meant to split the weights";
     }
     auto input = testing::makeTensor(device(), {tc.batch, tc.in, 1, 1}, x);
@@ -74,9 +84,9 @@ std::vector<FcCase> cases() {
     v.push_back({"rule_past_one_subgroup", 1540, 45, 1, true});
     v.push_back({"rule_past_one_subgroup_batch4", 1540, 45, 4, true});
     v.push_back({"rule_past_one_subgroup_odd", 1539, 45, 2, true});
-    // Three output groups per chunk: a group is kSteps * ceil(129 / kSteps) features x 16 bytes.
-    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, true, true}});
-    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3 * 16 * 9 * 16, {16, 1, 1, true, false, false}});
+    // Three output groups per chunk.
+    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3, {16, 1, 1, true, true, true}});
+    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3, {16, 1, 1, true, false, false}});
     // One pass: one invocation covers every input feature (any device), and the split across one
     // subgroup's lanes; then partial sums (more slices than a subgroup) added up by a second dispatch, and by
     // the last workgroups in the same dispatch.
