@@ -18,8 +18,13 @@ std::vector<KernelRow> kernelRows(const std::vector<KernelStats>& stats, const R
             const double attainable = roofline.attainableGflops(s.info.flops, s.info.bytes);
             if (s.info.flops == 0 || attainable < roofline.fp32Gflops) {
                 r.roofline = roofline.readGBps > 0 ? r.gbps / roofline.readGBps : 0;
+                r.bound = "memory";
             } else {
                 r.roofline = r.gflops / attainable;
+                r.bound = "compute";
+            }
+            if (roofline.dispatchUs > 0 && s.medianNs < 2e3 * roofline.dispatchUs) {
+                r.bound = "launch";
             }
         }
         rows.push_back(std::move(r));
@@ -34,9 +39,9 @@ std::string kernelTable(const std::vector<KernelRow>& rows) {
         kernelWidth = std::max(kernelWidth, r.stats.info.kernel.size());
         shapeWidth = std::max(shapeWidth, r.stats.info.shapes.size());
     }
-    std::string out =
-        fmt::format("{:<{}}  {:<{}}  {:<{}}  {:>10}  {:>10}  {:>10}  {:>9}  {:>8}  {:>8}\n", "kernel", nameWidth, "op",
-                    kernelWidth, "shapes", shapeWidth, "median us", "min us", "max us", "GFLOP/s", "GB/s", "roofline");
+    std::string out = fmt::format("{:<{}}  {:<{}}  {:<{}}  {:>10}  {:>10}  {:>10}  {:>9}  {:>8}  {:>8}  {}\n", "kernel",
+                                  nameWidth, "op", kernelWidth, "shapes", shapeWidth, "median us", "min us", "max us",
+                                  "GFLOP/s", "GB/s", "roofline", "bound");
     double total = 0;
     for (const KernelRow& r : rows) {
         const KernelStats& s = r.stats;
@@ -47,9 +52,10 @@ std::string kernelTable(const std::vector<KernelRow>& rows) {
                                s.minNs / 1e3, s.maxNs / 1e3, "-", "-", "-");
             continue;
         }
-        out += fmt::format("{:<{}}  {:<{}}  {:<{}}  {:>10.1f}  {:>10.1f}  {:>10.1f}  {:>9.2f}  {:>8.2f}  {:>7.0f}%\n",
-                           s.info.label, nameWidth, s.info.kernel, kernelWidth, s.info.shapes, shapeWidth,
-                           s.medianNs / 1e3, s.minNs / 1e3, s.maxNs / 1e3, r.gflops, r.gbps, 100 * r.roofline);
+        out +=
+            fmt::format("{:<{}}  {:<{}}  {:<{}}  {:>10.1f}  {:>10.1f}  {:>10.1f}  {:>9.2f}  {:>8.2f}  {:>7.0f}%  {}\n",
+                        s.info.label, nameWidth, s.info.kernel, kernelWidth, s.info.shapes, shapeWidth,
+                        s.medianNs / 1e3, s.minNs / 1e3, s.maxNs / 1e3, r.gflops, r.gbps, 100 * r.roofline, r.bound);
     }
     out += fmt::format("{:<{}}  {:>{}.1f} us (sum of the medians: kernels and barriers)\n", "total", nameWidth,
                        total / 1e3, kernelWidth + shapeWidth + 14);
@@ -83,7 +89,8 @@ std::string chromeTrace(const std::vector<KernelRow>& rows, const std::vector<Tr
                                 {"median_us", r.stats.medianNs / 1e3},
                                 {"gflops_at_median", r.gflops},
                                 {"gbps_at_median", r.gbps},
-                                {"roofline_fraction", r.roofline}}}});
+                                {"roofline_fraction", r.roofline},
+                                {"bound", r.bound}}}});
             end = std::max(end, start + duration);
         }
         base = end + 1000.0; // 1 us gap between runs

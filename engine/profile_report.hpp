@@ -15,11 +15,15 @@ struct KernelRow {
     double gflops = 0; // at the median time
     double gbps = 0;
     double roofline = 0; // fraction of the attainable rate (roofline.hpp) at the kernel's intensity
+    // What bounds the kernel: "memory" or "compute" (the roofline that `roofline` is a fraction of: below or above
+    // its ridge), or "launch" where the median is under twice the device's dispatch floor, so that at least half
+    // the time is the fixed cost of a dispatch, whatever the kernel does.
+    std::string bound;
 };
 
 std::vector<KernelRow> kernelRows(const std::vector<KernelStats>& stats, const Roofline& roofline);
-// One line per kernel: name, kernel, shapes, median/min/max in microseconds, GFLOP/s, GB/s, % of roofline; and
-// a total line.
+// One line per kernel: name, kernel, shapes, median/min/max in microseconds, GFLOP/s, GB/s, % of roofline,
+// what bounds it; and a total line.
 std::string kernelTable(const std::vector<KernelRow>& rows);
 
 struct TraceRun {

@@ -60,6 +60,26 @@ Result<double> measureFma(DeviceContext& device, bool fp16, std::uint32_t runs) 
     return double(flops) / ns;
 }
 
+// One workgroup doing one round of the multiply-add kernel: what a dispatch costs before any work.
+Result<double> measureDispatch(DeviceContext& device, std::uint32_t runs) {
+    const std::string kernel = "roofline_fma (one workgroup)";
+    VKFACE_ASSIGN(ComputePipeline pipeline,
+                  ComputePipeline::create(device, {"roofline_fma", {1}, 1, sizeof(kernels::RooflineParams), kernel}));
+    constexpr std::uint64_t invocations = VKFACE_WG_ROOFLINE;
+    VKFACE_ASSIGN(Buffer out, Buffer::create(device, invocations * 4, kStorageUsage, MemoryUse::Device, kernel));
+    // One round of acc = 0.5 acc + 0.5 from 0: 8 vec4 accumulators of 0.5 sum to 16.
+    const kernels::RooflineParams params{0.5f, 0.5f, 0, 0};
+    VKFACE_ASSIGN(double ns, timeKernel(
+                                 device, std::max<std::uint32_t>(runs, 21),
+                                 [&](Recorder& r) {
+                                     const BufferBinding b[] = {bind(out)};
+                                     r.dispatch(pipeline, b, params, Groups{1, 1, 1},
+                                                {kernel, "roofline_fma", "", invocations * 8 * 4 * 2, invocations * 4});
+                                 },
+                                 [&] { return expectAll(device, out, invocations, 16.0f, kernel.c_str()); }));
+    return ns / 1e3;
+}
+
 Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel) {
     const std::string kernel = texel ? "roofline_read (texels)" : "roofline_read";
     VKFACE_ASSIGN(
@@ -121,11 +141,32 @@ Result<Roofline> measureRoofline(DeviceContext& device, std::uint32_t runs) {
         VKFACE_ASSIGN(r.texelReadGBps, measureRead(device, runs, true));
     }
     r.readGBps = std::max(r.storageReadGBps, r.texelReadGBps);
+    VKFACE_ASSIGN(r.dispatchUs, measureDispatch(device, runs));
     return r;
 }
 
+namespace {
+
+void saveRoofline(const DeviceContext& device, const std::filesystem::path& path, const Roofline& r) {
+    std::error_code ec;
+    std::filesystem::create_directories(path.parent_path(), ec);
+    // A cache that cannot be written costs only a new measurement next time.
+    (void)replaceFile(path, nlohmann::json{{"device", device.describe()},
+                                           {"fp32_gflops", r.fp32Gflops},
+                                           {"fp16_gflops", r.fp16Gflops},
+                                           {"storage_read_gbps", r.storageReadGBps},
+                                           {"texel_read_gbps", r.texelReadGBps},
+                                           {"dispatch_us", r.dispatchUs}}
+                                .dump(2));
+}
+
+} // namespace
+
 Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
-    const std::filesystem::path path = cachePath(device);
+    return deviceRoofline(device, cachePath(device), remeasure);
+}
+
+Result<Roofline> deviceRoofline(DeviceContext& device, const std::filesystem::path& path, bool remeasure) {
     if (!remeasure && !path.empty()) {
         std::ifstream in(path);
         if (in) {
@@ -137,8 +178,14 @@ Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
                 r.storageReadGBps = j.at("storage_read_gbps").get<double>();
                 r.texelReadGBps = j.at("texel_read_gbps").get<double>();
                 r.readGBps = std::max(r.storageReadGBps, r.texelReadGBps);
+                r.dispatchUs = j.value("dispatch_us", 0.0);
                 r.fromCache = true;
                 if (r.fp32Gflops > 0 && r.readGBps > 0) {
+                    if (r.dispatchUs <= 0) {
+                        // A cache from before the dispatch was measured keeps its figures and gains that one.
+                        VKFACE_ASSIGN(r.dispatchUs, measureDispatch(device, 5));
+                        saveRoofline(device, path, r);
+                    }
                     return r;
                 }
             } catch (const nlohmann::json::exception&) {
@@ -148,15 +195,7 @@ Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure) {
     }
     VKFACE_ASSIGN(Roofline r, measureRoofline(device));
     if (!path.empty()) {
-        std::error_code ec;
-        std::filesystem::create_directories(path.parent_path(), ec);
-        // A cache that cannot be written costs only a new measurement next time.
-        (void)replaceFile(path, nlohmann::json{{"device", device.describe()},
-                                               {"fp32_gflops", r.fp32Gflops},
-                                               {"fp16_gflops", r.fp16Gflops},
-                                               {"storage_read_gbps", r.storageReadGBps},
-                                               {"texel_read_gbps", r.texelReadGBps}}
-                                    .dump(2));
+        saveRoofline(device, path, r);
     }
     return r;
 }

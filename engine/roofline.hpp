@@ -1,11 +1,14 @@
 // The device's roofline, measured by vkface itself with microkernels that check their results: the peak
 // multiply-add rate (fp32, and fp16 where the device has fp16 arithmetic) and the read bandwidth of
 // coalesced loads, through storage buffers and through uniform texel buffers (the kernels read their weights
-// either way; on lavapipe texel fetches are vector gathers and far faster). Cached per device in the cache folder,
-// since it takes a second or two.
+// either way; on lavapipe texel fetches are vector gathers and far faster), and the time of a dispatch that
+// does almost nothing, the fixed cost every kernel pays. Cached per device in the cache folder, since it takes a
+// second or two.
 #pragma once
 
 #include "engine/device.hpp"
+
+#include <filesystem>
 
 namespace vkface {
 
@@ -15,6 +18,9 @@ struct Roofline {
     double readGBps = 0;        // GB/s (1e9 bytes): the faster of the two ways below
     double storageReadGBps = 0; // vec4 loads from a storage buffer
     double texelReadGBps = 0;   // vec4 fetches from a uniform texel buffer
+    // Microseconds, timed like any kernel (timestamps around it): one workgroup of one multiply-add round.
+    // lavapipe wakes its worker threads for each dispatch; a GPU starts a workgroup in a few microseconds.
+    double dispatchUs = 0;
     bool fromCache = false;
 
     // The attainable rate for a kernel doing `flops` over `bytes`: min(peak, intensity * bandwidth).
@@ -23,7 +29,11 @@ struct Roofline {
 
 // Reads the cached figures for this device, or measures (and caches) them. `remeasure` ignores the cache.
 Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure = false);
-// Always measures; `runs` timed repetitions of each microkernel, the median kept.
+// The same with the cache in `cacheFile` (empty: none). A cache written before the dispatch was measured keeps
+// its figures and gains that one; a damaged one is measured again.
+Result<Roofline> deviceRoofline(DeviceContext& device, const std::filesystem::path& cacheFile, bool remeasure);
+// Always measures; `runs` timed repetitions of each microkernel (at least 21 of the dispatch's, which is short
+// and noisy), the median kept.
 Result<Roofline> measureRoofline(DeviceContext& device, std::uint32_t runs = 5);
 
 } // namespace vkface

@@ -60,9 +60,9 @@ std::vector<float> randomValues(std::size_t n, std::uint32_t seed) {
 void printHeader(const DeviceContext& device, const Roofline& roofline) {
     fmt::print("device: {}\n", device.describe());
     fmt::print("roofline ({}): fp32 {:.1f} GFLOP/s, fp16 {:.1f} GFLOP/s, read {:.2f} GB/s (storage buffers {:.2f}, "
-               "texel buffers {:.2f})\n",
+               "texel buffers {:.2f}), dispatch {:.1f} us\n",
                roofline.fromCache ? "cached" : "measured now", roofline.fp32Gflops, roofline.fp16Gflops,
-               roofline.readGBps, roofline.storageReadGBps, roofline.texelReadGBps);
+               roofline.readGBps, roofline.storageReadGBps, roofline.texelReadGBps, roofline.dispatchUs);
 }
 
 void printTimings(const ProfiledTiming& t, std::size_t warmup) {

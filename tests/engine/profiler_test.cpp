@@ -3,7 +3,9 @@
 #include "engine/recorded_commands.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/graph_builder.hpp"
+#include "tests/support/temp_dir.hpp"
 
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -84,6 +86,8 @@ TEST_F(ProfilerTest, TraceIsChromeTraceEventJson) {
     EXPECT_NEAR(rows[0].roofline, 0.44, 1e-9) << "compute-bound: judged against the multiply-add peak";
     EXPECT_NEAR(rows[1].gbps, 7.53, 1e-9);
     EXPECT_NEAR(rows[1].roofline, 0.753, 1e-9) << "memory-bound: judged against the read bandwidth";
+    EXPECT_EQ(rows[0].bound, "compute");
+    EXPECT_EQ(rows[1].bound, "memory");
 
     const std::string text = chromeTrace(rows, {{{{0, 1e6}, {1.5e6, 11.5e6}}}, {{{0, 1e6}, {1e6, 11e6}}}}, "test");
     const nlohmann::json trace = nlohmann::json::parse(text);
@@ -104,6 +108,7 @@ TEST_F(ProfilerTest, TraceIsChromeTraceEventJson) {
             lastEnd = e["ts"].get<double>() + e["dur"].get<double>();
             names.insert(e["name"].get<std::string>());
             EXPECT_TRUE(e["args"].contains("shapes"));
+            EXPECT_TRUE(e["args"]["bound"].is_string());
         } else {
             EXPECT_EQ(e["ph"], "M");
         }
@@ -113,14 +118,69 @@ TEST_F(ProfilerTest, TraceIsChromeTraceEventJson) {
     EXPECT_NEAR(trace["traceEvents"][3]["dur"].get<double>(), 10000.0, 1e-6) << "microseconds";
 }
 
+// A kernel under twice the device's dispatch floor is marked launch-bound, whichever side of the ridge it is on;
+// with no floor measured, none is.
+TEST_F(ProfilerTest, KernelsNearTheDispatchFloorAreLaunchBound) {
+    Roofline roofline;
+    roofline.fp32Gflops = 100, roofline.readGBps = 10, roofline.dispatchUs = 30;
+    KernelStats small;
+    small.info = {"fc3", "fully_connected (int8)", "1x1000x1x1 -> 1x50x1x1", 100'000, 50'000};
+    small.medianNs = small.minNs = small.maxNs = 59'000;
+    KernelStats large = small;
+    large.info.label = "fc2";
+    large.medianNs = large.minNs = large.maxNs = 61'000;
+    auto rows = kernelRows({small, large}, roofline);
+    EXPECT_EQ(rows[0].bound, "launch");
+    EXPECT_EQ(rows[1].bound, "memory");
+    const std::string table = kernelTable(rows);
+    EXPECT_NE(table.find("launch"), std::string::npos) << table;
+    roofline.dispatchUs = 0;
+    EXPECT_EQ(kernelRows({small}, roofline)[0].bound, "memory");
+}
+
 TEST_F(ProfilerTest, RooflineMicrokernelsCheckTheirResults) {
     auto r = measureRoofline(device(), 1);
     ASSERT_TRUE(r) << r.error().message;
     EXPECT_GT(r->fp32Gflops, 0.0);
     EXPECT_GT(r->readGBps, 0.0);
+    EXPECT_GT(r->dispatchUs, 0.0);
     EXPECT_EQ(r->fp16Gflops > 0.0, device().features().fp16Arithmetic);
     const std::string table = kernelTable(kernelRows({}, *r));
     EXPECT_NE(table.find("kernel"), std::string::npos);
+}
+
+// The cache: figures written before the dispatch floor was measured are kept and gain it; a damaged file is
+// measured again and replaced; a complete one is read as it is.
+TEST_F(ProfilerTest, RooflineCacheKeepsItsFiguresAndGainsTheDispatchFloor) {
+    testing::TempDir dir("vkface-roofline");
+    const auto file = dir / "roofline.json";
+    {
+        std::ofstream out(file);
+        out << R"({"device": "test", "fp32_gflops": 123.5, "fp16_gflops": 0, "storage_read_gbps": 4.5,
+                   "texel_read_gbps": 17.25})";
+    }
+    auto r = deviceRoofline(device(), file, false);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_TRUE(r->fromCache);
+    EXPECT_EQ(r->fp32Gflops, 123.5);
+    EXPECT_EQ(r->readGBps, 17.25);
+    EXPECT_GT(r->dispatchUs, 0.0);
+    nlohmann::json saved = nlohmann::json::parse(std::ifstream(file));
+    EXPECT_EQ(saved.at("fp32_gflops").get<double>(), 123.5);
+    EXPECT_EQ(saved.at("dispatch_us").get<double>(), r->dispatchUs);
+
+    saved["dispatch_us"] = 12.0;
+    std::ofstream(file) << saved.dump();
+    auto again = deviceRoofline(device(), file, false);
+    ASSERT_TRUE(again) << again.error().message;
+    EXPECT_EQ(again->dispatchUs, 12.0) << "a complete cache is read, not measured";
+
+    std::ofstream(file) << R"({"fp32_gflops": 1)";
+    auto damaged = deviceRoofline(device(), file, false);
+    ASSERT_TRUE(damaged) << damaged.error().message;
+    EXPECT_FALSE(damaged->fromCache);
+    EXPECT_GT(damaged->readGBps, 0.0);
+    EXPECT_NO_THROW((void)nlohmann::json::parse(std::ifstream(file)).at("dispatch_us").get<double>());
 }
 
 } // namespace
