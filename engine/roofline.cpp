@@ -4,6 +4,7 @@
 #include "engine/profiler.hpp"
 #include "kernels/config.h"
 
+#include <algorithm>
 #include <fmt/format.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -82,13 +83,19 @@ Result<double> measureDispatch(DeviceContext& device, std::uint32_t runs) {
 
 Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel) {
     const std::string kernel = texel ? "roofline_read (texels)" : "roofline_read";
-    VKFACE_ASSIGN(
-        ComputePipeline pipeline,
-        ComputePipeline::create(
-            device,
-            {"roofline_read", {kReadLoads, texel ? 1u : 0u}, 3, sizeof(kernels::RooflineParams), kernel, 0, 1u << 2}));
-    const std::uint64_t bytes = std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange);
-    const std::uint32_t invocations = static_cast<std::uint32_t>(bytes / 16 / kReadLoads);
+    // Blocks of a subgroup's lanes (see roofline_read.comp); the invocations below are a multiple of any such.
+    const std::uint32_t laneBlock = std::clamp<std::uint32_t>(device.limits().subgroupSize, 1, VKFACE_WG_ROOFLINE);
+    VKFACE_ASSIGN(ComputePipeline pipeline, ComputePipeline::create(device, {"roofline_read",
+                                                                             {kReadLoads, texel ? 1u : 0u, laneBlock},
+                                                                             3,
+                                                                             sizeof(kernels::RooflineParams),
+                                                                             kernel,
+                                                                             0,
+                                                                             1u << 2}));
+    const std::uint32_t invocations =
+        static_cast<std::uint32_t>(std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange) / 16 /
+                                   kReadLoads / laneBlock * laneBlock);
+    const std::uint64_t bytes = std::uint64_t(invocations) * kReadLoads * 16;
     VKFACE_ASSIGN(Buffer in, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "roofline input"));
     // The texel binding is declared either way; reading storage buffers, it views a placeholder.
     VKFACE_ASSIGN(Buffer placeholder,
@@ -109,6 +116,21 @@ Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel
                       },
                       [&] { return expectAll(device, out, invocations, 4.0f * kReadLoads, kernel.c_str()); }));
     return double(bytes) / ns;
+}
+
+// The best of the read microkernel's medians on kReadBuffers buffers allocated one after another. On lavapipe in
+// the project's virtual machines one buffer in three or so read at half the rate of the others, for the whole
+// of its life (17 against 33 GB/s through texels; with the kernel's transparent huge pages on for the process,
+// nearly none did: 4 KiB pages cost TLB misses there): the peak is the rate the memory gives when nothing
+// else gets in the way.
+constexpr int kReadBuffers = 3;
+Result<double> bestRead(DeviceContext& device, std::uint32_t runs, bool texel) {
+    double best = 0;
+    for (int i = 0; i < kReadBuffers; ++i) {
+        VKFACE_ASSIGN(double rate, measureRead(device, runs, texel));
+        best = std::max(best, rate);
+    }
+    return best;
 }
 
 std::filesystem::path cachePath(const DeviceContext& device) {
@@ -134,11 +156,11 @@ Result<Roofline> measureRoofline(DeviceContext& device, std::uint32_t runs) {
     if (device.features().fp16Arithmetic) {
         VKFACE_ASSIGN(r.fp16Gflops, measureFma(device, true, runs));
     }
-    VKFACE_ASSIGN(r.storageReadGBps, measureRead(device, runs, false));
+    VKFACE_ASSIGN(r.storageReadGBps, bestRead(device, runs, false));
     // A device whose texel buffers are too small to hold the test data (the spec allows 64 K texels) is not
     // measured that way: its kernels read large weights from storage buffers anyway.
     if (TexelView::fits(device, std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange))) {
-        VKFACE_ASSIGN(r.texelReadGBps, measureRead(device, runs, true));
+        VKFACE_ASSIGN(r.texelReadGBps, bestRead(device, runs, true));
     }
     r.readGBps = std::max(r.storageReadGBps, r.texelReadGBps);
     VKFACE_ASSIGN(r.dispatchUs, measureDispatch(device, runs));

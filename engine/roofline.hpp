@@ -33,7 +33,7 @@ Result<Roofline> deviceRoofline(DeviceContext& device, bool remeasure = false);
 // its figures and gains that one; a damaged one is measured again.
 Result<Roofline> deviceRoofline(DeviceContext& device, const std::filesystem::path& cacheFile, bool remeasure);
 // Always measures; `runs` timed repetitions of each microkernel (at least 21 of the dispatch's, which is short
-// and noisy), the median kept.
+// and noisy), the median kept; the read figures are the best median over three buffers (roofline.cpp).
 Result<Roofline> measureRoofline(DeviceContext& device, std::uint32_t runs = 5);
 
 } // namespace vkface
