@@ -95,6 +95,9 @@ std::vector<FcCase> cases() {
     v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, false}, 0});
     v.push_back({"fused_sum_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, true}, 1});
     v.push_back({"fused_sum_subgroups", 3001, 37, 3, true, true, 0, {8, 1, 1, true, true, true, 16, true}, 1});
+    // Workgroups smaller than a subgroup: no subgroup sums, and the weights in blocks of that many slices rather
+    // than a subgroup's (fully_connected.comp LANE_BLOCK).
+    v.push_back({"workgroup_below_subgroup", 301, 23, 2, true, true, 0, {16, 1, 1, true, true, true, 4, true}, 1});
     // The steps' loop unrolled (as the paper's first layer is): with texel fetches and subgroup sums, with
     // storage-buffer loads and a batch tile, and with the input features not a multiple of the steps.
     v.push_back({"unrolled_steps", 301, 23, 5, true, true, 0, {16, 2, 1, true, true, true, 0, true, true}});
