@@ -120,7 +120,7 @@ Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel
 
 // The best of the read microkernel's medians on kReadBuffers buffers allocated one after another. On lavapipe in
 // the project's virtual machines one buffer in three or so read at half the rate of the others, for the whole
-// of its life (17 against 33 GB/s through texels; with the kernel's transparent huge pages on for the process,
+// of its life (17 against 33 GB/s through texels; with Linux's transparent huge pages on for all memory,
 // nearly none did: 4 KiB pages cost TLB misses there): the peak is the rate the memory gives when nothing
 // else gets in the way.
 constexpr int kReadBuffers = 3;
