@@ -57,8 +57,8 @@ layout(constant_id = 15) const bool UNROLL_STEPS = false;
 // (an input view that is not so aligned) each feature is fetched on its own.
 layout(constant_id = 16) const bool QUAD_ORDER = false;
 layout(constant_id = 17) const bool VEC4_INPUT = false;
-// Slices per block of the weight layout (the host's choice: the subgroup size): the weights of LANE_BLOCK adjacent
-// slices are stored step after step, so that each subgroup reads one contiguous stream (see WEIGHT_INDEX).
+// Slices per block of the weight layout (the host's choice: a subgroup's, at most 8): the weights of LANE_BLOCK
+// adjacent slices are stored step after step, so that a block's lanes read one contiguous stream (WEIGHT_INDEX).
 layout(constant_id = 18) const uint LANE_BLOCK = 1;
 
 // Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, the paper's fc1 (int8), alternated rounds on
@@ -129,10 +129,10 @@ void reducePartials() {
 }
 
 // The uvec4 of weights for `word` of input feature step `step` of this invocation, in the layout
-// [groups][slice blocks][K_STEPS][LANE_BLOCK][WORDS]: a subgroup whose lanes take adjacent slices of one block
-// reads adjacent 16-byte words at each step (coalesced on GPUs) and, step after step, one contiguous stream of
-// memory, which CPU drivers' hardware prefetchers follow (a layout with the steps outermost made every step of a
-// subgroup a new stream, far apart: the paper's fc1 then waited on memory at nearly every fetch).
+// [groups][slice blocks][K_STEPS][LANE_BLOCK][WORDS]: the lanes of a block, which take adjacent slices, read
+// adjacent 16-byte words at each step (coalesced on GPUs) and, step after step, one contiguous stream of memory,
+// which CPU drivers' hardware prefetchers follow (with the steps outermost every step of a subgroup was a new
+// stretch, 301 KB from the last for the paper's fc1, which then took 3 - 15% longer on lavapipe).
 #define WEIGHT_INDEX(step, word) \
     ((((g * SLICE_BLOCKS + sc / LANE_BLOCK) * K_STEPS + (step)) * LANE_BLOCK + sc % LANE_BLOCK) * WORDS + (word))
 

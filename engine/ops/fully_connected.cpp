@@ -24,9 +24,14 @@ std::uint32_t slicesOf(const FullyConnectedConfig& c, const FullyConnectedTiling
 }
 
 // Slices per block of the weight layout (fully_connected.comp LANE_BLOCK): a subgroup's, so that each subgroup
-// reads one contiguous stream of weights.
+// reads one contiguous stream of weights (lavapipe's 8), but at most 8 and never past the workgroup. A block's
+// lanes read 8 x words x 16 >= 128 contiguous bytes at each step, a GPU's whole cache line, and the slices are
+// padded to whole blocks: for the paper's fc1 (294 slices) 296 at 8 lanes, where a 32-lane block would take 320
+// (9% more weight memory).
+constexpr std::uint32_t kMaxLaneBlock = 8;
 std::uint32_t laneBlockOf(const DeviceContext& device, const FullyConnectedTiling& t) {
-    return std::clamp<std::uint32_t>(device.limits().subgroupSize, 1, std::max<std::uint32_t>(t.workgroupSize, 1));
+    const std::uint32_t workgroup = t.workgroupSize ? t.workgroupSize : VKFACE_WG_FC;
+    return std::max<std::uint32_t>(1, std::min({device.limits().subgroupSize, workgroup, kMaxLaneBlock}));
 }
 
 // Weight bytes of one output group (one invocation's outputs) over all input features, as padded (the slices to
@@ -36,6 +41,11 @@ std::uint64_t groupBytes(const FullyConnectedConfig& c, const FullyConnectedTili
 }
 
 } // namespace
+
+std::uint64_t fullyConnectedGroupBytes(const FullyConnectedConfig& config, const FullyConnectedTiling& tiling,
+                                       const DeviceContext& device) {
+    return groupBytes(config, tiling, laneBlockOf(device, tiling));
+}
 
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext& device) {
     FullyConnectedTiling t;

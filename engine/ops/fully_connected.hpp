@@ -40,6 +40,10 @@ struct FullyConnectedTiling {
     bool vec4Input = false;
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
+// The weight bytes of one output group (one invocation's outputs over all input features) in the layout the
+// kernel reads, padded; a chunk of weights (FullyConnectedConfig::maxChunkBytes) holds whole groups.
+std::uint64_t fullyConnectedGroupBytes(const FullyConnectedConfig& config, const FullyConnectedTiling& tiling,
+                                       const DeviceContext& device);
 
 class FullyConnected {
 public:

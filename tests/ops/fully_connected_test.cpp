@@ -1,11 +1,9 @@
 #include "engine/ops/fully_connected.hpp"
 
-#include "kernels/config.h"
 #include "tests/support/cpu_reference.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 
-#include <algorithm>
 #include <fmt/format.h>
 #include <tuple>
 
@@ -34,13 +32,7 @@ TEST_P(FullyConnectedTest, MatchesReference) {
     FullyConnectedConfig c;
     c.inFeatures = tc.in, c.outFeatures = tc.out, c.relu = tc.relu, c.precision = precision, c.maxBatch = tc.batch;
     if (tc.chunkGroups) {
-        // A group's weights: kSteps x its slices, padded to whole blocks of a subgroup's (at most a workgroup's)
-        // slices, x words x 16 bytes (fully_connected.comp WEIGHT_INDEX).
-        const std::uint32_t wg = tc.tiling.workgroupSize ? tc.tiling.workgroupSize : VKFACE_WG_FC;
-        const std::uint32_t block = std::clamp<std::uint32_t>(device().limits().subgroupSize, 1, wg);
-        const std::uint32_t slices = (tc.in + tc.tiling.kSteps - 1) / tc.tiling.kSteps;
-        c.maxChunkBytes = std::uint64_t(tc.chunkGroups) * tc.tiling.kSteps * ((slices + block - 1) / block * block) *
-                          tc.tiling.words * 16;
+        c.maxChunkBytes = tc.chunkGroups * ops::fullyConnectedGroupBytes(c, tc.tiling, device());
     }
     const auto x = testing::randomUniform(std::size_t(tc.batch) * tc.in, -1.0f, 1.0f, 41);
     const auto w = testing::randomUniform(std::size_t(tc.in) * tc.out, -0.1f, 0.1f, 42);
