@@ -32,6 +32,6 @@ target_include_directories(vkface_align SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE
                                                        ${CSV_INCLUDE_DIR})
 target_link_libraries(vkface_align
     PUBLIC vkface_core vkface_rig
-    PRIVATE PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::ESPEAK_NG
+    PRIVATE vkface_core_image PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::ESPEAK_NG
             ${OPENBLAS_SERIAL_LIBRARY} ${CSV_LIBRARY} opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt)
 vkface_warnings(vkface_align)

@@ -1,9 +1,8 @@
 #include "align/plot.hpp"
 
-#include "core/files.hpp"
+#include "core/image_file.hpp"
 #include "rig/rig.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -126,19 +125,7 @@ Result<void> writeAlignmentPlot(const std::filesystem::path& png, const Alignmen
         text(image, fmt::format("0 s .. {:.2f} s   blue: reference   red: transferred to the subject", seconds),
              {kMargin + 10, y - 6});
     }
-    // Written beside the target and renamed, so a failed write never leaves a truncated picture.
-    return replaceFileWith(png, [&](const std::filesystem::path& partial) -> Result<void> {
-        bool written = false;
-        try {
-            written = cv::imwrite(partial.string(), image);
-        } catch (const cv::Exception& e) {
-            return makeError(fmt::format("cannot write {}: {}", png.string(), e.what()));
-        }
-        if (!written) {
-            return makeError(fmt::format("cannot write {} (is the folder there and writable?)", partial.string()));
-        }
-        return {};
-    });
+    return writeImageFile(png, image);
 }
 
 } // namespace vkface::align

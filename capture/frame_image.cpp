@@ -1,10 +1,8 @@
 #include "capture/frame_image.hpp"
 
-#include "core/files.hpp"
+#include "core/image_file.hpp"
 
-#include <fmt/format.h>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace vkface::capture {
@@ -26,20 +24,7 @@ Result<void> writeFrameImage(const std::filesystem::path& path, const Frame& fra
     default:
         ordered = image;
     }
-    // Written beside the target and renamed, so a failed write never leaves a truncated image.
-    return replaceFileWith(path, [&](const std::filesystem::path& partial) -> Result<void> {
-        bool written = false;
-        try {
-            written = cv::imwrite(partial.string(), ordered);
-        } catch (const cv::Exception& e) {
-            return makeError(fmt::format("cannot write {}: {}", path.string(), e.what()));
-        }
-        if (!written) {
-            return makeError(fmt::format("cannot write {} (is the folder there, and the extension an image format?)",
-                                         path.string()));
-        }
-        return {};
-    });
+    return writeImageFile(path, ordered);
 }
 
 } // namespace vkface::capture

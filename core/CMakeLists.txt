@@ -3,3 +3,9 @@
 add_library(vkface_core STATIC check.cpp files.cpp)
 target_include_directories(vkface_core PUBLIC ${PROJECT_SOURCE_DIR})
 vkface_warnings(vkface_core)
+
+# Writing images through OpenCV whole or not at all (image_file.hpp), for the modules that use OpenCV anyway.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+add_library(vkface_core_image STATIC image_file.cpp)
+target_link_libraries(vkface_core_image PUBLIC vkface_core PRIVATE opencv_core opencv_imgcodecs fmt::fmt)
+vkface_warnings(vkface_core_image)

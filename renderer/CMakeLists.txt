@@ -22,7 +22,7 @@ add_library(vkface_renderer STATIC ${renderer_sources})
 target_include_directories(vkface_renderer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_renderer
     PUBLIC vkface_engine vkface_rig glm::glm
-    PRIVATE vkface_renderer_shaders TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json glfw
+    PRIVATE vkface_core_image vkface_renderer_shaders TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json glfw
             opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
 # Vulkan's depth range is [0, 1]; GLM's projections must agree.
 target_compile_definitions(vkface_renderer PUBLIC GLM_FORCE_DEPTH_ZERO_TO_ONE GLM_FORCE_RADIANS)

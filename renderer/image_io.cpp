@@ -1,6 +1,6 @@
 #include "renderer/image_io.hpp"
 
-#include "core/files.hpp"
+#include "core/image_file.hpp"
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -39,23 +39,7 @@ std::string lowerExtension(const std::filesystem::path& path) {
 } // namespace
 
 Result<void> writePng(const std::filesystem::path& path, const Image& image) {
-    const cv::Mat bgr = toBgr(image);
-    // Written beside the target and renamed, so a failed write never leaves a truncated image.
-    return replaceFileWith(path, [&](const std::filesystem::path& partial) -> Result<void> {
-        bool ok = false;
-        std::string reason;
-        try {
-            ok = cv::imwrite(partial.string(), bgr);
-        } catch (const cv::Exception& e) {
-            reason = e.what();
-        }
-        if (!ok) {
-            return makeError(fmt::format("could not write the image {}{}{} (does the folder exist, is it writable, "
-                                         "is the disk full?)",
-                                         path.string(), reason.empty() ? "" : ": ", reason));
-        }
-        return {};
-    });
+    return writeImageFile(path, toBgr(image));
 }
 
 Result<Image> readPng(const std::filesystem::path& path, std::uint32_t channels) {
