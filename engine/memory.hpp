@@ -111,8 +111,8 @@ Result<UniqueBufferView> createBufferView(DeviceContext& device, VkBuffer buffer
 
 // A whole buffer seen as 16-byte texels (VK_FORMAT_R32G32B32A32_UINT or _SFLOAT, which every Vulkan device
 // can read as a uniform texel buffer). Kernels read weights this way where it is faster than storage-buffer
-// loads: lavapipe fetches texels with vector gathers, but loads storage buffers lane by lane (about 2.8x the
-// read bandwidth for uvec4 reads; see BENCHMARKS.md). The buffer needs kStorageUsage.
+// loads: lavapipe fetches a 16-byte texel with one vector load per lane, but loads storage buffers lane by lane
+// in a loop (about 2.8x the read bandwidth for uvec4 reads; see BENCHMARKS.md). The buffer needs kStorageUsage.
 class TexelView {
 public:
     // Whether `bytes` of 16-byte texels fit one view on this device (maxTexelBufferElements).

@@ -7,16 +7,17 @@
 // The input features are dealt out across lanes: invocation s of output group g handles features
 // k = u * SLICES + s for u < K_STEPS (or in quads, QUAD_ORDER), straight-line (loops of loads cost far more
 // than straight-line code on CPU drivers), with the weights stored so that adjacent lanes read adjacent 16-byte
-// words and each subgroup one contiguous stream (WEIGHT_INDEX). Each subgroup then adds its lanes' sums (with SUBGROUP_REDUCE; else every lane
-// keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds up with the bias, scale and
-// activation. Where one subgroup (or one invocation) covers all of a group's input features, PARTIALS is 1
-// and phase 0 finishes the outputs itself: there is no second pass.
+// words and each subgroup one contiguous stream (WEIGHT_INDEX). Each subgroup then adds its lanes' sums (with
+// SUBGROUP_REDUCE; else every lane keeps its own), leaving PARTIALS partial sums per output, which PHASE 1 adds
+// up with the bias, scale and activation. Where one subgroup (or one invocation) covers all of a group's input
+// features, PARTIALS is 1 and phase 0 finishes the outputs itself: there is no second pass.
 // Bindings: 0 input (N x K views), 1 weights of this chunk (uvec4), 2 bias (all features), 3 output,
 // 4 partial sums [batch][PARTIALS][all features], 5 int8 scales (all features), 6 the same weights as a
-// uniform texel buffer (RGBA32UI), read instead of binding 1 when TEXEL_WEIGHTS: CPU drivers fetch texels
-// with vector gathers but load storage buffers lane by lane; 7 the input as an R32F uniform texel buffer, read
-// instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start); 8 with FUSED_SUM, one
-// counter per batch tile and output group of the whole layer, zero between dispatches.
+// uniform texel buffer (RGBA32UI), read instead of binding 1 when TEXEL_WEIGHTS: lavapipe fetches a 16-byte
+// texel with one vector load per lane but loads storage buffers lane by lane (an RGBA8 view of int8 weights,
+// which it fetches inline with vpgatherdd, was 2.4x slower: BENCHMARKS.md); 7 the input as an R32F uniform
+// texel buffer, read instead of binding 0 when TEXEL_INPUT (p.inOffset then counts from its start); 8 with
+// FUSED_SUM, one counter per batch tile and output group of the whole layer, zero between dispatches.
 // Dispatch, phase 0: x = SLICES / WG_SIZE, y = groups, z = batch tiles; phase 1 (only where PARTIALS > 1): x/y
 // fold over features, z = batch.
 #extension GL_EXT_control_flow_attributes : require
