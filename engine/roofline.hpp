@@ -1,9 +1,9 @@
 // The device's roofline, measured by vkface itself with microkernels that check their results: the peak
 // multiply-add rate (fp32, and fp16 where the device has fp16 arithmetic) and the read bandwidth of
 // coalesced loads, through storage buffers and through uniform texel buffers (the kernels read their weights
-// either way; on lavapipe texel fetches are vector gathers and far faster), and the time of a dispatch that
-// does almost nothing, the fixed cost every kernel pays. Cached per device in the cache folder, since it takes a
-// second or two.
+// either way; lavapipe fetches a 16-byte texel with one vector load per lane and loads storage buffers lane by
+// lane in a loop, so texels are far faster there), and the time of a dispatch that does almost nothing, the
+// fixed cost every kernel pays. Cached per device in the cache folder, since it takes a second or two.
 #pragma once
 
 #include "engine/device.hpp"

@@ -15,6 +15,7 @@
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 namespace vkface::capture {
 namespace {
@@ -341,18 +342,28 @@ TEST(Replay, KeepsTheRecordedTimingOrRunsAsFastAsAsked) {
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
     ASSERT_TRUE((*recorder)->stop("done").ok());
     for (double speed : {1.0, 0.0}) {
+        SCOPED_TRACE(speed);
         Result<std::unique_ptr<Replay>> replay = openReplay(dir / "s", {.speed = speed});
         ASSERT_TRUE(replay.ok());
+        const std::int64_t sessionStart = (*replay)->session.manifest().value("startNs", std::int64_t{0});
         Frame frame;
-        ASSERT_EQ((*replay)->mouth->next(frame).value(), SourceEvent::Frame);
-        const std::int64_t first = monotonicNs();
+        std::vector<std::int64_t> recorded;
+        const std::int64_t start = monotonicNs(); // before the first frame is asked for, when the clock starts
         while ((*replay)->mouth->next(frame).value() == SourceEvent::Frame) {
+            recorded.push_back(frame.timeNs);
         }
-        const double elapsed = static_cast<double>(monotonicNs() - first) / 1e6;
+        const double elapsed = static_cast<double>(monotonicNs() - start) / 1e6;
+        ASSERT_EQ(recorded.size(), 10u);
+        EXPECT_EQ(recorded.back() - recorded.front(), 9 * 20 * kNsPerMs) << "the frames keep their recorded times";
+        // An item recorded at t is released (t - session start) / speed after the first was asked for. The
+        // session starts a little after the synthetic source's first frame (the recorder's set-up), so the
+        // last frame is due a little under 9 frame periods of 20 ms after the start.
+        const double due = static_cast<double>(recorded.back() - sessionStart) / 1e6;
+        ASSERT_GT(due, 90) << "the recorder took more than 90 ms to start; the recording is too short to time";
         if (speed > 0) {
-            EXPECT_GE(elapsed, 175) << "9 frame periods of 20 ms";
+            EXPECT_GE(elapsed, due / speed);
         } else {
-            EXPECT_LT(elapsed, 175) << "as fast as possible does not wait for the recorded times";
+            EXPECT_LT(elapsed, due / 2) << "as fast as possible does not wait for the recorded times";
         }
     }
 }
