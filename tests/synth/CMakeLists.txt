@@ -1,0 +1,7 @@
+if(NOT TARGET vkface_synth)
+    return()
+endif()
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(sources)
+    vkface_test_binary(synth_tests SOURCES ${sources} LIBS vkface_synth)
+endif()
