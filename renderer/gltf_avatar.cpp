@@ -7,7 +7,10 @@
 
 #include <algorithm>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <optional>
 #include <tuple>
 
 namespace vkface::renderer {
@@ -23,6 +26,91 @@ struct Source {
     const tinygltf::Model& model;
     std::string file;
 };
+
+// Counts and sizes come from the file, so each is checked against what an avatar can need before anything is
+// allocated: a hostile accessor claiming billions of elements is an error, not an exhausted machine.
+constexpr std::size_t kMaxElements = std::size_t(1) << 26;          // vertices, indices or sparse entries
+constexpr std::uintmax_t kMaxBufferBytes = std::uintmax_t(1) << 31; // one external buffer file
+
+Result<void> checkCount(const Source& src, std::size_t count, const std::string& what) {
+    if (count > kMaxElements) {
+        return makeError(fmt::format("{}: {} claims {} elements, more than the {} an avatar may have", src.file, what,
+                                     count, kMaxElements));
+    }
+    return {};
+}
+
+// Buffer URIs are read only from the model's own folder (and data: URIs, which tinygltf decodes itself), as
+// viewers of untrusted models do: "../../etc/passwd" or an absolute path is refused.
+struct ConfinedFiles {
+    std::filesystem::path folder; // canonical
+};
+
+std::optional<std::filesystem::path> confined(const ConfinedFiles& files, const std::string& path) {
+    std::error_code ec;
+    const std::filesystem::path resolved = std::filesystem::weakly_canonical(path, ec);
+    if (ec) {
+        return std::nullopt;
+    }
+    const auto [folderEnd, unused] =
+        std::mismatch(files.folder.begin(), files.folder.end(), resolved.begin(), resolved.end());
+    if (folderEnd != files.folder.end()) {
+        return std::nullopt;
+    }
+    return resolved;
+}
+
+// A path outside the folder "exists", so that reading it is attempted and refused with the reason (and whether
+// such a file exists is not told).
+bool confinedExists(const std::string& path, void* user) {
+    const auto resolved = confined(*static_cast<const ConfinedFiles*>(user), path);
+    std::error_code ec;
+    return !resolved || std::filesystem::is_regular_file(*resolved, ec);
+}
+
+// No '~' or shell expansion of names taken from the file.
+std::string keepPath(const std::string& path, void*) {
+    return path;
+}
+
+bool confinedRead(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
+    const ConfinedFiles& files = *static_cast<const ConfinedFiles*>(user);
+    const auto resolved = confined(files, path);
+    if (!resolved) {
+        if (err) {
+            *err += fmt::format("the file '{}' is outside the model's folder {}; a glTF file may only refer to files "
+                                "beside it or below it\n",
+                                path, files.folder.string());
+        }
+        return false;
+    }
+    std::error_code ec;
+    const std::uintmax_t size = std::filesystem::file_size(*resolved, ec);
+    if (ec || size > kMaxBufferBytes) {
+        if (err) {
+            *err += ec ? fmt::format("cannot read '{}': {}\n", path, ec.message())
+                       : fmt::format("'{}' holds {} bytes, more than the {} a buffer may have\n", path, size,
+                                     kMaxBufferBytes);
+        }
+        return false;
+    }
+    std::ifstream in(*resolved, std::ios::binary);
+    out->resize(size);
+    if (!in || !in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size))) {
+        if (err) {
+            *err += fmt::format("cannot read '{}'\n", path);
+        }
+        return false;
+    }
+    return true;
+}
+
+bool refuseWrite(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) {
+        *err += "vkface does not write glTF files\n";
+    }
+    return false;
+}
 
 struct Strided {
     const unsigned char* data = nullptr;
@@ -47,8 +135,13 @@ Result<Strided> viewBytes(const Source& src, int viewIndex, std::size_t offset, 
         stride = view.byteStride ? view.byteStride : elementBytes;
     }
     const tinygltf::Buffer& buffer = m.buffers[std::size_t(view.buffer)];
-    const std::size_t span = count == 0 ? 0 : stride * (count - 1) + elementBytes;
-    if (offset + span > view.byteLength || view.byteOffset + view.byteLength > buffer.data.size()) {
+    VKFACE_TRY(checkCount(src, count, what));
+    std::size_t span = 0;
+    const bool overflow = count != 0 && (__builtin_mul_overflow(stride, count - 1, &span) ||
+                                         __builtin_add_overflow(span, elementBytes, &span));
+    std::size_t end = 0;
+    if (overflow || __builtin_add_overflow(offset, span, &end) || end > view.byteLength ||
+        view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset) {
         return makeError(fmt::format("{}: {} reads past the end of buffer view {} ({} bytes needed from offset {}, the "
                                      "view has {}; its buffer {} holds {})",
                                      src.file, what, viewIndex, span, offset, view.byteLength, view.buffer,
@@ -105,14 +198,17 @@ Result<std::vector<glm::vec3>> readVec3(const Source& src, int index, const std:
     if (a->type != TINYGLTF_TYPE_VEC3 || a->componentType != TINYGLTF_COMPONENT_TYPE_FLOAT) {
         return makeError(fmt::format("{}: {} (accessor {}) must be VEC3 of FLOAT", src.file, what, index));
     }
-    std::vector<glm::vec3> out(a->count, glm::vec3(0.0f));
+    VKFACE_TRY(checkCount(src, a->count, fmt::format("{} (accessor {})", what, index)));
+    std::vector<glm::vec3> out;
     if (a->bufferView >= 0) {
         VKFACE_ASSIGN(const Strided data, viewBytes(src, a->bufferView, a->byteOffset, a->count, 12, 0,
                                                     fmt::format("{} (accessor {})", what, index)));
+        out.resize(a->count);
         for (std::size_t i = 0; i < a->count; ++i) {
             std::memcpy(&out[i], data.data + i * data.stride, 12);
         }
     }
+    out.resize(a->count, glm::vec3(0.0f));
     if (a->sparse.isSparse) {
         const std::size_t n = std::size_t(std::max(a->sparse.count, 0));
         const std::string where = fmt::format("{} (sparse accessor {})", what, index);
@@ -426,6 +522,8 @@ Result<AvatarMesh> loadGltfAvatar(const std::filesystem::path& path, GltfLoadRep
     }
     tinygltf::TinyGLTF loader;
     loader.SetImageLoader(&skipImage, nullptr);
+    ConfinedFiles files{std::filesystem::weakly_canonical(std::filesystem::absolute(path).parent_path(), ec)};
+    loader.SetFsCallbacks({&confinedExists, &keepPath, &confinedRead, &refuseWrite, &files});
     tinygltf::Model model;
     std::string err, warn;
     std::string ext = path.extension().string();

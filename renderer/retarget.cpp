@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <unordered_map>
@@ -101,7 +102,14 @@ Result<glm::vec3> parsePoint(const nlohmann::json& j, std::string_view what) {
     if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number()) {
         return makeError(fmt::format("{} must be an array of three numbers (metres), e.g. [0, -0.07, 0.1]", what));
     }
-    return glm::vec3(j[0].get<float>(), j[1].get<float>(), j[2].get<float>());
+    const glm::dvec3 p(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+    // Landmarks are points on a head, in metres: anything past 100 m (or not finite) is a broken file.
+    for (int i = 0; i < 3; ++i) {
+        if (!(std::abs(p[i]) <= 100.0)) {
+            return makeError(fmt::format("{}: {} is not a coordinate on a head (metres, within ±100)", what, p[i]));
+        }
+    }
+    return glm::vec3(p);
 }
 
 } // namespace
@@ -146,11 +154,15 @@ std::optional<NameMatch> matchRigName(std::string_view name) {
     return std::nullopt;
 }
 
+// A target driven more than this many times as hard as a rig shape is a typo, not a mapping.
+constexpr double kMaxCoefficient = 100;
+
 Result<NameMapping> parseNameMapping(std::string_view text, std::string_view what) {
     nlohmann::json j;
     try {
         j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
+        // parse_error, and out_of_range for numbers no double holds (1e400).
         return makeError(fmt::format("{} is not valid JSON: {}", what, e.what()));
     }
     if (!j.is_object()) {
@@ -181,8 +193,14 @@ Result<NameMapping> parseNameMapping(std::string_view text, std::string_view wha
                         return makeError(
                             fmt::format("{}: the coefficient of \"{}\" must be a number", where, shapeName));
                     }
+                    const double c = coefficient.get<double>();
+                    if (!(std::abs(c) <= kMaxCoefficient)) {
+                        return makeError(
+                            fmt::format("{}: the coefficient of \"{}\" is {}, but must be within [-{}, {}]", where,
+                                        shapeName, c, kMaxCoefficient, kMaxCoefficient));
+                    }
                     VKFACE_ASSIGN(std::size_t shape, resolveRigName(shapeName, where));
-                    terms.emplace_back(shape, coefficient.get<float>());
+                    terms.emplace_back(shape, static_cast<float>(c));
                 }
             } else {
                 return makeError(

@@ -252,5 +252,69 @@ TEST_F(MalformedGltf, AMissingFileIsAnError) {
     EXPECT_NE(mesh.error().message.find("does not exist"), std::string::npos) << mesh.error().message;
 }
 
+TEST_F(MalformedGltf, AHugeAccessorCountIsAnErrorNotAnAllocation) {
+    for (const char* accessor : {R"({"bufferView": 0, "componentType": 5126, "count": 3000000000, "type": "VEC3"})",
+                                 R"({"componentType": 5126, "count": 3000000000, "type": "VEC3",
+              "sparse": {"count": 1, "indices": {"bufferView": 0, "componentType": 5125},
+                         "values": {"bufferView": 0}}})"}) {
+        auto mesh = loadGltfAvatar(write(withAccessor(accessor)));
+        ASSERT_FALSE(mesh) << accessor;
+        EXPECT_NE(mesh.error().message.find("claims 3000000000 elements"), std::string::npos) << mesh.error().message;
+        EXPECT_NE(mesh.error().message.find("avatar.gltf"), std::string::npos) << mesh.error().message;
+    }
+}
+
+TEST_F(MalformedGltf, AHugeStrideDoesNotWrapAround) {
+    const std::string json = R"({"asset": {"version": "2.0"}, "buffers": [{"uri": "tri.bin", "byteLength": 36}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36, "byteStride": 9223372036854775807}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}], "scene": 0})";
+    auto mesh = loadGltfAvatar(write(json));
+    ASSERT_FALSE(mesh);
+}
+
+TEST_F(MalformedGltf, BufferUrisOutsideTheModelsFolderAreRefused) {
+    // A secret beside the model's folder, and the model's own buffer one folder up or at an absolute path.
+    const std::filesystem::path model = dir_ / "model";
+    std::filesystem::create_directories(model);
+    std::filesystem::copy_file(dir_ / "tri.bin", dir_ / "secret.bin");
+    for (const std::string& uri : {std::string("../secret.bin"), (dir_ / "secret.bin").string(),
+                                   std::string("../../../../../../../../etc/passwd")}) {
+        std::string json = withAccessor(
+            R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]})");
+        json.replace(json.find("tri.bin"), 7, uri);
+        const std::filesystem::path p = model / "avatar.gltf";
+        std::ofstream(p) << json;
+        auto mesh = loadGltfAvatar(p);
+        ASSERT_FALSE(mesh) << uri;
+        // tinygltf joins an absolute URI to the model's folder, where no such file is found.
+        const std::string& message = mesh.error().message;
+        EXPECT_TRUE(message.find("outside the model's folder") != std::string::npos ||
+                    (uri[0] == '/' && message.find("not found") != std::string::npos))
+            << message;
+    }
+    // Beside it, and below it, are fine.
+    std::filesystem::create_directories(model / "buffers");
+    std::filesystem::copy_file(dir_ / "tri.bin", model / "buffers" / "tri.bin");
+    std::string json = withAccessor(
+        R"({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]})");
+    json.replace(json.find("tri.bin"), 7, "buffers/tri.bin");
+    std::ofstream(model / "avatar.gltf") << json;
+    auto mesh = loadGltfAvatar(model / "avatar.gltf");
+    ASSERT_TRUE(mesh) << mesh.error().message;
+    EXPECT_EQ(mesh->vertexCount(), 3u);
+}
+
+TEST(NameMappingFile, OutOfRangeNumbersAreErrorsNotExceptions) {
+    for (const char* text :
+         {R"({"targets": {"smile": {"mouthSmileLeft": 1e400}}})", R"({"targets": {"smile": {"mouthSmileLeft": 1e30}}})",
+          R"({"landmarks": {"mouth": [0, 1e300, 0]}})"}) {
+        auto mapping = parseNameMapping(text, "map.json");
+        ASSERT_FALSE(mapping) << text;
+        EXPECT_NE(mapping.error().message.find("map.json"), std::string::npos) << mapping.error().message;
+    }
+}
+
 } // namespace
 } // namespace vkface::renderer
