@@ -35,10 +35,8 @@ public:
 
     // The mouth camera's frame (RGB) and the eye camera's (gray) at time `t` of `performance`. `frameIndex`
     // seeds the sensor noise of that camera's frame.
-    virtual Result<renderer::Image> mouthFrame(const Performance& performance, double t,
-                                               std::uint64_t frameIndex) = 0;
-    virtual Result<renderer::Image> eyeFrame(const Performance& performance, double t,
-                                             std::uint64_t frameIndex) = 0;
+    virtual Result<renderer::Image> mouthFrame(const Performance& performance, double t, std::uint64_t frameIndex) = 0;
+    virtual Result<renderer::Image> eyeFrame(const Performance& performance, double t, std::uint64_t frameIndex) = 0;
 };
 
 } // namespace vkface::synth

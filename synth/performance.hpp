@@ -49,11 +49,11 @@ struct SessionConditions {
 struct Identity {
     std::uint32_t seed = 0;
     renderer::Appearance appearance;
-    align::Voice voice;           // espeak-ng voice, speed (words per minute) and pitch
-    double tempo = 1.0;           // personal tempo of expressions, blinks and pauses (> 1 is faster)
-    float expressiveness = 1.0f;  // scales how far expressions and visemes go, within [0.6, 1.3]
-    float blinksPerMinute = 17;   // natural rates are about 10-25
-    float slippageScale = 1.0f;   // how loosely this subject wears the headset
+    align::Voice voice;          // espeak-ng voice, speed (words per minute) and pitch
+    double tempo = 1.0;          // personal tempo of expressions, blinks and pauses (> 1 is faster)
+    float expressiveness = 1.0f; // scales how far expressions and visemes go, within [0.6, 1.3]
+    float blinksPerMinute = 17;  // natural rates are about 10-25
+    float slippageScale = 1.0f;  // how loosely this subject wears the headset
 
     // A plausible random subject; the same seed gives the same subject everywhere.
     static Identity random(std::uint32_t seed);
@@ -75,9 +75,9 @@ struct Segment {
 // What the subject is asked to do, in order. Items are separated by neutral stretches.
 struct ScriptItem {
     SegmentKind kind = SegmentKind::Neutral;
-    std::string text;        // the sentence to speak, or the expression's name (see expressionNames())
-    double seconds = 0;      // how long to hold an expression or a neutral stretch (0: a natural length)
-    std::string overlay;     // an expression held while speaking a sentence ("smile" while talking), or empty
+    std::string text;    // the sentence to speak, or the expression's name (see expressionNames())
+    double seconds = 0;  // how long to hold an expression or a neutral stretch (0: a natural length)
+    std::string overlay; // an expression held while speaking a sentence ("smile" while talking), or empty
 };
 
 struct Script {
@@ -96,18 +96,18 @@ struct Performance {
     static constexpr double kCurveRate = 240; // samples per second of every curve
 
     Identity identity;
-    double duration = 0;                      // seconds
-    std::vector<Weights> weights;             // one per curve sample, rig order, each in [0, 1]
-    std::vector<float> neutral;               // one per curve sample: 1 neutral, 0 expressive
-    std::vector<glm::quat> head;              // one per curve sample: the head's rotation (IMU frame)
-    align::Audio audio;                       // espeak-ng's audio, placed at the sentences' times
-    std::vector<align::Phoneme> phonemes;     // onsets in the performance's time
+    double duration = 0;                  // seconds
+    std::vector<Weights> weights;         // one per curve sample, rig order, each in [0, 1]
+    std::vector<float> neutral;           // one per curve sample: 1 neutral, 0 expressive
+    std::vector<glm::quat> head;          // one per curve sample: the head's rotation (IMU frame)
+    align::Audio audio;                   // espeak-ng's audio, placed at the sentences' times
+    std::vector<align::Phoneme> phonemes; // onsets in the performance's time
     std::vector<Segment> segments;
 
     // Linear interpolation between curve samples; t clamped to [0, duration].
     Weights weightsAt(double t) const;
     float neutralAt(double t) const;
-    glm::quat headAt(double t) const;         // slerp
+    glm::quat headAt(double t) const;            // slerp
     glm::vec3 angularVelocityAt(double t) const; // rad/s in the head frame, what the gyroscope reports
     std::size_t sampleCount() const { return weights.size(); }
 };
