@@ -1,5 +1,6 @@
 #include "renderer/image_io.hpp"
 
+#include "core/files.hpp"
 #include "core/image_file.hpp"
 
 #include <fmt/format.h>
@@ -93,8 +94,11 @@ VideoWriter::VideoWriter() = default;
 VideoWriter::VideoWriter(VideoWriter&&) noexcept = default;
 VideoWriter& VideoWriter::operator=(VideoWriter&&) noexcept = default;
 VideoWriter::~VideoWriter() {
+    // Not closed: the video is incomplete, so the target keeps what it held and the partial file goes.
     if (state_) {
         state_->writer.release();
+        std::error_code ec;
+        std::filesystem::remove(temporary_, ec);
     }
 }
 
@@ -116,11 +120,12 @@ Result<VideoWriter> VideoWriter::open(const std::filesystem::path& path, std::ui
     VideoWriter out;
     out.state_ = std::make_unique<State>();
     out.path_ = path;
+    out.temporary_ = temporaryFileFor(path);
     out.width_ = width;
     out.height_ = height;
     bool opened = false;
     try {
-        opened = out.state_->writer.open(path.string(), cv::CAP_FFMPEG, fourcc, fps,
+        opened = out.state_->writer.open(out.temporary_.string(), cv::CAP_FFMPEG, fourcc, fps,
                                          cv::Size(static_cast<int>(width), static_cast<int>(height)), true);
     } catch (const cv::Exception&) {
         opened = false;
@@ -149,17 +154,31 @@ Result<void> VideoWriter::write(const Image& frame) {
 }
 
 Result<void> VideoWriter::close() {
-    if (state_) {
-        state_->writer.release();
-        state_.reset();
+    if (!state_) {
+        return {};
     }
+    state_->writer.release();
+    state_.reset();
     std::error_code ec;
-    const std::uintmax_t size = std::filesystem::file_size(path_, ec);
-    if (frames_ > 0 && (ec || size == 0)) {
-        return makeError(
-            fmt::format("the video file {} is empty after {} frames (disk full?)", path_.string(), frames_));
+    const std::uintmax_t size = std::filesystem::file_size(temporary_, ec);
+    Result<void> result;
+    if (frames_ == 0) {
+        result =
+            makeError(fmt::format("no frames were written to the video {}; it was left as it was", path_.string()));
+    } else if (ec || size == 0) {
+        result = makeError(fmt::format("the video file {} is empty after {} frames (disk full?); it was left as it was",
+                                       path_.string(), frames_));
+    } else {
+        std::filesystem::rename(temporary_, path_, ec);
+        if (ec) {
+            result = makeError(
+                fmt::format("could not move the finished video into place as {}: {}", path_.string(), ec.message()));
+        }
     }
-    return {};
+    if (!result) {
+        std::filesystem::remove(temporary_, ec);
+    }
+    return result;
 }
 
 } // namespace vkface::renderer

@@ -36,7 +36,9 @@ struct ImageDifference {
 ImageDifference compareImages(const Image& a, const Image& b, std::uint32_t threshold);
 
 // A video file written frame by frame. The container follows the extension: .avi (Motion JPEG), .mkv (FFV1,
-// lossless) or .mp4 (MPEG-4 part 2). Every frame must have the size and channels of the first.
+// lossless) or .mp4 (MPEG-4 part 2). Every frame must have the size and channels of the first. Frames go to a
+// temporary file beside the target (core/files.hpp), which close() moves into place: until then, and if the
+// writing fails, a file already at the target is left as it was.
 class VideoWriter {
 public:
     static Result<VideoWriter> open(const std::filesystem::path& path, std::uint32_t width, std::uint32_t height,
@@ -47,7 +49,8 @@ public:
     ~VideoWriter();
 
     Result<void> write(const Image& frame);
-    // Finishes the file; also done by the destructor, which cannot report a failure.
+    // Finishes the file and moves it into place; an Error if no frame was written. A writer destroyed without
+    // close() removes its partial file.
     Result<void> close();
     std::uint64_t framesWritten() const { return frames_; }
 
@@ -55,6 +58,7 @@ private:
     struct State;
     std::unique_ptr<State> state_;
     std::filesystem::path path_;
+    std::filesystem::path temporary_;
     std::uint32_t width_ = 0;
     std::uint32_t height_ = 0;
     std::uint64_t frames_ = 0;

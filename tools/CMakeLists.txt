@@ -15,6 +15,8 @@ foreach(skipped IN LISTS VKFACE_SKIP_TOOLS)
     list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/${skipped})
 endforeach()
 add_executable(vkface ${tool_sources})
+# The version lives in one place: the project() line of the root CMakeLists.txt.
+target_compile_definitions(vkface PRIVATE VKFACE_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vkface PRIVATE vkface_tools vkface_engine CLI11::CLI11)
 foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align vkface_synth vkface_stream vkface_train
             vkface_live)

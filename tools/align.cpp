@@ -4,6 +4,7 @@
 //   vkface align --reference-dir ref/ --subjects-dir subjects/ --out-dir labels/ [--plots]
 #include "align/label_transfer.hpp"
 #include "tools/commands.hpp"
+#include "tools/options.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -37,32 +38,48 @@ void addOptions(CLI::App& cmd, AlignArguments& a) {
     cmd.add_flag("--plots", a.plots, "Batch: write a PNG beside every CSV");
 
     align::TransferOptions& t = a.settings.transfer;
-    cmd.add_option("--fps", t.fps, "Subject video frame rate")->capture_default_str()->check(CLI::PositiveNumber);
-    cmd.add_option("--frames", t.frames, "Subject video frames (default: every frame time within its audio)");
-    cmd.add_option("--reference-fps", t.referenceFps, "Reference labels frame rate (default: from their times)");
+    cmd.add_option("--fps", t.fps, "Subject video frame rate")->capture_default_str()->check(finiteIn(1, 1000));
+    cmd.add_option("--frames", t.frames, "Subject video frames (default: every frame time within its audio)")
+        ->check(countIn(1, 100'000'000));
+    cmd.add_option("--reference-fps", t.referenceFps, "Reference labels frame rate (default: from their times)")
+        ->check(finiteIn(1, 1000));
     cmd.add_option("--frame-tolerance", t.frameTolerance, "Frames by which labels and audio lengths may disagree")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(finiteIn(0, 1000));
 
     align::AlignOptions& o = a.settings.align;
-    cmd.add_option("--window-ms", a.windowMs, "STFT window")->capture_default_str()->check(CLI::PositiveNumber);
-    cmd.add_option("--hop-ms", a.hopMs, "STFT hop")->capture_default_str()->check(CLI::PositiveNumber);
-    cmd.add_option("--fft-size", o.stft.fftSize, "FFT size (default: the power of two at or above the window)");
-    cmd.add_option("--max-frequency", o.stft.maxFrequency, "Highest STFT bin kept, Hz")->capture_default_str();
-    cmd.add_option("--analysis-rate", o.analysisRate, "Rate both inputs are analysed at (default: the reference's)");
+    cmd.add_option("--window-ms", a.windowMs, "STFT window")->capture_default_str()->check(finiteIn(1, 1000));
+    cmd.add_option("--hop-ms", a.hopMs, "STFT hop")->capture_default_str()->check(finiteIn(0.1, 1000));
+    cmd.add_option("--fft-size", o.stft.fftSize, "FFT size (default: the power of two at or above the window)")
+        ->check(countIn(16, 65536));
+    cmd.add_option("--max-frequency", o.stft.maxFrequency, "Highest STFT bin kept, Hz")
+        ->capture_default_str()
+        ->check(finiteIn(100, 96000));
+    cmd.add_option("--analysis-rate", o.analysisRate, "Rate both inputs are analysed at (default: the reference's)")
+        ->check(finiteIn(1000, 192000));
     cmd.add_option("--compression", o.compression, "Log compression log(1 + c·x) of magnitudes; 0: linear")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(finiteIn(0, 1e6));
     cmd.add_flag("--no-mean-subtraction", a.keepMean,
                  "Keep each bin's mean over the speech (the paper's plain magnitudes; less robust across voices)");
     cmd.add_option("--silence-db", o.silenceDb, "Leading/trailing frames this far below the peak are silence")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(finiteIn(1, 200));
     cmd.add_option("--min-peak-db", o.minPeakDbfs, "Audio whose loudest frame is below this (dBFS) is silent")
-        ->capture_default_str();
-    cmd.add_option("--max-warp", o.maxWarp, "Largest ratio of speech durations accepted")->capture_default_str();
-    cmd.add_option("--band-ms", a.bandMs, "Sakoe-Chiba band half-width (0: none)")->capture_default_str();
+        ->capture_default_str()
+        ->check(finiteIn(-200, 0));
+    cmd.add_option("--max-warp", o.maxWarp, "Largest ratio of speech durations accepted")
+        ->capture_default_str()
+        ->check(finiteIn(1, 100));
+    cmd.add_option("--band-ms", a.bandMs, "Sakoe-Chiba band half-width (0: none)")
+        ->capture_default_str()
+        ->check(finiteIn(0, 1e7));
     cmd.add_option("--diagonal-weight", o.dtw.diagonalWeight, "DTW diagonal step weight (1: symmetric1, 2: symmetric2)")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(finiteIn(0.5, 4));
     cmd.add_option("--max-cells", o.dtw.maxCells, "Larger cost matrices use the multiscale search")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(countIn(1000, 4'000'000'000));
 }
 
 std::string megabytes(std::size_t bytes) {

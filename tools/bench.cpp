@@ -8,6 +8,7 @@
 #include "tools/commands.hpp"
 #include "tools/lib/bench_report.hpp"
 #include "tools/lib/opencv_dnn.hpp"
+#include "tools/options.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
@@ -424,8 +425,8 @@ void setupBench(CLI::App& cmd, GlobalOptions& global) {
         ->capture_default_str();
     cmd.add_option("--runs", o->runs, "Timed runs (medians are reported)")
         ->capture_default_str()
-        ->check(CLI::Range(1, 100000));
-    cmd.add_option("--warmup", o->warmup, "Untimed runs first")->capture_default_str();
+        ->check(countIn(1, 100000));
+    cmd.add_option("--warmup", o->warmup, "Untimed runs first")->capture_default_str()->check(countIn(0, 100000));
     cmd.add_option("--trace", o->trace, "Write a Chrome trace-event JSON file (opens in Perfetto)");
     cmd.add_option("--seed", o->seed, "Seed of the random weights and inputs")->capture_default_str();
     cmd.add_flag("--all-networks", o->allNetworks, "Run a whole frame: mouth, neutral and eye networks and the gate");
@@ -437,7 +438,7 @@ void setupBench(CLI::App& cmd, GlobalOptions& global) {
         ->excludes("--tune");
     cmd.add_option("--tune-runs", o->tuneRuns, "Timed runs per candidate tiling when tuning")
         ->capture_default_str()
-        ->check(CLI::Range(1, 1000));
+        ->check(countIn(1, 1000));
     cmd.callback([o, &global] {
         Result<void> r = o->allNetworks ? benchFrame(global, *o) : benchNetwork(global, *o);
         if (!r && exitCode() == 0) {

@@ -32,6 +32,9 @@ void addRegisteredCommands(CLI::App& app, GlobalOptions& global);
 // (with exit code 1 set) on failure.
 std::unique_ptr<DeviceContext> openDevice(const GlobalOptions& global, DeviceOptions options = {});
 
+// The status of a command that failed at run time (main.cpp lists them all).
+constexpr int kRunTimeError = 1;
+
 // The exit code the subcommand's callback set: 0 unless it failed.
 int exitCode();
 void setExitCode(int code);

@@ -1,18 +1,73 @@
+// Exit statuses, the same for every command: 0 success; 1 a run-time error (a file, a device, a camera: the
+// message says what to do); 2 a usage error (an unknown command or flag, a value outside its range); 3 an
+// internal error (a bug: please report it with the message).
 #include "tools/commands.hpp"
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <new>
+#include <string>
+#include <string_view>
+
+namespace {
+
+constexpr int kUsageError = 2;
+constexpr int kInternalError = 3;
+
+// The first word that is neither a global option nor its value, when no command has that name.
+const char* unknownCommand(CLI::App& app, int argc, char** argv) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view arg(argv[i]);
+        if (arg == "--device") {
+            ++i;
+        } else if (!arg.starts_with("-")) {
+            const auto all = app.get_subcommands([](CLI::App*) { return true; });
+            const bool known =
+                std::any_of(all.begin(), all.end(), [&](const CLI::App* sub) { return sub->check_name(argv[i]); });
+            return known ? nullptr : argv[i];
+        }
+    }
+    return nullptr;
+}
+
+} // namespace
 
 int main(int argc, char** argv) {
     CLI::App app{"vkface: real-time facial animation for VR headsets, on a Vulkan compute engine"};
     app.require_subcommand(1);
+    app.set_version_flag("--version", std::string("vkface ") + VKFACE_VERSION);
     vkface::tools::GlobalOptions global;
     app.add_option("--device", global.device, "Vulkan device: an index or part of its name (or VKFACE_DEVICE)");
     app.add_flag("--validation", global.validation, "Enable the Khronos validation layer (or VKFACE_VALIDATION=1)");
     vkface::tools::addRegisteredCommands(app, global);
+    if (argc == 1) {
+        std::fputs(app.help().c_str(), stdout);
+        return 0;
+    }
+    if (const char* command = unknownCommand(app, argc, argv)) {
+        std::string names;
+        for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+            names += (names.empty() ? "" : ", ") + sub->get_name();
+        }
+        fmt::print(stderr, "vkface: '{}' is not a command; the commands are: {} (vkface --help says more)\n", command,
+                   names);
+        return kUsageError;
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        const int code = app.exit(e);
+        return code == 0 ? 0 : kUsageError;
+    } catch (const std::bad_alloc&) {
+        fmt::print(stderr, "vkface: error: out of memory (a size or count too large for this machine?)\n");
+        return vkface::tools::kRunTimeError;
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "vkface: internal error: {}\n", e.what());
+        return kInternalError;
     }
     return vkface::tools::exitCode();
 }

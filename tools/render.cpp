@@ -2,6 +2,9 @@
 // from one of the camera presets, to a PNG, a numbered PNG sequence or a video file, headless.
 #include "tools/commands.hpp"
 
+#include "core/files.hpp"
+#include "tools/options.hpp"
+
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
 #include "renderer/offscreen.hpp"
@@ -50,6 +53,9 @@ Result<std::pair<std::string, float>> parseAssignment(const std::string& text) {
     if (value.empty() || end != value.c_str() + value.size()) {
         return makeError(fmt::format("'{}': '{}' is not a number", text, value));
     }
+    if (!(w >= 0.0f && w <= 1.0f)) {
+        return makeError(fmt::format("'{}': a weight must be within [0, 1]", text));
+    }
     return std::pair{text.substr(0, eq), w};
 }
 
@@ -71,7 +77,10 @@ void listTargets(const Avatar& avatar) {
     }
 }
 
-// Where frame i goes: one PNG, a printf-style numbered PNG sequence, or a video.
+// Where frame i goes: one PNG, a printf-style numbered PNG sequence, or a video. Nothing replaces what is at
+// the target until every frame is rendered: a video is written beside it and moved into place (VideoWriter), a
+// single PNG is kept until the input has ended (a second frame is an error, with the old file untouched), and a
+// sequence goes to a temporary folder beside it whose frames are moved into place at the end.
 class Output {
 public:
     static Result<Output> open(const std::string& path, std::uint32_t width, std::uint32_t height, double fps) {
@@ -87,37 +96,87 @@ public:
                                          path));
         }
         out.sequence_ = path.find('%') != std::string::npos;
+        if (out.sequence_) {
+            const std::size_t at = path.find('%');
+            const std::size_t d = path.find('d', at);
+            if (d == std::string::npos) {
+                return makeError(fmt::format("'{}': the sequence pattern needs a %d (e.g. frame_%05d.png)", path));
+            }
+            const std::string spec = path.substr(at + 1, d - at - 1);
+            out.digits_ = spec.empty() ? 0 : std::atoi(spec.c_str());
+            out.prefix_ = path.substr(0, at);
+            out.suffix_ = path.substr(d + 1);
+            const std::filesystem::path first(out.frameName(0));
+            out.staging_ = temporaryFileFor(first.parent_path() / "sequence");
+            std::error_code ec;
+            std::filesystem::create_directory(out.staging_, ec);
+            if (ec) {
+                return makeError(fmt::format("cannot write the sequence {}: {}", path, ec.message()));
+            }
+        }
         return out;
+    }
+
+    Output() = default;
+    Output(Output&&) noexcept = default;
+    Output& operator=(Output&&) noexcept = default;
+    ~Output() {
+        if (!staging_.empty()) {
+            std::error_code ec;
+            std::filesystem::remove_all(staging_, ec);
+        }
     }
 
     Result<void> write(const Image& image, std::size_t index) {
         if (video_) {
             return video_->write(image);
         }
-        if (!sequence_ && index > 0) {
-            return makeError(fmt::format("{} frames to write but one output file '{}'; put %05d in the name for a "
-                                         "numbered sequence, or write a video",
-                                         index + 1, path_));
-        }
-        std::string name = path_;
-        if (sequence_) {
-            const std::size_t at = path_.find('%');
-            const std::size_t d = path_.find('d', at);
-            if (d == std::string::npos) {
-                return makeError(fmt::format("'{}': the sequence pattern needs a %d (e.g. frame_%05d.png)", path_));
+        if (!sequence_) {
+            if (index > 0) {
+                return makeError(fmt::format("{} frames to write but one output file '{}' (left as it was); put "
+                                             "%05d in the name for a numbered sequence, or write a video",
+                                             index + 1, path_));
             }
-            const std::string spec = path_.substr(at + 1, d - at - 1);
-            const int digits = spec.empty() ? 0 : std::atoi(spec.c_str());
-            name = path_.substr(0, at) + fmt::format("{:0{}}", index, digits) + path_.substr(d + 1);
+            single_ = image;
+            return {};
         }
-        return writePng(name, image);
+        const std::filesystem::path name(frameName(index));
+        VKFACE_TRY(writePng(staging_ / name.filename(), image));
+        staged_.push_back(name);
+        return {};
     }
 
-    Result<void> close() { return video_ ? video_->close() : Result<void>(); }
+    // Puts the frames in place; an Error when there were none.
+    Result<void> close(std::size_t frames) {
+        if (frames == 0) {
+            return makeError(fmt::format("no frames to render (the weights have no rows); {} was not written", path_));
+        }
+        if (video_) {
+            return video_->close();
+        }
+        if (!sequence_) {
+            return writePng(path_, single_);
+        }
+        for (const std::filesystem::path& name : staged_) {
+            std::error_code ec;
+            std::filesystem::rename(staging_ / name.filename(), name, ec);
+            if (ec) {
+                return makeError(fmt::format("cannot move the frame {} into place: {}", name.string(), ec.message()));
+            }
+        }
+        return {};
+    }
 
 private:
+    std::string frameName(std::size_t index) const { return prefix_ + fmt::format("{:0{}}", index, digits_) + suffix_; }
+
     std::string path_;
     bool sequence_ = false;
+    int digits_ = 0;
+    std::string prefix_, suffix_;
+    std::filesystem::path staging_;
+    std::vector<std::filesystem::path> staged_;
+    Image single_;
     std::unique_ptr<VideoWriter> video_;
 };
 
@@ -223,7 +282,7 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
         VKFACE_TRY(output.write(image, frames));
         ++frames;
     }
-    VKFACE_TRY(output.close());
+    VKFACE_TRY(output.close(frames));
     fmt::print("rendered {} frame{} of {} ({} view, {}×{}) to {}\n", frames, frames == 1 ? "" : "s", avatar.mesh.name,
                viewKindName(view.kind), width, height, o.output);
     return {};
@@ -235,22 +294,29 @@ void setupRender(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--avatar", o.avatar, "'reference' (the procedural head) or a .gltf/.glb file")
         ->capture_default_str();
     cmd.add_option("--mapping", o.mapping, "JSON file mapping a glTF avatar's target names to rig shapes");
-    cmd.add_option("--appearance-seed", o.appearanceSeed, "random appearance of the reference head (seed)");
+    cmd.add_option("--appearance-seed", o.appearanceSeed, "random appearance of the reference head (seed)")
+        ->check(countIn(0, 2147483647));
     cmd.add_option("--weights", o.weights, "CSV of rig weights, frame,time,<shapes...>,neutral ('-' reads stdin)");
     cmd.add_option("--shape", o.shapes, "rig shape weight for a single frame, NAME=W (repeatable)");
     cmd.add_option("--target", o.targets, "the avatar's own target weight, NAME=W (repeatable; no retargeting)");
     cmd.add_option("--view", o.view, "front, mouth (headset mouth camera) or eye (infrared eye camera)")
         ->capture_default_str();
     cmd.add_option("--eye", o.eye, "which eye the eye camera watches: left or right")->capture_default_str();
-    cmd.add_option("--width", o.width, "image width (default: the view's, 640 or 320)");
-    cmd.add_option("--height", o.height, "image height (default: the view's, 480 or 240)");
+    cmd.add_option("--width", o.width, "image width (default: the view's, 640 or 320)")->check(countIn(1, 8192));
+    cmd.add_option("--height", o.height, "image height (default: the view's, 480 or 240)")->check(countIn(1, 8192));
     cmd.add_option("--pose", o.pose, "head rotation as a quaternion w,x,y,z");
-    cmd.add_option("--room", o.room, "room light, 1 bright … 0 dark (LEDs only)")->capture_default_str();
-    cmd.add_option("--leds", o.leds, "headset LED intensity")->capture_default_str();
-    cmd.add_option("--slippage", o.slippageSeed, "headset slippage: a random small offset from this seed");
-    cmd.add_option("--slippage-scale", o.slippageScale, "scale of the slippage (1: ±2.5°, ±3 mm)");
+    cmd.add_option("--room", o.room, "room light, 1 bright … 0 dark (LEDs only)")
+        ->capture_default_str()
+        ->check(finiteIn(0, 1));
+    cmd.add_option("--leds", o.leds, "headset LED intensity (1 as built, 0 off)")
+        ->capture_default_str()
+        ->check(finiteIn(0, 10));
+    cmd.add_option("--slippage", o.slippageSeed, "headset slippage: a random small offset from this seed")
+        ->check(countIn(0, 2147483647));
+    cmd.add_option("--slippage-scale", o.slippageScale, "scale of the slippage (1: ±2.5°, ±3 mm)")
+        ->check(finiteIn(0, 10));
     cmd.add_option("--output,-o", o.output, "out.png, frames_%05d.png, or out.avi/.mkv/.mp4");
-    cmd.add_option("--fps", o.fps, "video frame rate")->capture_default_str();
+    cmd.add_option("--fps", o.fps, "video frame rate")->capture_default_str()->check(finiteIn(1, 1000));
     cmd.add_flag("--list-shapes", o.listShapes, "list the rig's shapes and exit");
     cmd.add_flag("--list-targets", o.listTargets, "list the avatar's targets and what drives them, and exit");
     cmd.callback([&global] {

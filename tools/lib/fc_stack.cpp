@@ -16,6 +16,17 @@ Result<graph::Graph> fullyConnectedStack(const std::vector<std::uint32_t>& sizes
             return makeError(fmt::format("a fully connected stack's sizes must be positive (size {} is 0)", i));
         }
     }
+    // An ONNX file is one protobuf message, which may not exceed 2 GiB: about 500 M fp32 parameters.
+    constexpr std::uint64_t kMaxParameters = 400'000'000;
+    std::uint64_t parameters = 0;
+    for (std::size_t i = 1; i < sizes.size(); ++i) {
+        parameters += std::uint64_t(sizes[i - 1]) * sizes[i] + sizes[i];
+    }
+    if (parameters > kMaxParameters) {
+        return makeError(fmt::format("a fully connected stack of these sizes has {:.0f} M parameters; an ONNX model "
+                                     "file (at most 2 GiB) holds at most {} M",
+                                     parameters / 1e6, kMaxParameters / 1'000'000));
+    }
     graph::Graph g;
     g.name = "fully connected stack";
     g.inputs.push_back({"input", {1, sizes[0]}});
