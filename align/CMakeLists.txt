@@ -31,7 +31,7 @@ target_include_directories(vkface_align PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(vkface_align SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS}
                                                        ${CSV_INCLUDE_DIR})
 target_link_libraries(vkface_align
-    PUBLIC vkface_core vkface_rig
+    PUBLIC vkface_core vkface_core_audio vkface_rig
     PRIVATE vkface_core_image PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::ESPEAK_NG
             ${OPENBLAS_SERIAL_LIBRARY} ${CSV_LIBRARY} opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt)
 vkface_warnings(vkface_align)

@@ -3,7 +3,6 @@
 #include <samplerate.h>
 #include <sndfile.h>
 
-#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <memory>
@@ -51,23 +50,8 @@ Result<Audio> readAudio(const std::filesystem::path& path) {
     return audio;
 }
 
-Result<void> writeWav(const std::filesystem::path& path, const Audio& audio) {
-    SF_INFO info{};
-    info.samplerate = static_cast<int>(std::lround(audio.sampleRate));
-    info.channels = 1;
-    info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
-    SndfileHandle file(sf_open(path.c_str(), SFM_WRITE, &info));
-    if (!file) {
-        return makeError(fmt::format("cannot write {}: {}", path.string(), sf_strerror(nullptr)));
-    }
-    std::vector<float> clipped(audio.samples.size());
-    std::transform(audio.samples.begin(), audio.samples.end(), clipped.begin(),
-                   [](float s) { return std::clamp(s, -1.0f, 1.0f); });
-    const auto frames = static_cast<sf_count_t>(clipped.size());
-    if (sf_writef_float(file.get(), clipped.data(), frames) != frames) {
-        return makeError(fmt::format("writing {} failed: {}", path.string(), sf_strerror(file.get())));
-    }
-    return {};
+WavFormat wavFormat(const Audio& audio) {
+    return {.sampleRate = static_cast<std::uint32_t>(std::lround(audio.sampleRate)), .channels = 1};
 }
 
 Result<Audio> resample(const Audio& audio, double sampleRate) {

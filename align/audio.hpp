@@ -1,8 +1,10 @@
 // Audio as the aligner sees it: one channel of float samples in [-1, 1] at a known rate. Files are read
 // with libsndfile (WAV, FLAC, Ogg/Vorbis, AIFF, ... whatever it was built with); several channels are
-// mixed down to one. Rates are reconciled by resampling with libsamplerate, never by rejecting a file.
+// mixed down to one. Rates are reconciled by resampling with libsamplerate, never by rejecting a file. WAV
+// files are written by core/audio_file.hpp.
 #pragma once
 
+#include "core/audio_file.hpp"
 #include "core/result.hpp"
 
 #include <filesystem>
@@ -20,8 +22,9 @@ struct Audio {
 // Reads a whole file. A file with no samples is returned as such (callers decide whether that is an error).
 Result<Audio> readAudio(const std::filesystem::path& path);
 
-// Writes 16-bit PCM WAV (what sox and every player read); samples are clipped to [-1, 1].
-Result<void> writeWav(const std::filesystem::path& path, const Audio& audio);
+// The WAV format of `audio` (one channel, the rate rounded to whole hertz): writeWav(path, audio.samples,
+// wavFormat(audio)).
+WavFormat wavFormat(const Audio& audio);
 
 // Band-limited conversion to `sampleRate` (libsamplerate's fastest sinc converter: ample for analysis).
 // Returns a copy when the rate already matches.

@@ -190,7 +190,7 @@ Result<TempoChange> changeTempo(const Audio& audio, std::span<const double> fact
         return makeError("a tempo change needs at least one factor and one sample per segment");
     }
     const std::filesystem::path original = workDir / "tempo_original.wav";
-    VKFACE_TRY(writeWav(original, audio));
+    VKFACE_TRY(writeWav(original, audio.samples, wavFormat(audio)));
     std::vector<double> warpedKnots{0.0}, originalKnots{0.0};
     TempoChange change;
     change.audio.sampleRate = audio.sampleRate;

@@ -10,6 +10,6 @@ add_library(vkface_capture STATIC ${capture_sources})
 target_include_directories(vkface_capture PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(vkface_capture SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(vkface_capture
-    PUBLIC vkface_core vkface_rig nlohmann_json::nlohmann_json Threads::Threads
+    PUBLIC vkface_core vkface_core_audio vkface_rig nlohmann_json::nlohmann_json Threads::Threads
     PRIVATE vkface_core_image ${OpenCV_LIBS} PkgConfig::VKFACE_CAPTURE_DEPS fmt::fmt)
 vkface_warnings(vkface_capture)

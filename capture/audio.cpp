@@ -5,7 +5,6 @@
 #include <alsa/asoundlib.h>
 #include <cerrno>
 #include <fmt/format.h>
-#include <sndfile.h>
 
 namespace vkface::capture {
 
@@ -154,29 +153,6 @@ Result<AudioTrack> readAudioTrack(const SessionReader& session) {
         track.samples.insert(track.samples.end(), chunk.samples.begin(), chunk.samples.end());
     }
     return track;
-}
-
-Result<void> writeWav(const std::filesystem::path& path, const AudioTrack& track) {
-    if (track.sampleRate == 0 || track.channels == 0) {
-        return makeError("no audio to write");
-    }
-    SF_INFO info{};
-    info.samplerate = static_cast<int>(track.sampleRate);
-    info.channels = static_cast<int>(track.channels);
-    info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
-    SNDFILE* file = sf_open(path.c_str(), SFM_WRITE, &info);
-    if (file == nullptr) {
-        return makeError(fmt::format("cannot write {}: {}", path.string(), sf_strerror(nullptr)));
-    }
-    const auto frames = static_cast<sf_count_t>(track.frames());
-    const sf_count_t written = sf_writef_short(file, track.samples.data(), frames);
-    const std::string error = sf_strerror(file);
-    sf_close(file);
-    if (written != frames) {
-        return makeError(
-            fmt::format("writing {} failed after {} of {} frames: {}", path.string(), written, frames, error));
-    }
-    return {};
 }
 
 } // namespace vkface::capture

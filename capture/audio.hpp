@@ -7,7 +7,6 @@
 #include "capture/source.hpp"
 
 #include <cstdint>
-#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -57,8 +56,7 @@ struct AudioTrack {
 
 // The session's audio chunks end to end; where the recording has a gap, or a chunk starts more than 20 ms
 // after the previous one ended, silence fills the time, so frame i lies at startNs + i / sampleRate.
+// core/audio_file.hpp writeWav(path, track.samples, {track.sampleRate, track.channels}) exports it.
 Result<AudioTrack> readAudioTrack(const SessionReader& session);
-// Writes a WAV file (signed 16-bit PCM) with libsndfile.
-Result<void> writeWav(const std::filesystem::path& path, const AudioTrack& track);
 
 } // namespace vkface::capture

@@ -9,3 +9,10 @@ find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 add_library(vkface_core_image STATIC image_file.cpp)
 target_link_libraries(vkface_core_image PUBLIC vkface_core PRIVATE opencv_core opencv_imgcodecs fmt::fmt)
 vkface_warnings(vkface_core_image)
+
+# Writing WAV files through libsndfile whole or not at all (audio_file.hpp), for capture/ and align/.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VKFACE_CORE_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+add_library(vkface_core_audio STATIC audio_file.cpp)
+target_link_libraries(vkface_core_audio PUBLIC vkface_core PRIVATE PkgConfig::VKFACE_CORE_SNDFILE fmt::fmt)
+vkface_warnings(vkface_core_audio)

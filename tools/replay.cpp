@@ -4,6 +4,7 @@
 #include "capture/replay.hpp"
 #include "capture/audio.hpp"
 #include "capture/frame_image.hpp"
+#include "core/audio_file.hpp"
 #include "tools/commands.hpp"
 
 #include <filesystem>
@@ -169,7 +170,9 @@ void replay(const ReplayOptions& o) {
             fail(track.error().message);
             return;
         }
-        if (Result<void> written = capture::writeWav(o.exportAudio, *track); !written) {
+        if (Result<void> written =
+                writeWav(o.exportAudio, track->samples, {.sampleRate = track->sampleRate, .channels = track->channels});
+            !written) {
             fail(written.error().message);
             return;
         }

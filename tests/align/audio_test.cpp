@@ -35,7 +35,7 @@ Spectrogram spectrogramOf(const Audio& a, const StftOptions& options = {}) {
 TEST(Audio, WavRoundTripKeepsRateAndSamples) {
     testing::TempDir dir;
     const Audio a = sine(440, 0.25, 22050);
-    ASSERT_TRUE(writeWav(dir / "a.wav", a).ok());
+    ASSERT_TRUE(writeWav(dir / "a.wav", a.samples, wavFormat(a)).ok());
     const Result<Audio> b = readAudio(dir / "a.wav");
     ASSERT_TRUE(b.ok()) << b.error().message;
     EXPECT_EQ(b->sampleRate, 22050);

@@ -55,7 +55,7 @@ Recording record(const testing::TempDir& dir, const std::string& name, const Voi
         }
     }
     r.truth = phonemeLabels(r.speech, fps);
-    EXPECT_TRUE(writeWav(dir / (name + ".wav"), r.speech.audio).ok());
+    EXPECT_TRUE(writeWav(dir / (name + ".wav"), r.speech.audio.samples, wavFormat(r.speech.audio)).ok());
     return r;
 }
 
@@ -147,14 +147,17 @@ TEST(Batch, PlansSubjectsTimesSentencesAndRunsThem) {
     for (int s = 0; s < 2; ++s) {
         const std::string name = fmt::format("h01_{:02}", s + 1);
         const SpokenSentence spoken = speak(texts[s], {}).value();
-        ASSERT_TRUE(writeWav(ref / (name + ".wav"), spoken.audio).ok());
+        ASSERT_TRUE(writeWav(ref / (name + ".wav"), spoken.audio.samples, wavFormat(spoken.audio)).ok());
         ASSERT_TRUE(writeLabels(ref / (name + ".csv"), phonemeLabels(spoken, 30)).ok());
         for (int v = 0; v < 2; ++v) {
             const SpokenSentence other = speak(texts[s], voices[v]).value();
-            ASSERT_TRUE(writeWav(subjects / (v == 0 ? "anna" : "ben") / (name + ".wav"), other.audio).ok());
+            ASSERT_TRUE(writeWav(subjects / (v == 0 ? "anna" : "ben") / (name + ".wav"), other.audio.samples,
+                                 wavFormat(other.audio))
+                            .ok());
         }
     }
-    ASSERT_TRUE(writeWav(subjects / "ben" / "h09_09.wav", speak("Unmatched.", {}).value().audio).ok());
+    const Audio unmatched = speak("Unmatched.", {}).value().audio;
+    ASSERT_TRUE(writeWav(subjects / "ben" / "h09_09.wav", unmatched.samples, wavFormat(unmatched)).ok());
     std::ofstream(subjects / "ben" / "notes.txt") << "not audio";
 
     const Result<BatchPlan> plan = planBatch(ref, subjects, out, true);

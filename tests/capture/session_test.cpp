@@ -5,6 +5,7 @@
 #include "capture/replay.hpp"
 #include "capture/scripted_v4l2.hpp"
 #include "capture/v4l2_camera.hpp"
+#include "core/audio_file.hpp"
 #include "tests/capture/fakes.hpp"
 
 #include <csignal>
@@ -376,7 +377,8 @@ TEST(Audio, ExportsAWavFileOfTheTrack) {
     for (std::uint64_t i = 0; i < 4800; ++i) {
         track.samples.push_back(SyntheticAudioSource::sample(i));
     }
-    ASSERT_TRUE(writeWav(dir / "a.wav", track).ok());
+    ASSERT_TRUE(
+        writeWav(dir / "a.wav", track.samples, {.sampleRate = track.sampleRate, .channels = track.channels}).ok());
     SF_INFO info{};
     SNDFILE* file = sf_open((dir / "a.wav").c_str(), SFM_READ, &info);
     ASSERT_NE(file, nullptr);
