@@ -4,7 +4,7 @@
 #include "capture/audio.hpp"
 #include "capture/hid_imu.hpp"
 #include "capture/prompts.hpp"
-#include "capture/recorder.hpp"
+#include "capture/session_recorder.hpp"
 #include "capture/v4l2_camera.hpp"
 #include "tools/commands.hpp"
 
@@ -44,7 +44,7 @@ void onInterrupt(int) {
 }
 
 // Waits `seconds`, returning early (false) when the recording stopped or the user interrupted it.
-bool waitWhileRecording(const capture::Recorder& recorder, double seconds) {
+bool waitWhileRecording(const capture::SessionRecorder& recorder, double seconds) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     while (std::chrono::steady_clock::now() < end) {
         if (recorder.stopped() || gInterrupted.load()) {
@@ -189,16 +189,16 @@ void record(const RecordOptions& o) {
     std::signal(SIGXFSZ, SIG_IGN);
     std::signal(SIGINT, onInterrupt);
     std::signal(SIGTERM, onInterrupt);
-    capture::RecorderOptions options;
+    capture::SessionRecorderOptions options;
     options.session.codec = *codec;
     options.prompts = !prompts.empty();
-    Result<std::unique_ptr<capture::Recorder>> started =
-        capture::Recorder::start(o.out, {mouth->get(), eye.get(), imu.get(), audio.get()}, options);
+    Result<std::unique_ptr<capture::SessionRecorder>> started =
+        capture::SessionRecorder::start(o.out, {mouth->get(), eye.get(), imu.get(), audio.get()}, options);
     if (!started) {
         fail(started.error().message);
         return;
     }
-    capture::Recorder& recorder = **started;
+    capture::SessionRecorder& recorder = **started;
     fmt::print("recording to {}\n", o.out);
     fmt::print("  mouth: {}\n", (*mouth)->describe());
     if (eye) {

@@ -1,9 +1,9 @@
 #include "capture/audio.hpp"
 #include "capture/camera_payloads.hpp"
 #include "capture/clock.hpp"
-#include "capture/recorder.hpp"
 #include "capture/replay.hpp"
 #include "capture/scripted_v4l2.hpp"
+#include "capture/session_recorder.hpp"
 #include "capture/v4l2_camera.hpp"
 #include "core/audio_file.hpp"
 #include "tests/capture/fakes.hpp"
@@ -68,10 +68,10 @@ TEST(Session, RecordsEveryStreamAndReplaysItExactly) {
         SyntheticFrameSource eye({33, 25, PixelFormat::Gray8, 60, {}, 16 * kNsPerMs}, start);
         SyntheticImuSource imu(500, start);
         SyntheticAudioSource audio(50, 20, start);
-        RecorderOptions options;
+        SessionRecorderOptions options;
         options.session.codec = codec;
-        Result<std::unique_ptr<Recorder>> recorder =
-            Recorder::start(dir / "session", {&mouth, &eye, &imu, &audio}, options);
+        Result<std::unique_ptr<SessionRecorder>> recorder =
+            SessionRecorder::start(dir / "session", {&mouth, &eye, &imu, &audio}, options);
         ASSERT_TRUE(recorder.ok()) << recorder.error().message;
         ASSERT_TRUE(
             (*recorder)->cue({{"kind", "sentence"}, {"name", "The birch canoe slid on the smooth planks."}}).ok());
@@ -140,10 +140,11 @@ TEST(Session, AFullDiskStopsTheRecordingCleanlyAndKeepsWhatWasWritten) {
     FullDisk disk(400'000);
     SyntheticFrameSource mouth({64, 48, PixelFormat::Rgb8, std::nullopt, {}, 0});
     SyntheticImuSource imu(1'000'000);
-    RecorderOptions options;
+    SessionRecorderOptions options;
     options.session.io = &disk;
     options.session.codec = VideoCodec::Raw;
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "session", {&mouth, nullptr, &imu}, options);
+    Result<std::unique_ptr<SessionRecorder>> recorder =
+        SessionRecorder::start(dir / "session", {&mouth, nullptr, &imu}, options);
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30)) << "the recording did not stop";
     ASSERT_TRUE((*recorder)->failure());
@@ -175,9 +176,10 @@ TEST(Session, ARecordingKilledMidWriteReplaysEveryCompleteFrame) {
     if (child == 0) {
         SyntheticFrameSource mouth({kWidth, kHeight, PixelFormat::Rgb8, std::nullopt, {}, 0});
         SyntheticImuSource imu(100'000'000);
-        RecorderOptions options;
+        SessionRecorderOptions options;
         options.session.codec = VideoCodec::Raw; // big records: a kill is likely to land inside one
-        Result<std::unique_ptr<Recorder>> recorder = Recorder::start(folder, {&mouth, nullptr, &imu}, options);
+        Result<std::unique_ptr<SessionRecorder>> recorder =
+            SessionRecorder::start(folder, {&mouth, nullptr, &imu}, options);
         if (!recorder.ok()) {
             _exit(2);
         }
@@ -240,9 +242,10 @@ TEST(Session, ACameraUnpluggedWhileRecordingLeavesAGapAndRecordingGoesOn) {
     options.reconnect = {1'000'000, 4'000'000};
     Result<std::unique_ptr<V4l2Camera>> camera = V4l2Camera::open(v4l2, options);
     ASSERT_TRUE(camera.ok());
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {camera->get()}, {.prompts = false});
+    Result<std::unique_ptr<SessionRecorder>> recorder =
+        SessionRecorder::start(dir / "s", {camera->get()}, {.prompts = false});
     ASSERT_TRUE(recorder.ok());
-    Recorder& r = **recorder;
+    SessionRecorder& r = **recorder;
     ASSERT_TRUE(waitUntil([&] { return r.progress(StreamId::Mouth).source.gaps == 1; }, 30));
     std::this_thread::sleep_for(std::chrono::milliseconds(50)); // away for a while
     v4l2.replug("/dev/video0", "/dev/video1");
@@ -281,7 +284,8 @@ TEST(Session, ASourceThatFailsStopsTheRecordingWithItsReason) {
     TempDir dir;
     Failing failing;
     SyntheticImuSource imu(100'000'000);
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {&failing, nullptr, &imu}, {});
+    Result<std::unique_ptr<SessionRecorder>> recorder =
+        SessionRecorder::start(dir / "s", {&failing, nullptr, &imu}, {});
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
     Result<RecordingSummary> stopped = (*recorder)->stop("not reached");
@@ -297,7 +301,7 @@ TEST(Session, ASourceThatFailsStopsTheRecordingWithItsReason) {
 TEST(Session, ATruncatedFileOfAFinishedSessionIsAnError) {
     TempDir dir;
     SyntheticFrameSource mouth({16, 16, PixelFormat::Rgb8, 10, {}, kNsPerMs});
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {&mouth}, {.prompts = false});
+    Result<std::unique_ptr<SessionRecorder>> recorder = SessionRecorder::start(dir / "s", {&mouth}, {.prompts = false});
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
     ASSERT_TRUE((*recorder)->stop("done").ok());
@@ -338,7 +342,7 @@ TEST(Session, RefusesFoldersItShouldNotTouch) {
 TEST(Replay, KeepsTheRecordedTimingOrRunsAsFastAsAsked) {
     TempDir dir;
     SyntheticFrameSource mouth({16, 16, PixelFormat::Rgb8, 10, {}, 20 * kNsPerMs}, monotonicNs());
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {&mouth}, {.prompts = false});
+    Result<std::unique_ptr<SessionRecorder>> recorder = SessionRecorder::start(dir / "s", {&mouth}, {.prompts = false});
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
     ASSERT_TRUE((*recorder)->stop("done").ok());

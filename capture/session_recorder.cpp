@@ -1,4 +1,4 @@
-#include "capture/recorder.hpp"
+#include "capture/session_recorder.hpp"
 
 #include "capture/clock.hpp"
 
@@ -6,8 +6,8 @@
 
 namespace vkface::capture {
 
-Result<std::unique_ptr<Recorder>> Recorder::start(const std::filesystem::path& folder, RecorderSources sources,
-                                                  RecorderOptions options) {
+Result<std::unique_ptr<SessionRecorder>>
+SessionRecorder::start(const std::filesystem::path& folder, SessionSources sources, SessionRecorderOptions options) {
     if (sources.mouth == nullptr && sources.eye == nullptr && sources.imu == nullptr && sources.audio == nullptr) {
         return makeError("nothing to record: no camera, IMU or microphone was given");
     }
@@ -27,10 +27,10 @@ Result<std::unique_ptr<Recorder>> Recorder::start(const std::filesystem::path& f
     if (options.prompts) {
         layout.with(StreamId::Prompts, "the prompt script");
     }
-    std::unique_ptr<Recorder> recorder(new Recorder());
+    std::unique_ptr<SessionRecorder> recorder(new SessionRecorder());
     VKFACE_ASSIGN(recorder->session_, SessionWriter::create(folder, layout, options.session));
     recorder->sources_ = sources;
-    Recorder& r = *recorder;
+    SessionRecorder& r = *recorder;
     auto spawn = [&r](auto body) {
         r.running_.fetch_add(1);
         r.threads_.emplace_back(body);
@@ -63,7 +63,7 @@ Result<std::unique_ptr<Recorder>> Recorder::start(const std::filesystem::path& f
 }
 
 template <class Source, class Item, class Write>
-void Recorder::run(StreamId stream, Source* source, Write write) {
+void SessionRecorder::run(StreamId stream, Source* source, Write write) {
     Item item;
     const auto index = static_cast<std::size_t>(stream);
     auto publish = [&] {
@@ -97,7 +97,7 @@ void Recorder::run(StreamId stream, Source* source, Write write) {
     running_.fetch_sub(1);
 }
 
-void Recorder::fail(Error error) {
+void SessionRecorder::fail(Error error) {
     std::lock_guard lock(mutex_);
     if (!failure_) {
         failure_ = std::move(error);
@@ -105,12 +105,12 @@ void Recorder::fail(Error error) {
     failed_.store(true);
 }
 
-std::optional<Error> Recorder::failure() const {
+std::optional<Error> SessionRecorder::failure() const {
     std::lock_guard lock(mutex_);
     return failure_;
 }
 
-Result<void> Recorder::cue(const nlohmann::json& cue) {
+Result<void> SessionRecorder::cue(const nlohmann::json& cue) {
     if (failed_.load()) {
         return *failure();
     }
@@ -123,14 +123,14 @@ Result<void> Recorder::cue(const nlohmann::json& cue) {
     return {};
 }
 
-StreamProgress Recorder::progress(StreamId stream) const {
+StreamProgress SessionRecorder::progress(StreamId stream) const {
     const auto index = static_cast<std::size_t>(stream);
     std::lock_guard lock(mutex_);
     return {records_[index].load(), stats_[index]};
 }
 
-Result<RecordingSummary> Recorder::stop(const std::string& reason) {
-    VKFACE_CHECK_MSG(!stoppedCleanly_, "Recorder::stop called twice");
+Result<RecordingSummary> SessionRecorder::stop(const std::string& reason) {
+    VKFACE_CHECK_MSG(!stoppedCleanly_, "SessionRecorder::stop called twice");
     stoppedCleanly_ = true;
     stopRequested_.store(true);
     for (std::thread& t : threads_) {
@@ -156,7 +156,7 @@ Result<RecordingSummary> Recorder::stop(const std::string& reason) {
     return summary;
 }
 
-Recorder::~Recorder() {
+SessionRecorder::~SessionRecorder() {
     if (!stoppedCleanly_) {
         Result<RecordingSummary> ignored = stop("the recorder was destroyed");
         static_cast<void>(ignored);

@@ -18,14 +18,14 @@
 
 namespace vkface::capture {
 
-struct RecorderSources {
+struct SessionSources {
     FrameSource* mouth = nullptr;
     FrameSource* eye = nullptr;
     ImuSource* imu = nullptr;
     AudioSource* audio = nullptr;
 };
 
-struct RecorderOptions {
+struct SessionRecorderOptions {
     SessionOptions session;
     bool prompts = true; // the session has a prompts stream (cue() may be called)
 };
@@ -40,13 +40,13 @@ struct RecordingSummary {
     std::array<std::optional<StreamProgress>, kAllStreams.size()> streams; // present streams only
 };
 
-class Recorder {
+class SessionRecorder {
 public:
     // Creates the session and starts capturing. The sources must outlive the recorder and are used only by
     // its threads until stop() returns.
-    static Result<std::unique_ptr<Recorder>> start(const std::filesystem::path& folder, RecorderSources sources,
-                                                   RecorderOptions options = {});
-    ~Recorder(); // stops, if stop() was not called
+    static Result<std::unique_ptr<SessionRecorder>> start(const std::filesystem::path& folder, SessionSources sources,
+                                                          SessionRecorderOptions options = {});
+    ~SessionRecorder(); // stops, if stop() was not called
 
     // Records a prompt cue, stamped now. From the controlling thread.
     Result<void> cue(const nlohmann::json& cue);
@@ -64,13 +64,13 @@ public:
     const std::filesystem::path& folder() const { return session_->folder(); }
 
 private:
-    Recorder() = default;
+    SessionRecorder() = default;
     template <class Source, class Item, class Write>
     void run(StreamId stream, Source* source, Write write);
     void fail(Error error);
 
     std::unique_ptr<SessionWriter> session_;
-    RecorderSources sources_;
+    SessionSources sources_;
     std::vector<std::thread> threads_;
     std::atomic<bool> stopRequested_{false};
     std::atomic<bool> failed_{false};
