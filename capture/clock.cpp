@@ -27,4 +27,14 @@ void sleepUntilNs(std::int64_t deadlineNs) {
     }
 }
 
+Clock& monotonicClock() {
+    class Monotonic final : public Clock {
+    public:
+        std::int64_t nowNs() override { return monotonicNs(); }
+        void sleepUntilNs(std::int64_t deadlineNs) override { capture::sleepUntilNs(deadlineNs); }
+    };
+    static Monotonic clock;
+    return clock;
+}
+
 } // namespace vkface::capture

@@ -1,14 +1,13 @@
 #include "capture/replay.hpp"
 
-#include "capture/clock.hpp"
-
 #include <fmt/format.h>
 
 namespace vkface::capture {
 
-ReplayClock::ReplayClock(std::int64_t sessionStartNs, double speed)
+ReplayClock::ReplayClock(std::int64_t sessionStartNs, double speed, Clock& clock)
     : sessionStartNs_(sessionStartNs)
-    , speed_(speed) {
+    , speed_(speed)
+    , clock_(clock) {
     VKFACE_CHECK(speed > 0);
 }
 
@@ -17,11 +16,11 @@ void ReplayClock::waitFor(std::int64_t recordedNs) {
     {
         std::lock_guard lock(mutex_);
         if (!wallStartNs_) {
-            wallStartNs_ = monotonicNs();
+            wallStartNs_ = clock_.nowNs();
         }
         due = *wallStartNs_ + static_cast<std::int64_t>(static_cast<double>(recordedNs - sessionStartNs_) / speed_);
     }
-    sleepUntilNs(due);
+    clock_.sleepUntilNs(due);
 }
 
 Result<ReplayStream> ReplayStream::open(const SessionReader& session, StreamId stream, ReplayClock* clock) {
@@ -126,7 +125,8 @@ Result<std::unique_ptr<Replay>> openReplay(const std::filesystem::path& folder, 
     auto replay = std::make_unique<Replay>(Replay{std::move(session), nullptr, nullptr, nullptr, nullptr, nullptr});
     if (options.speed > 0) {
         replay->clock =
-            std::make_unique<ReplayClock>(replay->session.manifest().value("startNs", std::int64_t{0}), options.speed);
+            std::make_unique<ReplayClock>(replay->session.manifest().value("startNs", std::int64_t{0}), options.speed,
+                                          options.clock != nullptr ? *options.clock : monotonicClock());
     }
     const SessionReader& s = replay->session;
     if (s.has(StreamId::Mouth)) {

@@ -4,6 +4,7 @@
 // stream is SourceEvent::End. A stream cut off by a crash ends at its last whole record, with a warning.
 #pragma once
 
+#include "capture/clock.hpp"
 #include "capture/session.hpp"
 #include "capture/source.hpp"
 
@@ -18,17 +19,19 @@
 namespace vkface::capture {
 
 // Keeps the streams of one replay in step: an item recorded at t is released at
-// wallStart + (t - sessionStart) / speed, where wallStart is when the first item was asked for.
-// Thread-safe (the sources of a session may run on different threads).
+// wallStart + (t - sessionStart) / speed on `clock`, where wallStart is when the first item was asked for.
+// Thread-safe (the sources of a session may run on different threads) if `clock` is.
 class ReplayClock {
 public:
-    ReplayClock(std::int64_t sessionStartNs, double speed);
+    // `clock` must outlive the replay clock.
+    ReplayClock(std::int64_t sessionStartNs, double speed, Clock& clock = monotonicClock());
     void waitFor(std::int64_t recordedNs);
 
 private:
     std::mutex mutex_;
     std::int64_t sessionStartNs_;
     double speed_;
+    Clock& clock_;
     std::optional<std::int64_t> wallStartNs_;
 };
 
@@ -108,7 +111,8 @@ private:
 };
 
 struct ReplayOptions {
-    double speed = 1; // 0: as fast as possible
+    double speed = 1;       // 0: as fast as possible
+    Clock* clock = nullptr; // what the replay is paced by; null: monotonicClock()
 };
 
 // Every stream of a session, opened for replay on one clock. Streams the session lacks stay null.

@@ -8,6 +8,7 @@
 #include "core/audio_file.hpp"
 #include "tests/capture/fakes.hpp"
 
+#include <algorithm>
 #include <csignal>
 #include <fstream>
 #include <gtest/gtest.h>
@@ -339,37 +340,87 @@ TEST(Session, RefusesFoldersItShouldNotTouch) {
     EXPECT_NE(SessionReader::open(dir.path()).error().message.find("not valid JSON"), std::string::npos);
 }
 
+// A clock the test owns: it reads a set time, and a sleep records its deadline and moves the time there at once.
+class FakeClock final : public Clock {
+public:
+    explicit FakeClock(std::int64_t nowNs)
+        : now_(nowNs) {}
+    std::int64_t nowNs() override { return now_; }
+    void sleepUntilNs(std::int64_t deadlineNs) override {
+        deadlines.push_back(deadlineNs);
+        now_ = std::max(now_, deadlineNs);
+    }
+    std::vector<std::int64_t> deadlines;
+
+private:
+    std::int64_t now_;
+};
+
 TEST(Replay, KeepsTheRecordedTimingOrRunsAsFastAsAsked) {
     TempDir dir;
-    SyntheticFrameSource mouth({16, 16, PixelFormat::Rgb8, 10, {}, 20 * kNsPerMs}, monotonicNs());
-    Result<std::unique_ptr<SessionRecorder>> recorder = SessionRecorder::start(dir / "s", {&mouth}, {.prompts = false});
-    ASSERT_TRUE(recorder.ok());
-    ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
-    ASSERT_TRUE((*recorder)->stop("done").ok());
-    for (double speed : {1.0, 0.0}) {
+    // Written directly, so every record's offset from the session's start is known exactly: mouth frames
+    // 20 ms apart from 5 ms on (a gap in the place of the fourth), and two IMU samples between them.
+    Result<std::unique_ptr<SessionWriter>> writer = SessionWriter::create(
+        dir / "s", SessionLayout().with(StreamId::Mouth, "synthetic video").with(StreamId::Imu, "synthetic IMU"));
+    ASSERT_TRUE(writer.ok()) << writer.error().message;
+    const std::int64_t sessionStart = SessionReader::open(dir / "s")->manifest()["startNs"].get<std::int64_t>();
+    const std::vector<std::int64_t> mouthMs{5, 25, 45, 65, 85};
+    const std::vector<std::int64_t> imuMs{10, 30};
+    for (std::size_t k = 0; k < mouthMs.size(); ++k) {
+        const std::int64_t t = sessionStart + mouthMs[k] * kNsPerMs;
+        if (k == 3) {
+            ASSERT_TRUE((*writer)->writeGap(StreamId::Mouth, t).ok());
+            continue;
+        }
+        Frame frame;
+        frame.reshape(8, 8, PixelFormat::Gray8);
+        frame.sequence = k;
+        frame.timeNs = t;
+        ASSERT_TRUE((*writer)->writeFrame(StreamId::Mouth, frame).ok());
+    }
+    for (std::int64_t ms : imuMs) {
+        ASSERT_TRUE((*writer)->writeImu({.timeNs = sessionStart + ms * kNsPerMs}).ok());
+    }
+    ASSERT_TRUE((*writer)->finish("done").ok());
+
+    constexpr std::int64_t kWallStart = 7'000'000'000'000; // far from the session's times, so never mixed up
+    struct Speed {
+        std::int64_t times; // speed = times / per: faster, slower, as recorded, or 0: as fast as possible
+        std::int64_t per;
+    };
+    for (Speed speedRatio : {Speed{1, 1}, Speed{2, 1}, Speed{1, 2}, Speed{0, 1}}) {
+        const double speed = static_cast<double>(speedRatio.times) / static_cast<double>(speedRatio.per);
         SCOPED_TRACE(speed);
-        Result<std::unique_ptr<Replay>> replay = openReplay(dir / "s", {.speed = speed});
-        ASSERT_TRUE(replay.ok());
-        const std::int64_t sessionStart = (*replay)->session.manifest().value("startNs", std::int64_t{0});
+        FakeClock clock(kWallStart);
+        Result<std::unique_ptr<Replay>> replay = openReplay(dir / "s", {.speed = speed, .clock = &clock});
+        ASSERT_TRUE(replay.ok()) << replay.error().message;
         Frame frame;
         std::vector<std::int64_t> recorded;
-        const std::int64_t start = monotonicNs(); // before the first frame is asked for, when the clock starts
-        while ((*replay)->mouth->next(frame).value() == SourceEvent::Frame) {
-            recorded.push_back(frame.timeNs);
+        Result<SourceEvent> event = SourceEvent::Frame;
+        while ((event = (*replay)->mouth->next(frame)).ok() && *event != SourceEvent::End) {
+            if (*event == SourceEvent::Frame) {
+                recorded.push_back(frame.timeNs - sessionStart);
+            }
         }
-        const double elapsed = static_cast<double>(monotonicNs() - start) / 1e6;
-        ASSERT_EQ(recorded.size(), 10u);
-        EXPECT_EQ(recorded.back() - recorded.front(), 9 * 20 * kNsPerMs) << "the frames keep their recorded times";
-        // An item recorded at t is released (t - session start) / speed after the first was asked for. The
-        // session starts a little after the synthetic source's first frame (the recorder's set-up), so the
-        // last frame is due a little under 9 frame periods of 20 ms after the start.
-        const double due = static_cast<double>(recorded.back() - sessionStart) / 1e6;
-        ASSERT_GT(due, 90) << "the recorder took more than 90 ms to start; the recording is too short to time";
-        if (speed > 0) {
-            EXPECT_GE(elapsed, due / speed);
-        } else {
-            EXPECT_LT(elapsed, due / 2) << "as fast as possible does not wait for the recorded times";
+        ASSERT_TRUE(event.ok()) << event.error().message;
+        EXPECT_EQ(recorded, (std::vector<std::int64_t>{5 * kNsPerMs, 25 * kNsPerMs, 45 * kNsPerMs, 85 * kNsPerMs}))
+            << "the frames keep their recorded times";
+        ImuSample sample;
+        while ((*replay)->imu->next(sample).value() == SourceEvent::Frame) {
         }
+        if (speed == 0) {
+            EXPECT_TRUE(clock.deadlines.empty()) << "as fast as possible waits for nothing";
+            continue;
+        }
+        // Each record, the gap included, is due (its time - the session's start) / speed after the first was
+        // asked for; the IMU stream runs on the same clock.
+        std::vector<std::int64_t> due;
+        for (const std::vector<std::int64_t>* stream : {&mouthMs, &imuMs}) {
+            for (std::int64_t ms : *stream) {
+                due.push_back(kWallStart + ms * kNsPerMs * speedRatio.per / speedRatio.times);
+            }
+        }
+        EXPECT_EQ(clock.deadlines, due);
     }
 }
 
