@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/geometric.hpp>
 #include <numbers>
 
 namespace vkface::capture {
@@ -9,59 +10,32 @@ namespace vkface::capture {
 namespace {
 
 constexpr double kGravity = 9.80665;
-constexpr Vec3 kUp{0, 1, 0};
+constexpr glm::dvec3 kUp{0, 1, 0};
 
-Vec3 cross(const Vec3& a, const Vec3& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3& a, const Vec3& b) {
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-double norm(const Vec3& a) {
-    return std::sqrt(dot(a, a));
-}
-Vec3 toVec(const std::array<float, 3>& v) {
+glm::dvec3 toVec(const std::array<float, 3>& v) {
     return {v[0], v[1], v[2]};
 }
 
+// The rotation by |v| radians about v (none for v = 0): how an angular velocity times a time step turns.
+glm::dquat rotationBy(const glm::dvec3& v) {
+    const double angle = glm::length(v);
+    return angle == 0 ? glm::dquat(1, 0, 0, 0) : glm::angleAxis(angle, v / angle);
+}
+
 // The smallest rotation taking unit vector `from` to unit vector `to`.
-Quaternion between(const Vec3& from, const Vec3& to) {
-    const Vec3 axis = cross(from, to);
-    const double c = std::clamp(dot(from, to), -1.0, 1.0);
-    if (norm(axis) < 1e-9) {
-        return c > 0 ? Quaternion{} : Quaternion::fromAxisAngle({1, 0, 0}, std::numbers::pi);
+glm::dquat between(const glm::dvec3& from, const glm::dvec3& to) {
+    const glm::dvec3 axis = glm::cross(from, to);
+    const double c = std::clamp(glm::dot(from, to), -1.0, 1.0);
+    if (glm::length(axis) < 1e-9) {
+        return c > 0 ? glm::dquat(1, 0, 0, 0) : glm::angleAxis(std::numbers::pi, glm::dvec3(1, 0, 0));
     }
-    return Quaternion::fromAxisAngle(axis, std::acos(c));
+    return glm::angleAxis(std::acos(c), glm::normalize(axis));
 }
 
 } // namespace
 
-Quaternion Quaternion::fromAxisAngle(const Vec3& axis, double radians) {
-    const double n = norm(axis);
-    if (n == 0) {
-        return {};
-    }
-    const double s = std::sin(radians / 2) / n;
-    return {std::cos(radians / 2), axis[0] * s, axis[1] * s, axis[2] * s};
-}
-
-Quaternion Quaternion::operator*(const Quaternion& o) const {
-    return {w * o.w - x * o.x - y * o.y - z * o.z, w * o.x + x * o.w + y * o.z - z * o.y,
-            w * o.y - x * o.z + y * o.w + z * o.x, w * o.z + x * o.y - y * o.x + z * o.w};
-}
-
-Quaternion Quaternion::normalized() const {
-    const double n = std::sqrt(w * w + x * x + y * y + z * z);
-    return n == 0 ? Quaternion{} : Quaternion{w / n, x / n, y / n, z / n};
-}
-
-Vec3 Quaternion::rotate(const Vec3& v) const {
-    const Quaternion r = *this * Quaternion{0, v[0], v[1], v[2]} * conjugate();
-    return {r.x, r.y, r.z};
-}
-
-double angleBetween(const Quaternion& a, const Quaternion& b) {
-    const Quaternion d = (a.conjugate() * b).normalized();
+double angleBetween(const glm::dquat& a, const glm::dquat& b) {
+    const glm::dquat d = glm::normalize(glm::conjugate(a) * b);
     return 2 * std::acos(std::clamp(std::abs(d.w), 0.0, 1.0));
 }
 
@@ -72,39 +46,30 @@ void OrientationFilter::reset() {
     *this = OrientationFilter(options_);
 }
 
-void OrientationFilter::updateStillness(const Vec3& gyro, const Vec3& accel, double dt) {
+void OrientationFilter::updateStillness(const glm::dvec3& gyro, const glm::dvec3& accel, double dt) {
     const double k = std::min(1.0, dt / options_.windowSeconds);
-    double gyroSpread = 0;
-    double accelSpread = 0;
-    for (int i = 0; i < 3; ++i) {
-        gyroMean_[i] += k * (gyro[i] - gyroMean_[i]);
-        accelMean_[i] += k * (accel[i] - accelMean_[i]);
-        gyroSpread += (gyro[i] - gyroMean_[i]) * (gyro[i] - gyroMean_[i]);
-        accelSpread += (accel[i] - accelMean_[i]) * (accel[i] - accelMean_[i]);
-    }
-    gyroVariance_ += k * (gyroSpread - gyroVariance_);
-    accelVariance_ += k * (accelSpread - accelVariance_);
-    Vec3 rate{};
-    for (int i = 0; i < 3; ++i) {
-        rate[i] = gyro[i] - bias_[i];
-    }
+    gyroMean_ += k * (gyro - gyroMean_);
+    accelMean_ += k * (accel - accelMean_);
+    const glm::dvec3 gyroOff = gyro - gyroMean_;
+    const glm::dvec3 accelOff = accel - accelMean_;
+    gyroVariance_ += k * (glm::dot(gyroOff, gyroOff) - gyroVariance_);
+    accelVariance_ += k * (glm::dot(accelOff, accelOff) - accelVariance_);
+    const glm::dvec3 rate = gyro - bias_;
     const bool quiet = std::sqrt(gyroVariance_) < options_.stillGyroStd &&
-                       std::sqrt(accelVariance_) < options_.stillAccelStd && norm(rate) < options_.stillGyroRate &&
-                       std::abs(norm(accel) - kGravity) < 1.0;
+                       std::sqrt(accelVariance_) < options_.stillAccelStd &&
+                       glm::length(rate) < options_.stillGyroRate && std::abs(glm::length(accel) - kGravity) < 1.0;
     if (!quiet) {
         stillForSeconds_ = 0;
         spellSamples_ = 0;
-        spellGyroSum_ = {};
-        spellDrift_ = {};
+        spellGyroSum_ = glm::dvec3(0.0);
+        spellDrift_ = glm::dvec3(0.0);
         spellConfirmed_ = false;
         return;
     }
     stillForSeconds_ += dt;
     spellSamples_ += 1;
-    for (int i = 0; i < 3; ++i) {
-        spellGyroSum_[i] += gyro[i];
-        spellDrift_[i] += rate[i] * dt;
-    }
+    spellGyroSum_ += gyro;
+    spellDrift_ += rate * dt;
     if (!still()) {
         return;
     }
@@ -113,33 +78,27 @@ void OrientationFilter::updateStillness(const Vec3& gyro, const Vec3& accel, dou
         // bias. Learn it from the whole spell, and undo the drift it caused.
         spellConfirmed_ = true;
         const double weight = biasLearned_ ? std::min(1.0, stillForSeconds_ / options_.biasTimeConstant) : 1.0;
-        for (int i = 0; i < 3; ++i) {
-            bias_[i] += weight * (spellGyroSum_[i] / spellSamples_ - bias_[i]);
-        }
-        const Vec3 undo{-spellDrift_[0], -spellDrift_[1], -spellDrift_[2]};
-        q_ = (q_ * Quaternion::fromAxisAngle(undo, norm(undo))).normalized();
+        bias_ += weight * (spellGyroSum_ / spellSamples_ - bias_);
+        q_ = glm::normalize(q_ * rotationBy(-spellDrift_));
         biasLearned_ = true;
         return;
     }
     // Still for longer: a running mean over the spell, with a memory of biasTimeConstant at most, so the
     // estimate settles quickly and then follows the bias's slow change with temperature.
     const double weight = std::max(1.0 / spellSamples_, dt / options_.biasTimeConstant);
-    for (int i = 0; i < 3; ++i) {
-        bias_[i] += weight * (gyro[i] - bias_[i]);
-    }
+    bias_ += weight * (gyro - bias_);
 }
 
-Quaternion OrientationFilter::update(const ImuSample& sample) {
-    const Vec3 gyro = toVec(sample.gyro);
-    const Vec3 accel = toVec(sample.accel);
-    const double accelNorm = norm(accel);
+glm::dquat OrientationFilter::update(const ImuSample& sample) {
+    const glm::dvec3 gyro = toVec(sample.gyro);
+    const glm::dvec3 accel = toVec(sample.accel);
+    const double accelNorm = glm::length(accel);
     if (!lastTimeNs_) {
         lastTimeNs_ = sample.timeNs;
         gyroMean_ = gyro;
         accelMean_ = accel;
         if (accelNorm > 0) {
-            const Vec3 a{accel[0] / accelNorm, accel[1] / accelNorm, accel[2] / accelNorm};
-            q_ = between(a, kUp); // head-frame gravity reaction onto world up
+            q_ = between(accel / accelNorm, kUp); // head-frame gravity reaction onto world up
         }
         return orientation();
     }
@@ -151,34 +110,30 @@ Quaternion OrientationFilter::update(const ImuSample& sample) {
     elapsed_ += dt;
     updateStillness(gyro, accel, dt);
 
-    Vec3 omega{gyro[0] - bias_[0], gyro[1] - bias_[1], gyro[2] - bias_[2]};
+    glm::dvec3 omega = gyro - bias_;
     // Near free fall, or under strong acceleration, the accelerometer says little about gravity.
     if (accelNorm > 0.5 * kGravity && accelNorm < 1.5 * kGravity) {
-        const Vec3 measured{accel[0] / accelNorm, accel[1] / accelNorm, accel[2] / accelNorm};
-        const Vec3 estimated = q_.conjugate().rotate(kUp);
-        const Vec3 error = cross(measured, estimated);
+        const glm::dvec3 measured = accel / accelNorm;
+        const glm::dvec3 estimated = glm::conjugate(q_) * kUp;
         const double gain = elapsed_ < options_.startSeconds ? options_.startGain : options_.gain;
-        for (int i = 0; i < 3; ++i) {
-            omega[i] += gain * error[i];
-        }
+        omega += gain * glm::cross(measured, estimated);
     }
-    const double angle = norm(omega) * dt;
-    q_ = (q_ * Quaternion::fromAxisAngle(omega, angle)).normalized();
+    q_ = glm::normalize(q_ * rotationBy(omega * dt));
     return orientation();
 }
 
 void OrientationFilter::recenter() {
-    const Vec3 forward = q_.rotate({0, 0, 1});
+    const glm::dvec3 forward = q_ * glm::dvec3(0, 0, 1);
     double yaw = 0;
-    if (std::hypot(forward[0], forward[2]) > 0.1) {
-        yaw = std::atan2(forward[0], forward[2]);
+    if (std::hypot(forward.x, forward.z) > 0.1) {
+        yaw = std::atan2(forward.x, forward.z);
     } else {
         // Looking straight up or down: the top of the head points along the heading (or against it).
-        const Vec3 top = q_.rotate(kUp);
-        const double sign = forward[1] > 0 ? -1 : 1;
-        yaw = std::atan2(sign * top[0], sign * top[2]);
+        const glm::dvec3 top = q_ * kUp;
+        const double sign = forward.y > 0 ? -1 : 1;
+        yaw = std::atan2(sign * top.x, sign * top.z);
     }
-    heading_ = Quaternion::fromAxisAngle(kUp, -yaw);
+    heading_ = glm::angleAxis(-yaw, kUp);
 }
 
 } // namespace vkface::capture

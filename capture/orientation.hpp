@@ -13,29 +13,17 @@
 
 #include "capture/source.hpp"
 
-#include <array>
 #include <cstdint>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/vec3.hpp>
 #include <optional>
 
 namespace vkface::capture {
 
-using Vec3 = std::array<double, 3>;
-
-struct Quaternion {
-    double w = 1;
-    double x = 0;
-    double y = 0;
-    double z = 0;
-
-    static Quaternion fromAxisAngle(const Vec3& axis, double radians); // axis need not be unit length
-    Quaternion operator*(const Quaternion& other) const;
-    Quaternion conjugate() const { return {w, -x, -y, -z}; }
-    Quaternion normalized() const;
-    Vec3 rotate(const Vec3& v) const;
-};
+// Rotations are GLM's double-precision quaternions: `q * v` rotates v, `a * b` applies b first.
 
 // The angle of the rotation from a to b, in radians (0 to pi).
-double angleBetween(const Quaternion& a, const Quaternion& b);
+double angleBetween(const glm::dquat& a, const glm::dquat& b);
 
 struct OrientationOptions {
     double gain = 0.5;     // 1/s: how fast the accelerometer pulls the tilt back to gravity
@@ -56,39 +44,39 @@ public:
 
     // Feeds one sample (in time order) and returns orientation(). The first sample sets the tilt from
     // gravity; a step back in time or a pause of over half a second is not integrated across.
-    Quaternion update(const ImuSample& sample);
+    glm::dquat update(const ImuSample& sample);
 
-    Quaternion orientation() const { return (heading_ * q_).normalized(); } // recentered
-    Quaternion uncentered() const { return q_; }
+    glm::dquat orientation() const { return glm::normalize(heading_ * q_); } // recentered
+    glm::dquat uncentered() const { return q_; }
     // The current heading becomes straight ahead: the yaw about world up is zeroed; tilt stays relative to
     // gravity.
     void recenter();
     void reset();
 
-    Vec3 gyroBias() const { return bias_; }
+    glm::dvec3 gyroBias() const { return bias_; }
     bool still() const { return stillForSeconds_ >= options_.stillSeconds; }
     bool initialized() const { return lastTimeNs_.has_value(); }
 
 private:
-    void updateStillness(const Vec3& gyro, const Vec3& accel, double dt);
+    void updateStillness(const glm::dvec3& gyro, const glm::dvec3& accel, double dt);
 
     OrientationOptions options_;
-    Quaternion q_;
-    Quaternion heading_;
-    Vec3 bias_{};
+    glm::dquat q_{1, 0, 0, 0}; // (w, x, y, z): no rotation
+    glm::dquat heading_{1, 0, 0, 0};
+    glm::dvec3 bias_{0.0};
     std::optional<std::int64_t> lastTimeNs_;
     double elapsed_ = 0;
     // Stillness statistics: moving means and variances of the gyroscope and accelerometer.
-    Vec3 gyroMean_{};
-    Vec3 accelMean_{};
+    glm::dvec3 gyroMean_{0.0};
+    glm::dvec3 accelMean_{0.0};
     double gyroVariance_ = 0;
     double accelVariance_ = 0;
     // The current still spell: how long, its samples, their gyroscope sum, and the rotation the gyroscope
     // integrated during it (drift, since the head did not move).
     double stillForSeconds_ = 0;
     double spellSamples_ = 0;
-    Vec3 spellGyroSum_{};
-    Vec3 spellDrift_{};
+    glm::dvec3 spellGyroSum_{0.0};
+    glm::dvec3 spellDrift_{0.0};
     bool spellConfirmed_ = false;
     bool biasLearned_ = false;
 };

@@ -18,7 +18,7 @@ class SyntheticHead {
 public:
     SyntheticHead()
         : noise_(7) {
-        truth_ = Quaternion::fromAxisAngle({1, 0, 0.5}, 25 * kDegree); // a tilted start
+        truth_ = glm::angleAxis(25 * kDegree, glm::normalize(glm::dvec3(1, 0, 0.5))); // a tilted start
     }
 
     // Advances by one sample with body angular velocity omega(t) and returns what the sensor reads.
@@ -26,15 +26,16 @@ public:
     ImuSample step(Omega omega) {
         constexpr int kSubsteps = 20;
         const double dt = 1 / kRate / kSubsteps;
-        Vec3 w{};
+        glm::dvec3 w(0.0);
         for (int i = 0; i < kSubsteps; ++i) {
             w = omega(t_ + (i + 0.5) * dt);
-            truth_ = (truth_ * Quaternion::fromAxisAngle(w, std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) * dt))
-                         .normalized();
+            if (const double rate = glm::length(w); rate > 0) {
+                truth_ = glm::normalize(truth_ * glm::angleAxis(rate * dt, w / rate));
+            }
         }
         t_ += 1 / kRate;
         w = omega(t_);
-        const Vec3 up = truth_.conjugate().rotate({0, kGravity, 0});
+        const glm::dvec3 up = glm::conjugate(truth_) * glm::dvec3(0, kGravity, 0);
         std::normal_distribution<double> gyroNoise(0, 0.004); // rad/s
         std::normal_distribution<double> accelNoise(0, 0.03); // m/s²
         ImuSample s;
@@ -46,22 +47,22 @@ public:
         return s;
     }
 
-    const Quaternion& truth() const { return truth_; }
-    const Vec3& bias() const { return bias_; }
+    const glm::dquat& truth() const { return truth_; }
+    const glm::dvec3& bias() const { return bias_; }
 
 private:
     std::mt19937 noise_;
-    Quaternion truth_;
-    Vec3 bias_{0.012, -0.02, 0.015}; // about 1°/s, a consumer MEMS gyroscope's
+    glm::dquat truth_;
+    glm::dvec3 bias_{0.012, -0.02, 0.015}; // about 1°/s, a consumer MEMS gyroscope's
     double t_ = 0;
 };
 
-Vec3 still(double) {
+glm::dvec3 still(double) {
     return {0, 0, 0};
 }
 
 // Head motion: turns and nods of up to about 60°/s, on all three axes.
-Vec3 moving(double t) {
+glm::dvec3 moving(double t) {
     return {0.8 * std::sin(2 * std::numbers::pi * 0.4 * t), 1.1 * std::sin(2 * std::numbers::pi * 0.25 * t + 1),
             0.5 * std::sin(2 * std::numbers::pi * 0.6 * t + 2)};
 }
@@ -99,7 +100,7 @@ TEST(OrientationFilter, DriftsLessThanADegreePerMinuteWhileStill) {
         filter.update(head.step(still));
     }
     EXPECT_TRUE(filter.still());
-    const Quaternion start = filter.uncentered();
+    const glm::dquat start = filter.uncentered();
     double drift = 0;
     for (int i = 0; i < 60 * kRate; ++i) {
         filter.update(head.step(still));
@@ -117,7 +118,7 @@ TEST(OrientationFilter, WithoutTheBiasEstimateTheSameDataDrifts) {
     for (int i = 0; i < 2 * kRate; ++i) {
         filter.update(head.step(still));
     }
-    const Quaternion start = filter.uncentered();
+    const glm::dquat start = filter.uncentered();
     for (int i = 0; i < 60 * kRate; ++i) {
         filter.update(head.step(still));
     }
@@ -138,40 +139,44 @@ TEST(OrientationFilter, RecenterZeroesTheHeadingAndKeepsTheTilt) {
         filter.update(head.step(still));
     }
     for (int i = 0; i < 2 * kRate; ++i) { // turn the head 60° to the left
-        filter.update(head.step([](double) { return Vec3{0, 30 * kDegree, 0}; }));
+        filter.update(head.step([](double) { return glm::dvec3(0, 30 * kDegree, 0); }));
     }
     for (int i = 0; i < kRate; ++i) {
         filter.update(head.step(still));
     }
     filter.recenter();
-    auto heading = [](const Quaternion& q) {
-        const Vec3 forward = q.rotate({0, 0, 1});
-        return std::atan2(forward[0], forward[2]);
+    auto heading = [](const glm::dquat& q) {
+        const glm::dvec3 forward = q * glm::dvec3(0, 0, 1);
+        return std::atan2(forward.x, forward.z);
     };
-    const Quaternion centered = filter.orientation();
+    const glm::dquat centered = filter.orientation();
     EXPECT_NEAR(heading(centered), 0, 1e-6); // facing straight ahead
     // Gravity still points the same way in the head frame: recentering turns about the vertical only.
-    const Vec3 upBefore = filter.uncentered().conjugate().rotate({0, 1, 0});
-    const Vec3 upAfter = centered.conjugate().rotate({0, 1, 0});
+    const glm::dvec3 upBefore = glm::conjugate(filter.uncentered()) * glm::dvec3(0, 1, 0);
+    const glm::dvec3 upAfter = glm::conjugate(centered) * glm::dvec3(0, 1, 0);
     for (int i = 0; i < 3; ++i) {
         EXPECT_NEAR(upBefore[i], upAfter[i], 1e-9);
     }
     // Later turns are relative to the new centre.
     const double centre = heading(head.truth());
     for (int i = 0; i < kRate; ++i) {
-        filter.update(head.step([](double) { return Vec3{0, -20 * kDegree, 0}; }));
+        filter.update(head.step([](double) { return glm::dvec3(0, -20 * kDegree, 0); }));
     }
     EXPECT_NEAR(heading(filter.orientation()) / kDegree, (heading(head.truth()) - centre) / kDegree, 1.0);
     EXPECT_LT(heading(filter.orientation()) / kDegree, -10);
 }
 
+// The conventions the filter relies on: a quarter turn about up takes forward (+z) to the subject's left
+// (+x), and angleBetween measures the rotation between two orientations whatever their signs.
 TEST(Quaternion, RotatesAndComposes) {
-    const Quaternion quarter = Quaternion::fromAxisAngle({0, 1, 0}, std::numbers::pi / 2);
-    const Vec3 v = quarter.rotate({0, 0, 1});
-    EXPECT_NEAR(v[0], 1, 1e-12);
-    EXPECT_NEAR(v[2], 0, 1e-12);
-    EXPECT_NEAR(angleBetween(quarter * quarter, Quaternion::fromAxisAngle({0, 1, 0}, std::numbers::pi)), 0, 1e-7);
-    EXPECT_NEAR(angleBetween(Quaternion{}, quarter), std::numbers::pi / 2, 1e-12);
+    const glm::dquat quarter = glm::angleAxis(std::numbers::pi / 2, glm::dvec3(0, 1, 0));
+    const glm::dvec3 v = quarter * glm::dvec3(0, 0, 1);
+    EXPECT_NEAR(v.x, 1, 1e-12);
+    EXPECT_NEAR(v.z, 0, 1e-12);
+    const glm::dquat half = glm::angleAxis(std::numbers::pi, glm::dvec3(0, 1, 0));
+    EXPECT_NEAR(angleBetween(quarter * quarter, half), 0, 1e-7);
+    EXPECT_NEAR(angleBetween(quarter * quarter, -half), 0, 1e-7);
+    EXPECT_NEAR(angleBetween(glm::dquat(1, 0, 0, 0), quarter), std::numbers::pi / 2, 1e-12);
 }
 
 } // namespace
