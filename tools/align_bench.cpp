@@ -146,7 +146,7 @@ void setupAlignBench(CLI::App& cmd, GlobalOptions&) {
     cmd.callback([args] { runBench(*args); });
 }
 
-VKFACE_COMMAND_NAMED(alignBench, "align-bench", setupAlignBench);
+VKFACE_COMMAND(align_bench, setupAlignBench);
 
 } // namespace
 

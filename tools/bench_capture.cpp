@@ -234,6 +234,6 @@ void setupBenchCapture(CLI::App& cmd, GlobalOptions&) {
 
 } // namespace
 
-VKFACE_COMMAND_NAMED(benchCapture, "bench-capture", setupBenchCapture);
+VKFACE_COMMAND(bench_capture, setupBenchCapture);
 
 } // namespace vkface::tools

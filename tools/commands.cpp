@@ -23,8 +23,10 @@ int gExitCode = 0;
 
 } // namespace
 
-CommandRegistration::CommandRegistration(const char* name, CommandSetup setup) {
-    registry().push_back({name, setup});
+CommandRegistration::CommandRegistration(const char* identifier, CommandSetup setup) {
+    std::string name = identifier;
+    std::replace(name.begin(), name.end(), '_', '-');
+    registry().push_back({std::move(name), setup});
 }
 
 void addRegisteredCommands(CLI::App& app, GlobalOptions& global) {

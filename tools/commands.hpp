@@ -1,9 +1,10 @@
-// The vkface command line. Each subcommand lives in its own file and registers itself with
-// VKFACE_COMMAND(name, setup) (or VKFACE_COMMAND_NAMED for names like "bench-capture"); main() adds every
-// registered subcommand to the CLI11 app, in name order.
+// The vkface command line. Each subcommand lives in its own file and registers itself with one line,
+// VKFACE_COMMAND(name, setup), where an underscore in the name stands for the command's hyphen; main() adds
+// every registered subcommand to the CLI11 app, in name order.
 //
 //   void setupBench(CLI::App& cmd, GlobalOptions& global) { cmd.description(...); cmd.callback(...); }
-//   VKFACE_COMMAND(bench, setupBench);
+//   VKFACE_COMMAND(bench, setupBench);                  // vkface bench
+//   VKFACE_COMMAND(bench_capture, setupBenchCapture);   // vkface bench-capture
 #pragma once
 
 #include "engine/device.hpp"
@@ -22,7 +23,8 @@ struct GlobalOptions {
 using CommandSetup = void (*)(CLI::App& command, GlobalOptions& global);
 
 struct CommandRegistration {
-    CommandRegistration(const char* name, CommandSetup setup);
+    // `identifier`: the command's name with '_' for '-'.
+    CommandRegistration(const char* identifier, CommandSetup setup);
 };
 
 // Adds every registered subcommand to `app`.
@@ -41,6 +43,3 @@ void fail(const std::string& message);
 } // namespace vkface::tools
 
 #define VKFACE_COMMAND(name, setup) static const ::vkface::tools::CommandRegistration vkfaceCommand_##name(#name, setup)
-// For command names that are not identifiers: VKFACE_COMMAND_NAMED(benchCapture, "bench-capture", setup).
-#define VKFACE_COMMAND_NAMED(id, name, setup)                                                                          \
-    static const ::vkface::tools::CommandRegistration vkfaceCommand_##id(name, setup)
