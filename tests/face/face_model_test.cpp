@@ -68,11 +68,11 @@ std::vector<float> runFresh(Network& net, const std::pair<Tensor, Tensor>& now,
     return net.readOutput(net.outputName(0)).value();
 }
 
-class FaceModelTest : public testing::DeviceTest, public ::testing::WithParamInterface<bool> {};
+class FaceModelRing : public testing::DeviceTest, public ::testing::WithParamInterface<bool> {};
 
 // Frame t through the ring equals frames t and t-k fed fresh, for every t from the first frame on; with
 // shared towers, a tower output reused k frames later equals the whole network run on both frames.
-TEST_P(FaceModelTest, RingMatchesFreshFrames) {
+TEST_P(FaceModelRing, RingMatchesFreshFrames) {
     NetworkConfig config = smallConfig();
     config.sharedTowers = GetParam();
     auto networks = buildFaceNetworks(config, 11);
@@ -123,12 +123,12 @@ TEST_P(FaceModelTest, RingMatchesFreshFrames) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Towers, FaceModelTest, ::testing::Values(false, true),
+INSTANTIATE_TEST_SUITE_P(Towers, FaceModelRing, ::testing::Values(false, true),
                          [](const auto& p) { return p.param ? std::string("shared") : std::string("separate"); });
 
-class FaceModelChecks : public testing::DeviceTest {};
+class FaceModelErrors : public testing::DeviceTest {};
 
-TEST_F(FaceModelChecks, WrongNetworkInASlotIsAnError) {
+TEST_F(FaceModelErrors, WrongNetworkInASlotIsAnError) {
     auto networks = buildFaceNetworks(smallConfig(), 1);
     ASSERT_TRUE(networks);
     std::swap(networks->mouth, networks->eye);
@@ -138,7 +138,7 @@ TEST_F(FaceModelChecks, WrongNetworkInASlotIsAnError) {
         << model.error().message;
 }
 
-TEST_F(FaceModelChecks, ShortFrameIsAnErrorAndMemoryIsSteady) {
+TEST_F(FaceModelErrors, ShortFrameIsAnErrorAndMemoryIsSteady) {
     auto networks = buildFaceNetworks(smallConfig(), 2);
     ASSERT_TRUE(networks);
     FaceModelOptions options;

@@ -14,7 +14,7 @@ using testing::randomMesh;
 using testing::randomWeights;
 using testing::referenceAvatar;
 
-class DeformTest : public vkface::testing::DeviceTest {};
+class DeformPasses : public vkface::testing::DeviceTest {};
 
 // Largest distance between device positions and the double-precision reference.
 double maxError(const std::vector<glm::vec3>& got, const std::vector<glm::dvec3>& want) {
@@ -26,7 +26,7 @@ double maxError(const std::vector<glm::vec3>& got, const std::vector<glm::dvec3>
     return worst;
 }
 
-TEST_F(DeformTest, AllWeightsZeroIsTheNeutralFace) {
+TEST_F(DeformPasses, AllWeightsZeroIsTheNeutralFace) {
     const Avatar& avatar = referenceAvatar();
     auto gpu = GpuAvatar::create(device(), avatar.mesh, avatar.rig.matrix);
     ASSERT_TRUE(gpu) << gpu.error().message;
@@ -37,7 +37,7 @@ TEST_F(DeformTest, AllWeightsZeroIsTheNeutralFace) {
     }
 }
 
-TEST_F(DeformTest, ReferenceHeadIsLinearInItsWeights) {
+TEST_F(DeformPasses, ReferenceHeadIsLinearInItsWeights) {
     const Avatar& avatar = referenceAvatar();
     auto gpu = GpuAvatar::create(device(), avatar.mesh, avatar.rig.matrix);
     ASSERT_TRUE(gpu) << gpu.error().message;
@@ -49,7 +49,7 @@ TEST_F(DeformTest, ReferenceHeadIsLinearInItsWeights) {
     }
 }
 
-TEST_F(DeformTest, SparseTargetsOnAnOddGridMatchTheHost) {
+TEST_F(DeformPasses, SparseTargetsOnAnOddGridMatchTheHost) {
     // 13 × 17 vertices, 7 targets each moving about a third of them, weights outside [0, 1] too.
     const AvatarMesh mesh = randomMesh(13, 17, 7, 0.3f, 5);
     auto gpu = GpuAvatar::create(device(), mesh, identityRetarget(7));
@@ -73,7 +73,7 @@ TEST_F(DeformTest, SparseTargetsOnAnOddGridMatchTheHost) {
     }
 }
 
-TEST_F(DeformTest, WeightsAreReadFromAnotherBufferAtAnElementOffset) {
+TEST_F(DeformPasses, WeightsAreReadFromAnotherBufferAtAnElementOffset) {
     // As the networks' output is bound: batch item 2 of a [3 × 57] buffer, never copied to the host.
     const Avatar& avatar = referenceAvatar();
     auto gpu = GpuAvatar::create(device(), avatar.mesh, avatar.rig.matrix);
@@ -88,7 +88,7 @@ TEST_F(DeformTest, WeightsAreReadFromAnotherBufferAtAnElementOffset) {
     EXPECT_LT(maxError(out->positions, deformReference(avatar.mesh, item2)), 1e-5);
 }
 
-TEST_F(DeformTest, RetargetingMatrixAndBiasApplyOnTheDevice) {
+TEST_F(DeformPasses, RetargetingMatrixAndBiasApplyOnTheDevice) {
     const AvatarMesh mesh = randomMesh(11, 9, 4, 0.5f, 3);
     RetargetMatrix m;
     m.inputCount = 3;
@@ -109,7 +109,7 @@ TEST_F(DeformTest, RetargetingMatrixAndBiasApplyOnTheDevice) {
     EXPECT_LT(maxError(out->positions, deformReference(mesh, targets)), 1e-6);
 }
 
-TEST_F(DeformTest, RecomputedNormalsFollowTheDeformedSurface) {
+TEST_F(DeformPasses, RecomputedNormalsFollowTheDeformedSurface) {
     const Avatar& avatar = referenceAvatar();
     auto gpu = GpuAvatar::create(device(), avatar.mesh, avatar.rig.matrix);
     ASSERT_TRUE(gpu) << gpu.error().message;
@@ -129,7 +129,7 @@ TEST_F(DeformTest, RecomputedNormalsFollowTheDeformedSurface) {
     EXPECT_GT(changed, 500u) << "opening the jaw should turn the normals of the chin and lips";
 }
 
-TEST_F(DeformTest, BlendedNormalsAreTheNormalisedSum) {
+TEST_F(DeformPasses, BlendedNormalsAreTheNormalisedSum) {
     AvatarMesh mesh = randomMesh(9, 7, 3, 0.4f, 8);
     mesh.normalMode = NormalMode::Blend;
     for (std::size_t t = 0; t < mesh.targets.size(); ++t) {
@@ -153,7 +153,7 @@ TEST_F(DeformTest, BlendedNormalsAreTheNormalisedSum) {
     }
 }
 
-TEST_F(DeformTest, AMeshThatBreaksItsInvariantsIsAnError) {
+TEST_F(DeformPasses, AMeshThatBreaksItsInvariantsIsAnError) {
     AvatarMesh mesh = randomMesh(4, 4, 1, 1.0f, 2);
     mesh.indices.push_back(999);
     mesh.indices.push_back(0);

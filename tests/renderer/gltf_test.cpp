@@ -33,9 +33,9 @@ const Sample kSamples[] = {
     {kIct, 28911, 53, 12, NormalMode::Recompute},
 };
 
-class GltfSampleTest : public vkface::testing::DeviceTest, public ::testing::WithParamInterface<Sample> {};
+class GltfSampleAsset : public vkface::testing::DeviceTest, public ::testing::WithParamInterface<Sample> {};
 
-TEST_P(GltfSampleTest, LoadsAndRendersWithItsCounts) {
+TEST_P(GltfSampleAsset, LoadsAndRendersWithItsCounts) {
     const Sample& s = GetParam();
     auto avatar = loadAvatar(assetPath(s.path));
     ASSERT_TRUE(avatar) << avatar.error().message;
@@ -73,7 +73,7 @@ TEST_P(GltfSampleTest, LoadsAndRendersWithItsCounts) {
     EXPECT_GT(compareImages(*rest, *morphed, 8).fractionOver, 0.0) << "the targets should change the image";
 }
 
-INSTANTIATE_TEST_SUITE_P(Assets, GltfSampleTest, ::testing::ValuesIn(kSamples),
+INSTANTIATE_TEST_SUITE_P(Assets, GltfSampleAsset, ::testing::ValuesIn(kSamples),
                          [](const ::testing::TestParamInfo<Sample>& param) {
                              std::string name = std::filesystem::path(param.param.path).stem().string();
                              if (std::string(param.param.path).find("Embedded") != std::string::npos) {

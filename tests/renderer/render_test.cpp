@@ -22,7 +22,7 @@ using testing::ShapeWeights;
 
 constexpr std::uint32_t kWidth = 160, kHeight = 120;
 
-class RenderTest : public vkface::testing::DeviceTest {};
+class HeadsetViews : public vkface::testing::DeviceTest {};
 
 double meanLevel(const Image& image) {
     double sum = 0;
@@ -38,9 +38,9 @@ struct Golden {
     ShapeWeights shapes;
 };
 
-class GoldenTest : public vkface::testing::DeviceTest, public ::testing::WithParamInterface<Golden> {};
+class GoldenImage : public vkface::testing::DeviceTest, public ::testing::WithParamInterface<Golden> {};
 
-TEST_P(GoldenTest, MatchesTheCommittedImage) {
+TEST_P(GoldenImage, MatchesTheCommittedImage) {
     const Golden& g = GetParam();
     ViewSpec view;
     view.kind = g.view;
@@ -65,7 +65,7 @@ TEST_P(GoldenTest, MatchesTheCommittedImage) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(ReferenceHead, GoldenTest,
+INSTANTIATE_TEST_SUITE_P(ReferenceHead, GoldenImage,
                          ::testing::Values(Golden{"neutral_front", ViewKind::Front, {}},
                                            Golden{"jaw_open_mouth", ViewKind::Mouth, {{"jawOpen", 1.0f}}},
                                            Golden{"tongue_out_mouth", ViewKind::Mouth, {{"tongueOut", 1.0f}}},
@@ -76,7 +76,7 @@ INSTANTIATE_TEST_SUITE_P(ReferenceHead, GoldenTest,
                              return name;
                          });
 
-TEST_F(RenderTest, TheMouthCameraSeesEachMouthShapeDifferently) {
+TEST_F(HeadsetViews, TheMouthCameraSeesEachMouthShapeDifferently) {
     // The synthetic user's images must tell shapes apart, or the networks have nothing to learn from.
     ViewSpec view;
     view.kind = ViewKind::Mouth;
@@ -104,7 +104,7 @@ TEST_F(RenderTest, TheMouthCameraSeesEachMouthShapeDifferently) {
     }
 }
 
-TEST_F(RenderTest, BlinkHidesThePupilFromTheEyeCamera) {
+TEST_F(HeadsetViews, BlinkHidesThePupilFromTheEyeCamera) {
     ViewSpec view;
     view.kind = ViewKind::Eye;
     auto open = renderShapes(device(), referenceAvatar(), {}, view, kWidth, kHeight);
@@ -127,7 +127,7 @@ TEST_F(RenderTest, BlinkHidesThePupilFromTheEyeCamera) {
     EXPECT_LT(darkMiddle(*closed), pupil / 10) << "the closed lids should cover the pupil";
 }
 
-TEST_F(RenderTest, LightingGoesFromARoomToTheLedsAlone) {
+TEST_F(HeadsetViews, LightingGoesFromARoomToTheLedsAlone) {
     ViewSpec view;
     view.kind = ViewKind::Mouth;
     auto levelAt = [&](float room, float leds) {
@@ -142,7 +142,7 @@ TEST_F(RenderTest, LightingGoesFromARoomToTheLedsAlone) {
     EXPECT_LT(off, 1.0) << "with the room dark and the LEDs off nothing is lit";
 }
 
-TEST_F(RenderTest, HeadsetCamerasMoveWithTheHeadAndSlip) {
+TEST_F(HeadsetViews, HeadsetCamerasMoveWithTheHeadAndSlip) {
     // In the dark only the headset's LEDs light the face, and they move with the head like the camera: a
     // head rotation leaves the mouth camera's image as it was. Slippage moves camera and LEDs on the head.
     ViewSpec view;
