@@ -1,12 +1,14 @@
 #include "capture/audio.hpp"
 #include "capture/camera_payloads.hpp"
 #include "capture/clock.hpp"
-#include "capture/recorder.hpp"
 #include "capture/replay.hpp"
 #include "capture/scripted_v4l2.hpp"
+#include "capture/session_recorder.hpp"
 #include "capture/v4l2_camera.hpp"
+#include "core/audio_file.hpp"
 #include "tests/capture/fakes.hpp"
 
+#include <algorithm>
 #include <csignal>
 #include <fstream>
 #include <gtest/gtest.h>
@@ -67,10 +69,10 @@ TEST(Session, RecordsEveryStreamAndReplaysItExactly) {
         SyntheticFrameSource eye({33, 25, PixelFormat::Gray8, 60, {}, 16 * kNsPerMs}, start);
         SyntheticImuSource imu(500, start);
         SyntheticAudioSource audio(50, 20, start);
-        RecorderOptions options;
+        SessionRecorderOptions options;
         options.session.codec = codec;
-        Result<std::unique_ptr<Recorder>> recorder =
-            Recorder::start(dir / "session", {&mouth, &eye, &imu, &audio}, options);
+        Result<std::unique_ptr<SessionRecorder>> recorder =
+            SessionRecorder::start(dir / "session", {&mouth, &eye, &imu, &audio}, options);
         ASSERT_TRUE(recorder.ok()) << recorder.error().message;
         ASSERT_TRUE(
             (*recorder)->cue({{"kind", "sentence"}, {"name", "The birch canoe slid on the smooth planks."}}).ok());
@@ -139,10 +141,11 @@ TEST(Session, AFullDiskStopsTheRecordingCleanlyAndKeepsWhatWasWritten) {
     FullDisk disk(400'000);
     SyntheticFrameSource mouth({64, 48, PixelFormat::Rgb8, std::nullopt, {}, 0});
     SyntheticImuSource imu(1'000'000);
-    RecorderOptions options;
+    SessionRecorderOptions options;
     options.session.io = &disk;
     options.session.codec = VideoCodec::Raw;
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "session", {&mouth, nullptr, &imu}, options);
+    Result<std::unique_ptr<SessionRecorder>> recorder =
+        SessionRecorder::start(dir / "session", {&mouth, nullptr, &imu}, options);
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30)) << "the recording did not stop";
     ASSERT_TRUE((*recorder)->failure());
@@ -174,9 +177,10 @@ TEST(Session, ARecordingKilledMidWriteReplaysEveryCompleteFrame) {
     if (child == 0) {
         SyntheticFrameSource mouth({kWidth, kHeight, PixelFormat::Rgb8, std::nullopt, {}, 0});
         SyntheticImuSource imu(100'000'000);
-        RecorderOptions options;
+        SessionRecorderOptions options;
         options.session.codec = VideoCodec::Raw; // big records: a kill is likely to land inside one
-        Result<std::unique_ptr<Recorder>> recorder = Recorder::start(folder, {&mouth, nullptr, &imu}, options);
+        Result<std::unique_ptr<SessionRecorder>> recorder =
+            SessionRecorder::start(folder, {&mouth, nullptr, &imu}, options);
         if (!recorder.ok()) {
             _exit(2);
         }
@@ -239,9 +243,10 @@ TEST(Session, ACameraUnpluggedWhileRecordingLeavesAGapAndRecordingGoesOn) {
     options.reconnect = {1'000'000, 4'000'000};
     Result<std::unique_ptr<V4l2Camera>> camera = V4l2Camera::open(v4l2, options);
     ASSERT_TRUE(camera.ok());
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {camera->get()}, {.prompts = false});
+    Result<std::unique_ptr<SessionRecorder>> recorder =
+        SessionRecorder::start(dir / "s", {camera->get()}, {.prompts = false});
     ASSERT_TRUE(recorder.ok());
-    Recorder& r = **recorder;
+    SessionRecorder& r = **recorder;
     ASSERT_TRUE(waitUntil([&] { return r.progress(StreamId::Mouth).source.gaps == 1; }, 30));
     std::this_thread::sleep_for(std::chrono::milliseconds(50)); // away for a while
     v4l2.replug("/dev/video0", "/dev/video1");
@@ -280,7 +285,8 @@ TEST(Session, ASourceThatFailsStopsTheRecordingWithItsReason) {
     TempDir dir;
     Failing failing;
     SyntheticImuSource imu(100'000'000);
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {&failing, nullptr, &imu}, {});
+    Result<std::unique_ptr<SessionRecorder>> recorder =
+        SessionRecorder::start(dir / "s", {&failing, nullptr, &imu}, {});
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
     Result<RecordingSummary> stopped = (*recorder)->stop("not reached");
@@ -296,7 +302,7 @@ TEST(Session, ASourceThatFailsStopsTheRecordingWithItsReason) {
 TEST(Session, ATruncatedFileOfAFinishedSessionIsAnError) {
     TempDir dir;
     SyntheticFrameSource mouth({16, 16, PixelFormat::Rgb8, 10, {}, kNsPerMs});
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {&mouth}, {.prompts = false});
+    Result<std::unique_ptr<SessionRecorder>> recorder = SessionRecorder::start(dir / "s", {&mouth}, {.prompts = false});
     ASSERT_TRUE(recorder.ok());
     ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
     ASSERT_TRUE((*recorder)->stop("done").ok());
@@ -334,37 +340,87 @@ TEST(Session, RefusesFoldersItShouldNotTouch) {
     EXPECT_NE(SessionReader::open(dir.path()).error().message.find("not valid JSON"), std::string::npos);
 }
 
+// A clock the test owns: it reads a set time, and a sleep records its deadline and moves the time there at once.
+class FakeClock final : public Clock {
+public:
+    explicit FakeClock(std::int64_t nowNs)
+        : now_(nowNs) {}
+    std::int64_t nowNs() override { return now_; }
+    void sleepUntilNs(std::int64_t deadlineNs) override {
+        deadlines.push_back(deadlineNs);
+        now_ = std::max(now_, deadlineNs);
+    }
+    std::vector<std::int64_t> deadlines;
+
+private:
+    std::int64_t now_;
+};
+
 TEST(Replay, KeepsTheRecordedTimingOrRunsAsFastAsAsked) {
     TempDir dir;
-    SyntheticFrameSource mouth({16, 16, PixelFormat::Rgb8, 10, {}, 20 * kNsPerMs}, monotonicNs());
-    Result<std::unique_ptr<Recorder>> recorder = Recorder::start(dir / "s", {&mouth}, {.prompts = false});
-    ASSERT_TRUE(recorder.ok());
-    ASSERT_TRUE(waitUntil([&] { return (*recorder)->stopped(); }, 30));
-    ASSERT_TRUE((*recorder)->stop("done").ok());
-    for (double speed : {1.0, 0.0}) {
+    // Written directly, so every record's offset from the session's start is known exactly: mouth frames
+    // 20 ms apart from 5 ms on (a gap in the place of the fourth), and two IMU samples between them.
+    Result<std::unique_ptr<SessionWriter>> writer = SessionWriter::create(
+        dir / "s", SessionLayout().with(StreamId::Mouth, "synthetic video").with(StreamId::Imu, "synthetic IMU"));
+    ASSERT_TRUE(writer.ok()) << writer.error().message;
+    const std::int64_t sessionStart = SessionReader::open(dir / "s")->manifest()["startNs"].get<std::int64_t>();
+    const std::vector<std::int64_t> mouthMs{5, 25, 45, 65, 85};
+    const std::vector<std::int64_t> imuMs{10, 30};
+    for (std::size_t k = 0; k < mouthMs.size(); ++k) {
+        const std::int64_t t = sessionStart + mouthMs[k] * kNsPerMs;
+        if (k == 3) {
+            ASSERT_TRUE((*writer)->writeGap(StreamId::Mouth, t).ok());
+            continue;
+        }
+        Frame frame;
+        frame.reshape(8, 8, PixelFormat::Gray8);
+        frame.sequence = k;
+        frame.timeNs = t;
+        ASSERT_TRUE((*writer)->writeFrame(StreamId::Mouth, frame).ok());
+    }
+    for (std::int64_t ms : imuMs) {
+        ASSERT_TRUE((*writer)->writeImu({.timeNs = sessionStart + ms * kNsPerMs}).ok());
+    }
+    ASSERT_TRUE((*writer)->finish("done").ok());
+
+    constexpr std::int64_t kWallStart = 7'000'000'000'000; // far from the session's times, so never mixed up
+    struct Speed {
+        std::int64_t times; // speed = times / per: faster, slower, as recorded, or 0: as fast as possible
+        std::int64_t per;
+    };
+    for (Speed speedRatio : {Speed{1, 1}, Speed{2, 1}, Speed{1, 2}, Speed{0, 1}}) {
+        const double speed = static_cast<double>(speedRatio.times) / static_cast<double>(speedRatio.per);
         SCOPED_TRACE(speed);
-        Result<std::unique_ptr<Replay>> replay = openReplay(dir / "s", {.speed = speed});
-        ASSERT_TRUE(replay.ok());
-        const std::int64_t sessionStart = (*replay)->session.manifest().value("startNs", std::int64_t{0});
+        FakeClock clock(kWallStart);
+        Result<std::unique_ptr<Replay>> replay = openReplay(dir / "s", {.speed = speed, .clock = &clock});
+        ASSERT_TRUE(replay.ok()) << replay.error().message;
         Frame frame;
         std::vector<std::int64_t> recorded;
-        const std::int64_t start = monotonicNs(); // before the first frame is asked for, when the clock starts
-        while ((*replay)->mouth->next(frame).value() == SourceEvent::Frame) {
-            recorded.push_back(frame.timeNs);
+        Result<SourceEvent> event = SourceEvent::Frame;
+        while ((event = (*replay)->mouth->next(frame)).ok() && *event != SourceEvent::End) {
+            if (*event == SourceEvent::Frame) {
+                recorded.push_back(frame.timeNs - sessionStart);
+            }
         }
-        const double elapsed = static_cast<double>(monotonicNs() - start) / 1e6;
-        ASSERT_EQ(recorded.size(), 10u);
-        EXPECT_EQ(recorded.back() - recorded.front(), 9 * 20 * kNsPerMs) << "the frames keep their recorded times";
-        // An item recorded at t is released (t - session start) / speed after the first was asked for. The
-        // session starts a little after the synthetic source's first frame (the recorder's set-up), so the
-        // last frame is due a little under 9 frame periods of 20 ms after the start.
-        const double due = static_cast<double>(recorded.back() - sessionStart) / 1e6;
-        ASSERT_GT(due, 90) << "the recorder took more than 90 ms to start; the recording is too short to time";
-        if (speed > 0) {
-            EXPECT_GE(elapsed, due / speed);
-        } else {
-            EXPECT_LT(elapsed, due / 2) << "as fast as possible does not wait for the recorded times";
+        ASSERT_TRUE(event.ok()) << event.error().message;
+        EXPECT_EQ(recorded, (std::vector<std::int64_t>{5 * kNsPerMs, 25 * kNsPerMs, 45 * kNsPerMs, 85 * kNsPerMs}))
+            << "the frames keep their recorded times";
+        ImuSample sample;
+        while ((*replay)->imu->next(sample).value() == SourceEvent::Frame) {
         }
+        if (speed == 0) {
+            EXPECT_TRUE(clock.deadlines.empty()) << "as fast as possible waits for nothing";
+            continue;
+        }
+        // Each record, the gap included, is due (its time - the session's start) / speed after the first was
+        // asked for; the IMU stream runs on the same clock.
+        std::vector<std::int64_t> due;
+        for (const std::vector<std::int64_t>* stream : {&mouthMs, &imuMs}) {
+            for (std::int64_t ms : *stream) {
+                due.push_back(kWallStart + ms * kNsPerMs * speedRatio.per / speedRatio.times);
+            }
+        }
+        EXPECT_EQ(clock.deadlines, due);
     }
 }
 
@@ -376,7 +432,8 @@ TEST(Audio, ExportsAWavFileOfTheTrack) {
     for (std::uint64_t i = 0; i < 4800; ++i) {
         track.samples.push_back(SyntheticAudioSource::sample(i));
     }
-    ASSERT_TRUE(writeWav(dir / "a.wav", track).ok());
+    ASSERT_TRUE(
+        writeWav(dir / "a.wav", track.samples, {.sampleRate = track.sampleRate, .channels = track.channels}).ok());
     SF_INFO info{};
     SNDFILE* file = sf_open((dir / "a.wav").c_str(), SFM_READ, &info);
     ASSERT_NE(file, nullptr);
