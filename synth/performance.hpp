@@ -49,11 +49,11 @@ struct SessionConditions {
 struct Identity {
     std::uint32_t seed = 0;
     renderer::Appearance appearance;
-    align::Voice voice;           // espeak-ng voice, speed (words per minute) and pitch
-    double tempo = 1.0;           // personal tempo of expressions, blinks and pauses (> 1 is faster)
-    float expressiveness = 1.0f;  // scales how far expressions and visemes go, within [0.6, 1.3]
-    float blinksPerMinute = 17;   // natural rates are about 10-25
-    float slippageScale = 1.0f;   // how loosely this subject wears the headset
+    align::Voice voice;          // espeak-ng voice, speed (words per minute) and pitch
+    double tempo = 1.0;          // personal tempo of expressions, blinks and pauses (> 1 is faster)
+    float expressiveness = 1.0f; // scales how far expressions and visemes go, within [0.6, 1.3]
+    float blinksPerMinute = 17;  // natural rates are about 10-25
+    float slippageScale = 1.0f;  // how loosely this subject wears the headset
 
     // A plausible random subject; the same seed gives the same subject everywhere.
     static Identity random(std::uint32_t seed);
@@ -75,39 +75,52 @@ struct Segment {
 // What the subject is asked to do, in order. Items are separated by neutral stretches.
 struct ScriptItem {
     SegmentKind kind = SegmentKind::Neutral;
-    std::string text;        // the sentence to speak, or the expression's name (see expressionNames())
-    double seconds = 0;      // how long to hold an expression or a neutral stretch (0: a natural length)
-    std::string overlay;     // an expression held while speaking a sentence ("smile" while talking), or empty
+    std::string text;    // the sentence to speak, or the expression's name (see expressionNames())
+    double seconds = 0;  // how long to hold an expression or a neutral stretch (0: a natural length)
+    std::string overlay; // an expression held along with the item, or empty: while speaking a sentence
+                         // ("smile" while talking), or an eye-region one with a mouth expression ("browsUp"
+                         // while puffing the cheeks: the two cameras see separate regions)
 };
 
 struct Script {
     std::vector<ScriptItem> items;
 
     // The paper's protocol for one subject: `sentences` (Harvard sentences) spoken, each FACS mouth
-    // expression held `repetitions` times, the eye-region expressions, blinks throughout, some sentences
-    // spoken with an expression overlaid, neutral stretches around everything; order shuffled by `seed`.
+    // expression and speech pose held `repetitions` times, each eye-region expression `repetitions` times
+    // (overlaid on mouth expressions, so the protocol is no longer than it must be), blinks throughout, some
+    // sentences spoken with an expression overlaid, neutral stretches around everything; order shuffled by
+    // `seed`.
     static Script protocol(const std::vector<std::string>& sentences, std::uint32_t seed, int repetitions = 2);
 };
 
 // The expressions a script may name: the FACS mouth set and the eye-region set.
 std::vector<std::string> expressionNames();
 
+// Checks what espeak-ng would not say: a rate outside [80, 450] words per minute, a pitch outside
+// [0, 100], a variant ("+f3") espeak-ng-data does not have (espeak-ng itself ignores those silently). An
+// unknown base voice is reported by espeak-ng when the first sentence is spoken.
+Result<void> validateVoice(const align::Voice& voice);
+
 struct Performance {
     static constexpr double kCurveRate = 240; // samples per second of every curve
+    // A curve sample is neutral (1) when every lower-face weight (the first rig::kLowerFaceCount shapes:
+    // speech and FACS mouth) is below this, and expressive (0) otherwise. The eye region does not count: a
+    // blink or a raised brow leaves the mouth neutral. Between two samples neutralAt() interpolates.
+    static constexpr float kNeutralThreshold = 0.05f;
 
     Identity identity;
-    double duration = 0;                      // seconds
-    std::vector<Weights> weights;             // one per curve sample, rig order, each in [0, 1]
-    std::vector<float> neutral;               // one per curve sample: 1 neutral, 0 expressive
-    std::vector<glm::quat> head;              // one per curve sample: the head's rotation (IMU frame)
-    align::Audio audio;                       // espeak-ng's audio, placed at the sentences' times
-    std::vector<align::Phoneme> phonemes;     // onsets in the performance's time
+    double duration = 0;                  // seconds
+    std::vector<Weights> weights;         // one per curve sample, rig order, each in [0, 1]
+    std::vector<float> neutral;           // one per curve sample: 1 neutral, 0 expressive (kNeutralThreshold)
+    std::vector<glm::quat> head;          // one per curve sample: the head's rotation (IMU frame)
+    align::Audio audio;                   // espeak-ng's audio, placed at the sentences' times
+    std::vector<align::Phoneme> phonemes; // onsets in the performance's time
     std::vector<Segment> segments;
 
     // Linear interpolation between curve samples; t clamped to [0, duration].
     Weights weightsAt(double t) const;
     float neutralAt(double t) const;
-    glm::quat headAt(double t) const;         // slerp
+    glm::quat headAt(double t) const;            // slerp
     glm::vec3 angularVelocityAt(double t) const; // rad/s in the head frame, what the gyroscope reports
     std::size_t sampleCount() const { return weights.size(); }
 };
