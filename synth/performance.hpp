@@ -50,7 +50,7 @@ struct Identity {
     std::uint32_t seed = 0;
     renderer::Appearance appearance;
     align::Voice voice;          // espeak-ng voice, speed (words per minute) and pitch
-    double tempo = 1.0;          // personal tempo of expressions, blinks and pauses (> 1 is faster)
+    double tempo = 1.0;          // personal tempo of expressions, pauses and head sway (> 1 is faster)
     float expressiveness = 1.0f; // scales how far expressions and visemes go, within [0.6, 1.3]
     float blinksPerMinute = 17;  // natural rates are about 10-25
     float slippageScale = 1.0f;  // how loosely this subject wears the headset
@@ -93,7 +93,8 @@ struct Script {
     static Script protocol(const std::vector<std::string>& sentences, std::uint32_t seed, int repetitions = 2);
 };
 
-// The expressions a script may name: the FACS mouth set and the eye-region set.
+// The expressions a script may name: the FACS mouth set, speech poses (visemes held silently) and the
+// eye-region set (synth/expressions.hpp).
 std::vector<std::string> expressionNames();
 
 // Checks what espeak-ng would not say: a rate outside [80, 450] words per minute, a pitch outside
