@@ -223,19 +223,19 @@ Result<Performance> perform(const Identity& identity, const Script& script) {
     Random rng(derive(identity.seed, {hash, kTimelineStream}));
     Timeline line;
     double t = rng.uniform(0.8, 1.4) / tempo;
-    line.segments.push_back({SegmentKind::Neutral, "", 0, t});
+    line.segments.push_back({SegmentKind::Neutral, "", 0, t, ""});
     std::size_t sentence = 0;
     for (std::size_t k = 0; k < script.items.size(); ++k) {
         const ScriptItem& item = script.items[k];
         if (k > 0) {
             const double gap = rng.uniform(0.4, 1.0) / tempo;
-            line.segments.push_back({SegmentKind::Neutral, "", t, t + gap});
+            line.segments.push_back({SegmentKind::Neutral, "", t, t + gap, ""});
             t += gap;
         }
         switch (item.kind) {
         case SegmentKind::Neutral: {
             const double length = item.seconds > 0 ? item.seconds : rng.uniform(1.2, 2.2) / tempo;
-            line.segments.push_back({SegmentKind::Neutral, "", t, t + length});
+            line.segments.push_back({SegmentKind::Neutral, "", t, t + length, ""});
             t += length;
             break;
         }
@@ -250,7 +250,7 @@ Result<Performance> perform(const Identity& identity, const Script& script) {
                 const double next = p + 1 < s.phonemes.size() ? start + s.phonemes[p + 1].onset : end;
                 line.phonemes.push_back({s.phonemes[p].name, onset, std::max(onset, next)});
             }
-            line.segments.push_back({SegmentKind::Sentence, item.text, start, end});
+            line.segments.push_back({SegmentKind::Sentence, item.text, start, end, item.overlay});
             t = end;
             if (!item.overlay.empty()) {
                 PlacedExpression e;
@@ -279,7 +279,7 @@ Result<Performance> perform(const Identity& identity, const Script& script) {
             e.amplitude = scaleOf(*e.expression) * rng.uniformf(0.9f, 1.05f);
             const SegmentKind kind =
                 e.expression->region == ExpressionRegion::Eye ? SegmentKind::EyeExpression : SegmentKind::Expression;
-            line.segments.push_back({kind, item.text, t, e.envelope.end()});
+            line.segments.push_back({kind, item.text, t, e.envelope.end(), item.overlay});
             t = e.envelope.end();
             line.expressions.push_back(e);
             if (!item.overlay.empty()) {
@@ -297,7 +297,7 @@ Result<Performance> perform(const Identity& identity, const Script& script) {
         }
     }
     const double tail = rng.uniform(0.8, 1.2) / tempo;
-    line.segments.push_back({SegmentKind::Neutral, "", t, t + tail});
+    line.segments.push_back({SegmentKind::Neutral, "", t, t + tail, ""});
     line.duration = t + tail;
 
     Performance out;

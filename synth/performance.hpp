@@ -70,6 +70,7 @@ struct Segment {
     std::string label; // the sentence's text, or the expression's name ("smile", "cheekPuff", ...)
     double start = 0;  // seconds
     double end = 0;
+    std::string overlay; // the expression held along with it (ScriptItem::overlay), or empty
 };
 
 // What the subject is asked to do, in order. Items are separated by neutral stretches.

@@ -210,6 +210,7 @@ TEST(Performance, SmilesWhileTalking) {
     const auto seg = std::find_if(p.segments.begin(), p.segments.end(),
                                   [](const Segment& s) { return s.kind == SegmentKind::Sentence; });
     ASSERT_NE(seg, p.segments.end());
+    EXPECT_EQ(seg->overlay, "smile");
     const double middle = 0.5 * (seg->start + seg->end);
     const Weights w = p.weightsAt(middle);
     EXPECT_GT(w[*rig::indexOf("mouthSmileLeft")], 0.3f);
