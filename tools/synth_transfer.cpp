@@ -136,6 +136,6 @@ void setupSynthTransfer(CLI::App& cmd, GlobalOptions&) {
 
 } // namespace
 
-VKFACE_COMMAND_NAMED(synthTransfer, "synth-transfer", setupSynthTransfer);
+VKFACE_COMMAND(synth_transfer, setupSynthTransfer);
 
 } // namespace vkface::tools
