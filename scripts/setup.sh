@@ -13,8 +13,9 @@ packages=(
     libtinygltf-dev libstb-dev libopencv-dev libopencv-dnn-dev libprotobuf-dev protobuf-compiler libonnx-dev
     libv4l-dev libhidapi-dev liblo-dev libsndfile1-dev libfftw3-dev libasound2-dev zlib1g-dev libzstd-dev
     libsamplerate0-dev libopenblas-serial-dev libespeak-ng-dev libcsv-dev # align/: resampling, GEMM, speech, CSV
-    # test-time tools: speech synthesis and tempo changes for alignment tests, a virtual X server for windows
-    espeak-ng sox xvfb xauth
+    # test-time tools: speech synthesis and tempo changes for alignment tests, a virtual X server for windows,
+    # an OSC receiver for the streamers
+    espeak-ng sox xvfb xauth liblo-tools
     python3-torch # a reference for ONNX models (tests/engine/pytorch)
 )
 
