@@ -1,17 +1,24 @@
-// vkface view: shows an avatar in a window, animated by a CSV of rig weights (looped at its frame rate) or,
-// without one, by a tour of the rig's shapes, each rising and falling in turn.
+// vkface view: shows an avatar in a window, animated by a CSV of rig weights (looped at its frame rate), by
+// the raw weights stream of `vkface run` on this or another machine (--listen, stream/raw_udp.hpp) or,
+// without either, by a tour of the rig's shapes, each rising and falling in turn. With --listen and
+// --no-window it renders each newest packet offscreen instead (for machines and tests without a display).
 #include "tools/commands.hpp"
 
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
+#include "renderer/offscreen.hpp"
 #include "renderer/weight_csv.hpp"
 #include "renderer/window.hpp"
 #include "rig/rig.hpp"
+#include "stream/raw_udp.hpp"
 
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <optional>
 
 namespace vkface::tools {
 
@@ -28,8 +35,89 @@ struct ViewOptions {
     std::string view = "front";
     int width = 800, height = 600;
     double fps = 30.0;
-    int frames = 0; // 0: until the window is closed
+    int frames = 0;     // 0: until the window is closed
+    std::string listen; // [ADDR:]PORT of the raw weights stream; empty: not listening
+    bool noWindow = false;
+    std::string out; // with --no-window: the last frame as a PNG
 };
+
+volatile std::sig_atomic_t gStop = 0;
+void requestStop(int) {
+    gStop = 1;
+}
+
+// The raw stream's listener and the newest weights it accepted (none yet: the neutral face).
+struct Listening {
+    stream::RawUdpListener listener;
+    std::vector<float> weights = std::vector<float>(rig::kShapeCount, 0.0f);
+    std::optional<stream::RawFrame> last;
+
+    bool update(std::chrono::milliseconds wait) {
+        std::optional<stream::RawFrame> f = wait.count() > 0 ? listener.wait(wait) : listener.poll();
+        if (f) {
+            weights.assign(f->weights.begin(), f->weights.end());
+            last = f;
+        }
+        return f.has_value();
+    }
+    void printSummary() const {
+        fmt::print("raw stream on {}: {}\n", listener.endpoint().describe(), listener.stats().describe());
+        if (last) {
+            fmt::print("last packet: sequence {} from sender {:08x}, time {:.3f} s\n", last->sequence, last->senderId,
+                       last->time);
+        }
+        std::fflush(stdout);
+    }
+};
+
+Result<std::optional<Listening>> startListening(const ViewOptions& o) {
+    if (o.listen.empty()) {
+        return std::optional<Listening>();
+    }
+    VKFACE_ASSIGN(const stream::Endpoint at, stream::parseEndpoint(o.listen));
+    VKFACE_ASSIGN(stream::RawUdpListener listener, stream::RawUdpListener::create({.bind = at}));
+    fmt::print("listening on {} for raw weights packets\n", listener.endpoint().describe());
+    std::fflush(stdout);
+    // Ctrl-C (or a kill) ends the view normally, so that the counts are printed.
+    std::signal(SIGINT, requestStop);
+    std::signal(SIGTERM, requestStop);
+    return std::optional<Listening>(Listening{std::move(listener)});
+}
+
+// --no-window: one offscreen frame per newest accepted packet, until --frames or a stop signal.
+Result<void> runHeadless(const ViewOptions& o, const GlobalOptions& global, const Avatar& avatar, const ViewSpec& view,
+                         Listening& listening) {
+    std::unique_ptr<DeviceContext> device = openDevice(global);
+    if (!device) {
+        return makeError("no Vulkan device");
+    }
+    fmt::print("device: {}\n", device->describe());
+    std::fflush(stdout);
+    const auto width = std::uint32_t(o.width), height = std::uint32_t(o.height);
+    VKFACE_ASSIGN(GpuAvatar gpu, GpuAvatar::create(*device, avatar.mesh, avatar.rig.matrix));
+    VKFACE_ASSIGN(OffscreenRenderer renderer, OffscreenRenderer::create(*device, gpu, width, height));
+    const FrameSetup setup = frameSetup(view, avatar.mesh, width, height);
+    std::optional<Image> image;
+    int drawn = 0;
+    while (gStop == 0 && (o.frames == 0 || drawn < o.frames)) {
+        if (!listening.update(std::chrono::milliseconds(100))) {
+            continue;
+        }
+        renderer.setWeights(listening.weights);
+        VKFACE_ASSIGN(image, renderer.render(setup));
+        ++drawn;
+    }
+    fmt::print("rendered {} frame{}\n", drawn, drawn == 1 ? "" : "s");
+    listening.printSummary();
+    if (!o.out.empty()) {
+        if (!image) {
+            return makeError(fmt::format("no packet arrived, so there is no frame to write to {}", o.out));
+        }
+        VKFACE_TRY(writePng(o.out, *image));
+        fmt::print("wrote the last frame to {}\n", o.out);
+    }
+    return {};
+}
 
 // The tour: shape k rises and falls over one second, then the next.
 std::vector<float> tourWeights(double seconds) {
@@ -62,6 +150,20 @@ Result<void> runView(const ViewOptions& o, const GlobalOptions& global) {
     }
     ViewSpec view;
     VKFACE_ASSIGN(view.kind, parseViewKind(o.view));
+    if (!o.listen.empty() && !o.weights.empty()) {
+        return makeError("--listen and --weights both give the weights: choose one");
+    }
+    if (o.noWindow && o.listen.empty()) {
+        return makeError("--no-window renders what --listen receives: give --listen [ADDR:]PORT "
+                         "(`vkface render` draws a CSV headless)");
+    }
+    if (!o.out.empty() && !o.noWindow) {
+        return makeError("--out writes the last frame of --no-window; add --no-window");
+    }
+    VKFACE_ASSIGN(std::optional<Listening> listening, startListening(o));
+    if (o.noWindow) {
+        return runHeadless(o, global, avatar, view, *listening);
+    }
 
     VKFACE_ASSIGN(Window window,
                   Window::open("vkface: " + avatar.mesh.name, std::uint32_t(o.width), std::uint32_t(o.height)));
@@ -79,16 +181,20 @@ Result<void> runView(const ViewOptions& o, const GlobalOptions& global) {
     const auto start = Clock::now();
     auto lastReport = start;
     std::uint64_t reported = 0;
-    while (!window.shouldClose()) {
+    while (!window.shouldClose() && gStop == 0) {
         window.pollEvents();
         if (window.framebufferSize().width == 0 || window.framebufferSize().height == 0) {
             window.waitEvents(0.1); // minimised: nothing to draw
             continue;
         }
         const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        if (listening) {
+            listening->update(std::chrono::milliseconds(0));
+        }
         const std::vector<float> weights =
-            track.empty() ? tourWeights(seconds)
-                          : track[static_cast<std::size_t>(seconds * o.fps) % track.size()].weights;
+            listening       ? listening->weights
+            : track.empty() ? tourWeights(seconds)
+                            : track[static_cast<std::size_t>(seconds * o.fps) % track.size()].weights;
         const VkExtent2D extent = presenter.extent();
         VKFACE_TRY(presenter.drawFrame(
             frameSetup(view, avatar.mesh, std::max(extent.width, 1u), std::max(extent.height, 1u)), weights));
@@ -104,12 +210,16 @@ Result<void> runView(const ViewOptions& o, const GlobalOptions& global) {
             window.requestClose();
         }
     }
+    if (listening) {
+        listening->printSummary();
+    }
     return {};
 }
 
 void setupView(CLI::App& cmd, GlobalOptions& global) {
     static ViewOptions o;
-    cmd.description("Show an avatar in a window, animated by rig weights or by a tour of the rig's shapes");
+    cmd.description("Show an avatar in a window, animated by rig weights, by the raw weights stream of `vkface run` "
+                    "(--listen) or by a tour of the rig's shapes");
     cmd.add_option("--avatar", o.avatar, "'reference' (the procedural head) or a .gltf/.glb file")
         ->capture_default_str();
     cmd.add_option("--mapping", o.mapping, "JSON file mapping a glTF avatar's target names to rig shapes");
@@ -120,6 +230,13 @@ void setupView(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--width", o.width, "window width")->capture_default_str()->check(CLI::Range(1, 8192));
     cmd.add_option("--height", o.height, "window height")->capture_default_str()->check(CLI::Range(1, 8192));
     cmd.add_option("--frames", o.frames, "close after this many frames (0: when the window is closed)");
+    cmd.add_option("--listen", o.listen,
+                   "receive the raw weights stream on [ADDR:]PORT (ADDR defaults to 127.0.0.1; 0.0.0.0 for other "
+                   "machines; PORT 0 picks a free one). The counts of packets received and dropped are printed at "
+                   "exit");
+    cmd.add_flag("--no-window", o.noWindow,
+                 "with --listen: render each newest packet offscreen instead of in a window (--frames counts them)");
+    cmd.add_option("--out", o.out, "with --no-window: write the last frame to this PNG file");
     cmd.callback([&global] {
         if (Result<void> r = runView(o, global); !r) {
             fail(r.error().message);
