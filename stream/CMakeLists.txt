@@ -12,3 +12,7 @@ target_link_libraries(vkface_stream
     PUBLIC vkface_core vkface_rig
     PRIVATE PkgConfig::LIBLO ZLIB::ZLIB nlohmann_json::nlohmann_json fmt::fmt)
 vkface_warnings(vkface_stream)
+if(VKFACE_FUZZ)
+    # Coverage feedback for tests/fuzz/raw_packet_fuzz from the code it exercises.
+    target_compile_options(vkface_stream PRIVATE -fsanitize=fuzzer-no-link)
+endif()

@@ -4,7 +4,7 @@
 //   VKFACE_ASSIGN(auto sender, stream::RawUdpSender::create({.to = {"127.0.0.1", stream::kDefaultRawPort}}));
 //   sender.send(weights, seconds);                       // never blocks; nobody listening is fine
 //
-//   VKFACE_ASSIGN(auto listener, stream::RawUdpListener::create({}));   // 127.0.0.1, a free port
+//   VKFACE_ASSIGN(auto listener, stream::RawUdpListener::create({}));   // 127.0.0.1:9870
 //   if (std::optional<stream::RawFrame> f = listener.poll()) { ... f->weights ... }
 //   fmt::print("{}\n", listener.stats().describe());
 //

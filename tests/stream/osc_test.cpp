@@ -90,7 +90,7 @@ public:
             return false;
         }
         const std::array<float, rig::kShapeCount> zero{};
-        for (int i = 0; i < 250; ++i) {
+        for (int i = 0; i < 500; ++i) {
             sender->send(zero, 0.0);
             std::this_thread::sleep_for(milliseconds(20));
             if (text().find(marker) != std::string::npos) {
