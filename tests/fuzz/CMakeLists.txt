@@ -19,8 +19,9 @@ vkface_warnings(onnx_fuzz)
 #   build-fuzz/tests/fuzz/raw_packet_fuzz -max_total_time=300 -max_len=600 -dict=tests/fuzz/raw_packet.dict \
 #       -artifact_prefix=fuzz-out/artifacts/ fuzz-out/raw tests/stream/raw_packet_corpus
 if(TARGET vkface_stream)
+    find_package(ZLIB REQUIRED)
     add_executable(raw_packet_fuzz raw_packet_fuzz.cpp)
-    target_link_libraries(raw_packet_fuzz PRIVATE vkface_stream)
+    target_link_libraries(raw_packet_fuzz PRIVATE vkface_stream ZLIB::ZLIB)
     target_compile_options(raw_packet_fuzz PRIVATE -fsanitize=fuzzer)
     target_link_options(raw_packet_fuzz PRIVATE -fsanitize=fuzzer)
     vkface_warnings(raw_packet_fuzz)
