@@ -6,7 +6,9 @@
 //   ARKit's name (`/jawOpen`, `/mouthFunnel`, `/tongueOut`) or, for shapes ARKit lacks, the Unified
 //   Expressions name in lower camel case (`/tongueUp`, `/tongueSquish`); cheekPuff and cheekSuck split into
 //   `/cheekPuffLeft` and `/cheekPuffRight`, ... Only names the module reads are sent (its 45 mouth names and
-//   the eye addresses `/LeftEyeLid` and `/RightEyeLid`, which are the lids' openness: 1 - eyeBlink).
+//   the eye addresses `/LeftEyeLid` and `/RightEyeLid`, which are the lids' openness: 1 - eyeBlink). The rig
+//   has no gaze, so `/LeftEyeX` and the like are not sent (a constant would override a real eye tracker);
+//   nor are squint and brows, which Babble's senders leave out and its readers disagree on.
 // - VRChat: avatar parameters on 127.0.0.1:9000, `/avatar/parameters/v2/<Unified Expressions name>`, each of
 //   a shape's Unified names (browInnerUp sends BrowInnerUpLeft and BrowInnerUpRight).
 //
