@@ -14,7 +14,9 @@
 //
 // decodeRawPacket checks one datagram on its own; RawPacketFilter adds the rules across packets (sequence
 // and sender) and counts every drop by its reason. Neither trusts anything in the bytes: each check runs
-// before the field it guards is used, so hostile input is dropped and counted, never a crash.
+// before the field it guards is used, so hostile input is dropped and counted, never a crash. The checksum
+// catches corruption, not forgery: there is no authentication, and anyone who can reach the port can send
+// valid packets, which is why the listener binds to loopback unless told otherwise.
 #pragma once
 
 #include "rig/rig.hpp"
@@ -47,7 +49,7 @@ using RawPacket = std::array<std::uint8_t, kRawPacketBytes>;
 // The bytes of `frame` (whose fields must already be valid: finite time, weights in [0, 1]).
 RawPacket encodeRawPacket(const RawFrame& frame);
 
-// Why a datagram was dropped, in the order the checks run.
+// Why a datagram was dropped: the decoder's reasons in the order its checks run, then the filter's.
 enum class RawDrop : std::uint8_t {
     Size,        // not exactly kRawPacketBytes long
     Magic,       // not "VKFW"
