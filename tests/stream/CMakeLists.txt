@@ -7,7 +7,8 @@ find_package(ZLIB REQUIRED)
 vkface_test_binary(stream_tests SOURCES ${sources} LIBS vkface_stream ZLIB::ZLIB
     ENVIRONMENT VKFACE_OSCDUMP=${VKFACE_OSCDUMP})
 
-if(TARGET vkface)
+# Like tests/cli, not in the sanitizer pass: it builds only the test programs, not the program this one runs.
+if(TARGET vkface AND NOT VKFACE_SANITIZE)
     vkface_test_binary(stream_view_tests SOURCES view_listen_test.cpp LIBS vkface_stream vkface_renderer ZLIB::ZLIB)
     target_compile_definitions(stream_view_tests PRIVATE VKFACE_PROGRAM="$<TARGET_FILE:vkface>")
     add_dependencies(stream_view_tests vkface)
