@@ -1,9 +1,11 @@
 # Tests mirror the module folders: tests/<module>/ holds that module's tests, with a CMakeLists.txt that
 # calls vkface_test_binary. ctest runs every test case in its own process (gtest_discover_tests), so one
 # crash fails one test and the summary counts cases (the sanitizer build: one process per suite, below).
+# support/{graph_reference,cpu_reference,reference}.cpp are the library vkface_graph_reference (tools/), which
+# the bench uses too; it comes with vkface_tools.
 add_library(vkface_test_support STATIC
-    support/device_fixture.cpp support/reference.cpp support/ops_harness.cpp support/cpu_reference.cpp
-    support/graph_reference.cpp support/graph_builder.cpp support/opencv_reference.cpp support/temp_dir.cpp)
+    support/device_fixture.cpp support/ops_harness.cpp support/graph_builder.cpp support/opencv_reference.cpp
+    support/temp_dir.cpp)
 target_include_directories(vkface_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_test_support PUBLIC vkface_engine vkface_tools GTest::gtest GTest::gmock)
 vkface_warnings(vkface_test_support)

@@ -2,10 +2,18 @@
 # part of the executable, and its subcommands register themselves (commands.hpp).
 find_package(CLI11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc dnn)
+# The double-precision interpreter of engine graphs that the tests check against: the bench's check where OpenCV
+# is not in the build (the GPU bundle, cmake/Bundle.cmake), so it is a library of its own.
+add_library(vkface_graph_reference STATIC ${PROJECT_SOURCE_DIR}/tests/support/graph_reference.cpp
+                                          ${PROJECT_SOURCE_DIR}/tests/support/cpu_reference.cpp
+                                          ${PROJECT_SOURCE_DIR}/tests/support/reference.cpp)
+target_include_directories(vkface_graph_reference PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vkface_graph_reference PUBLIC vkface_engine)
+vkface_warnings(vkface_graph_reference)
 file(GLOB tool_lib_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
 add_library(vkface_tools STATIC ${tool_lib_sources})
 target_include_directories(vkface_tools PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vkface_tools PUBLIC vkface_engine PRIVATE opencv_core opencv_dnn)
+target_link_libraries(vkface_tools PUBLIC vkface_engine vkface_graph_reference PRIVATE opencv_core opencv_dnn)
 vkface_warnings(vkface_tools)
 
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)

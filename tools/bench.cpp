@@ -1,6 +1,7 @@
 // vkface bench: one network (or a whole frame of the three, --all-networks) on the device, its outputs
 // checked against OpenCV's DNN module running the same ONNX model, then timed: whole-network latency,
-// per-kernel timings with the roofline, device memory, and OpenCV's latency on the same input.
+// per-kernel timings with the roofline, device memory, and OpenCV's latency on the same input. A build without
+// OpenCV (the GPU bundle) checks against the double-precision CPU reference and times no peer.
 #include "engine/network.hpp"
 #include "engine/onnx.hpp"
 #include "engine/tuning.hpp"
@@ -8,6 +9,7 @@
 #include "tools/commands.hpp"
 #include "tools/lib/bench_report.hpp"
 #include "tools/lib/opencv_dnn.hpp"
+#include "tools/lib/reference_check.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
@@ -56,6 +58,34 @@ std::vector<float> randomValues(std::size_t n, std::uint32_t seed) {
     }
     return v;
 }
+
+// What the outputs are checked against: OpenCV DNN on the exported ONNX model, or, where this build has no
+// OpenCV, the double-precision CPU reference on the same graph (then no peer latency is measured).
+struct Peer {
+    const graph::Graph* graph = nullptr;
+    std::unique_ptr<OpenCvNetwork> opencv;
+
+    static Result<Peer> create(const graph::Graph& g) {
+        Peer p;
+        p.graph = &g;
+        if (OpenCvNetwork::available()) {
+            VKFACE_ASSIGN(std::vector<std::byte> onnx, exportOnnx(g));
+            VKFACE_ASSIGN(OpenCvNetwork net, OpenCvNetwork::fromOnnx(onnx));
+            p.opencv = std::make_unique<OpenCvNetwork>(std::move(net));
+        }
+        return p;
+    }
+    Result<std::map<std::string, HostTensor>> run(const std::map<std::string, HostTensor>& inputs,
+                                                  const std::vector<std::string>& outputs) {
+        return opencv ? opencv->run(inputs, outputs) : runCpuReference(*graph, inputs, outputs);
+    }
+    static std::string name() {
+        return OpenCvNetwork::available() ? "OpenCV DNN" : "the CPU reference (double precision; no OpenCV here)";
+    }
+};
+
+constexpr const char* kNoPeer = "OpenCV DNN: not available in this build (the GPU bundle has no OpenCV), so no peer "
+                                "latency; the outputs were checked against the CPU reference above";
 
 void printHeader(const DeviceContext& device, const Roofline& roofline) {
     fmt::print("device: {}\n", device.describe());
@@ -241,20 +271,19 @@ Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
         outputs.push_back(net->outputName(i));
     }
 
-    // Check first: the same ONNX model through OpenCV DNN.
-    VKFACE_ASSIGN(std::vector<std::byte> onnx, exportOnnx(net->graph()));
-    VKFACE_ASSIGN(OpenCvNetwork opencv, OpenCvNetwork::fromOnnx(onnx));
-    VKFACE_ASSIGN(auto reference, opencv.run(inputs, outputs));
+    // Check first: the same ONNX model through OpenCV DNN (or the CPU reference).
+    VKFACE_ASSIGN(Peer peer, Peer::create(net->graph()));
+    VKFACE_ASSIGN(auto reference, peer.run(inputs, outputs));
     double worst = 0;
     for (const std::string& name : outputs) {
         VKFACE_ASSIGN(std::vector<float> ours, net->readOutput(name));
         worst = std::max(worst, scaledError(ours, reference.at(name).values));
     }
-    fmt::print("outputs checked against OpenCV DNN: largest difference {:.2e} of the output's scale (tolerance "
+    fmt::print("outputs checked against {}: largest difference {:.2e} of the output's scale (tolerance "
                "{:.0e} for {} weights)\n",
-               worst, tolerance(precision), o.precision);
+               Peer::name(), worst, tolerance(precision), o.precision);
     if (!(worst <= tolerance(precision))) {
-        return makeError("vkface's outputs differ from OpenCV's; not timing a wrong result");
+        return makeError(fmt::format("vkface's outputs differ from {}'s; not timing a wrong result", Peer::name()));
     }
 
     VKFACE_ASSIGN(ProfiledTiming t, profileCommands(*device, "bench", o.warmup, o.runs, roofline,
@@ -264,13 +293,17 @@ Result<void> benchNetwork(const GlobalOptions& global, const BenchOptions& o) {
     fmt::print("device memory: {} (weights {}, activations {}, inputs and outputs {})\n", formatBytes(m.total()),
                formatBytes(m.weights), formatBytes(m.activations), formatBytes(m.io));
 
-    VKFACE_ASSIGN(Timing cv, timeRuns(o.warmup, o.runs, [&]() -> Result<void> {
-                      VKFACE_TRY(opencv.run(inputs, outputs));
-                      return {};
-                  }));
-    fmt::print("OpenCV DNN {} (CPU, {} threads), same model and input: median {:.3f} ms; vkface / OpenCV = "
-               "{:.2f}x\n",
-               OpenCvNetwork::version(), OpenCvNetwork::threads(), cv.medianMs, t.plain.medianMs / cv.medianMs);
+    if (peer.opencv) {
+        VKFACE_ASSIGN(Timing cv, timeRuns(o.warmup, o.runs, [&]() -> Result<void> {
+                          VKFACE_TRY(peer.run(inputs, outputs));
+                          return {};
+                      }));
+        fmt::print("OpenCV DNN {} (CPU, {} threads), same model and input: median {:.3f} ms; vkface / OpenCV = "
+                   "{:.2f}x\n",
+                   OpenCvNetwork::version(), OpenCvNetwork::threads(), cv.medianMs, t.plain.medianMs / cv.medianMs);
+    } else {
+        fmt::print("{}\n", kNoPeer);
+    }
     if (!o.trace.empty()) {
         VKFACE_TRY(writeTrace(o.trace, t, device->describe()));
         fmt::print("trace: {}\n", o.trace);
@@ -349,25 +382,23 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
         face::NetworkKind kind;
         const graph::Graph* graph;
         std::map<std::string, HostTensor> inputs;
-        std::unique_ptr<OpenCvNetwork> net;
+        Peer peer;
     };
     std::vector<Baseline> baselines;
     for (auto [kind, g] : {std::pair{face::NetworkKind::MouthExpression, &networks.mouth},
                            std::pair{face::NetworkKind::Neutral, &networks.neutral},
                            std::pair{face::NetworkKind::EyeExpression, &networks.eye}}) {
-        Baseline b{kind, g, {}, nullptr};
+        Baseline b{kind, g, {}, {}};
         VKFACE_ASSIGN(auto values, model->readNetworkInputs(kind));
         for (const graph::ValueInfo& in : g->inputs) {
             b.inputs[in.name] = {in.dims, values.at(in.name)};
         }
-        VKFACE_ASSIGN(std::vector<std::byte> onnx, exportOnnx(*g));
-        VKFACE_ASSIGN(OpenCvNetwork cv, OpenCvNetwork::fromOnnx(onnx));
-        b.net = std::make_unique<OpenCvNetwork>(std::move(cv));
+        VKFACE_ASSIGN(b.peer, Peer::create(*g));
         baselines.push_back(std::move(b));
     }
     std::vector<std::vector<float>> results;
     for (Baseline& b : baselines) {
-        VKFACE_ASSIGN(auto out, b.net->run(b.inputs, {face::networkOutput(b.kind)}));
+        VKFACE_ASSIGN(auto out, b.peer.run(b.inputs, {face::networkOutput(b.kind)}));
         results.push_back(out.at(face::networkOutput(b.kind)).values);
     }
     std::vector<float> expected(57);
@@ -381,11 +412,11 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
     }
     VKFACE_ASSIGN(std::vector<float> weights, model->readWeights());
     const double worst = scaledError(weights, expected);
-    fmt::print("57 weights checked against OpenCV DNN (three networks, gated on the CPU): largest difference "
+    fmt::print("57 weights checked against {} (three networks, gated on the CPU): largest difference "
                "{:.2e} of the scale (tolerance {:.0e})\n",
-               worst, tolerance(precision));
+               Peer::name(), worst, tolerance(precision));
     if (!(worst <= tolerance(precision))) {
-        return makeError("vkface's weights differ from OpenCV's; not timing a wrong result");
+        return makeError(fmt::format("vkface's weights differ from {}'s; not timing a wrong result", Peer::name()));
     }
 
     VKFACE_ASSIGN(ProfiledTiming t, profileCommands(*device, "bench frame", o.warmup, o.runs, roofline,
@@ -395,15 +426,19 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
     fmt::print("device memory: {} (weights {}, activations {}, network inputs and outputs {}, rings {}, frames {})\n",
                formatBytes(m.total()), formatBytes(m.networks.weights), formatBytes(m.networks.activations),
                formatBytes(m.networks.io), formatBytes(m.rings), formatBytes(m.frames));
-    VKFACE_ASSIGN(Timing cv, timeRuns(o.warmup, o.runs, [&]() -> Result<void> {
-                      for (Baseline& b : baselines) {
-                          VKFACE_TRY(b.net->run(b.inputs, {face::networkOutput(b.kind)}));
-                      }
-                      return {};
-                  }));
-    fmt::print("OpenCV DNN {} (CPU, {} threads), the three networks on the same inputs (no preprocessing): "
-               "median {:.3f} ms; vkface frame / OpenCV = {:.2f}x\n",
-               OpenCvNetwork::version(), OpenCvNetwork::threads(), cv.medianMs, t.plain.medianMs / cv.medianMs);
+    if (OpenCvNetwork::available()) {
+        VKFACE_ASSIGN(Timing cv, timeRuns(o.warmup, o.runs, [&]() -> Result<void> {
+                          for (Baseline& b : baselines) {
+                              VKFACE_TRY(b.peer.run(b.inputs, {face::networkOutput(b.kind)}));
+                          }
+                          return {};
+                      }));
+        fmt::print("OpenCV DNN {} (CPU, {} threads), the three networks on the same inputs (no preprocessing): "
+                   "median {:.3f} ms; vkface frame / OpenCV = {:.2f}x\n",
+                   OpenCvNetwork::version(), OpenCvNetwork::threads(), cv.medianMs, t.plain.medianMs / cv.medianMs);
+    } else {
+        fmt::print("{}\n", kNoPeer);
+    }
     if (!o.trace.empty()) {
         VKFACE_TRY(writeTrace(o.trace, t, device->describe()));
         fmt::print("trace: {}\n", o.trace);

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <fmt/format.h>
+#ifndef VKFACE_WITHOUT_OPENCV // the GPU bundle (cmake/Bundle.cmake) has no OpenCV
 #include <opencv2/imgproc.hpp>
+#endif
 #include <random>
 
 namespace vkface {
@@ -232,6 +234,7 @@ TEST_F(PreprocessChecks, JobsShareBarriersAndMatchSeparateRecordings) {
     }
 }
 
+#ifndef VKFACE_WITHOUT_OPENCV
 // OpenCV's resize on a float image is an independent implementation of the same bilinear sampling.
 TEST_F(PreprocessChecks, BilinearAgreesWithOpenCV) {
     const Frame f = makeFrame(PixelFormat::Rgb8, 640, 480, 0, 0, 102);
@@ -254,6 +257,7 @@ TEST_F(PreprocessChecks, BilinearAgreesWithOpenCV) {
     }
     EXPECT_LT(worst, 1e-5) << "largest difference from cv::resize";
 }
+#endif
 
 TEST_F(PreprocessChecks, CropOutsideTheFrameIsAnError) {
     auto op = Preprocess::create(device(), {PixelFormat::Rgb8, 8, 8, 3, false}, "pre");

@@ -74,18 +74,8 @@ std::string OpenCvNetwork::version() {
 int OpenCvNetwork::threads() {
     return cv::getNumThreads();
 }
-
-double scaledError(std::span<const float> a, std::span<const float> b) {
-    if (a.size() != b.size()) {
-        return INFINITY;
-    }
-    double scale = 0, worst = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        scale = std::max(scale, double(std::abs(b[i])));
-        const double d = std::abs(double(a[i]) - double(b[i]));
-        worst = std::isnan(d) ? INFINITY : std::max(worst, d);
-    }
-    return worst / std::max(scale, 1e-12);
+bool OpenCvNetwork::available() {
+    return true;
 }
 
 } // namespace vkface::tools

@@ -31,14 +31,13 @@ public:
 
     static std::string version();
     static int threads();
+    // False in a build without OpenCV (the GPU bundle, tools/lib/without_opencv/): fromOnnx and run fail.
+    static bool available();
 
 private:
     OpenCvNetwork();
     struct State;
     std::unique_ptr<State> state_;
 };
-
-// max |a - b| over max |b|: the error relative to the scale of the reference output.
-double scaledError(std::span<const float> a, std::span<const float> b);
 
 } // namespace vkface::tools
