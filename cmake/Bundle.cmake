@@ -50,6 +50,7 @@ add_library(vkface_bundle_tools STATIC
     ${PROJECT_SOURCE_DIR}/tools/lib/without_opencv/opencv_dnn.cpp)
 target_link_libraries(vkface_bundle_tools PRIVATE vkface_engine)
 vkface_warnings(vkface_bundle_tools)
+set_target_properties(vkface_bundle_tools PROPERTIES DISABLE_PRECOMPILE_HEADERS ON) # one small file
 add_library(vkface_bundle_test_support STATIC
     "$<FILTER:$<TARGET_OBJECTS:vkface_test_support>,EXCLUDE,/opencv_reference[.]cpp[.]o$>")
 set_target_properties(vkface_bundle_test_support PROPERTIES LINKER_LANGUAGE CXX)
@@ -59,6 +60,7 @@ add_library(vkface_bundle_preprocess_test OBJECT ${PROJECT_SOURCE_DIR}/tests/ops
 target_link_libraries(vkface_bundle_preprocess_test PRIVATE vkface_test_support GTest::gtest)
 target_compile_definitions(vkface_bundle_preprocess_test PRIVATE VKFACE_WITHOUT_OPENCV)
 vkface_warnings(vkface_bundle_preprocess_test)
+set_target_properties(vkface_bundle_preprocess_test PROPERTIES DISABLE_PRECOMPILE_HEADERS ON) # one file
 
 # What keeps the programs within glibc 2.34 (cmake/bundle/glibc_compat.c).
 add_library(vkface_bundle_glibc_compat OBJECT ${CMAKE_CURRENT_LIST_DIR}/bundle/glibc_compat.c)

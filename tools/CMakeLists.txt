@@ -10,6 +10,7 @@ add_library(vkface_graph_reference STATIC ${PROJECT_SOURCE_DIR}/tests/support/gr
 target_include_directories(vkface_graph_reference PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_graph_reference PUBLIC vkface_engine)
 vkface_warnings(vkface_graph_reference)
+set_target_properties(vkface_graph_reference PROPERTIES DISABLE_PRECOMPILE_HEADERS ON) # three files
 file(GLOB tool_lib_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
 add_library(vkface_tools STATIC ${tool_lib_sources})
 target_include_directories(vkface_tools PUBLIC ${PROJECT_SOURCE_DIR})
