@@ -121,6 +121,8 @@ exclude=()
 if [[ $VKFACE_VALIDATION == off ]]; then
     exclude+=('ValidationLayer.*' 'DeviceTest.DescribesTheDeviceAndItsLimits')
 fi
+# --quick: the tuner's own case times dozens of pipelines; step 3 tunes through vkface bench anyway.
+((!quick)) || exclude+=('TuningTest.*')
 programs=(ops_tests engine_tests face_tests)
 for program in "${programs[@]}"; do
     (
@@ -128,9 +130,6 @@ for program in "${programs[@]}"; do
         ((${#exclude[@]} == 0)) || args+=(--gtest_filter="-$(IFS=:; echo "${exclude[*]}")")
         if ((quick)); then
             export GTEST_TOTAL_SHARDS=10 GTEST_SHARD_INDEX=0
-            # The tuner's own case times dozens of pipelines; step 3 tunes through vkface bench anyway.
-            args=("${args[@]/#--gtest_filter=-/--gtest_filter=-TuningTest.*:}")
-            ((${#exclude[@]})) || args+=(--gtest_filter=-TuningTest.*)
         fi
         t0=$SECONDS
         timeout --kill-after=10 "$limit_tests" "$bundle/tests/$program" "${args[@]}" >"$out/tests/$program.log" 2>&1
