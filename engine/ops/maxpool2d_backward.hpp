@@ -1,0 +1,24 @@
+// The gradient of 2-D max pooling (kernels/maxpool2d_backward.comp): each input element gets the output
+// gradient of every window whose maximum it is, the argmax recomputed from the forward's input with the
+// forward's rule (MaxPool2d), so the forward stores nothing extra.
+#pragma once
+
+#include "engine/ops/maxpool2d.hpp"
+
+namespace vkface::ops {
+
+class MaxPool2dBackward {
+public:
+    static Result<MaxPool2dBackward> create(DeviceContext& device, const MaxPool2dConfig& config,
+                                            std::string_view name);
+    // x: the forward's input; dy: the gradient of its output; dx: x's shape.
+    void record(Recorder& recorder, const TensorView& x, const TensorView& dy, const TensorView& dx) const;
+    const MaxPool2dConfig& config() const { return config_; }
+
+private:
+    MaxPool2dConfig config_;
+    std::string name_;
+    ComputePipeline pipeline_;
+};
+
+} // namespace vkface::ops

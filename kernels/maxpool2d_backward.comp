@@ -1,0 +1,85 @@
+#version 460
+// Gradient of 2-D max pooling (maxpool2d.comp's geometry): each input element receives the output gradient
+// of every window whose maximum it is. The argmax is recomputed from the forward's input with the forward's
+// own rule (the first maximum in row-major window order wins; a NaN wins), so nothing is stored between the
+// passes; with windows no larger than the stride each input is in at most one window.
+// Bindings: 0 x (the forward's input), 1 dy, 2 dx (NCHW). Dispatch: x/y fold over C*H_IN*W_IN, z = batch.
+#include "training.h"
+#include "common.glsl"
+
+layout(local_size_x = VKFACE_WG_TRAIN) in;
+
+layout(constant_id = 0) const uint CHANNELS = 1;
+layout(constant_id = 1) const uint H_IN = 1;
+layout(constant_id = 2) const uint W_IN = 1;
+layout(constant_id = 3) const uint H_OUT = 1;
+layout(constant_id = 4) const uint W_OUT = 1;
+layout(constant_id = 5) const uint K_H = 2;
+layout(constant_id = 6) const uint K_W = 2;
+layout(constant_id = 7) const uint STRIDE_H = 2;
+layout(constant_id = 8) const uint STRIDE_W = 2;
+layout(constant_id = 9) const int PAD_TOP = 0;
+layout(constant_id = 10) const int PAD_LEFT = 0;
+layout(constant_id = 11) const uint DIL_H = 1;
+layout(constant_id = 12) const uint DIL_W = 1;
+
+layout(std430, binding = 0) readonly buffer Input { float x[]; };
+layout(std430, binding = 1) readonly buffer GradOut { float dy[]; };
+layout(std430, binding = 2) writeonly buffer GradIn { float dx[]; };
+layout(push_constant) uniform Push { MaxPoolBackwardParams p; };
+
+// The flat index (iy * W_IN + ix) of window (oy, ox)'s maximum.
+uint argmaxOf(uint base, uint oy, uint ox) {
+    float m = -1.0 / 0.0;
+    uint arg = 0xffffffffu;
+    for (uint kh = 0; kh < K_H; ++kh) {
+        const int iy = int(oy * STRIDE_H + kh * DIL_H) - PAD_TOP;
+        if (iy < 0 || iy >= int(H_IN)) {
+            continue;
+        }
+        for (uint kw = 0; kw < K_W; ++kw) {
+            const int ix = int(ox * STRIDE_W + kw * DIL_W) - PAD_LEFT;
+            if (ix < 0 || ix >= int(W_IN)) {
+                continue;
+            }
+            const uint at = uint(iy) * W_IN + uint(ix);
+            const float v = x[base + at];
+            if (v > m || isnan(v) || arg == 0xffffffffu) {
+                m = v;
+                arg = at;
+            }
+        }
+    }
+    return arg;
+}
+
+void main() {
+    const uint i = linearGroup() * VKFACE_WG_TRAIN + gl_LocalInvocationID.x;
+    const uint n = gl_WorkGroupID.z;
+    if (i >= CHANNELS * H_IN * W_IN || n >= p.batch) {
+        return;
+    }
+    const uint c = i / (H_IN * W_IN);
+    const uint at = i % (H_IN * W_IN);
+    const int iy = int(at / W_IN), ix = int(at % W_IN);
+    const uint base = p.xOffset + n * p.xBatchStride + c * H_IN * W_IN;
+    const uint gradBase = p.dyOffset + n * p.dyBatchStride + c * H_OUT * W_OUT;
+    float g = 0.0;
+    for (uint kh = 0; kh < K_H; ++kh) {
+        const int ty = iy + PAD_TOP - int(kh * DIL_H);
+        if (ty < 0 || uint(ty) % STRIDE_H != 0 || uint(ty) / STRIDE_H >= H_OUT) {
+            continue;
+        }
+        for (uint kw = 0; kw < K_W; ++kw) {
+            const int tx = ix + PAD_LEFT - int(kw * DIL_W);
+            if (tx < 0 || uint(tx) % STRIDE_W != 0 || uint(tx) / STRIDE_W >= W_OUT) {
+                continue;
+            }
+            const uint oy = uint(ty) / STRIDE_H, ox = uint(tx) / STRIDE_W;
+            if (argmaxOf(base, oy, ox) == at) {
+                g += dy[gradBase + oy * W_OUT + ox];
+            }
+        }
+    }
+    dx[p.dxOffset + n * p.dxBatchStride + i] = g;
+}

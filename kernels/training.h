@@ -1,0 +1,117 @@
+// Shared by GLSL and C++: workgroup sizes and push-constant blocks of the training kernels (backward passes,
+// losses, the optimizer), so each exists in one place. Members are 4-byte scalars only, so std430 push
+// constants and C++ agree on every offset. Tensors are NCHW float32 views as in config.h: element `offset`
+// is item 0's first, item n starts `batchStride` elements later.
+#ifndef VKFACE_KERNELS_TRAINING_H
+#define VKFACE_KERNELS_TRAINING_H
+
+#ifdef __cplusplus
+#include <cstdint>
+namespace vkface::kernels {
+using uint = std::uint32_t;
+#endif
+
+// The matrix product's tile: a workgroup of GEMM_LANES_X x GEMM_LANES_Y invocations, each computing
+// GEMM_BLOCK x GEMM_BLOCK outputs (register blocking: 2 * GEMM_BLOCK shared loads feed GEMM_BLOCK^2 FMAs),
+// over steps of GEMM_TILE_K along the reduction held in shared memory.
+#define VKFACE_GEMM_LANES_X 8
+#define VKFACE_GEMM_LANES_Y 8
+#define VKFACE_GEMM_BLOCK 4
+#define VKFACE_GEMM_TILE_M (VKFACE_GEMM_LANES_Y * VKFACE_GEMM_BLOCK)
+#define VKFACE_GEMM_TILE_N (VKFACE_GEMM_LANES_X * VKFACE_GEMM_BLOCK)
+#define VKFACE_GEMM_TILE_K 16
+
+// How the product's operands are addressed (specialization constants A_MODE, B_MODE, C_MODE of gemm.comp).
+// Dense: element (r, c) at offset + r * rowStride + c * colStride.
+#define VKFACE_GEMM_DENSE 0
+// A(channel, p) or C(channel, p) of an NCHW tensor, p = n * plane + pixel: rowStride is the batch stride.
+#define VKFACE_GEMM_CHANNELS 1
+// A(ci, k) = W[co][ci][kh][kw] of OIHW weights, k = co * KH * KW + kh * KW + kw (the input gradient's A).
+#define VKFACE_GEMM_WEIGHTS_T 2
+// B(q, p) = X[n][ci][oy * SH + kh - PT][ox * SW + kw - PL] (0 outside), q = (ci, kh, kw), p = (n, oy, ox):
+// the convolution's input unrolled into patches; rowStride is X's batch stride.
+#define VKFACE_GEMM_PATCHES 3
+// B(p, q): the same, transposed (the weight gradient's B).
+#define VKFACE_GEMM_PATCHES_T 4
+// B(k, p) = dY[n][co][oy][ox] where (y, x) = (oy * SH + kh - PT, ox * SW + kw - PL), k = (co, kh, kw),
+// p = (n, y, x) over the input grid, 0 where no output reads (y, x) through (kh, kw): the input gradient's B.
+#define VKFACE_GEMM_GRAD_PATCHES 5
+
+// Bias added to each output (BIAS_MODE).
+#define VKFACE_GEMM_BIAS_NONE 0
+#define VKFACE_GEMM_BIAS_PER_COLUMN 1 // bias[n]: a fully connected layer's outputs are columns
+#define VKFACE_GEMM_BIAS_PER_ROW 2    // bias[m]: a convolution's output channels are rows
+
+struct GemmParams {
+    uint m;
+    uint n;
+    uint k;
+    uint aOffset;
+    uint aRowStride;
+    uint aColStride;
+    uint bOffset;
+    uint bRowStride;
+    uint bColStride;
+    uint cOffset;
+    uint cRowStride;
+    uint biasOffset;
+};
+
+#define VKFACE_WG_TRAIN 64
+
+// Sum of a gradient over the batch and the pixels of each channel (a bias's gradient).
+struct BiasGradParams {
+    uint batch;
+    uint inOffset;
+    uint inBatchStride;
+    uint outOffset;
+};
+
+struct ActivationBackwardParams {
+    uint batch;
+    uint yOffset; // the forward's output
+    uint yBatchStride;
+    uint dyOffset;
+    uint dyBatchStride;
+    uint dxOffset;
+    uint dxBatchStride;
+};
+
+struct MaxPoolBackwardParams {
+    uint batch;
+    uint xOffset; // the forward's input
+    uint xBatchStride;
+    uint dyOffset;
+    uint dyBatchStride;
+    uint dxOffset;
+    uint dxBatchStride;
+};
+
+#define VKFACE_LOSS_L2 0       // mean over all elements of (p - t)^2
+#define VKFACE_LOSS_LOGISTIC 1 // mean over all elements of the binary cross-entropy of sigmoid(p) against t
+
+struct LossParams {
+    uint batch;
+    uint pOffset;
+    uint pBatchStride;
+    uint tOffset;
+    uint tBatchStride;
+    uint gOffset;
+    uint gBatchStride;
+    uint lossOffset;
+};
+
+struct AdagradParams {
+    uint count;
+    uint wOffset;
+    uint gOffset;
+    uint hOffset;
+    float learningRate;
+    float epsilon;
+};
+
+#ifdef __cplusplus
+} // namespace vkface::kernels
+#endif
+
+#endif
