@@ -4,8 +4,8 @@
 // layer's forward and both gradients, and a convolution's weight and input gradients (as im2col products
 // whose patches are gathered on the fly, never stored).
 // Bindings: 0 A, 1 B, 2 bias (a placeholder when BIAS_MODE is none), 3 C (read too when ACCUMULATE).
-// Dispatch: x = ceil(N / GEMM_TILE_N), y = ceil(M / GEMM_TILE_M); a workgroup of GEMM_LANES_X x
-// GEMM_LANES_Y invocations computes one tile, each invocation a GEMM_BLOCK x GEMM_BLOCK block of it.
+// Dispatch: x = ceil(N / GEMM_TILE_N), y = ceil(M / (GEMM_LANES_Y * BLOCK_M)); a workgroup of GEMM_LANES_X x
+// GEMM_LANES_Y invocations computes one tile, each invocation a BLOCK_M x GEMM_BLOCK block of it.
 #include "training.h"
 
 layout(local_size_x = VKFACE_GEMM_LANES_X, local_size_y = VKFACE_GEMM_LANES_Y) in;
@@ -31,6 +31,9 @@ layout(constant_id = 16) const int PAD_LEFT = 0;
 // Pixels per channel of A and C in the CHANNELS mode.
 layout(constant_id = 17) const uint A_PLANE = 1;
 layout(constant_id = 18) const uint C_PLANE = 1;
+// Rows per invocation: 4 or VKFACE_GEMM_BLOCK (a product with few rows, a convolution's channels, wastes less
+// of a smaller tile).
+layout(constant_id = 19) const uint BLOCK_M = VKFACE_GEMM_BLOCK;
 
 layout(std430, binding = 0) readonly buffer MatA { float a[]; };
 layout(std430, binding = 1) readonly buffer MatB { float b[]; };
@@ -38,7 +41,7 @@ layout(std430, binding = 2) readonly buffer Bias { float bias[]; };
 layout(std430, binding = 3) buffer MatC { float c[]; };
 layout(push_constant) uniform Push { GemmParams p; };
 
-const uint TILE_M = VKFACE_GEMM_TILE_M;
+const uint TILE_M = VKFACE_GEMM_LANES_Y * BLOCK_M;
 const uint TILE_N = VKFACE_GEMM_TILE_N;
 const uint TILE_K = VKFACE_GEMM_TILE_K;
 const uint LANES = VKFACE_GEMM_LANES_X * VKFACE_GEMM_LANES_Y;
@@ -121,9 +124,13 @@ void main() {
     const uint lane = gl_LocalInvocationID.y * VKFACE_GEMM_LANES_X + gl_LocalInvocationID.x;
     const uint row0 = gl_WorkGroupID.y * TILE_M;
     const uint col0 = gl_WorkGroupID.x * TILE_N;
-    vec4 acc[VKFACE_GEMM_BLOCK];
-    for (uint i = 0; i < VKFACE_GEMM_BLOCK; ++i) {
-        acc[i] = vec4(0.0);
+    // BLOCK_M rows x GEMM_BLOCK columns per invocation, as BLOCK_M rows of GEMM_BLOCK / 4 vec4s.
+    const uint V = VKFACE_GEMM_BLOCK / 4, VM = BLOCK_M / 4;
+    vec4 acc[BLOCK_M][VKFACE_GEMM_BLOCK / 4];
+    for (uint i = 0; i < BLOCK_M; ++i) {
+        for (uint v = 0; v < V; ++v) {
+            acc[i][v] = vec4(0.0);
+        }
     }
     for (uint k0 = 0; k0 < p.k; k0 += TILE_K) {
         // Each lane fills TILE_K * TILE_M / LANES elements of each tile; consecutive lanes take consecutive
@@ -138,24 +145,33 @@ void main() {
         }
         barrier();
         for (uint kk = 0; kk < TILE_K; ++kk) {
-            const vec4 va = tileA[kk][gl_LocalInvocationID.y];
-            const vec4 vb = tileB[kk][gl_LocalInvocationID.x];
-            acc[0] += va.x * vb;
-            acc[1] += va.y * vb;
-            acc[2] += va.z * vb;
-            acc[3] += va.w * vb;
+            vec4 va[VM], vb[V];
+            for (uint v = 0; v < VM; ++v) {
+                va[v] = tileA[kk][gl_LocalInvocationID.y * VM + v];
+            }
+            for (uint v = 0; v < V; ++v) {
+                vb[v] = tileB[kk][gl_LocalInvocationID.x * V + v];
+            }
+            for (uint v = 0; v < VM; ++v) {
+                for (uint w = 0; w < V; ++w) {
+                    acc[v * 4 + 0][w] += va[v].x * vb[w];
+                    acc[v * 4 + 1][w] += va[v].y * vb[w];
+                    acc[v * 4 + 2][w] += va[v].z * vb[w];
+                    acc[v * 4 + 3][w] += va[v].w * vb[w];
+                }
+            }
         }
         barrier();
     }
-    for (uint i = 0; i < VKFACE_GEMM_BLOCK; ++i) {
-        const uint row = row0 + gl_LocalInvocationID.y * VKFACE_GEMM_BLOCK + i;
+    for (uint i = 0; i < BLOCK_M; ++i) {
+        const uint row = row0 + gl_LocalInvocationID.y * BLOCK_M + i;
         for (uint j = 0; j < VKFACE_GEMM_BLOCK; ++j) {
             const uint col = col0 + gl_LocalInvocationID.x * VKFACE_GEMM_BLOCK + j;
             if (row >= p.m || col >= p.n) {
                 continue;
             }
             const uint at = indexC(row, col);
-            float v = acc[i][j];
+            float v = acc[i][j / 4][j % 4];
             if (ACCUMULATE) {
                 v += c[at];
             }

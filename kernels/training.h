@@ -16,7 +16,7 @@ using uint = std::uint32_t;
 // over steps of GEMM_TILE_K along the reduction held in shared memory.
 #define VKFACE_GEMM_LANES_X 8
 #define VKFACE_GEMM_LANES_Y 8
-#define VKFACE_GEMM_BLOCK 4
+#define VKFACE_GEMM_BLOCK 8
 #define VKFACE_GEMM_TILE_M (VKFACE_GEMM_LANES_Y * VKFACE_GEMM_BLOCK)
 #define VKFACE_GEMM_TILE_N (VKFACE_GEMM_LANES_X * VKFACE_GEMM_BLOCK)
 #define VKFACE_GEMM_TILE_K 16

@@ -30,17 +30,22 @@ Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2
                                 .padTop = c.padTop,
                                 .padLeft = c.padLeft};
     const std::uint32_t outPlane = c.outHeight() * c.outWidth(), inPlane = c.inHeight * c.inWidth;
-    VKFACE_ASSIGN(
-        op.weightGrad_,
-        Gemm::create(device,
-                     {.a = GemmLayout::Channels, .b = GemmLayout::PatchesT, .conv = geometry, .aPlane = outPlane},
-                     fmt::format("{} weight gradient", name)));
+    // The products' rows are channels: few, so the smaller tile wastes less where there are at most 32.
+    auto rowsFor = [](std::uint32_t channels) { return channels <= 32 ? 4u : 8u; };
+    VKFACE_ASSIGN(op.weightGrad_, Gemm::create(device,
+                                               {.a = GemmLayout::Channels,
+                                                .b = GemmLayout::PatchesT,
+                                                .conv = geometry,
+                                                .aPlane = outPlane,
+                                                .blockRows = rowsFor(c.outChannels)},
+                                               fmt::format("{} weight gradient", name)));
     VKFACE_ASSIGN(op.inputGrad_, Gemm::create(device,
                                               {.a = GemmLayout::WeightsT,
                                                .b = GemmLayout::GradPatches,
                                                .c = GemmLayout::Channels,
                                                .conv = geometry,
-                                               .cPlane = inPlane},
+                                               .cPlane = inPlane,
+                                               .blockRows = rowsFor(c.inChannels)},
                                               fmt::format("{} input gradient", name)));
     VKFACE_ASSIGN(op.forward_, Gemm::create(device,
                                             {.b = GemmLayout::Patches,
@@ -48,7 +53,8 @@ Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2
                                              .bias = GemmBias::PerRow,
                                              .relu = c.relu,
                                              .conv = geometry,
-                                             .cPlane = outPlane},
+                                             .cPlane = outPlane,
+                                             .blockRows = rowsFor(c.outChannels)},
                                             fmt::format("{} batched forward", name)));
     VKFACE_ASSIGN(op.biasGrad_,
                   BiasGrad::create(device, c.outChannels, outPlane, fmt::format("{} bias gradient", name)));

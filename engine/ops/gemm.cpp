@@ -30,6 +30,10 @@ Result<Gemm> Gemm::create(DeviceContext& device, const GemmConfig& config, std::
         config.cPlane == 0) {
         return makeError(fmt::format("{}: the matrix product's convolution sizes and planes must be positive", name));
     }
+    if (config.blockRows != 4 && config.blockRows != VKFACE_GEMM_BLOCK) {
+        return makeError(fmt::format("{}: the matrix product takes 4 or {} rows per invocation, not {}", name,
+                                     VKFACE_GEMM_BLOCK, config.blockRows));
+    }
     Gemm op;
     op.config_ = config;
     op.name_ = name;
@@ -53,6 +57,7 @@ Result<Gemm> Gemm::create(DeviceContext& device, const GemmConfig& config, std::
         g.padLeft,
         config.aPlane,
         config.cPlane,
+        config.blockRows,
     };
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {.kernel = "gemm",
                                                                  .constants = constants,
@@ -97,7 +102,8 @@ void Gemm::record(Recorder& recorder, GemmSize size, const GemmOperand& a, const
     };
     const BufferBinding buffers[] = {ba.binding, bb.binding, bbias.binding, bc.binding};
     const std::uint32_t tilesN = (size.n + VKFACE_GEMM_TILE_N - 1) / VKFACE_GEMM_TILE_N;
-    const std::uint32_t tilesM = (size.m + VKFACE_GEMM_TILE_M - 1) / VKFACE_GEMM_TILE_M;
+    const std::uint32_t tileM = VKFACE_GEMM_LANES_Y * config_.blockRows;
+    const std::uint32_t tilesM = (size.m + tileM - 1) / tileM;
     VKFACE_CHECK(tilesN <= device.limits().maxComputeWorkGroupCount[0] &&
                  tilesM <= device.limits().maxComputeWorkGroupCount[1]);
     const std::uint64_t outputs = std::uint64_t(size.m) * size.n;

@@ -38,6 +38,10 @@ struct GemmConfig {
     bool accumulate = false;              // C += A B rather than C = A B
     ConvGeometry conv;                    // for the gathered layouts
     std::uint32_t aPlane = 1, cPlane = 1; // pixels per channel of A and C in the Channels layout
+    // Rows of C per invocation, 4 or 8: a workgroup's tile is 8 times as many rows and 64
+    // columns. Take 4 for products with few rows (a convolution's channels), 8 otherwise (twice the FMAs per
+    // shared-memory load).
+    std::uint32_t blockRows = 8;
 };
 
 // One operand: the view it lies in (bound by exactly the bytes it spans; addresses are relative to its

@@ -18,6 +18,7 @@ struct DenseCase {
     bool transA, transB; // A stored K x M, B stored N x K
     GemmBias bias;
     bool relu, accumulate;
+    std::uint32_t blockRows = 8;
 };
 
 class GemmTest : public testing::DeviceTest, public ::testing::WithParamInterface<DenseCase> {};
@@ -33,7 +34,9 @@ TEST_P(GemmTest, DenseProductMatchesReference) {
     const Shape cShape{t.m, cStride, 1, 1};
     const std::vector<float> c0 = testing::randomUniform(cShape.elements(), -1.0f, 1.0f, 24);
 
-    auto op = Gemm::create(device(), GemmConfig{.bias = t.bias, .relu = t.relu, .accumulate = t.accumulate}, t.name);
+    auto op = Gemm::create(
+        device(), GemmConfig{.bias = t.bias, .relu = t.relu, .accumulate = t.accumulate, .blockRows = t.blockRows},
+        t.name);
     ASSERT_TRUE(op) << op.error().message;
     auto ta = testing::makeTensor(device(), {1, t.m * t.k, 1, 1}, a);
     auto tb = testing::makeTensor(device(), {1, t.k * t.n, 1, 1}, b);
@@ -96,10 +99,18 @@ INSTANTIATE_TEST_SUITE_P(
                       DenseCase{"transposed_a", 65, 31, 129, true, false, GemmBias::PerRow, false, false},
                       DenseCase{"both_transposed", 7, 100, 19, true, true, GemmBias::None, false, false},
                       DenseCase{"accumulate", 41, 29, 53, false, false, GemmBias::None, false, true},
+                      DenseCase{"short_tile", 37, 45, 67, false, true, GemmBias::PerRow, true, false, 4},
+                      DenseCase{"short_tile_tall", 101, 70, 33, true, false, GemmBias::None, false, true, 4},
                       DenseCase{"one_by_one", 1, 1, 1, false, false, GemmBias::PerColumn, false, false}),
     [](const auto& p) { return std::string(p.param.name); });
 
 class GemmConfigTest : public testing::DeviceTest {};
+
+TEST_F(GemmConfigTest, RejectsATileItHasNot) {
+    auto op = Gemm::create(device(), GemmConfig{.blockRows = 5}, "bad tile");
+    ASSERT_FALSE(op);
+    EXPECT_NE(op.error().message.find("rows per invocation"), std::string::npos) << op.error().message;
+}
 
 TEST_F(GemmConfigTest, RejectsALayoutThatOperandCannotTake) {
     auto op = Gemm::create(device(), GemmConfig{.a = ops::GemmLayout::Patches}, "bad");
