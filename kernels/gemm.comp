@@ -49,68 +49,105 @@ const uint LANES = VKFACE_GEMM_LANES_X * VKFACE_GEMM_LANES_Y;
 shared vec4 tileA[TILE_K][TILE_M / 4];
 shared vec4 tileB[TILE_K][TILE_N / 4];
 
-// X[n][ci][y][x] of the convolution's input for patch row (ci, kh, kw) and output position p = (n, oy, ox).
-float inputPatch(uint q, uint pos) {
-    const uint ci = q / (K_H * K_W);
-    const uint kh = (q / K_W) % K_H;
-    const uint kw = q % K_W;
-    const uint n = pos / (H_OUT * W_OUT);
-    const uint oy = (pos / W_OUT) % H_OUT;
-    const uint ox = pos % W_OUT;
-    const int y = int(oy * STRIDE_H + kh) - PAD_TOP;
-    const int x = int(ox * STRIDE_W + kw) - PAD_LEFT;
-    if (y < 0 || y >= int(H_IN) || x < 0 || x >= int(W_IN)) {
-        return 0.0;
+// Each lane fills one column of the B tile (TILE_N == LANES) and one k of the A tile, so what depends only on
+// that column (a patch's position) or that k is decoded once, not per element.
+#if VKFACE_GEMM_TILE_N != VKFACE_GEMM_LANES_X * VKFACE_GEMM_LANES_Y
+#error "the B tile must have one column per lane"
+#endif
+
+// B's column, decoded: an element's address is base + (what its row adds); y0, x0 place a patch.
+struct Column {
+    bool valid;
+    uint base;
+    int y0, x0;
+};
+
+Column decodeColumn(uint col) {
+    Column c;
+    c.valid = col < p.n;
+    c.y0 = 0;
+    c.x0 = 0;
+    if (B_MODE == VKFACE_GEMM_PATCHES) {
+        // col = (n, oy, ox) over the output grid.
+        const uint n = col / (H_OUT * W_OUT), oy = (col / W_OUT) % H_OUT, ox = col % W_OUT;
+        c.base = p.bOffset + n * p.bRowStride;
+        c.y0 = int(oy * STRIDE_H) - PAD_TOP;
+        c.x0 = int(ox * STRIDE_W) - PAD_LEFT;
+    } else if (B_MODE == VKFACE_GEMM_PATCHES_T) {
+        // col = (ci, kh, kw).
+        const uint ci = col / (K_H * K_W), kh = (col / K_W) % K_H, kw = col % K_W;
+        c.base = p.bOffset + ci * H_IN * W_IN;
+        c.y0 = int(kh) - PAD_TOP;
+        c.x0 = int(kw) - PAD_LEFT;
+    } else if (B_MODE == VKFACE_GEMM_GRAD_PATCHES) {
+        // col = (n, y, x) over the input grid.
+        const uint n = col / (H_IN * W_IN), y = (col / W_IN) % H_IN, x = col % W_IN;
+        c.base = p.bOffset + n * p.bRowStride;
+        c.y0 = int(y) + PAD_TOP;
+        c.x0 = int(x) + PAD_LEFT;
+    } else {
+        c.base = p.bOffset + col * p.bColStride;
     }
-    return b[p.bOffset + n * p.bRowStride + ci * H_IN * W_IN + uint(y) * W_IN + uint(x)];
+    return c;
 }
 
-// dY[n][co][oy][ox] for gradient row (co, kh, kw) and input position pos = (n, y, x).
-float gradPatch(uint k, uint pos) {
-    const uint co = k / (K_H * K_W);
-    const uint kh = (k / K_W) % K_H;
-    const uint kw = k % K_W;
-    const uint n = pos / (H_IN * W_IN);
-    const int ty = int((pos / W_IN) % H_IN) + PAD_TOP - int(kh);
-    const int tx = int(pos % W_IN) + PAD_LEFT - int(kw);
-    if (ty < 0 || tx < 0 || uint(ty) % STRIDE_H != 0 || uint(tx) % STRIDE_W != 0) {
-        return 0.0;
-    }
-    const uint oy = uint(ty) / STRIDE_H, ox = uint(tx) / STRIDE_W;
-    if (oy >= H_OUT || ox >= W_OUT) {
-        return 0.0;
-    }
-    return b[p.bOffset + n * p.bRowStride + co * H_OUT * W_OUT + oy * W_OUT + ox];
-}
-
-float loadA(uint row, uint k) {
-    if (row >= p.m || k >= p.k) {
-        return 0.0;
-    }
-    if (A_MODE == VKFACE_GEMM_CHANNELS) {
-        return a[p.aOffset + (k / A_PLANE) * p.aRowStride + row * A_PLANE + k % A_PLANE];
-    }
-    if (A_MODE == VKFACE_GEMM_WEIGHTS_T) {
-        const uint taps = K_H * K_W;
-        return a[p.aOffset + (k / taps) * CIN * taps + row * taps + k % taps];
-    }
-    return a[p.aOffset + row * p.aRowStride + k * p.aColStride];
-}
-
-float loadB(uint k, uint col) {
-    if (k >= p.k || col >= p.n) {
+float loadB(Column c, uint k) {
+    if (!c.valid || k >= p.k) {
         return 0.0;
     }
     if (B_MODE == VKFACE_GEMM_PATCHES) {
-        return inputPatch(k, col);
+        // k = (ci, kh, kw): X[n][ci][oy * SH + kh - PT][ox * SW + kw - PL].
+        const uint ci = k / (K_H * K_W), kh = (k / K_W) % K_H, kw = k % K_W;
+        const int y = c.y0 + int(kh), x = c.x0 + int(kw);
+        if (y < 0 || y >= int(H_IN) || x < 0 || x >= int(W_IN)) {
+            return 0.0;
+        }
+        return b[c.base + ci * H_IN * W_IN + uint(y) * W_IN + uint(x)];
     }
     if (B_MODE == VKFACE_GEMM_PATCHES_T) {
-        return inputPatch(col, k);
+        // k = (n, oy, ox): the same element, seen from the other side.
+        const uint n = k / (H_OUT * W_OUT), oy = (k / W_OUT) % H_OUT, ox = k % W_OUT;
+        const int y = c.y0 + int(oy * STRIDE_H), x = c.x0 + int(ox * STRIDE_W);
+        if (y < 0 || y >= int(H_IN) || x < 0 || x >= int(W_IN)) {
+            return 0.0;
+        }
+        return b[c.base + n * p.bRowStride + uint(y) * W_IN + uint(x)];
     }
     if (B_MODE == VKFACE_GEMM_GRAD_PATCHES) {
-        return gradPatch(k, col);
+        // k = (co, kh, kw): dY[n][co][oy][ox] where oy * SH + kh - PT = y, ox * SW + kw - PL = x.
+        const uint co = k / (K_H * K_W), kh = (k / K_W) % K_H, kw = k % K_W;
+        const int ty = c.y0 - int(kh), tx = c.x0 - int(kw);
+        if (ty < 0 || tx < 0 || uint(ty) % STRIDE_H != 0 || uint(tx) % STRIDE_W != 0) {
+            return 0.0;
+        }
+        const uint oy = uint(ty) / STRIDE_H, ox = uint(tx) / STRIDE_W;
+        if (oy >= H_OUT || ox >= W_OUT) {
+            return 0.0;
+        }
+        return b[c.base + co * H_OUT * W_OUT + oy * W_OUT + ox];
     }
-    return b[p.bOffset + k * p.bRowStride + col * p.bColStride];
+    return b[c.base + k * p.bRowStride];
+}
+
+// What A's element (row, k) adds to aOffset, for one k: the row's share is row * rowScale.
+uint decodeK(uint k) {
+    if (A_MODE == VKFACE_GEMM_CHANNELS) {
+        return (k / A_PLANE) * p.aRowStride + k % A_PLANE;
+    }
+    if (A_MODE == VKFACE_GEMM_WEIGHTS_T) {
+        return (k / (K_H * K_W)) * CIN * K_H * K_W + k % (K_H * K_W);
+    }
+    return k * p.aColStride;
+}
+
+uint rowScale() {
+    if (A_MODE == VKFACE_GEMM_CHANNELS) {
+        return A_PLANE;
+    }
+    if (A_MODE == VKFACE_GEMM_WEIGHTS_T) {
+        return K_H * K_W;
+    }
+    return p.aRowStride;
 }
 
 uint indexC(uint row, uint col) {
@@ -132,16 +169,24 @@ void main() {
             acc[i][v] = vec4(0.0);
         }
     }
+    const Column column = decodeColumn(col0 + lane);
+    const uint scaleA = rowScale();
     for (uint k0 = 0; k0 < p.k; k0 += TILE_K) {
-        // Each lane fills TILE_K * TILE_M / LANES elements of each tile; consecutive lanes take consecutive
-        // k of A (contiguous in a row-major input) and consecutive columns of B.
-        for (uint e = lane; e < TILE_K * TILE_M; e += LANES) {
-            const uint kk = e % TILE_K, mm = e / TILE_K;
-            tileA[kk][mm / 4][mm % 4] = loadA(row0 + mm, k0 + kk);
+        // A: this lane's k, rows lane / TILE_K + i * LANES / TILE_K. B: this lane's column, every k.
+        {
+            const uint kk = lane % TILE_K, k = k0 + kk;
+            const uint kOff = p.aOffset + decodeK(k);
+            for (uint mm = lane / TILE_K; mm < TILE_M; mm += LANES / TILE_K) {
+                const uint row = row0 + mm;
+                float v = 0.0;
+                if (row < p.m && k < p.k) {
+                    v = a[kOff + row * scaleA];
+                }
+                tileA[kk][mm / 4][mm % 4] = v;
+            }
         }
-        for (uint e = lane; e < TILE_K * TILE_N; e += LANES) {
-            const uint nn = e % TILE_N, kk = e / TILE_N;
-            tileB[kk][nn / 4][nn % 4] = loadB(k0 + kk, col0 + nn);
+        for (uint kk = 0; kk < TILE_K; ++kk) {
+            tileB[kk][lane / 4][lane % 4] = loadB(column, k0 + kk);
         }
         barrier();
         for (uint kk = 0; kk < TILE_K; ++kk) {
