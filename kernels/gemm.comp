@@ -1,8 +1,8 @@
 #version 460
 // Matrix product for training, C = A B (+ C) (+ bias) (ReLU), with operands addressed as dense matrices or
 // gathered from NCHW tensors (training.h, VKFACE_GEMM_*), so that one tiled kernel serves a fully connected
-// layer's forward and both gradients, and a convolution's weight and input gradients (as im2col products
-// whose patches are gathered on the fly, never stored).
+// layer's forward and both gradients, and a convolution's batched forward and its weight and input gradients
+// (as im2col products whose patches are gathered on the fly, never stored).
 // Bindings: 0 A, 1 B, 2 bias (a placeholder when BIAS_MODE is none), 3 C (read too when ACCUMULATE).
 // Dispatch: x = ceil(N / GEMM_TILE_N), y = ceil(M / (GEMM_LANES_Y * BLOCK_M)); a workgroup of GEMM_LANES_X x
 // GEMM_LANES_Y invocations computes one tile, each invocation a BLOCK_M x GEMM_BLOCK block of it.
