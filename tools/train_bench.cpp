@@ -432,6 +432,6 @@ void setupTrainBench(CLI::App& cmd, GlobalOptions& global) {
 
 } // namespace
 
-VKFACE_COMMAND_NAMED(trainBench, "train-bench", setupTrainBench);
+VKFACE_COMMAND(train_bench, setupTrainBench);
 
 } // namespace vkface::tools
