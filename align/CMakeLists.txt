@@ -14,9 +14,6 @@ find_path(OPENBLAS_SERIAL_INCLUDE_DIR cblas.h
 find_library(OPENBLAS_SERIAL_LIBRARY openblas
              PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial NO_DEFAULT_PATH REQUIRED)
 
-find_path(CSV_INCLUDE_DIR csv.h REQUIRED)
-find_library(CSV_LIBRARY csv REQUIRED)
-
 add_library(vkface_align STATIC
     audio.cpp
     spectrogram.cpp
@@ -28,10 +25,9 @@ add_library(vkface_align STATIC
     label_transfer.cpp
     speech_corpus.cpp)
 target_include_directories(vkface_align PUBLIC ${PROJECT_SOURCE_DIR})
-target_include_directories(vkface_align SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS}
-                                                       ${CSV_INCLUDE_DIR})
+target_include_directories(vkface_align SYSTEM PRIVATE ${OPENBLAS_SERIAL_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(vkface_align
     PUBLIC vkface_core vkface_rig
     PRIVATE vkface_core_image PkgConfig::SNDFILE PkgConfig::SAMPLERATE PkgConfig::FFTW3F PkgConfig::ESPEAK_NG
-            ${OPENBLAS_SERIAL_LIBRARY} ${CSV_LIBRARY} opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt)
+            ${OPENBLAS_SERIAL_LIBRARY} opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt)
 vkface_warnings(vkface_align)

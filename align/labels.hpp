@@ -1,14 +1,11 @@
-// Per-video-frame blendshape labels: the dataset label format, shared by aligned recordings and synthetic
-// renders. A CSV file with the header
-//     frame,time,<blendshape>,...,neutral
-// and one row per video frame: its index, its time in seconds from the start of the recording, one weight
-// in [0, 1] per blendshape, and the neutral flag (1: the face is neutral, 0: expressive; fractions are
-// allowed where frames were interpolated). The blendshape columns may be any subset of the rig's names
-// (rig/rig.hpp), in any order; files are written with the same subset, in rig order.
+// Carrying a reference performance's labels to a subject along an audio alignment. The labels themselves
+// (the dataset label format, frame,time,<shapes>,neutral) are the rig's: rig/labels.hpp reads and writes them;
+// their names are brought into this namespace for the alignment's users.
 #pragma once
 
 #include "align/aligner.hpp"
 #include "core/result.hpp"
+#include "rig/labels.hpp"
 
 #include <cstddef>
 #include <filesystem>
@@ -18,23 +15,11 @@
 
 namespace vkface::align {
 
-struct LabelTable {
-    std::vector<std::size_t> shapes; // rig index of each weight column, in rig order
-    std::vector<long> frames;        // strictly increasing
-    std::vector<double> times;       // seconds, strictly increasing
-    std::vector<float> weights;      // rows × shapes.size(), row-major
-    std::vector<float> neutral;
-
-    std::size_t rows() const { return frames.size(); }
-    float weight(std::size_t row, std::size_t column) const { return weights[row * shapes.size() + column]; }
-};
-
-// `source` names the file in messages ("ref.csv: line 7, column jawOpen: ...").
-Result<LabelTable> parseLabels(std::string_view text, std::string_view source);
-Result<LabelTable> readLabels(const std::filesystem::path& path);
-std::string formatLabels(const LabelTable& labels);
-// Writes to a temporary file beside `path` and renames it, so a failed write leaves no half file.
-Result<void> writeLabels(const std::filesystem::path& path, const LabelTable& labels);
+using rig::formatLabels;
+using rig::LabelTable;
+using rig::parseLabels;
+using rig::readLabels;
+using rig::writeLabels;
 
 struct TransferOptions {
     double fps = 30;           // the subject's video frame rate

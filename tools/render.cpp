@@ -5,7 +5,7 @@
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
 #include "renderer/offscreen.hpp"
-#include "renderer/weight_csv.hpp"
+#include "rig/labels.hpp"
 #include "rig/rig.hpp"
 
 #include <fmt/format.h>
@@ -178,7 +178,7 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
         fixed[*index] = assignment.second;
     }
     std::ifstream file;
-    std::optional<WeightCsvReader> reader;
+    std::optional<rig::LabelReader> reader;
     if (!o.weights.empty()) {
         if (ownTargets || !o.shapes.empty()) {
             return makeError("--weights cannot be combined with --shape or --target");
@@ -191,7 +191,7 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
             }
             in = &file;
         }
-        VKFACE_ASSIGN(reader, WeightCsvReader::open(*in, o.weights == "-" ? "stdin" : o.weights));
+        VKFACE_ASSIGN(reader, rig::LabelReader::open(*in, o.weights == "-" ? "stdin" : o.weights));
     }
 
     std::unique_ptr<DeviceContext> device = openDevice(global);
@@ -208,11 +208,11 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
     std::size_t frames = 0;
     while (true) {
         if (reader) {
-            VKFACE_ASSIGN(std::optional<WeightFrame> frame, reader->next());
+            VKFACE_ASSIGN(std::optional<rig::LabelRow> frame, reader->next());
             if (!frame) {
                 break;
             }
-            renderer.setWeights(frame->weights);
+            renderer.setWeights(reader->rigWeights(*frame));
         } else {
             if (frames == 1) {
                 break;

@@ -4,8 +4,8 @@
 
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
-#include "renderer/weight_csv.hpp"
 #include "renderer/window.hpp"
+#include "rig/labels.hpp"
 #include "rig/rig.hpp"
 
 #include <fmt/format.h>
@@ -53,11 +53,11 @@ Result<void> runView(const ViewOptions& o, const GlobalOptions& global) {
     if (!avatar.rig.report.missingWarning().empty()) {
         fmt::print(stderr, "vkface: warning: {}\n", avatar.rig.report.missingWarning());
     }
-    std::vector<WeightFrame> track;
+    std::vector<std::vector<float>> track; // rig weights per frame
     if (!o.weights.empty()) {
-        VKFACE_ASSIGN(track, readWeightCsv(o.weights));
-        if (track.empty()) {
-            return makeError(fmt::format("{} has no frames", o.weights));
+        VKFACE_ASSIGN(const rig::LabelTable labels, rig::readLabels(o.weights));
+        for (std::size_t r = 0; r < labels.rows(); ++r) {
+            track.push_back(labels.rigWeights(r));
         }
     }
     ViewSpec view;
@@ -87,8 +87,7 @@ Result<void> runView(const ViewOptions& o, const GlobalOptions& global) {
         }
         const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
         const std::vector<float> weights =
-            track.empty() ? tourWeights(seconds)
-                          : track[static_cast<std::size_t>(seconds * o.fps) % track.size()].weights;
+            track.empty() ? tourWeights(seconds) : track[static_cast<std::size_t>(seconds * o.fps) % track.size()];
         const VkExtent2D extent = presenter.extent();
         VKFACE_TRY(presenter.drawFrame(
             frameSetup(view, avatar.mesh, std::max(extent.width, 1u), std::max(extent.height, 1u)), weights));

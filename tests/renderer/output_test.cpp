@@ -1,6 +1,5 @@
 // Images and videos written by the renderer, and rig weights read from the dataset's CSV labels.
 #include "renderer/image_io.hpp"
-#include "renderer/weight_csv.hpp"
 #include "rig/rig.hpp"
 
 #include <gtest/gtest.h>
@@ -78,49 +77,6 @@ TEST_F(OutputFiles, VideoHoldsEveryFrame) {
     }
     EXPECT_EQ(frames, 5);
     EXPECT_FALSE(VideoWriter::open(dir_ / "frames.gif", 64, 48, 30.0)) << "an unknown container is an error";
-}
-
-TEST(WeightCsv, ReadsSubsetsInAnyOrder) {
-    std::istringstream in("frame,time,mouthSmileLeft,jawOpen,neutral\n"
-                          "0,0.000,0.25,1,0\n"
-                          "\n"
-                          "1, 0.033 ,0,0.5,1\n");
-    auto reader = WeightCsvReader::open(in, "labels.csv");
-    ASSERT_TRUE(reader) << reader.error().message;
-    EXPECT_EQ(reader->missingShapes().size(), rig::kShapeCount - 2);
-    auto first = reader->next();
-    ASSERT_TRUE(first && first->has_value());
-    EXPECT_EQ((*first)->frame, 0);
-    EXPECT_FLOAT_EQ((*first)->weights[*rig::indexOf("jawOpen")], 1.0f);
-    EXPECT_FLOAT_EQ((*first)->weights[*rig::indexOf("mouthSmileLeft")], 0.25f);
-    EXPECT_FALSE((*first)->neutral);
-    auto second = reader->next();
-    ASSERT_TRUE(second && second->has_value());
-    EXPECT_DOUBLE_EQ((*second)->time, 0.033);
-    EXPECT_TRUE((*second)->neutral);
-    auto end = reader->next();
-    ASSERT_TRUE(end);
-    EXPECT_FALSE(end->has_value());
-}
-
-TEST(WeightCsv, BadFilesSayWhatIsWrongAndWhere) {
-    auto message = [](const std::string& text) {
-        std::istringstream in(text);
-        auto reader = WeightCsvReader::open(in, "labels.csv");
-        if (!reader) {
-            return reader.error().message;
-        }
-        auto row = reader->next();
-        return row ? std::string("(no error)") : row.error().message;
-    };
-    EXPECT_NE(message("").find("labels.csv is empty"), std::string::npos);
-    EXPECT_NE(message("time,frame,jawOpen\n").find("must start with 'frame,time,'"), std::string::npos);
-    EXPECT_NE(message("frame,time,jawOpne\n").find("'jawOpne', which is not a rig shape"), std::string::npos);
-    EXPECT_NE(message("frame,time,jawOpen,jawOpen\n").find("two columns"), std::string::npos);
-    EXPECT_NE(message("frame,time,jawOpen\n0,0\n").find("line 2: 2 values"), std::string::npos);
-    EXPECT_NE(message("frame,time,jawOpen\n0,0,wide\n").find("line 2, column 3: 'wide' is not a number"),
-              std::string::npos);
-    EXPECT_FALSE(readWeightCsv("/nonexistent/labels.csv"));
 }
 
 } // namespace
