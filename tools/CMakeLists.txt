@@ -15,7 +15,9 @@ foreach(skipped IN LISTS VKFACE_SKIP_TOOLS)
     list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/${skipped})
 endforeach()
 add_executable(vkface ${tool_sources})
-target_link_libraries(vkface PRIVATE vkface_tools vkface_engine CLI11::CLI11)
+target_link_libraries(vkface PRIVATE vkface_tools vkface_engine vkface_core_image CLI11::CLI11 opencv_core opencv_imgproc)
+# `vkface dataset sheet` draws with OpenCV.
+target_include_directories(vkface SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align vkface_synth vkface_stream vkface_train
             vkface_live)
     if(TARGET ${lib})
