@@ -1,7 +1,7 @@
 # The vkface command line. tools/lib/ holds what several commands (and tests) share; every tools/*.cpp is
 # part of the executable, and its subcommands register themselves (commands.hpp).
 find_package(CLI11 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc dnn)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 file(GLOB tool_lib_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.cpp)
 add_library(vkface_tools STATIC ${tool_lib_sources})
 target_include_directories(vkface_tools PUBLIC ${PROJECT_SOURCE_DIR})
@@ -15,7 +15,8 @@ foreach(skipped IN LISTS VKFACE_SKIP_TOOLS)
     list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/${skipped})
 endforeach()
 add_executable(vkface ${tool_sources})
-target_link_libraries(vkface PRIVATE vkface_tools vkface_engine vkface_core_image CLI11::CLI11 opencv_core opencv_imgproc)
+target_link_libraries(vkface PRIVATE vkface_tools vkface_engine CLI11::CLI11 opencv_core opencv_imgproc
+                                     opencv_imgcodecs)
 # `vkface dataset sheet` draws with OpenCV.
 target_include_directories(vkface SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align vkface_synth vkface_stream vkface_train

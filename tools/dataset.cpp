@@ -3,13 +3,14 @@
 // recordings take the same path as synthetic ones: session -> vkface align -> dataset.
 #include "tools/commands.hpp"
 
-#include "core/image_file.hpp"
+#include "core/files.hpp"
 #include "rig/rig.hpp"
 #include "synth/dataset.hpp"
 #include "synth/session.hpp"
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -20,6 +21,7 @@ namespace vkface::tools {
 
 namespace {
 
+namespace fs = std::filesystem;
 using synth::Camera;
 
 struct InfoOptions {
@@ -143,7 +145,13 @@ Result<void> sheet(const SheetOptions& o) {
                         cv::FONT_HERSHEY_PLAIN, 0.75, cv::Scalar(220, 220, 220), 1, cv::LINE_AA);
         }
     }
-    VKFACE_TRY(writeImageFile(o.output, canvas));
+    // The smallest PNG zlib makes: sheets get committed and mailed.
+    std::vector<std::uint8_t> png;
+    if (fs::path(o.output).extension() != ".png" ||
+        !cv::imencode(".png", canvas, png, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+        return makeError(fmt::format("cannot write the sheet '{}': give a .png file", o.output));
+    }
+    VKFACE_TRY(replaceFile(o.output, std::as_bytes(std::span(png))));
     fmt::print("wrote {} ({} {} frames of {})\n", o.output, tiles, o.camera, o.folder);
     return {};
 }
