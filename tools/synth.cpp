@@ -36,8 +36,9 @@ struct SynthOptions {
     int repetitions = 2;
     std::string sentenceFile = "../shared/data/harvard-sentences.txt";
     std::string cameras = "mouth,eye";
-    std::uint64_t frames = 0; // at most this many mouth frames in all (0: the whole performances)
-    double seconds = 0;       // at most this long of each performance (0: the whole)
+    std::uint64_t frames = 0;   // at most this many mouth frames in all (0: the whole performances)
+    double seconds = 0;         // at most this long of each performance (0: the whole)
+    bool sentencesOnly = false; // the sentences alone, in order, instead of the paper's protocol
     bool force = false;
     bool quiet = false;
 };
@@ -89,7 +90,14 @@ Result<std::vector<std::string>> sentences(const SynthOptions& o) {
 
 Result<Performance> performAs(const Identity& identity, const SynthOptions& o, std::uint32_t scriptSeed) {
     VKFACE_ASSIGN(const std::vector<std::string> spoken, sentences(o));
-    const Script script = Script::protocol(spoken, scriptSeed, o.repetitions);
+    Script script;
+    if (o.sentencesOnly) {
+        for (const std::string& sentence : spoken) {
+            script.items.push_back({.kind = SegmentKind::Sentence, .text = sentence});
+        }
+    } else {
+        script = Script::protocol(spoken, scriptSeed, o.repetitions);
+    }
     Result<Performance> performance = perform(identity, script);
     if (!performance) {
         return std::move(performance).error().context(fmt::format("performing identity {}", identity.seed));
@@ -107,13 +115,19 @@ Result<void> writeDataset(const SynthOptions& o, const GlobalOptions& global) {
     for (std::uint32_t i = 0; i < o.identities; ++i) {
         seeds.push_back(identitySeed(split, o.first + i));
     }
-    options.description = {
-        {"command", "vkface synth"},      {"split", splitName(split)},
-        {"identitySeeds", seeds},         {"sessionsPerIdentity", o.sessions},
-        {"sentences", o.sentences},       {"sentenceFile", fs::path(o.sentenceFile).filename().string()},
-        {"scriptSeed", o.scriptSeed},     {"repetitions", o.repetitions},
-        {"frameLimit", o.frames},         {"secondsPerPerformance", o.seconds},
-        {"scriptSeedAddsIdentity", true}, {"margin", "rendered (the camera's field widened by the stored margin)"}};
+    options.description = {{"command", "vkface synth"},
+                           {"split", splitName(split)},
+                           {"identitySeeds", seeds},
+                           {"sessionsPerIdentity", o.sessions},
+                           {"sentences", o.sentences},
+                           {"sentenceFile", fs::path(o.sentenceFile).filename().string()},
+                           {"scriptSeed", o.scriptSeed},
+                           {"repetitions", o.repetitions},
+                           {"frameLimit", o.frames},
+                           {"secondsPerPerformance", o.seconds},
+                           {"scriptSeedAddsIdentity", true},
+                           {"sentencesOnly", o.sentencesOnly},
+                           {"margin", "rendered (the camera's field widened by the stored margin)"}};
 
     std::unique_ptr<DeviceContext> device = openDevice(global);
     if (!device) {
@@ -233,6 +247,8 @@ void setupSynth(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--repetitions", o.repetitions, "Times each expression is held")->capture_default_str();
     cmd.add_option("--cameras", o.cameras, "mouth, eye or mouth,eye")->capture_default_str();
     cmd.add_option("--frames", o.frames, "At most this many mouth frames in all (0: every performance whole)");
+    cmd.add_flag("--sentences-only", o.sentencesOnly,
+                 "Speak the sentences in order and nothing else (the paper's protocol otherwise)");
     cmd.add_option("--seconds", o.seconds, "At most this long of each performance (0: the whole)");
     cmd.add_flag("--force", o.force, "Replace the output folder if it exists");
     cmd.add_flag("--quiet", o.quiet, "No progress bar");
