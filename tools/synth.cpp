@@ -133,6 +133,11 @@ Result<void> writeDataset(const SynthOptions& o, const GlobalOptions& global) {
     if (!device) {
         return makeError("no Vulkan device");
     }
+    // A refusal comes at once, not after the performances (the writer checks again when it creates it).
+    if (std::error_code ec; fs::exists(o.output, ec) && !o.force) {
+        return makeError(
+            fmt::format("{} exists already: choose another output folder, or give --force to replace it", o.output));
+    }
     // Performances first: their lengths give the progress bar its total.
     std::vector<std::pair<Performance, std::uint32_t>> takes; // with the session
     std::uint64_t total = 0;
