@@ -1,7 +1,7 @@
 # The vkface command line. tools/lib/ holds what several commands (and tests) share; every tools/*.cpp is
 # part of the executable, and its subcommands register themselves (commands.hpp).
 find_package(CLI11 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc dnn)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 # The double-precision interpreter of engine graphs that the tests check against: the bench's check where OpenCV
 # is not in the build (the GPU bundle, cmake/Bundle.cmake), so it is a library of its own.
 add_library(vkface_graph_reference STATIC ${PROJECT_SOURCE_DIR}/tests/support/graph_reference.cpp
@@ -26,7 +26,10 @@ endforeach()
 add_executable(vkface ${tool_sources})
 # The version lives in one place: the project() line of the root CMakeLists.txt.
 target_compile_definitions(vkface PRIVATE VKFACE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(vkface PRIVATE vkface_tools vkface_engine CLI11::CLI11)
+target_link_libraries(vkface PRIVATE vkface_tools vkface_engine CLI11::CLI11 opencv_core opencv_imgproc
+                                     opencv_imgcodecs)
+# `vkface dataset sheet` draws with OpenCV.
+target_include_directories(vkface SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 foreach(lib vkface_rig vkface_face vkface_renderer vkface_capture vkface_align vkface_synth vkface_stream vkface_train
             vkface_live)
     if(TARGET ${lib})
