@@ -174,6 +174,6 @@ void setupBenchSynth(CLI::App& cmd, GlobalOptions& global) {
 
 } // namespace
 
-VKFACE_COMMAND_NAMED(benchSynth, "bench-synth", setupBenchSynth);
+VKFACE_COMMAND(bench_synth, setupBenchSynth);
 
 } // namespace vkface::tools
