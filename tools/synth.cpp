@@ -6,6 +6,7 @@
 
 #include "align/audio.hpp"
 #include "align/speech_corpus.hpp"
+#include "core/audio_file.hpp"
 #include "synth/dataset.hpp"
 #include "synth/session.hpp"
 #include "synth/take.hpp"
@@ -226,7 +227,7 @@ Result<void> writeSubjectSession(const SynthOptions& o, const GlobalOptions& glo
         truth.append(static_cast<long>(k), t, m.weights, m.neutral);
     }
     VKFACE_TRY(rig::writeLabels(fs::path(o.session) / "truth.csv", truth));
-    VKFACE_TRY(align::writeWav(fs::path(o.session) / "voice.wav", audio));
+    VKFACE_TRY(writeWav(fs::path(o.session) / "voice.wav", audio.samples, align::wavFormat(audio)));
     fmt::print("wrote the session {} of identity {} ({}): {:.1f} s, {} frames of labels in truth.csv, its voice in "
                "voice.wav\n",
                o.session, identity.seed, splitName(split), take.duration, truth.rows());
