@@ -1,0 +1,96 @@
+#include "live/device_stage.hpp"
+
+#include <fmt/format.h>
+
+namespace vkface::live {
+
+Result<std::unique_ptr<DeviceStage>> DeviceStage::create(const DeviceOptions& device, const PipelineOptions& options,
+                                                         const renderer::Avatar* avatar) {
+    std::unique_ptr<DeviceStage> s(new DeviceStage);
+    s->options_ = &options;
+    s->avatar_ = avatar;
+    VKFACE_ASSIGN(s->opened_, openDeviceWithFallback(device));
+    if (avatar) {
+        VKFACE_ASSIGN(renderer::GpuAvatar gpu,
+                      renderer::GpuAvatar::create(*s->opened_.device, avatar->mesh, avatar->rig.matrix));
+        s->gpu_.emplace(std::move(gpu));
+        VKFACE_ASSIGN(renderer::OffscreenRenderer r,
+                      renderer::OffscreenRenderer::create(*s->opened_.device, *s->gpu_, options.render.width,
+                                                          options.render.height));
+        s->renderer_.emplace(std::move(r));
+    }
+    return s;
+}
+
+DeviceStage::~DeviceStage() {
+    // The renderer and model go before the avatar's buffers and the device (member order does the rest).
+    model_.reset();
+    renderer_.reset();
+    gpu_.reset();
+}
+
+namespace {
+
+ops::FrameLayout layoutOf(const capture::Frame& f) {
+    return ops::FrameLayout{.format = static_cast<ops::PixelFormat>(f.format),
+                            .width = f.width,
+                            .height = f.height,
+                            .rowBytes = f.rowBytes,
+                            .byteOffset = 0};
+}
+
+} // namespace
+
+bool DeviceStage::sameLayout(const ops::FrameLayout& l, const capture::Frame& f) {
+    return l.format == static_cast<ops::PixelFormat>(f.format) && l.width == f.width && l.height == f.height &&
+           l.stride() == f.rowBytes;
+}
+
+bool DeviceStage::fits(const capture::Frame& mouth, const capture::Frame& eye) const {
+    return model_ && sameLayout(mouthLayout_, mouth) && sameLayout(eyeLayout_, eye);
+}
+
+Result<void> DeviceStage::ensureModel(const capture::Frame& mouth, const capture::Frame& eye) {
+    if (model_) {
+        return {};
+    }
+    if (mouth.format == capture::PixelFormat::Gray8) {
+        return makeError("the mouth camera delivers gray frames; the mouth network needs colour (RGB) frames");
+    }
+    VKFACE_ASSIGN(face::FaceNetworks networks, options_->networks());
+    face::FaceModelOptions o;
+    o.precision = options_->precision;
+    o.mouth.layout = layoutOf(mouth);
+    o.eye.layout = layoutOf(eye);
+    VKFACE_ASSIGN(model_, face::FaceModel::create(*opened_.device, std::move(networks), o));
+    mouthLayout_ = o.mouth.layout;
+    eyeLayout_ = o.eye.layout;
+    gateVersion_ = ~std::uint64_t(0);
+    return {};
+}
+
+Result<void> applyGate(DeviceStage& stage, const Controls& controls) {
+    const std::uint64_t version = controls.gateVersion();
+    if (!stage.model_ || version == stage.gateVersion_) {
+        return {};
+    }
+    VKFACE_TRY(stage.model_->setGate(controls.gate()));
+    stage.gateVersion_ = version;
+    return {};
+}
+
+Result<renderer::Image> DeviceStage::render(const glm::quat& head, const RigWeights* hostWeights) {
+    VKFACE_CHECK(renderer_ && model_);
+    if (hostWeights) {
+        renderer_->setWeights(*hostWeights);
+    } else {
+        const TensorView w = model_->weights();
+        renderer_->bindWeights({w.buffer, w.offset});
+    }
+    renderer::ViewSpec view;
+    view.kind = options_->render.view;
+    view.pose.rotation = head;
+    return renderer_->render(renderer::frameSetup(view, avatar_->mesh, renderer_->width(), renderer_->height()));
+}
+
+} // namespace vkface::live

@@ -1,0 +1,57 @@
+// What `vkface run` keeps on the device: the face model and the avatar's renderer, made together on one
+// device context so that the renderer reads the model's weight buffer in place. Made again, on lavapipe,
+// when the device is lost. The model is made at the first frame, when the cameras' frame layouts are known.
+#pragma once
+
+#include "face/face_model.hpp"
+#include "live/device_fallback.hpp"
+#include "live/pipeline.hpp"
+#include "renderer/avatar.hpp"
+#include "renderer/gpu_avatar.hpp"
+#include "renderer/offscreen.hpp"
+
+#include <memory>
+#include <optional>
+
+namespace vkface::live {
+
+class DeviceStage {
+public:
+    // Opens the device (with the fallback) and the renderer when `renderAvatar`.
+    static Result<std::unique_ptr<DeviceStage>> create(const DeviceOptions& device, const PipelineOptions& options,
+                                                       const renderer::Avatar* avatar);
+    ~DeviceStage();
+
+    // Makes the model for frames of these layouts, unless it exists.
+    Result<void> ensureModel(const capture::Frame& mouth, const capture::Frame& eye);
+    // Whether frames of this shape fit the model made.
+    bool fits(const capture::Frame& mouth, const capture::Frame& eye) const;
+
+    face::FaceModel& model() { return *model_; }
+    bool rendering() const { return renderer_.has_value(); }
+    // Renders the avatar with the model's latest weights in place, or with `hostWeights` when given.
+    Result<renderer::Image> render(const glm::quat& head, const RigWeights* hostWeights);
+
+    DeviceContext& device() { return *opened_.device; }
+    const std::optional<std::string>& fallback() const { return opened_.fallback; }
+
+private:
+    DeviceStage() = default;
+    static bool sameLayout(const ops::FrameLayout& layout, const capture::Frame& frame);
+
+    OpenedDevice opened_; // first: destroyed last
+    const PipelineOptions* options_ = nullptr;
+    const renderer::Avatar* avatar_ = nullptr;
+    std::optional<renderer::GpuAvatar> gpu_;
+    std::optional<renderer::OffscreenRenderer> renderer_;
+    std::unique_ptr<face::FaceModel> model_;
+    ops::FrameLayout mouthLayout_, eyeLayout_;
+    std::uint64_t gateVersion_ = ~std::uint64_t(0);
+
+    friend Result<void> applyGate(DeviceStage& stage, const Controls& controls);
+};
+
+// Applies the controls' gate to the model when it changed since the last call.
+Result<void> applyGate(DeviceStage& stage, const Controls& controls);
+
+} // namespace vkface::live

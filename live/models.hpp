@@ -1,0 +1,34 @@
+// The face networks `vkface run` uses: trained ONNX models (a folder with mouth.onnx, neutral.onnx and
+// eye.onnx, the default being the repository's models/ once training ships them), or, until then, networks
+// of the paper's shape with random weights from a seed, which run at the real cost but whose output means
+// nothing. Which one is in use is always said.
+#pragma once
+
+#include "face/face_model.hpp"
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace vkface::live {
+
+struct ModelSpec {
+    // A folder holding mouth.onnx, neutral.onnx and eye.onnx, or "random".
+    std::string model = "random";
+    std::string config = "paper"; // for random weights: "paper" or "small"
+    std::uint32_t seed = 1;       // for random weights
+};
+
+struct LoadedNetworks {
+    face::FaceNetworks networks;
+    std::string description;
+    bool random = false;
+};
+
+// The default model folder when --model is not given: models/ beside the build, if it holds all three files.
+std::filesystem::path defaultModelFolder();
+bool holdsModels(const std::filesystem::path& folder);
+
+Result<LoadedNetworks> loadNetworks(const ModelSpec& spec);
+
+} // namespace vkface::live

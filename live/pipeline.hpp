@@ -1,0 +1,127 @@
+// The running system behind `vkface run`: frames from the sources (sources.hpp) through the face model
+// (face/face_model.hpp) to the renderer and the sinks.
+//
+// Clocks: with paced sources, each camera has a thread of its own that hands its frames to inference
+// through a one-frame mailbox (latest_frame.hpp): the newest frame wins, a frame older than one period of
+// its stream when inference comes to it is dropped as late, and both are counted; nothing is queued. The IMU
+// thread feeds the orientation filter. With unpaced sources (--fast) every frame is read in turn on the
+// inference thread, the eye frame and IMU samples up to each mouth frame's time with it.
+//
+// Per mouth frame: setFrames and step on the device (preprocessing, rings, the expression, neutral and eye
+// networks and the gate), then the weights are read back for the sinks (CSV, OSC, UDP: each on its own
+// thread, with a bounded queue that drops) and the avatar is rendered from the model's weight buffer in
+// place (or from the host's copy when smoothing or a remap changed it), with the head's rotation; the
+// rendered frame goes to the video sink's queue. The face model runs the eye network in the same step as the
+// mouth's (FaceModel has one step for both), so the eye frame goes at the mouth's rate: its newest frame
+// goes with each mouth frame and the others are counted as not run.
+//
+// Faults: a lost device (VK_ERROR_DEVICE_LOST) moves the model and the renderer to lavapipe, with a message;
+// a camera that disappears shows in the status and resumes when capture's reconnection brings it back.
+#pragma once
+
+#include "engine/device.hpp"
+#include "face/face_model.hpp"
+#include "live/clock.hpp"
+#include "live/controls.hpp"
+#include "live/sinks.hpp"
+#include "live/sources.hpp"
+#include "live/stats.hpp"
+#include "renderer/scene.hpp"
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vkface::live {
+
+// Smoothing and range remap of the weights, applied before the sinks and the renderer see them; `smoothing`
+// says whether the user has smoothing on. `timeSeconds` is the frame's capture time.
+using OutputFilter = std::function<void(RigWeights& weights, double timeSeconds, bool smoothing)>;
+
+struct RenderSpec {
+    std::string avatar = "reference"; // or a .gltf/.glb file, retargeted from the rig
+    std::filesystem::path mapping;    // a glTF avatar's target-name mapping (renderer/retarget.hpp); may be empty
+    renderer::ViewKind view = renderer::ViewKind::Front;
+    std::uint32_t width = 640;
+    std::uint32_t height = 480;
+};
+
+struct VideoSpec {
+    std::filesystem::path path; // .mp4, .avi or .mkv; empty: no video
+    bool besideCamera = true;   // the mouth camera's image to the right of the avatar
+    double fps = 30;
+};
+
+struct PipelineOptions {
+    DeviceOptions device; // the device asked for; lavapipe if it cannot be used or is lost
+    Precision precision = Precision::Int8;
+    // The networks; called again when a lost device moves the model to lavapipe.
+    std::function<Result<face::FaceNetworks>()> networks;
+    RenderSpec render;
+    VideoSpec video;
+    OutputFilter filter;  // may be empty
+    double seconds = 0;   // stop after this much of the source's time; 0: when the sources end
+    double mouthFps = 30; // the streams' rates: a frame older than one period when taken is late
+    double eyeFps = 60;
+    std::size_t sinkQueue = 32;                     // items each sink may have waiting before the next is dropped
+    const Clock* clock = nullptr;                   // default: systemClock()
+    double statusSeconds = 1;                       // how often `status` is called
+    std::function<void(const std::string&)> status; // the status line
+    std::function<void(const std::string&)> say;    // messages: device fallback, camera lost and back
+};
+
+struct StreamFigures {
+    std::string name;
+    bool present = false;
+    std::uint64_t arrived = 0;    // frames the source delivered
+    std::uint64_t processed = 0;  // frames inference ran
+    std::uint64_t superseded = 0; // replaced by a newer frame before inference took them
+    std::uint64_t late = 0;       // older than one period when inference came to them
+    std::uint64_t notRun = 0;     // eye frames between mouth steps (the model runs the eye with the mouth)
+    std::uint64_t mismatched = 0; // of another size or format than the model was made for
+    capture::SourceStats source;  // the source's own counts: frames lost by the camera, gaps, reconnects
+    double fps = 0;               // processed per second of the run
+};
+
+struct SinkFigures {
+    std::string name;
+    std::uint64_t written = 0;
+    std::uint64_t dropped = 0;
+    std::optional<std::string> error;
+};
+
+struct RunSummary {
+    std::string device;
+    std::vector<std::string> notes; // fallbacks and other things the user must know
+    double wallSeconds = 0;
+    double sourceSeconds = 0; // capture time from the first processed mouth frame to the last
+    double cpuSeconds = 0;
+    double cpuShare = 0; // of the machine: cpuSeconds / (wallSeconds x cores)
+    unsigned cores = 0;
+    StreamFigures mouth, eye;
+    std::uint64_t imuSamples = 0;
+    LatencySummary wait;      // arrival to inference start
+    LatencySummary inference; // setFrames + step
+    LatencySummary readback;  // the weights to the host
+    LatencySummary render;    // the avatar, with its readback
+    LatencySummary toSinks;   // arrival to the weights offered to the sinks
+    LatencySummary endToEnd;  // arrival to the weights sent (sinks that send), else to the sinks
+    bool endToEndSent = false;
+    std::vector<SinkFigures> sinks;    // the weight sinks, then the video
+    std::optional<ErrorSummary> error; // against the source's truth
+};
+
+std::string formatSummary(const RunSummary& summary);
+std::string summaryJson(const RunSummary& summary);
+
+// Runs until the sources end, options.seconds of source time pass, or `stop` becomes true. An error when a
+// source fails for good, the model cannot be made, or the device fails (other than a loss that lavapipe
+// takes over). A sink that fails is left out for the rest of the run; its error is in the summary (SinkFigures::error).
+Result<RunSummary> runPipeline(LiveSources& sources, std::vector<std::unique_ptr<WeightSink>> sinks,
+                               const PipelineOptions& options, Controls& controls, const std::atomic<bool>& stop);
+
+} // namespace vkface::live

@@ -1,0 +1,51 @@
+// One processed mouth frame's output, as every sink receives it: the rig's 57 weights (after the output
+// controls: smoothing and range remap), the neutral flag from the gate, and the times the latency figures
+// are measured from.
+#pragma once
+
+#include "core/result.hpp"
+#include "rig/rig.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+namespace vkface::live {
+
+using RigWeights = std::array<float, rig::kShapeCount>;
+
+struct WeightRecord {
+    std::uint64_t frame = 0;    // processed mouth frames before this one
+    double time = 0;            // seconds from the first processed mouth frame (its capture time)
+    std::int64_t arrivalNs = 0; // when the mouth frame reached the pipeline
+    RigWeights weights{};
+    bool neutral = false; // the gate says the mouth is neutral: sigmoid(alpha (psi_N + beta)) < 0.5
+};
+
+// The labels CSV (frame,time,<rig shapes>,neutral; README "Conventions"), written as rows arrive into a
+// file beside `path` that replaces it when closed, so an interrupted run leaves no half file under the name.
+// Every weights CSV that `vkface run` writes goes through here, so pointing this at the project's one labels
+// writer changes them all.
+class WeightCsvWriter {
+public:
+    static Result<std::unique_ptr<WeightCsvWriter>> create(const std::filesystem::path& path);
+    ~WeightCsvWriter();
+    Result<void> write(const WeightRecord& record);
+    // Flushes and renames the file into place.
+    Result<void> close();
+    std::uint64_t rows() const { return rows_; }
+
+private:
+    struct State;
+    WeightCsvWriter() = default;
+    std::unique_ptr<State> state_;
+    std::uint64_t rows_ = 0;
+};
+
+// The header line and one row of that format, without line ends.
+std::string weightCsvHeader();
+std::string weightCsvRow(const WeightRecord& record);
+
+} // namespace vkface::live

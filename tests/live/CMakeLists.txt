@@ -1,0 +1,5 @@
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(NOT TARGET vkface_synth)
+    list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/synthetic_test.cpp)
+endif()
+vkface_test_binary(live_tests SOURCES ${sources} LIBS vkface_live)

@@ -1,0 +1,287 @@
+// The pipeline end to end on lavapipe, with the small network configuration: a short session recorded here
+// and replayed as fast as it is read (every frame processed, deterministic), through the model to the sinks
+// and the video.
+#include "capture/session.hpp"
+#include "live/device_fallback.hpp"
+#include "live/pipeline.hpp"
+#include "renderer/weight_csv.hpp"
+#include "tests/support/device_fixture.hpp"
+#include "tests/support/temp_dir.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+
+namespace vkface::live {
+namespace {
+
+constexpr std::uint32_t kMouthW = 80, kMouthH = 60, kEyeW = 40, kEyeH = 30;
+constexpr int kMouthFrames = 12;
+
+capture::Frame pattern(std::uint32_t w, std::uint32_t h, capture::PixelFormat format, int index) {
+    capture::Frame f;
+    f.reshape(w, h, format);
+    for (std::size_t i = 0; i < f.pixels.size(); ++i) {
+        f.pixels[i] = std::uint8_t((i * 7 + std::size_t(index) * 31) & 0xff);
+    }
+    return f;
+}
+
+// A session of kMouthFrames mouth frames at 30 fps, twice as many eye frames at 60 fps, and IMU samples.
+void recordSession(const std::filesystem::path& folder) {
+    auto writer = capture::SessionWriter::create(folder, capture::SessionLayout()
+                                                             .with(capture::StreamId::Mouth, "test mouth")
+                                                             .with(capture::StreamId::Eye, "test eye")
+                                                             .with(capture::StreamId::Imu, "test imu"));
+    ASSERT_TRUE(writer) << writer.error().message;
+    const std::int64_t start = 5'000'000'000;
+    for (int i = 0; i < kMouthFrames; ++i) {
+        capture::Frame m = pattern(kMouthW, kMouthH, capture::PixelFormat::Rgb8, i);
+        m.timeNs = start + std::int64_t(i) * 33'333'333;
+        m.sequence = std::uint64_t(i);
+        ASSERT_TRUE((*writer)->writeFrame(capture::StreamId::Mouth, m));
+    }
+    for (int i = 0; i < 2 * kMouthFrames; ++i) {
+        capture::Frame e = pattern(kEyeW, kEyeH, capture::PixelFormat::Gray8, i);
+        e.timeNs = start + std::int64_t(i) * 33'333'333 / 2; // every other one at a mouth frame's time
+        e.sequence = std::uint64_t(i);
+        ASSERT_TRUE((*writer)->writeFrame(capture::StreamId::Eye, e));
+    }
+    for (int i = 0; i < 4 * kMouthFrames; ++i) {
+        capture::ImuSample s;
+        s.timeNs = start + std::int64_t(i) * 8'333'333;
+        s.gyro = {0.0f, 0.5f, 0.0f};
+        s.accel = {0.0f, 9.81f, 0.0f};
+        ASSERT_TRUE((*writer)->writeImu(s));
+    }
+    ASSERT_TRUE((*writer)->finish("test"));
+}
+
+// What a fake sink received, shared with the test: the pipeline owns (and destroys) the sink itself.
+struct SinkLog {
+    std::mutex mutex;
+    std::condition_variable cv;
+    bool released = false;
+    std::vector<WeightRecord> records;
+
+    void release() {
+        std::lock_guard lock(mutex);
+        released = true;
+        cv.notify_all();
+    }
+    std::vector<WeightRecord> seen() {
+        std::lock_guard lock(mutex);
+        return records;
+    }
+};
+
+// Records what it receives; optionally blocks every write until released (a stalled network).
+class FakeSink final : public WeightSink {
+public:
+    FakeSink(std::shared_ptr<SinkLog> log, bool block, bool sends = false)
+        : log_(std::move(log))
+        , block_(block)
+        , sends_(sends) {}
+    std::string name() const override { return "fake"; }
+    bool sends() const override { return sends_; }
+    Result<void> write(const WeightRecord& r) override {
+        std::unique_lock lock(log_->mutex);
+        if (block_) {
+            log_->cv.wait(lock, [this] { return log_->released; });
+        }
+        log_->records.push_back(r);
+        return {};
+    }
+
+private:
+    std::shared_ptr<SinkLog> log_;
+    bool block_, sends_;
+};
+
+class LivePipelineTest : public testing::DeviceTest {
+protected:
+    void SetUp() override {
+        DeviceTest::SetUp();
+        recordSession(dir_ / "session");
+    }
+    PipelineOptions options() {
+        PipelineOptions o;
+        o.device = testing::testDeviceOptions();
+        o.device.deviceSelector = kLavapipeSelector;
+        o.precision = Precision::Fp32;
+        o.networks = [] { return face::buildFaceNetworks(face::smallConfig(), 5); };
+        o.render.width = 64;
+        o.render.height = 48;
+        return o;
+    }
+    Result<LiveSources> replay() { return openReplaySources(dir_ / "session", /*fast=*/true); }
+
+    testing::TempDir dir_;
+};
+
+// Frames in, weights out: every recorded mouth frame runs once, the CSV has a row per frame processed, the
+// video a frame per frame processed (avatar beside the camera), the eye frames up to each mouth frame go
+// with it, and the IMU drives the head.
+TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
+    auto sources = replay();
+    ASSERT_TRUE(sources) << sources.error().message;
+    EXPECT_FALSE(sources->paced);
+    std::vector<std::unique_ptr<WeightSink>> sinks;
+    auto csv = csvSink(dir_ / "w.csv");
+    ASSERT_TRUE(csv) << csv.error().message;
+    sinks.push_back(std::move(*csv));
+    auto log = std::make_shared<SinkLog>();
+    sinks.push_back(std::make_unique<FakeSink>(log, false));
+    PipelineOptions o = options();
+    o.video.path = dir_ / "v.avi";
+    Controls controls;
+    std::atomic<bool> stop{false};
+    auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
+    ASSERT_TRUE(summary) << summary.error().message;
+
+    EXPECT_EQ(summary->mouth.arrived, std::uint64_t(kMouthFrames));
+    EXPECT_EQ(summary->mouth.processed, std::uint64_t(kMouthFrames));
+    EXPECT_EQ(summary->eye.arrived, std::uint64_t(2 * kMouthFrames));
+    EXPECT_GE(summary->imuSamples, std::uint64_t(4 * kMouthFrames - 4));
+    auto rows = renderer::readWeightCsv((dir_ / "w.csv").string());
+    ASSERT_TRUE(rows) << rows.error().message;
+    ASSERT_EQ(rows->size(), summary->mouth.processed);
+    const std::vector<WeightRecord> records = log->seen();
+    ASSERT_EQ(records.size(), rows->size());
+    for (std::size_t i = 0; i < rows->size(); ++i) {
+        EXPECT_EQ((*rows)[i].frame, std::int64_t(i));
+        EXPECT_NEAR((*rows)[i].time, double(i) / 30, 1e-3);
+        for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
+            EXPECT_TRUE(std::isfinite(records[i].weights[k]));
+            EXPECT_NEAR((*rows)[i].weights[k], records[i].weights[k], 1e-4) << "frame " << i << " shape " << k;
+        }
+    }
+    // Different frames give different weights: the model really ran on them.
+    EXPECT_NE(records.front().weights, records.back().weights);
+    ASSERT_EQ(summary->sinks.size(), 3u);
+    EXPECT_EQ(summary->sinks[2].written, std::uint64_t(kMouthFrames)); // the video
+    EXPECT_TRUE(std::filesystem::file_size(dir_ / "v.avi") > 0);
+    EXPECT_EQ(summary->inference.count, std::uint64_t(kMouthFrames));
+    EXPECT_FALSE(summary->error); // a recording has no truth
+}
+
+// A sink that blocks never holds inference up: every frame still runs, and what the full queue could not
+// take is dropped and counted.
+TEST_F(LivePipelineTest, ABlockedSinkDropsAndInferenceGoesOn) {
+    auto sources = replay();
+    ASSERT_TRUE(sources);
+    std::vector<std::unique_ptr<WeightSink>> sinks;
+    auto log = std::make_shared<SinkLog>();
+    sinks.push_back(std::make_unique<FakeSink>(log, true, /*sends=*/true));
+    PipelineOptions o = options();
+    o.sinkQueue = 2;
+    // Released only at the pipeline's last status line, after every frame ran: the first line comes as the run
+    // starts, the next (with statusSeconds this long) only as it ends.
+    o.statusSeconds = 1e9;
+    int lines = 0;
+    o.status = [log, &lines](const std::string&) {
+        if (++lines == 2) {
+            log->release();
+        }
+    };
+    Controls controls;
+    std::atomic<bool> stop{false};
+    auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
+    ASSERT_TRUE(summary) << summary.error().message;
+    EXPECT_EQ(summary->mouth.processed, std::uint64_t(kMouthFrames));
+    ASSERT_EQ(summary->sinks.size(), 1u);
+    // The first record is in the sink, two wait in the queue, and the rest were dropped.
+    EXPECT_EQ(summary->sinks[0].written + summary->sinks[0].dropped, std::uint64_t(kMouthFrames));
+    EXPECT_GE(summary->sinks[0].dropped, std::uint64_t(kMouthFrames - 3));
+    EXPECT_EQ(log->seen().size(), summary->sinks[0].written);
+    EXPECT_TRUE(summary->endToEndSent);
+}
+
+// The error against a known truth is the mean absolute difference of what the sinks received.
+TEST_F(LivePipelineTest, ErrorAgainstKnownTruth) {
+    auto sources = replay();
+    ASSERT_TRUE(sources);
+    RigWeights truth{};
+    for (std::size_t i = 0; i < rig::kShapeCount; ++i) {
+        truth[i] = float(i % 5) / 4.0f;
+    }
+    sources->truth = [truth](std::int64_t) { return std::optional<RigWeights>(truth); };
+    std::vector<std::unique_ptr<WeightSink>> sinks;
+    auto log = std::make_shared<SinkLog>();
+    sinks.push_back(std::make_unique<FakeSink>(log, false));
+    PipelineOptions o = options();
+    o.seconds = 0.19; // 6 frames of the 12
+    Controls controls;
+    std::atomic<bool> stop{false};
+    auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
+    ASSERT_TRUE(summary) << summary.error().message;
+    ASSERT_TRUE(summary->error);
+    const std::vector<WeightRecord> records = log->seen();
+    ASSERT_EQ(records.size(), 6u);
+    EXPECT_EQ(summary->error->frames, records.size());
+    double sum = 0;
+    for (const WeightRecord& r : records) {
+        for (std::size_t i = 0; i < rig::kShapeCount; ++i) {
+            sum += std::abs(double(r.weights[i]) - double(truth[i]));
+        }
+    }
+    EXPECT_NEAR(summary->error->overall, sum / double(records.size() * rig::kShapeCount), 1e-6);
+    for (std::size_t i = 0; i < rig::kShapeCount; ++i) {
+        double shape = 0;
+        for (const WeightRecord& r : records) {
+            shape += std::abs(double(r.weights[i]) - double(truth[i]));
+        }
+        EXPECT_NEAR(summary->error->shape[i], shape / double(records.size()), 1e-6) << rig::shapes()[i].name;
+    }
+}
+
+// The output filter (smoothing, remap) changes what the sinks get; the gate controls reach the model.
+TEST_F(LivePipelineTest, FilterAndGateControls) {
+    auto sources = replay();
+    ASSERT_TRUE(sources);
+    std::vector<std::unique_ptr<WeightSink>> sinks;
+    auto log = std::make_shared<SinkLog>();
+    sinks.push_back(std::make_unique<FakeSink>(log, false));
+    PipelineOptions o = options();
+    o.video.path = dir_ / "v.avi"; // the host-weights render path
+    bool sawSmoothing = false;
+    o.filter = [&sawSmoothing](RigWeights& w, double, bool smoothing) {
+        sawSmoothing = sawSmoothing || smoothing;
+        w[0] = 0.75f;
+    };
+    // beta far below zero: the gate says every mouth is neutral and damps the mouth weights to 0.
+    Controls controls({.alpha = 1.0f, .beta = -1e4f}, /*smoothing=*/true);
+    std::atomic<bool> stop{false};
+    auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
+    ASSERT_TRUE(summary) << summary.error().message;
+    EXPECT_TRUE(sawSmoothing);
+    for (const WeightRecord& r : log->seen()) {
+        EXPECT_FLOAT_EQ(r.weights[0], 0.75f);
+        EXPECT_TRUE(r.neutral);
+        for (std::size_t i = 1; i < rig::kLowerFaceCount; ++i) {
+            EXPECT_NEAR(r.weights[i], 0.0f, 1e-6f) << i;
+        }
+    }
+}
+
+// A device that does not exist: lavapipe takes over, and the message names the device asked for.
+TEST_F(LivePipelineTest, FallbackWhenTheNamedDeviceDoesNotExist) {
+    DeviceOptions asked = testing::testDeviceOptions();
+    asked.deviceSelector = "no-such-gpu-xyz";
+    auto opened = openDeviceWithFallback(asked);
+    ASSERT_TRUE(opened) << opened.error().message;
+    ASSERT_TRUE(opened->fallback);
+    EXPECT_NE(opened->fallback->find("no-such-gpu-xyz"), std::string::npos) << *opened->fallback;
+    EXPECT_NE(opened->fallback->find("lavapipe"), std::string::npos) << *opened->fallback;
+    EXPECT_TRUE(isLavapipe(*opened->device));
+
+    asked.deviceSelector = kLavapipeSelector;
+    auto direct = openDeviceWithFallback(asked);
+    ASSERT_TRUE(direct) << direct.error().message;
+    EXPECT_FALSE(direct->fallback);
+}
+
+} // namespace
+} // namespace vkface::live
