@@ -2,6 +2,7 @@
 
 #include "capture/orientation.hpp"
 #include "live/device_stage.hpp"
+#include "live/head_tracker.hpp"
 #include "live/latest_frame.hpp"
 #include "live/sink_queue.hpp"
 #include "live/video_output.hpp"
@@ -18,10 +19,6 @@ namespace {
 
 using capture::SourceEvent;
 
-glm::quat toGlm(const capture::Quaternion& q) {
-    return glm::quat(float(q.w), float(q.x), float(q.y), float(q.z));
-}
-
 // What a camera's thread says about its camera, for the status line and the messages.
 enum class CameraState { Starting, Streaming, Lost, Ended, Failed };
 
@@ -29,45 +26,6 @@ struct CameraThread {
     std::atomic<CameraState> state{CameraState::Starting};
     std::atomic<std::uint64_t> gaps{0};
     std::optional<Error> error; // written before state becomes Failed
-};
-
-// The head rotation: the IMU's orientation filter, or the synthetic user's known head, with recentering.
-class HeadTracker {
-public:
-    void update(const capture::ImuSample& s) {
-        std::lock_guard lock(mutex_);
-        filter_.update(s);
-        fromImu_ = true;
-        ++samples_;
-    }
-    glm::quat at(const LiveSources& sources, std::int64_t timeNs, bool recenter) {
-        std::lock_guard lock(mutex_);
-        if (fromImu_) {
-            if (recenter) {
-                filter_.recenter();
-            }
-            return toGlm(filter_.orientation());
-        }
-        std::optional<capture::Quaternion> known = sources.head ? sources.head(timeNs) : std::nullopt;
-        if (!known) {
-            return glm::quat(1, 0, 0, 0);
-        }
-        if (recenter) {
-            offset_ = known->conjugate();
-        }
-        return toGlm((offset_ * *known).normalized());
-    }
-    std::uint64_t samples() const {
-        std::lock_guard lock(mutex_);
-        return samples_;
-    }
-
-private:
-    mutable std::mutex mutex_;
-    capture::OrientationFilter filter_;
-    capture::Quaternion offset_;
-    bool fromImu_ = false;
-    std::uint64_t samples_ = 0;
 };
 
 class Run {
