@@ -5,7 +5,7 @@
 namespace vkface::live {
 
 Result<std::unique_ptr<DeviceStage>> DeviceStage::create(const DeviceOptions& device, const PipelineOptions& options,
-                                                         const renderer::Avatar* avatar) {
+                                                         const renderer::Avatar* avatar, LiveWindow* window) {
     std::unique_ptr<DeviceStage> s(new DeviceStage);
     s->options_ = &options;
     s->avatar_ = avatar;
@@ -14,16 +14,25 @@ Result<std::unique_ptr<DeviceStage>> DeviceStage::create(const DeviceOptions& de
         VKFACE_ASSIGN(renderer::GpuAvatar gpu,
                       renderer::GpuAvatar::create(*s->opened_.device, avatar->mesh, avatar->rig.matrix));
         s->gpu_.emplace(std::move(gpu));
-        VKFACE_ASSIGN(renderer::OffscreenRenderer r,
-                      renderer::OffscreenRenderer::create(*s->opened_.device, *s->gpu_, options.render.width,
-                                                          options.render.height));
-        s->renderer_.emplace(std::move(r));
+        if (!options.video.path.empty()) {
+            VKFACE_ASSIGN(renderer::OffscreenRenderer r,
+                          renderer::OffscreenRenderer::create(*s->opened_.device, *s->gpu_, options.render.width,
+                                                              options.render.height));
+            s->renderer_.emplace(std::move(r));
+        }
+        if (window) {
+            VKFACE_TRY(window->attach(*s->opened_.device, *s->gpu_));
+            s->window_ = window;
+        }
     }
     return s;
 }
 
 DeviceStage::~DeviceStage() {
     // The renderer and model go before the avatar's buffers and the device (member order does the rest).
+    if (window_) {
+        window_->detach();
+    }
     model_.reset();
     renderer_.reset();
     gpu_.reset();
@@ -77,6 +86,13 @@ Result<void> applyGate(DeviceStage& stage, const Controls& controls) {
     VKFACE_TRY(stage.model_->setGate(controls.gate()));
     stage.gateVersion_ = version;
     return {};
+}
+
+Result<void> DeviceStage::show(const glm::quat& head, const RigWeights* hostWeights) {
+    VKFACE_CHECK(window_ && model_);
+    const TensorView w = model_->weights();
+    return window_->draw(avatar_->mesh, options_->render.view, head, {w.buffer, w.offset},
+                         hostWeights ? std::span<const float>(*hostWeights) : std::span<const float>());
 }
 
 Result<renderer::Image> DeviceStage::render(const glm::quat& head, const RigWeights* hostWeights) {

@@ -5,6 +5,7 @@
 
 #include "face/face_model.hpp"
 #include "live/device_fallback.hpp"
+#include "live/live_window.hpp"
 #include "live/pipeline.hpp"
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
@@ -17,9 +18,10 @@ namespace vkface::live {
 
 class DeviceStage {
 public:
-    // Opens the device (with the fallback) and the renderer when `renderAvatar`.
+    // Opens the device (with the fallback), the avatar on it when given, the offscreen renderer when there is
+    // a video, and the window's swapchain when there is a window.
     static Result<std::unique_ptr<DeviceStage>> create(const DeviceOptions& device, const PipelineOptions& options,
-                                                       const renderer::Avatar* avatar);
+                                                       const renderer::Avatar* avatar, LiveWindow* window);
     ~DeviceStage();
 
     // Makes the model for frames of these layouts, unless it exists.
@@ -31,6 +33,9 @@ public:
     bool rendering() const { return renderer_.has_value(); }
     // Renders the avatar with the model's latest weights in place, or with `hostWeights` when given.
     Result<renderer::Image> render(const glm::quat& head, const RigWeights* hostWeights);
+    bool showing() const { return window_ != nullptr; }
+    // Draws the window's frame likewise.
+    Result<void> show(const glm::quat& head, const RigWeights* hostWeights);
 
     DeviceContext& device() { return *opened_.device; }
     const std::optional<std::string>& fallback() const { return opened_.fallback; }
@@ -42,6 +47,7 @@ private:
     OpenedDevice opened_; // first: destroyed last
     const PipelineOptions* options_ = nullptr;
     const renderer::Avatar* avatar_ = nullptr;
+    LiveWindow* window_ = nullptr;
     std::optional<renderer::GpuAvatar> gpu_;
     std::optional<renderer::OffscreenRenderer> renderer_;
     std::unique_ptr<face::FaceModel> model_;

@@ -4,11 +4,13 @@
 #include "live/device_stage.hpp"
 #include "live/head_tracker.hpp"
 #include "live/latest_frame.hpp"
+#include "live/live_window.hpp"
 #include "live/sink_queue.hpp"
 #include "live/video_output.hpp"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 #include <thread>
@@ -71,6 +73,8 @@ private:
     std::atomic<bool> sourcesStop_{false};
 
     std::optional<renderer::Avatar> avatar_;
+    DeviceOptions deviceOptions_;
+    std::unique_ptr<LiveWindow> window_; // before the stage: the stage's swapchain goes first
     std::unique_ptr<DeviceStage> stage_;
     std::vector<std::string> notes_;
 
@@ -105,7 +109,15 @@ private:
 
 Result<void> Run::start(std::vector<std::unique_ptr<WeightSink>> sinks) {
     const bool rendering = !options_.video.path.empty();
-    if (rendering) {
+    deviceOptions_ = options_.device;
+    if (options_.window) {
+        VKFACE_ASSIGN(window_, LiveWindow::open(options_.windowWidth, options_.windowHeight));
+        for (const std::string& e : window_->instanceExtensions()) {
+            deviceOptions_.instanceExtensions.push_back(e);
+        }
+        deviceOptions_.deviceExtensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+    }
+    if (rendering || window_) {
         VKFACE_ASSIGN(
             renderer::Avatar avatar,
             renderer::loadAvatar(options_.render.avatar, {.appearance = {}, .mappingFile = options_.render.mapping}));
@@ -117,7 +129,7 @@ Result<void> Run::start(std::vector<std::unique_ptr<WeightSink>> sinks) {
         }
         avatar_.emplace(std::move(avatar));
     }
-    VKFACE_ASSIGN(stage_, DeviceStage::create(options_.device, options_, avatar_ ? &*avatar_ : nullptr));
+    VKFACE_ASSIGN(stage_, DeviceStage::create(deviceOptions_, options_, avatar_ ? &*avatar_ : nullptr, window_.get()));
     if (stage_->fallback()) {
         notes_.push_back(*stage_->fallback());
         say(*stage_->fallback());
@@ -158,9 +170,9 @@ Result<void> Run::recoverDevice(const Error& lost) {
     say(note);
     notes_.push_back(note);
     stage_.reset();
-    DeviceOptions cpu = options_.device;
+    DeviceOptions cpu = deviceOptions_;
     cpu.deviceSelector = kLavapipeSelector;
-    VKFACE_ASSIGN(stage_, DeviceStage::create(cpu, options_, avatar_ ? &*avatar_ : nullptr));
+    VKFACE_ASSIGN(stage_, DeviceStage::create(cpu, options_, avatar_ ? &*avatar_ : nullptr, window_.get()));
     return {};
 }
 
@@ -213,7 +225,9 @@ Result<bool> Run::processOnce(ArrivedFrame& mouth, const capture::Frame& eye) {
     record.time = t;
     record.arrivalNs = mouth.arrivalNs;
     VKFACE_CHECK(weights.size() == rig::kShapeCount);
-    std::copy(weights.begin(), weights.end(), record.weights.begin());
+    // The rig's weights are in [0, 1] (the labels format, the senders); an untrained network's are not.
+    std::transform(weights.begin(), weights.end(), record.weights.begin(),
+                   [](float w) { return std::clamp(w, 0.0f, 1.0f); });
     const ops::GateControls gate = controls_.gate();
     record.neutral = gate.alpha * (logit + gate.beta) < 0.0f; // sigmoid(alpha (psi_N + beta)) < 1/2
     bool changed = false;
@@ -232,6 +246,9 @@ Result<bool> Run::processOnce(ArrivedFrame& mouth, const capture::Frame& eye) {
     std::optional<renderer::Image> image;
     if (stage_->rendering()) {
         VKFACE_ASSIGN(image, stage_->render(head, changed ? &record.weights : nullptr));
+    }
+    if (stage_->showing()) {
+        VKFACE_TRY(stage_->show(head, changed ? &record.weights : nullptr));
     }
     const std::int64_t t3 = clock_.nowNs();
     for (Sink& s : sinks_) {
@@ -254,6 +271,9 @@ Result<bool> Run::processOnce(ArrivedFrame& mouth, const capture::Frame& eye) {
     render_.add(t3 - t2);
     ++processed_;
     ++eyeProcessed_;
+    if (window_ && !window_->poll(controls_, [this](const std::string& text) { say(text); })) {
+        return false; // the window was closed
+    }
     return true;
 }
 
@@ -550,6 +570,7 @@ RunSummary Run::summarize() {
     if (haveTruth_) {
         s.error = error_.summary();
     }
+    s.windowFrames = window_ ? window_->framesPresented() : 0;
     return s;
 }
 

@@ -63,6 +63,8 @@ struct PipelineOptions {
     std::function<Result<face::FaceNetworks>()> networks;
     RenderSpec render;
     VideoSpec video;
+    bool window = false; // the avatar in a window too, with the keyboard controls (live_window.hpp)
+    std::uint32_t windowWidth = 800, windowHeight = 600;
     OutputFilter filter;  // may be empty
     double seconds = 0;   // stop after this much of the source's time; 0: when the sources end
     double mouthFps = 30; // the streams' rates: a frame older than one period when taken is late

@@ -112,6 +112,7 @@ std::string summaryJson(const RunSummary& s) {
                          {"error", sink.error ? nlohmann::json(*sink.error) : nlohmann::json()}});
     }
     j["sinks"] = sinks;
+    j["window_frames"] = s.windowFrames;
     if (s.error) {
         nlohmann::json groups;
         for (rig::Group g : {rig::Group::Speech, rig::Group::Tongue, rig::Group::FacsMouth, rig::Group::Eye}) {

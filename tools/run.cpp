@@ -8,17 +8,15 @@
 #include "live/models.hpp"
 #include "live/pipeline.hpp"
 #include "live/scripted_headset.hpp"
-#include "tools/commands.hpp"
-#if VKFACE_LIVE_SYNTH
-#include "live/synthetic_source.hpp"
-#endif
-#if VKFACE_LIVE_STREAM
 #include "live/stream_sinks.hpp"
-#endif
+#include "live/synthetic_source.hpp"
+#include "renderer/weight_csv.hpp"
+#include "tools/commands.hpp"
 
 #include <fmt/format.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -32,6 +30,7 @@ struct RunOptions {
     std::string replay;
     bool fast = false;
     bool scripted = false;
+    bool bench = false;
     std::string mouthCamera, eyeCamera, imu;
     int subject = 0;
     double seconds = -1; // -1: 25 for the synthetic user, else until the source ends
@@ -41,7 +40,7 @@ struct RunOptions {
     std::string precision = "int8";
     std::string out; // a folder for the default outputs
     std::string video, csv, statsJson;
-    bool noVideo = false, noBeside = false;
+    bool noVideo = false, noBeside = false, window = false;
     std::string avatar = "reference", mapping, view = "front";
     int width = 640, height = 480;
     float alpha = 1, beta = 0;
@@ -51,13 +50,12 @@ struct RunOptions {
     std::string babble, vrchat, udp, oscMapping, remap;
     CLI::Option *babbleOption = nullptr, *vrchatOption = nullptr, *udpOption = nullptr;
     double smoothingCutoff = 1.0, smoothingBeta = 0.5;
+    bool forceUdp = false; // --bench sends the raw packet to loopback, where the latency is measured
 };
 
 // The network sinks and the output shaping, through stream/.
 Result<void> addStreamOutputs(const RunOptions& o, std::vector<std::unique_ptr<live::WeightSink>>& sinks,
                               live::PipelineOptions& options) {
-    const bool network = o.babbleOption->count() + o.vrchatOption->count() + o.udpOption->count() > 0;
-#if VKFACE_LIVE_STREAM
     live::StreamOutputs out;
     if (o.babbleOption->count()) {
         out.babble = o.babble;
@@ -65,24 +63,14 @@ Result<void> addStreamOutputs(const RunOptions& o, std::vector<std::unique_ptr<l
     if (o.vrchatOption->count()) {
         out.vrchat = o.vrchat;
     }
-    if (o.udpOption->count()) {
+    if (o.udpOption->count() || o.forceUdp) {
         out.udp = o.udp;
     }
     out.oscMapping = o.oscMapping;
     VKFACE_TRY(live::addStreamSinks(out, sinks));
     VKFACE_ASSIGN(options.filter,
                   live::outputFilter({.remapFile = o.remap, .minCutoff = o.smoothingCutoff, .beta = o.smoothingBeta}));
-    (void)network;
     return {};
-#else
-    (void)sinks;
-    (void)options;
-    if (network || !o.remap.empty() || o.smoothing) {
-        return makeError("this build has no stream module (OSC, raw UDP, smoothing and the range remap come with "
-                         "it); leave out --osc-babble, --osc-vrchat, --udp, --remap and --smoothing");
-    }
-    return {};
-#endif
 }
 
 std::atomic<bool> gStop{false};
@@ -108,7 +96,6 @@ Result<live::LiveSources> openSources(const RunOptions& o, const GlobalOptions& 
         return live::openCameraSources({.mouth = o.mouthCamera, .eye = o.eyeCamera, .imu = o.imu},
                                        capture::kernelV4l2(), capture::systemHid());
     }
-#if VKFACE_LIVE_SYNTH
     synthetic = true;
     live::SyntheticOptions s;
     s.subject = std::uint32_t(o.subject);
@@ -116,14 +103,61 @@ Result<live::LiveSources> openSources(const RunOptions& o, const GlobalOptions& 
     s.paced = !o.fast;
     s.device.deviceSelector = global.device;
     return live::openSyntheticSources(s);
-#else
-    (void)global;
-    return makeError("this build has no synthetic user (the synth module is not in it); give --replay SESSION "
-                     "or --mouth-camera /dev/videoN");
-#endif
+}
+
+// --bench: what the run must sustain, checked against its summary.
+void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
+    const double mouthTarget = 30, eyeTarget = 60;
+    const std::uint64_t mouthDropped = s.mouth.superseded + s.mouth.late + s.mouth.source.dropped;
+    fmt::print("\nbenchmark ({:.0f} s of scripted cameras through the V4L2 code, {} network, {} weights, avatar "
+               "video {}x{} beside the mouth camera, raw UDP to loopback):\n",
+               s.sourceSeconds, o.config, o.precision, o.width, o.height);
+    fmt::print("  mouth camera at 30 fps: {:.1f} frames run per second, {} dropped: {}\n", s.mouth.fps, mouthDropped,
+               mouthDropped == 0 && s.mouth.fps >= mouthTarget * 0.97 ? "sustained" : "NOT sustained");
+    fmt::print("  eye camera at 60 fps: {:.1f} frames run per second, {} not run: {}\n", s.eye.fps, s.eye.notRun,
+               s.eye.fps >= eyeTarget * 0.97 ? "sustained"
+                                             : "NOT sustained (the face model runs the eye network once per mouth "
+                                               "frame, at the mouth's rate)");
+    fmt::print("  end to end, frame arrival to weights sent: median {:.2f} ms, p95 {:.2f} ms (target: median within "
+               "33 ms: {})\n",
+               s.endToEnd.medianMs, s.endToEnd.p95Ms, s.endToEnd.medianMs <= 33.3 ? "met" : "NOT met");
+    fmt::print("  stages (median): inference {:.2f} ms, weights to the host {:.2f} ms, render {:.2f} ms\n",
+               s.inference.medianMs, s.readback.medianMs, s.render.medianMs);
+    fmt::print("  cpu: {:.0f}% of the machine ({} cores; the machine's other load is not excluded)\n", 100 * s.cpuShare,
+               s.cores);
+}
+
+// --bench checks what it timed: every processed frame reached the CSV with finite weights.
+Result<void> verifyBenchmark(const live::RunSummary& s, const std::string& csv) {
+    VKFACE_ASSIGN(std::vector<renderer::WeightFrame> rows, renderer::readWeightCsv(csv));
+    const std::uint64_t written = s.sinks.empty() ? 0 : s.sinks.front().written;
+    if (rows.size() != written || rows.empty()) {
+        return makeError(
+            fmt::format("benchmark check failed: {} has {} rows, the sink wrote {}", csv, rows.size(), written));
+    }
+    for (const renderer::WeightFrame& r : rows) {
+        for (float w : r.weights) {
+            if (!std::isfinite(w)) {
+                return makeError(
+                    fmt::format("benchmark check failed: frame {} has a weight that is not finite", r.frame));
+            }
+        }
+    }
+    fmt::print("checked: {} rows of finite weights in {}\n", rows.size(), csv);
+    return {};
 }
 
 Result<void> runLive(RunOptions o, const GlobalOptions& global) {
+    if (o.bench) {
+        o.scripted = true;
+        if (o.seconds < 0) {
+            o.seconds = 60;
+        }
+        if (o.out.empty()) {
+            o.out = "vkface-bench";
+        }
+        o.forceUdp = o.udpOption->count() == 0;
+    }
     live::ModelSpec spec;
     spec.config = o.config;
     spec.seed = o.seed;
@@ -182,6 +216,7 @@ Result<void> runLive(RunOptions o, const GlobalOptions& global) {
     options.render.height = std::uint32_t(o.height);
     options.video.path = o.noVideo ? std::string() : o.video;
     options.video.besideCamera = !o.noBeside;
+    options.window = o.window;
     options.seconds = synthetic ? 0.0 : std::max(0.0, o.seconds); // the synthetic source ends by itself
     const bool tty = isatty(fileno(stderr)) != 0;
     if (!o.quiet) {
@@ -224,6 +259,10 @@ Result<void> runLive(RunOptions o, const GlobalOptions& global) {
         return std::move(summary).error();
     }
     fmt::print("{}", live::formatSummary(*summary));
+    if (o.bench) {
+        VKFACE_TRY(verifyBenchmark(*summary, o.csv));
+        printBenchmark(*summary, o);
+    }
     if (first.random) {
         fmt::print("the weights are RANDOM (no trained model in models/ yet), so the error above is that of an "
                    "untrained network; give --model DIR for trained ones\n");
@@ -280,6 +319,8 @@ void setupRun(CLI::App& cmd, GlobalOptions& global) {
                     "synthetic user: vkface-run)");
     out->add_option("--video", o.video, "the avatar video (.mp4, .avi, .mkv)");
     out->add_flag("--no-video", o.noVideo, "no video");
+    out->add_flag("--window", o.window,
+                  "the avatar in a window too; keys: Up/Down alpha, Right/Left beta, S smoothing, C recenter, Q quit");
     out->add_flag("--no-beside", o.noBeside, "the avatar alone, without the mouth camera beside it");
     out->add_option("--csv", o.csv, "the weights CSV (frame,time,<shapes>,neutral)");
     out->add_option("--stats-json", o.statsJson, "the summary as JSON");
@@ -308,6 +349,9 @@ void setupRun(CLI::App& cmd, GlobalOptions& global) {
     controls->add_option("--alpha", o.alpha, "the gate's alpha (Eq. 6)")->capture_default_str();
     controls->add_option("--beta", o.beta, "the gate's beta (Eq. 6)")->capture_default_str();
     controls->add_flag("--smoothing", o.smoothing, "One Euro smoothing of the output (off by default)");
+    cmd.add_flag("--bench", o.bench,
+                 "benchmark: 60 s (or --seconds) of scripted cameras, video and raw UDP, checked, then the rates, "
+                 "latencies and CPU share against the targets");
     cmd.add_flag("--quiet", o.quiet, "no status line");
     cmd.callback([&global] {
         if (Result<void> r = runLive(o, global); !r) {

@@ -1,10 +1,10 @@
 // The pipeline end to end on lavapipe, with the small network configuration: a short session recorded here
 // and replayed as fast as it is read (every frame processed, deterministic), through the model to the sinks
 // and the video.
-#include "capture/session.hpp"
 #include "live/device_fallback.hpp"
 #include "live/pipeline.hpp"
 #include "renderer/weight_csv.hpp"
+#include "tests/live/session_fixture.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -17,47 +17,7 @@
 namespace vkface::live {
 namespace {
 
-constexpr std::uint32_t kMouthW = 80, kMouthH = 60, kEyeW = 40, kEyeH = 30;
-constexpr int kMouthFrames = 12;
-
-capture::Frame pattern(std::uint32_t w, std::uint32_t h, capture::PixelFormat format, int index) {
-    capture::Frame f;
-    f.reshape(w, h, format);
-    for (std::size_t i = 0; i < f.pixels.size(); ++i) {
-        f.pixels[i] = std::uint8_t((i * 7 + std::size_t(index) * 31) & 0xff);
-    }
-    return f;
-}
-
-// A session of kMouthFrames mouth frames at 30 fps, twice as many eye frames at 60 fps, and IMU samples.
-void recordSession(const std::filesystem::path& folder) {
-    auto writer = capture::SessionWriter::create(folder, capture::SessionLayout()
-                                                             .with(capture::StreamId::Mouth, "test mouth")
-                                                             .with(capture::StreamId::Eye, "test eye")
-                                                             .with(capture::StreamId::Imu, "test imu"));
-    ASSERT_TRUE(writer) << writer.error().message;
-    const std::int64_t start = 5'000'000'000;
-    for (int i = 0; i < kMouthFrames; ++i) {
-        capture::Frame m = pattern(kMouthW, kMouthH, capture::PixelFormat::Rgb8, i);
-        m.timeNs = start + std::int64_t(i) * 33'333'333;
-        m.sequence = std::uint64_t(i);
-        ASSERT_TRUE((*writer)->writeFrame(capture::StreamId::Mouth, m));
-    }
-    for (int i = 0; i < 2 * kMouthFrames; ++i) {
-        capture::Frame e = pattern(kEyeW, kEyeH, capture::PixelFormat::Gray8, i);
-        e.timeNs = start + std::int64_t(i) * 33'333'333 / 2; // every other one at a mouth frame's time
-        e.sequence = std::uint64_t(i);
-        ASSERT_TRUE((*writer)->writeFrame(capture::StreamId::Eye, e));
-    }
-    for (int i = 0; i < 4 * kMouthFrames; ++i) {
-        capture::ImuSample s;
-        s.timeNs = start + std::int64_t(i) * 8'333'333;
-        s.gyro = {0.0f, 0.5f, 0.0f};
-        s.accel = {0.0f, 9.81f, 0.0f};
-        ASSERT_TRUE((*writer)->writeImu(s));
-    }
-    ASSERT_TRUE((*writer)->finish("test"));
-}
+using testing::kMouthFrames;
 
 // What a fake sink received, shared with the test: the pipeline owns (and destroys) the sink itself.
 struct SinkLog {
@@ -104,18 +64,9 @@ class LivePipelineTest : public testing::DeviceTest {
 protected:
     void SetUp() override {
         DeviceTest::SetUp();
-        recordSession(dir_ / "session");
+        testing::recordLiveSession(dir_ / "session");
     }
-    PipelineOptions options() {
-        PipelineOptions o;
-        o.device = testing::testDeviceOptions();
-        o.device.deviceSelector = kLavapipeSelector;
-        o.precision = Precision::Fp32;
-        o.networks = [] { return face::buildFaceNetworks(face::smallConfig(), 5); };
-        o.render.width = 64;
-        o.render.height = 48;
-        return o;
-    }
+    PipelineOptions options() { return testing::livePipelineOptions(); }
     Result<LiveSources> replay() { return openReplaySources(dir_ / "session", /*fast=*/true); }
 
     testing::TempDir dir_;

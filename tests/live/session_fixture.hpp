@@ -1,0 +1,19 @@
+// A short recorded session for the live pipeline's tests, and the pipeline options they share: lavapipe, the
+// small network configuration, a small render.
+#pragma once
+
+#include "live/pipeline.hpp"
+
+#include <filesystem>
+
+namespace vkface::testing {
+
+constexpr int kMouthFrames = 12;
+
+// kMouthFrames mouth frames (80x60 RGB) at 30 fps, twice as many eye frames (40x30 gray) at 60 fps, every
+// other one at a mouth frame's time, and IMU samples at 120 Hz.
+void recordLiveSession(const std::filesystem::path& folder);
+
+live::PipelineOptions livePipelineOptions();
+
+} // namespace vkface::testing
