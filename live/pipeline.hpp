@@ -114,6 +114,7 @@ struct RunSummary {
     LatencySummary endToEnd;  // arrival to the weights sent (sinks that send), else to the sinks
     bool endToEndSent = false;
     std::vector<SinkFigures> sinks;    // the weight sinks, then the video
+    std::uint64_t windowFrames = 0;    // frames presented in the window
     std::optional<ErrorSummary> error; // against the source's truth
 };
 

@@ -1,5 +1,7 @@
 #include "live/weights.hpp"
 
+#include "rig/labels.hpp"
+
 #include <fmt/format.h>
 
 #include <cstdio>
@@ -13,22 +15,20 @@ struct WeightCsvWriter::State {
     std::FILE* file = nullptr;
 };
 
+// The format's one writer (rig/labels.hpp); its strings end in a newline, which these leave off.
 std::string weightCsvHeader() {
-    std::string line = "frame,time";
-    for (const rig::Blendshape& s : rig::shapes()) {
-        line += ',';
-        line += s.name;
+    std::vector<std::size_t> all(rig::kShapeCount);
+    for (std::size_t i = 0; i < all.size(); ++i) {
+        all[i] = i;
     }
-    line += ",neutral";
+    std::string line = rig::formatLabelHeader(all);
+    line.pop_back();
     return line;
 }
 
 std::string weightCsvRow(const WeightRecord& r) {
-    std::string line = fmt::format("{},{:.6f}", r.frame, r.time);
-    for (float w : r.weights) {
-        fmt::format_to(std::back_inserter(line), ",{:.5g}", w);
-    }
-    line += r.neutral ? ",1" : ",0";
+    std::string line = rig::formatLabelRow(long(r.frame), r.time, r.weights, r.neutral ? 1.0f : 0.0f);
+    line.pop_back();
     return line;
 }
 

@@ -10,7 +10,7 @@
 #include "live/scripted_headset.hpp"
 #include "live/stream_sinks.hpp"
 #include "live/synthetic_source.hpp"
-#include "renderer/weight_csv.hpp"
+#include "rig/labels.hpp"
 #include "tools/commands.hpp"
 
 #include <fmt/format.h>

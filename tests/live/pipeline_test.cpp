@@ -3,7 +3,6 @@
 // and the video.
 #include "live/device_fallback.hpp"
 #include "live/pipeline.hpp"
-#include "renderer/weight_csv.hpp"
 #include "tests/live/session_fixture.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -96,7 +95,7 @@ TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
     EXPECT_EQ(summary->mouth.processed, std::uint64_t(kMouthFrames));
     EXPECT_EQ(summary->eye.arrived, std::uint64_t(2 * kMouthFrames));
     EXPECT_GE(summary->imuSamples, std::uint64_t(4 * kMouthFrames - 4));
-    auto rows = renderer::readWeightCsv((dir_ / "w.csv").string());
+    auto rows = testing::readWeightRows((dir_ / "w.csv"));
     ASSERT_TRUE(rows) << rows.error().message;
     ASSERT_EQ(rows->size(), summary->mouth.processed);
     const std::vector<WeightRecord> records = log->seen();

@@ -2,6 +2,7 @@
 
 #include "capture/session.hpp"
 #include "live/device_fallback.hpp"
+#include "rig/labels.hpp"
 #include "tests/support/device_fixture.hpp"
 
 #include <gtest/gtest.h>
@@ -62,6 +63,15 @@ live::PipelineOptions livePipelineOptions() {
     o.render.width = 64;
     o.render.height = 48;
     return o;
+}
+
+Result<std::vector<WeightRow>> readWeightRows(const std::filesystem::path& path) {
+    VKFACE_ASSIGN(rig::LabelTable table, rig::readLabels(path));
+    std::vector<WeightRow> rows;
+    for (std::size_t r = 0; r < table.rows(); ++r) {
+        rows.push_back({table.frames[r], table.times[r], table.rigWeights(r), table.neutral[r] >= 0.5f});
+    }
+    return rows;
 }
 
 } // namespace vkface::testing

@@ -5,6 +5,7 @@
 #include "live/pipeline.hpp"
 
 #include <filesystem>
+#include <vector>
 
 namespace vkface::testing {
 
@@ -15,5 +16,14 @@ constexpr int kMouthFrames = 12;
 void recordLiveSession(const std::filesystem::path& folder);
 
 live::PipelineOptions livePipelineOptions();
+
+// A weights CSV read back through the labels format's reader (rig/labels.hpp), all 57 shapes per row.
+struct WeightRow {
+    long frame = 0;
+    double time = 0;
+    std::vector<float> weights;
+    bool neutral = false;
+};
+Result<std::vector<WeightRow>> readWeightRows(const std::filesystem::path& path);
 
 } // namespace vkface::testing

@@ -1,6 +1,6 @@
 #include "live/stats.hpp"
 #include "live/weights.hpp"
-#include "renderer/weight_csv.hpp"
+#include "tests/live/session_fixture.hpp"
 #include "tests/support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
@@ -69,7 +69,7 @@ TEST(WeightCsvWriter, WritesTheLabelsFormatAtomically) {
     }
     EXPECT_FALSE(std::filesystem::exists(path));
     ASSERT_TRUE((*writer)->close());
-    auto rows = renderer::readWeightCsv(path.string());
+    auto rows = testing::readWeightRows(path);
     ASSERT_TRUE(rows) << rows.error().message;
     ASSERT_EQ(rows->size(), 3u);
     EXPECT_EQ((*rows)[2].frame, 2);

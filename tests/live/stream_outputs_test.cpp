@@ -3,7 +3,6 @@
 #include "live/device_fallback.hpp"
 #include "live/pipeline.hpp"
 #include "live/stream_sinks.hpp"
-#include "renderer/weight_csv.hpp"
 #include "stream/raw_udp.hpp"
 #include "tests/live/session_fixture.hpp"
 #include "tests/support/device_fixture.hpp"
@@ -52,7 +51,7 @@ TEST_F(LiveStreamTest, RawUdpCarriesTheRemappedWeights) {
     EXPECT_TRUE(summary->endToEndSent);
     EXPECT_EQ(summary->endToEnd.count, summary->mouth.processed);
 
-    auto rows = renderer::readWeightCsv((dir / "w.csv").string());
+    auto rows = testing::readWeightRows((dir / "w.csv"));
     ASSERT_TRUE(rows);
     ASSERT_EQ(rows->size(), summary->mouth.processed);
     // The listener keeps the newest packet: the last frame's weights, as the CSV has them.
@@ -63,7 +62,7 @@ TEST_F(LiveStreamTest, RawUdpCarriesTheRemappedWeights) {
     for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
         EXPECT_NEAR(last->weights[k], std::clamp(rows->back().weights[k], 0.0f, 1.0f), 1e-4) << k;
     }
-    for (const renderer::WeightFrame& f : *rows) {
+    for (const testing::WeightRow& f : *rows) {
         EXPECT_TRUE(f.weights[jaw] == 0.0f || f.weights[jaw] == 1.0f) << f.weights[jaw];
     }
 }

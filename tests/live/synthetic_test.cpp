@@ -2,7 +2,6 @@
 // scored against its own truth.
 #include "live/pipeline.hpp"
 #include "live/synthetic_source.hpp"
-#include "renderer/weight_csv.hpp"
 #include "synth/performance.hpp"
 #include "tests/live/session_fixture.hpp"
 #include "tests/support/device_fixture.hpp"
@@ -44,14 +43,14 @@ TEST_F(LiveSyntheticTest, SyntheticUserToCsvWithErrorAgainstTruth) {
     // 0.3 s: mouth frames at 0, 1/30, ..., 9/30; eye frames at 0, 1/60, ..., 18/60.
     EXPECT_EQ(summary->mouth.processed, 10u);
     EXPECT_EQ(summary->eye.arrived, 19u);
-    auto rows = renderer::readWeightCsv((dir / "w.csv").string());
+    auto rows = testing::readWeightRows((dir / "w.csv"));
     ASSERT_TRUE(rows) << rows.error().message;
     ASSERT_EQ(rows->size(), summary->mouth.processed);
     ASSERT_TRUE(summary->error);
     EXPECT_EQ(summary->error->frames, rows->size());
     // The error is the mean absolute difference between the CSV and the truth at each row's time.
     double sum = 0;
-    for (const renderer::WeightFrame& f : *rows) {
+    for (const testing::WeightRow& f : *rows) {
         const auto truth = sources->truth(std::int64_t(std::llround(f.time * 1e9)));
         ASSERT_TRUE(truth);
         for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
