@@ -115,7 +115,10 @@ Result<void> Run::start(std::vector<std::unique_ptr<WeightSink>> sinks) {
         for (const std::string& e : window_->instanceExtensions()) {
             deviceOptions_.instanceExtensions.push_back(e);
         }
-        deviceOptions_.deviceExtensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+        std::vector<std::string> extensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME}; // as the window's users do
+        extensions.insert(extensions.end(), deviceOptions_.deviceExtensions.begin(),
+                          deviceOptions_.deviceExtensions.end());
+        deviceOptions_.deviceExtensions = std::move(extensions);
     }
     if (rendering || window_) {
         VKFACE_ASSIGN(
@@ -326,6 +329,13 @@ void Run::imuLoop() {
 }
 
 Result<void> Run::runPaced() {
+    bool warm = false;
+    if (sources_.sampleFrames) {
+        capture::Frame mouthSample, eyeSample;
+        VKFACE_TRY(sources_.sampleFrames(mouthSample, eyeSample));
+        VKFACE_TRY(warmUp(mouthSample, sources_.eye ? eyeSample : blankEye_));
+        warm = true;
+    }
     std::vector<std::thread> threads;
     threads.emplace_back([this] { cameraLoop(*sources_.mouth, mouthSlot_, mouthThread_, "mouth"); });
     if (sources_.eye) {
@@ -335,7 +345,7 @@ Result<void> Run::runPaced() {
         threads.emplace_back([this] { imuLoop(); });
     }
     ArrivedFrame mouth, eye;
-    bool haveEye = false, warm = false;
+    bool haveEye = false;
     Result<void> outcome;
     while (!stop_.load()) {
         const TakeResult taken = mouthSlot_.take(mouth, std::chrono::milliseconds(100));

@@ -23,6 +23,19 @@ Result<LiveSources> openReplaySources(const std::filesystem::path& folder, bool 
                                 replay->session.complete() ? "complete" : "interrupted, up to its last whole record",
                                 fast ? ", as fast as it is read" : ", at its recorded pace");
     s.owner = std::shared_ptr<capture::Replay>(std::move(replay)); // its clock outlives the sources
+    s.sampleFrames = [folder](capture::Frame& mouth, capture::Frame& eye) -> Result<void> {
+        // A second reading of the session, so that the replay's own clock starts only with the run.
+        VKFACE_ASSIGN(std::unique_ptr<capture::Replay> probe, capture::openReplay(folder, {.speed = 0.0}));
+        for (auto [source, frame] : {std::pair{probe->mouth.get(), &mouth}, std::pair{probe->eye.get(), &eye}}) {
+            while (source) {
+                VKFACE_ASSIGN(capture::SourceEvent e, source->next(*frame));
+                if (e == capture::SourceEvent::Frame || e == capture::SourceEvent::End) {
+                    break;
+                }
+            }
+        }
+        return {};
+    };
     return s;
 }
 

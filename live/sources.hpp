@@ -26,6 +26,10 @@ struct LiveSources {
     // The true weights and head rotation at a capture time, where the source knows them (synthetic user).
     std::function<std::optional<RigWeights>(std::int64_t timeNs)> truth;
     std::function<std::optional<capture::Quaternion>(std::int64_t timeNs)> head;
+    // Sample frames of each camera without reading the sources (whose clocks start at their first read), for
+    // making and warming up the model before the sources start; empty where the first live frames serve
+    // (cameras, whose clock is the world's). `eye` stays empty without an eye source.
+    std::function<Result<void>(capture::Frame& mouth, capture::Frame& eye)> sampleFrames;
     // True: the sources deliver at their own rate (cameras, a timed replay), and frames the pipeline is too
     // slow for are dropped. False: every frame is read in turn, as fast as the pipeline goes (--fast).
     bool paced = true;

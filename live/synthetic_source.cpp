@@ -72,11 +72,16 @@ public:
         if (user_->paced) {
             capture::sleepUntilNs(timeNs);
         }
+        const synth::Performance& p = user_->performance;
+        synth::Moment moment;
+        moment.weights = p.weightsAt(t);
+        moment.neutral = p.neutralAt(t);
+        moment.head = p.headAt(t);
+        moment.progress = p.duration > 0 ? t / p.duration : 0.0;
         Result<renderer::Image> image = Error{};
         {
             std::lock_guard lock(user_->mutex);
-            image = mouth_ ? user_->headset->mouthFrame(user_->performance, t, index)
-                           : user_->headset->eyeFrame(user_->performance, t, index);
+            image = user_->headset->frame(mouth_ ? synth::Camera::Mouth : synth::Camera::Eye, moment, index);
         }
         if (!image) {
             return std::move(image).error().context(fmt::format("rendering the synthetic {} camera", name()));
@@ -116,15 +121,13 @@ Result<LiveSources> openSyntheticSources(const SyntheticOptions& o) {
     user->paced = o.paced;
     VKFACE_ASSIGN(user->device, DeviceContext::create(o.device));
     synth::HeadsetOptions headset;
-    headset.mouthWidth = o.mouthWidth;
-    headset.mouthHeight = o.mouthHeight;
-    headset.eyeWidth = o.eyeWidth;
-    headset.eyeHeight = o.eyeHeight;
+    headset.mouth = {o.mouthWidth, o.mouthHeight, 1.0f};
+    headset.eye = {o.eyeWidth, o.eyeHeight, 1.0f};
     VKFACE_ASSIGN(user->headset,
                   synth::SyntheticHeadset::create(*user->device, identity, identity.conditions(0), headset));
     LiveSources s;
-    s.mouth = std::make_unique<SyntheticCamera>(user, true, 30.0);
-    s.eye = std::make_unique<SyntheticCamera>(user, false, 60.0);
+    s.mouth = std::make_unique<SyntheticCamera>(user, true, synth::kMouthFps);
+    s.eye = std::make_unique<SyntheticCamera>(user, false, synth::kEyeFps);
     SyntheticUser* u = user.get();
     s.truth = [u](std::int64_t timeNs) -> std::optional<RigWeights> {
         const double t = double(timeNs - u->start()) * 1e-9;
@@ -136,6 +139,19 @@ Result<LiveSources> openSyntheticSources(const SyntheticOptions& o) {
     s.head = [u](std::int64_t timeNs) -> std::optional<capture::Quaternion> {
         const glm::quat q = u->performance.headAt(double(timeNs - u->start()) * 1e-9);
         return capture::Quaternion{q.w, q.x, q.y, q.z};
+    };
+    s.sampleFrames = [u](capture::Frame& mouth, capture::Frame& eye) -> Result<void> {
+        std::lock_guard lock(u->mutex);
+        for (auto [camera, frame] : {std::pair{synth::Camera::Mouth, &mouth}, std::pair{synth::Camera::Eye, &eye}}) {
+            synth::Moment moment;
+            moment.weights = u->performance.weightsAt(0);
+            moment.head = u->performance.headAt(0);
+            VKFACE_ASSIGN(renderer::Image image, u->headset->frame(camera, moment, 0));
+            frame->reshape(image.width, image.height,
+                           image.channels == 1 ? capture::PixelFormat::Gray8 : capture::PixelFormat::Rgb8);
+            std::copy(image.pixels.begin(), image.pixels.end(), frame->pixels.begin());
+        }
+        return {};
     };
     s.paced = o.paced;
     s.description =

@@ -129,21 +129,14 @@ void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
 
 // --bench checks what it timed: every processed frame reached the CSV with finite weights.
 Result<void> verifyBenchmark(const live::RunSummary& s, const std::string& csv) {
-    VKFACE_ASSIGN(std::vector<renderer::WeightFrame> rows, renderer::readWeightCsv(csv));
+    // The labels reader checks that every weight is a number in [0, 1] and that frames and times increase.
+    VKFACE_ASSIGN(rig::LabelTable rows, rig::readLabels(csv));
     const std::uint64_t written = s.sinks.empty() ? 0 : s.sinks.front().written;
-    if (rows.size() != written || rows.empty()) {
+    if (rows.rows() != written || rows.rows() == 0) {
         return makeError(
-            fmt::format("benchmark check failed: {} has {} rows, the sink wrote {}", csv, rows.size(), written));
+            fmt::format("benchmark check failed: {} has {} rows, the sink wrote {}", csv, rows.rows(), written));
     }
-    for (const renderer::WeightFrame& r : rows) {
-        for (float w : r.weights) {
-            if (!std::isfinite(w)) {
-                return makeError(
-                    fmt::format("benchmark check failed: frame {} has a weight that is not finite", r.frame));
-            }
-        }
-    }
-    fmt::print("checked: {} rows of finite weights in {}\n", rows.size(), csv);
+    fmt::print("checked: {} rows of weights in [0, 1] in {}\n", rows.rows(), csv);
     return {};
 }
 

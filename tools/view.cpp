@@ -191,10 +191,10 @@ Result<void> runView(const ViewOptions& o, const GlobalOptions& global) {
         if (listening) {
             listening->update(std::chrono::milliseconds(0));
         }
-        const std::vector<float> weights =
-            listening       ? listening->weights
-            : track.empty() ? tourWeights(seconds)
-                            : track[static_cast<std::size_t>(seconds * o.fps) % track.size()];
+        const std::vector<float> weights = listening ? listening->weights
+                                           : track.empty()
+                                               ? tourWeights(seconds)
+                                               : track[static_cast<std::size_t>(seconds * o.fps) % track.size()];
         const VkExtent2D extent = presenter.extent();
         VKFACE_TRY(presenter.drawFrame(
             frameSetup(view, avatar.mesh, std::max(extent.width, 1u), std::max(extent.height, 1u)), weights));
