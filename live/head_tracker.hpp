@@ -13,8 +13,8 @@
 
 namespace vkface::live {
 
-inline glm::quat toGlm(const capture::Quaternion& q) {
-    return glm::quat(float(q.w), float(q.x), float(q.y), float(q.z));
+inline glm::quat toFloat(const glm::dquat& q) {
+    return glm::quat(q);
 }
 
 class HeadTracker {
@@ -32,16 +32,16 @@ public:
             if (recenter) {
                 filter_.recenter();
             }
-            return toGlm(filter_.orientation());
+            return toFloat(filter_.orientation());
         }
-        std::optional<capture::Quaternion> known = sources.head ? sources.head(timeNs) : std::nullopt;
+        std::optional<glm::dquat> known = sources.head ? sources.head(timeNs) : std::nullopt;
         if (!known) {
             return glm::quat(1, 0, 0, 0);
         }
         if (recenter) {
-            offset_ = known->conjugate();
+            offset_ = glm::conjugate(*known);
         }
-        return toGlm((offset_ * *known).normalized());
+        return toFloat(glm::normalize(offset_ * *known));
     }
     std::uint64_t samples() const {
         std::lock_guard lock(mutex_);
@@ -51,7 +51,7 @@ public:
 private:
     mutable std::mutex mutex_;
     capture::OrientationFilter filter_;
-    capture::Quaternion offset_;
+    glm::dquat offset_{1, 0, 0, 0};
     bool fromImu_ = false;
     std::uint64_t samples_ = 0;
 };

@@ -25,7 +25,7 @@ struct LiveSources {
     std::unique_ptr<capture::ImuSource> imu;   // null: the head stays still (or follows `head`)
     // The true weights and head rotation at a capture time, where the source knows them (synthetic user).
     std::function<std::optional<RigWeights>(std::int64_t timeNs)> truth;
-    std::function<std::optional<capture::Quaternion>(std::int64_t timeNs)> head;
+    std::function<std::optional<glm::dquat>(std::int64_t timeNs)> head;
     // Sample frames of each camera without reading the sources (whose clocks start at their first read), for
     // making and warming up the model before the sources start; empty where the first live frames serve
     // (cameras, whose clock is the world's). `eye` stays empty without an eye source.

@@ -136,9 +136,8 @@ Result<LiveSources> openSyntheticSources(const SyntheticOptions& o) {
         std::copy(w.begin(), w.end(), out.begin());
         return out;
     };
-    s.head = [u](std::int64_t timeNs) -> std::optional<capture::Quaternion> {
-        const glm::quat q = u->performance.headAt(double(timeNs - u->start()) * 1e-9);
-        return capture::Quaternion{q.w, q.x, q.y, q.z};
+    s.head = [u](std::int64_t timeNs) -> std::optional<glm::dquat> {
+        return glm::dquat(u->performance.headAt(double(timeNs - u->start()) * 1e-9));
     };
     s.sampleFrames = [u](capture::Frame& mouth, capture::Frame& eye) -> Result<void> {
         std::lock_guard lock(u->mutex);
