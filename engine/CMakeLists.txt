@@ -1,5 +1,6 @@
 # The Vulkan compute engine: device context, memory, pipelines, recording, and one host op per kernel.
-file(GLOB engine_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/ops/*.cpp)
+file(GLOB engine_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/ops/*.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/layers/*.cpp)
 add_library(vkface_engine STATIC ${engine_sources})
 target_include_directories(vkface_engine PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(SPIRV-Tools REQUIRED)

@@ -219,25 +219,29 @@ Result<void> DeviceContext::createInstance(const DeviceOptions& options) {
     info.ppEnabledLayerNames = layers.data();
     info.enabledExtensionCount = static_cast<std::uint32_t>(extensions.size());
     info.ppEnabledExtensionNames = extensions.data();
-    VK_TRY(vkCreateInstance(&info, nullptr, &instance_), "creating the Vulkan instance");
-    volkLoadInstance(instance_);
+    VkInstance instance = VK_NULL_HANDLE;
+    VK_TRY(vkCreateInstance(&info, nullptr, &instance), "creating the Vulkan instance");
+    instance_ = UniqueInstance(instance);
+    volkLoadInstance(instance);
 
     if (validation_ != Validation::Off) {
-        VK_TRY(vkCreateDebugUtilsMessengerEXT(instance_, &messengerInfo, nullptr, &messenger_),
+        VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+        VK_TRY(vkCreateDebugUtilsMessengerEXT(instance, &messengerInfo, nullptr, &messenger),
                "creating the validation messenger");
+        messenger_ = UniqueDebugMessenger(instance, messenger);
     }
     return {};
 }
 
 Result<void> DeviceContext::choosePhysicalDevice(const DeviceOptions& options) {
     std::uint32_t count = 0;
-    VkResult r = vkEnumeratePhysicalDevices(instance_, &count, nullptr);
+    VkResult r = vkEnumeratePhysicalDevices(instance_.get(), &count, nullptr);
     if (r != VK_SUCCESS && r != VK_INCOMPLETE) {
         return vkError(r, "listing Vulkan devices");
     }
     std::vector<VkPhysicalDevice> devices(count);
     if (count > 0) {
-        VK_TRY(vkEnumeratePhysicalDevices(instance_, &count, devices.data()), "listing Vulkan devices");
+        VK_TRY(vkEnumeratePhysicalDevices(instance_.get(), &count, devices.data()), "listing Vulkan devices");
     }
     std::vector<PhysicalDeviceInfo> infos;
     for (VkPhysicalDevice device : devices) {
@@ -314,45 +318,18 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     }
     features_.timestamps = l.timestampComputeAndGraphics && families[queueFamily_].timestampValidBits > 0;
 
-    // Optional features: what the device has of what vkface can use.
-    VkPhysicalDeviceVulkan13Features have13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
+    // Optional features: only what some shader uses. fp16 arithmetic is the roofline's fp16 kernel's (network
+    // kernels unpack fp16 and int8 weights from 32-bit words, which needs no feature).
     VkPhysicalDeviceVulkan12Features have12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    VkPhysicalDeviceVulkan11Features have11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES};
     VkPhysicalDeviceFeatures2 have{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    const bool is13 = info_.apiVersion >= VK_API_VERSION_1_3;
-    have.pNext = &have11;
-    have11.pNext = &have12;
-    have12.pNext = is13 ? &have13 : nullptr;
+    have.pNext = &have12;
     vkGetPhysicalDeviceFeatures2(physicalDevice_, &have);
 
-    VkPhysicalDeviceVulkan13Features use13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
     VkPhysicalDeviceVulkan12Features use12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    VkPhysicalDeviceVulkan11Features use11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_FEATURES};
     VkPhysicalDeviceFeatures2 use{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    use.pNext = &use11;
-    use11.pNext = &use12;
-    use12.pNext = is13 ? &use13 : nullptr;
-    use.features.samplerAnisotropy = have.features.samplerAnisotropy;
-    use.features.shaderInt16 = have.features.shaderInt16;
-    if (options.enableFp16) {
-        use11.storageBuffer16BitAccess = have11.storageBuffer16BitAccess;
-        use12.shaderFloat16 = have12.shaderFloat16;
-    }
-    use12.storageBuffer8BitAccess = have12.storageBuffer8BitAccess;
-    use12.shaderInt8 = have12.shaderInt8;
-    use12.hostQueryReset = have12.hostQueryReset;
-    use12.timelineSemaphore = have12.timelineSemaphore;
-    use12.scalarBlockLayout = have12.scalarBlockLayout;
-    use13.synchronization2 = have13.synchronization2;
-    use13.maintenance4 = have13.maintenance4;
-    use13.subgroupSizeControl = have13.subgroupSizeControl;
-    use13.computeFullSubgroups = have13.computeFullSubgroups;
-    features_.fp16Storage = use11.storageBuffer16BitAccess;
+    use.pNext = &use12;
+    use12.shaderFloat16 = options.enableFp16 && have12.shaderFloat16;
     features_.fp16Arithmetic = use12.shaderFloat16;
-    features_.int8Storage = use12.storageBuffer8BitAccess;
-    features_.int8Arithmetic = use12.shaderInt8;
-    features_.hostQueryReset = use12.hostQueryReset;
-    features_.synchronization2 = is13 && use13.synchronization2;
 
     std::uint32_t extCount = 0;
     vkEnumerateDeviceExtensionProperties(physicalDevice_, nullptr, &extCount, nullptr);
@@ -383,44 +360,36 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     info.pQueueCreateInfos = &queueInfo;
     info.enabledExtensionCount = static_cast<std::uint32_t>(extensions.size());
     info.ppEnabledExtensionNames = extensions.data();
-    VK_TRY(vkCreateDevice(physicalDevice_, &info, nullptr, &device_), "creating the Vulkan device");
-    vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
+    VkDevice device = VK_NULL_HANDLE;
+    VK_TRY(vkCreateDevice(physicalDevice_, &info, nullptr, &device), "creating the Vulkan device");
+    device_ = UniqueDevice(device);
+    vkGetDeviceQueue(device, queueFamily_, 0, &queue_);
 
-    setName(device_, VK_OBJECT_TYPE_DEVICE, "vkface device");
+    setName(device_.get(), VK_OBJECT_TYPE_DEVICE, "vkface device");
     setName(queue_, VK_OBJECT_TYPE_QUEUE, "vkface queue (compute + graphics)");
 
     VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     poolInfo.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT | VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
     poolInfo.queueFamilyIndex = queueFamily_;
     VkCommandPool pool = VK_NULL_HANDLE;
-    VK_TRY(vkCreateCommandPool(device_, &poolInfo, nullptr, &pool), "creating a command pool");
-    commandPool_ = UniqueCommandPool(device_, pool);
+    VK_TRY(vkCreateCommandPool(device_.get(), &poolInfo, nullptr, &pool), "creating a command pool");
+    commandPool_ = UniqueCommandPool(device_.get(), pool);
     setName(pool, VK_OBJECT_TYPE_COMMAND_POOL, "one-time submissions");
 
     VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
     VkFence fence = VK_NULL_HANDLE;
-    VK_TRY(vkCreateFence(device_, &fenceInfo, nullptr, &fence), "creating a fence");
-    fence_ = UniqueFence(device_, fence);
+    VK_TRY(vkCreateFence(device_.get(), &fenceInfo, nullptr, &fence), "creating a fence");
+    fence_ = UniqueFence(device_.get(), fence);
     setName(fence, VK_OBJECT_TYPE_FENCE, "one-time submissions");
     return {};
 }
 
 DeviceContext::~DeviceContext() {
     if (device_) {
-        vkDeviceWaitIdle(device_);
+        vkDeviceWaitIdle(device_.get());
         if (Result<void> saved = savePipelineCache(); !saved) {
             std::fprintf(stderr, "vkface: warning: %s\n", saved.error().message.c_str());
         }
-        fence_.reset();
-        commandPool_.reset();
-        pipelineCache_.reset();
-        vkDestroyDevice(device_, nullptr);
-    }
-    if (messenger_) {
-        vkDestroyDebugUtilsMessengerEXT(instance_, messenger_, nullptr);
-    }
-    if (instance_) {
-        vkDestroyInstance(instance_, nullptr);
     }
 }
 
@@ -439,7 +408,7 @@ void DeviceContext::setName(VkObjectType type, std::uint64_t handle, std::string
     info.objectType = type;
     info.objectHandle = handle;
     info.pObjectName = text.c_str();
-    vkSetDebugUtilsObjectNameEXT(device_, &info);
+    vkSetDebugUtilsObjectNameEXT(device_.get(), &info);
 }
 
 Result<void> DeviceContext::queueSubmit(const VkSubmitInfo& submit, VkFence fence, std::string_view what) {
@@ -454,7 +423,7 @@ VkResult DeviceContext::queuePresent(const VkPresentInfoKHR& present) {
 }
 
 Result<void> DeviceContext::waitFence(VkFence fence, std::string_view what) {
-    VkResult r = vkWaitForFences(device_, 1, &fence, VK_TRUE, kFenceTimeoutNs);
+    VkResult r = vkWaitForFences(device_.get(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
     if (r == VK_TIMEOUT) {
         return makeError(
             fmt::format("{} did not finish within {} s; the device may be hung", what, kFenceTimeoutNs / 1000000000ull),
@@ -470,13 +439,13 @@ Result<void> DeviceContext::submitAndWait(const std::function<void(VkCommandBuff
     alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     alloc.commandBufferCount = 1;
     VkCommandBuffer cmd = VK_NULL_HANDLE;
-    VK_TRY(vkAllocateCommandBuffers(device_, &alloc, &cmd), "allocating a command buffer");
+    VK_TRY(vkAllocateCommandBuffers(device_.get(), &alloc, &cmd), "allocating a command buffer");
     struct FreeOnExit {
         VkDevice device;
         VkCommandPool pool;
         VkCommandBuffer cmd;
         ~FreeOnExit() { vkFreeCommandBuffers(device, pool, 1, &cmd); }
-    } freeOnExit{device_, commandPool_.get(), cmd};
+    } freeOnExit{device_.get(), commandPool_.get(), cmd};
 
     VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -485,7 +454,7 @@ Result<void> DeviceContext::submitAndWait(const std::function<void(VkCommandBuff
     VK_TRY(vkEndCommandBuffer(cmd), fmt::format("recording {}", what));
 
     VkFence fence = fence_.get();
-    VK_TRY(vkResetFences(device_, 1, &fence), "resetting a fence");
+    VK_TRY(vkResetFences(device_.get(), 1, &fence), "resetting a fence");
     VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
     submit.commandBufferCount = 1;
     submit.pCommandBuffers = &cmd;

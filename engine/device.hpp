@@ -55,14 +55,9 @@ struct DeviceOptions {
 };
 
 struct DeviceFeatures {
-    bool fp16Storage = false;    // storageBuffer16BitAccess enabled
     bool fp16Arithmetic = false; // shaderFloat16 enabled
-    bool int8Storage = false;    // storageBuffer8BitAccess enabled
-    bool int8Arithmetic = false; // shaderInt8 enabled
     bool timestamps = false;     // timestamps valid on the compute/graphics queue
-    bool hostQueryReset = false;
     bool debugUtils = false;
-    bool synchronization2 = false;
     bool subgroupArithmetic = false; // subgroupAdd and friends in compute shaders
 };
 
@@ -94,9 +89,9 @@ public:
     DeviceContext& operator=(const DeviceContext&) = delete;
     ~DeviceContext();
 
-    VkInstance instance() const { return instance_; }
+    VkInstance instance() const { return instance_.get(); }
     VkPhysicalDevice physicalDevice() const { return physicalDevice_; }
-    VkDevice device() const { return device_; }
+    VkDevice device() const { return device_.get(); }
     VkQueue queue() const { return queue_; }
     std::uint32_t queueFamily() const { return queueFamily_; }
     VkPipelineCache pipelineCache() const { return pipelineCache_.get(); }
@@ -153,10 +148,12 @@ private:
     std::atomic<std::uint64_t> validationMessages_{0};
     Validation validation_ = Validation::Off;
 
-    VkInstance instance_ = VK_NULL_HANDLE;
-    VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+    // Owners are destroyed in reverse order of declaration: the device's objects (below), the device, the
+    // messenger, the instance.
+    UniqueInstance instance_;
+    UniqueDebugMessenger messenger_;
     VkPhysicalDevice physicalDevice_ = VK_NULL_HANDLE;
-    VkDevice device_ = VK_NULL_HANDLE;
+    UniqueDevice device_;
     VkQueue queue_ = VK_NULL_HANDLE;
     std::uint32_t queueFamily_ = 0;
     PhysicalDeviceInfo info_;
@@ -177,7 +174,7 @@ private:
     std::atomic<std::uint64_t> memoryPeak_{0};
     std::atomic<std::uint64_t> memoryAllocations_{0};
 
-    // Destroyed (in ~DeviceContext, before the device) in reverse order of declaration.
+    // Destroyed before the device, in reverse order of declaration.
     UniquePipelineCache pipelineCache_;
     UniqueCommandPool commandPool_;
     UniqueFence fence_;

@@ -1,4 +1,4 @@
-// Move-only owners of device-level Vulkan handles. `Unique<VkBuffer, vkDestroyBuffer>` destroys its buffer
+// Move-only owners of Vulkan handles. `Unique<VkBuffer, vkDestroyBuffer>` destroys its buffer
 // exactly once; there are no "should free" flags and no shared ownership. The destroy function is named
 // by reference because volk's entry points are function pointers filled in at run time.
 #pragma once
@@ -9,11 +9,11 @@
 
 namespace vkface {
 
-template <class Handle, auto& Destroy>
+template <class Handle, auto& Destroy, class Parent = VkDevice>
 class Unique {
 public:
     Unique() = default;
-    Unique(VkDevice device, Handle handle)
+    Unique(Parent device, Handle handle)
         : device_(device)
         , handle_(handle) {}
     Unique(Unique&& other) noexcept
@@ -42,7 +42,40 @@ public:
     }
 
 private:
-    VkDevice device_ = VK_NULL_HANDLE;
+    Parent device_ = VK_NULL_HANDLE;
+    Handle handle_ = VK_NULL_HANDLE;
+};
+
+// The instance and the device, which have no parent.
+template <class Handle, auto& Destroy>
+class UniqueRoot {
+public:
+    UniqueRoot() = default;
+    explicit UniqueRoot(Handle handle)
+        : handle_(handle) {}
+    UniqueRoot(UniqueRoot&& other) noexcept
+        : handle_(std::exchange(other.handle_, VK_NULL_HANDLE)) {}
+    UniqueRoot& operator=(UniqueRoot&& other) noexcept {
+        if (this != &other) {
+            reset();
+            handle_ = std::exchange(other.handle_, VK_NULL_HANDLE);
+        }
+        return *this;
+    }
+    UniqueRoot(const UniqueRoot&) = delete;
+    UniqueRoot& operator=(const UniqueRoot&) = delete;
+    ~UniqueRoot() { reset(); }
+
+    Handle get() const { return handle_; }
+    explicit operator bool() const { return handle_ != VK_NULL_HANDLE; }
+    void reset() {
+        if (handle_ != VK_NULL_HANDLE) {
+            Destroy(handle_, nullptr);
+            handle_ = VK_NULL_HANDLE;
+        }
+    }
+
+private:
     Handle handle_ = VK_NULL_HANDLE;
 };
 
@@ -64,5 +97,8 @@ using UniqueImageView = Unique<VkImageView, vkDestroyImageView>;
 using UniqueSampler = Unique<VkSampler, vkDestroySampler>;
 using UniqueRenderPass = Unique<VkRenderPass, vkDestroyRenderPass>;
 using UniqueFramebuffer = Unique<VkFramebuffer, vkDestroyFramebuffer>;
+using UniqueInstance = UniqueRoot<VkInstance, vkDestroyInstance>;
+using UniqueDevice = UniqueRoot<VkDevice, vkDestroyDevice>;
+using UniqueDebugMessenger = Unique<VkDebugUtilsMessengerEXT, vkDestroyDebugUtilsMessengerEXT, VkInstance>;
 
 } // namespace vkface

@@ -20,29 +20,17 @@ Range rangeOf(const TensorView& v) {
     return {v.buffer, first * 4, last * 4};
 }
 
-const graph::TensorData& constant(const graph::Graph& g, const std::string& name) {
-    auto it = g.initializers.find(name);
-    VKFACE_CHECK(it != g.initializers.end());
-    return it->second;
-}
-
-// Convolutions one dispatch of the step holds: the step's and its siblings'.
-std::uint32_t instancesOf(const plan::Step& step) {
-    return static_cast<std::uint32_t>(step.siblings.size() + 1);
-}
-
 } // namespace
 
 Network::~Network() = default;
 
 std::vector<TunableLayer> Network::tunableLayers() const {
     std::vector<TunableLayer> layers;
-    for (std::size_t i = 0; i < ops_.size(); ++i) {
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
         const plan::Step& step = plan_.steps[i];
-        if (const auto* conv = std::get_if<ops::Conv2d>(&ops_[i])) {
-            layers.push_back({options_.kernelPrefix + step.label(), conv->config(), instancesOf(step), plan_.batch});
-        } else if (const auto* fc = std::get_if<ops::FullyConnected>(&ops_[i])) {
-            layers.push_back({options_.kernelPrefix + step.label(), fc->config(), 1, plan_.batch});
+        if (std::optional<TunableLayer> layer = layers_[i]->tunable(plan_, step)) {
+            layer->name = options_.kernelPrefix + step.label();
+            layers.push_back(std::move(*layer));
         }
     }
     return layers;
@@ -61,109 +49,21 @@ Result<std::unique_ptr<Network>> Network::create(DeviceContext& device, graph::G
     return net;
 }
 
-Result<Network::Op> Network::makeOp(const plan::Step& step) {
-    DeviceContext& device = *device_;
-    const std::string name = options_.kernelPrefix + step.label();
-    const graph::Graph& g = graph_;
-    switch (step.kind) {
-    case plan::StepKind::Conv2d: {
-        ops::Conv2dConfig conv = step.conv;
-        // fp16 storage under int8 too (NetworkOptions::precision).
-        conv.precision = options_.precision == Precision::Fp32 ? Precision::Fp32 : Precision::Fp16;
-        const std::optional<ops::Conv2dTiling> tuned =
-            options_.tunings ? options_.tunings->conv2d(conv, instancesOf(step), plan_.batch) : std::nullopt;
-        tunedLayers_ += tuned.has_value();
-        VKFACE_ASSIGN(ops::Conv2d op, tuned ? ops::Conv2d::create(device, conv, *tuned, name)
-                                            : ops::Conv2d::create(device, conv, name));
-        // The weight sets in order: the step's, then each sibling's that is not a repeat.
-        std::vector<float> weights, bias;
-        std::uint32_t sets = 0;
-        auto add = [&](const plan::Step& member) {
-            if (member.weightSet < sets) {
-                return;
-            }
-            VKFACE_CHECK(member.weightSet == sets);
-            ++sets;
-            const std::vector<float>& w = constant(g, member.weights).values;
-            weights.insert(weights.end(), w.begin(), w.end());
-            if (!member.bias.empty()) {
-                const std::vector<float>& b = constant(g, member.bias).values;
-                bias.insert(bias.end(), b.begin(), b.end());
-            }
-        };
-        add(step);
-        for (const plan::Step& sib : step.siblings) {
-            add(sib);
-        }
-        VKFACE_TRY(op.upload(weights, bias));
-        return Op(std::move(op));
-    }
-    case plan::StepKind::MaxPool2d: {
-        VKFACE_ASSIGN(ops::MaxPool2d op, ops::MaxPool2d::create(device, step.pool, name));
-        return Op(std::move(op));
-    }
-    case plan::StepKind::FullyConnected: {
-        ops::FullyConnectedConfig c;
-        c.inFeatures = step.inFeatures, c.outFeatures = step.outFeatures, c.relu = step.relu;
-        c.precision = options_.precision, c.maxBatch = plan_.batch;
-        const std::optional<ops::FullyConnectedTiling> tuned =
-            options_.tunings ? options_.tunings->fullyConnected(c) : std::nullopt;
-        tunedLayers_ += tuned.has_value();
-        VKFACE_ASSIGN(ops::FullyConnected op, tuned ? ops::FullyConnected::create(device, c, *tuned, name)
-                                                    : ops::FullyConnected::create(device, c, name));
-        const std::vector<float>& src = constant(g, step.weights).values;
-        std::vector<float> w(std::size_t(c.inFeatures) * c.outFeatures);
-        // Column s of the layer's weights multiplies stored input feature s: the graph's feature inputOrder[s].
-        VKFACE_CHECK(step.inputOrder.empty() || step.inputOrder.size() == c.inFeatures);
-        for (std::uint32_t o = 0; o < c.outFeatures; ++o) {
-            for (std::uint32_t s = 0; s < c.inFeatures; ++s) {
-                const std::uint32_t k = step.inputOrder.empty() ? s : step.inputOrder[s];
-                const float v = step.transposeWeights ? src[std::size_t(k) * c.outFeatures + o]
-                                                      : src[std::size_t(o) * c.inFeatures + k];
-                w[std::size_t(o) * c.inFeatures + s] = v * step.weightScale;
-            }
-        }
-        std::vector<float> b;
-        if (!step.bias.empty()) {
-            const std::vector<float>& bv = constant(g, step.bias).values;
-            b.resize(c.outFeatures);
-            for (std::uint32_t o = 0; o < c.outFeatures; ++o) {
-                b[o] = (bv.size() == 1 ? bv[0] : bv[o]) * step.biasScale;
-            }
-        }
-        VKFACE_TRY(op.upload(w, b));
-        return Op(std::move(op));
-    }
-    case plan::StepKind::Activation: {
-        const std::uint32_t perItem = static_cast<std::uint32_t>(plan_.values[step.inputs[0]].shape.perItem());
-        VKFACE_ASSIGN(ops::Activation op, ops::Activation::create(device, step.activation, perItem, name));
-        return Op(std::move(op));
-    }
-    case plan::StepKind::Elementwise: {
-        const std::uint32_t perItem = static_cast<std::uint32_t>(plan_.values[step.inputs[0]].shape.perItem());
-        VKFACE_ASSIGN(ops::Elementwise op,
-                      ops::Elementwise::create(device, step.binary, step.broadcast, perItem, name));
-        if (!step.constant.empty()) {
-            VKFACE_TRY(op.uploadConstant(constant(g, step.constant).values));
-        }
-        return Op(std::move(op));
-    }
-    case plan::StepKind::Copy: {
-        VKFACE_ASSIGN(ops::Concat op, ops::Concat::create(device, name));
-        return Op(std::move(op));
-    }
-    }
-    return makeError("unknown step");
-}
-
 Result<void> Network::instantiate() {
     const MemoryStats before = device_->memoryStats();
     for (const plan::Step& step : plan_.steps) {
-        Result<Op> op = makeOp(step);
-        if (!op) {
-            return std::move(op).error().context(fmt::format("{}: node '{}'", options_.name, step.label()));
+        const LayerContext context{.device = *device_,
+                                   .graph = graph_,
+                                   .plan = plan_,
+                                   .precision = options_.precision,
+                                   .tunings = options_.tunings,
+                                   .name = options_.kernelPrefix + step.label()};
+        Result<std::unique_ptr<NetworkLayer>> layer = step.kind->instantiate(context, step);
+        if (!layer) {
+            return std::move(layer).error().context(fmt::format("{}: node '{}'", options_.name, step.label()));
         }
-        ops_.push_back(std::move(op).value());
+        tunedLayers_ += layer.value()->tuned();
+        layers_.push_back(std::move(layer).value());
     }
     const std::uint64_t weightsEnd = device_->memoryStats().currentBytes;
     if (plan_.arenaElements > 0) {
@@ -329,23 +229,22 @@ bool Network::recordStep(Recorder& recorder, const std::vector<TensorView>& root
         return out;
     };
     const plan::Step& step = plan_.steps[s];
-    std::vector<TensorView> in;
+    StepViews views;
     for (int v : step.inputs) {
-        in.push_back(viewOf(v));
+        views.inputs.push_back(viewOf(v));
     }
-    const TensorView out = viewOf(step.output);
+    views.output = viewOf(step.output);
     // A step with siblings binds the span of its members' tensors in each buffer: its ranges are those spans.
-    std::vector<ops::Conv2d::Instance> instances;
     std::vector<Range> reads, writes;
     if (step.siblings.empty()) {
-        for (const TensorView& v : in) {
+        for (const TensorView& v : views.inputs) {
             reads.push_back(rangeOf(v));
         }
-        writes.push_back(rangeOf(out));
+        writes.push_back(rangeOf(views.output));
     } else {
-        instances.push_back({in[0], out, step.weightSet});
+        views.members.push_back({views.inputs[0], views.output, step.weightSet});
         for (const plan::Step& sib : step.siblings) {
-            instances.push_back({viewOf(sib.inputs[0]), viewOf(sib.output), sib.weightSet});
+            views.members.push_back({viewOf(sib.inputs[0]), viewOf(sib.output), sib.weightSet});
         }
         auto hull = [](std::vector<Range>& ranges, const Range& r) {
             for (Range& o : ranges) {
@@ -357,9 +256,9 @@ bool Network::recordStep(Recorder& recorder, const std::vector<TensorView>& root
             }
             ranges.push_back(r);
         };
-        for (const ops::Conv2d::Instance& i : instances) {
-            hull(reads, rangeOf(i.input));
-            hull(writes, rangeOf(i.output));
+        for (const StepViews::Member& m : views.members) {
+            hull(reads, rangeOf(m.input));
+            hull(writes, rangeOf(m.output));
         }
     }
     bool hazard = false;
@@ -387,26 +286,7 @@ bool Network::recordStep(Recorder& recorder, const std::vector<TensorView>& root
     read.insert(read.end(), reads.begin(), reads.end());
     written.insert(written.end(), writes.begin(), writes.end());
 
-    std::visit(
-        [&](const auto& op) {
-            using T = std::decay_t<decltype(op)>;
-            if constexpr (std::is_same_v<T, ops::Elementwise>) {
-                if (in.size() == 1) {
-                    op.record(recorder, in[0], out);
-                } else {
-                    op.record(recorder, in[0], in[1], out);
-                }
-            } else if constexpr (std::is_same_v<T, ops::Conv2d>) {
-                if (instances.empty()) {
-                    op.record(recorder, in[0], out);
-                } else {
-                    op.record(recorder, instances);
-                }
-            } else {
-                op.record(recorder, in[0], out);
-            }
-        },
-        ops_[s]);
+    layers_[s]->record(recorder, views);
     return true;
 }
 
@@ -442,31 +322,10 @@ std::vector<StepInfo> Network::steps() const {
         info.fused = step.fused;
         Shape in = plan_.values[step.inputs[0]].shape;
         info.shapes = toString(in) + " -> " + toString(plan_.values[step.output].shape);
-        std::visit(
-            [&](const auto& op) {
-                using T = std::decay_t<decltype(op)>;
-                if constexpr (std::is_same_v<T, ops::Conv2d>) {
-                    info.kernel = "conv2d";
-                    info.flops = op.flops(plan_.batch) * (1 + step.siblings.size());
-                    info.weightBytes = op.weightBytes();
-                } else if constexpr (std::is_same_v<T, ops::FullyConnected>) {
-                    info.kernel = fmt::format("fully_connected ({})", precisionInfo(options_.precision).name);
-                    info.flops = op.flops(plan_.batch);
-                    info.weightBytes = op.weightBytes();
-                } else if constexpr (std::is_same_v<T, ops::MaxPool2d>) {
-                    info.kernel = "maxpool2d";
-                    info.flops = plan_.values[step.output].shape.elements() * op.config().kernelH * op.config().kernelW;
-                } else if constexpr (std::is_same_v<T, ops::Activation>) {
-                    info.kernel = ops::activationName(op.kind());
-                    info.flops = in.elements();
-                } else if constexpr (std::is_same_v<T, ops::Elementwise>) {
-                    info.kernel = "elementwise";
-                    info.flops = in.elements();
-                } else {
-                    info.kernel = "concat (copy)";
-                }
-            },
-            ops_[s]);
+        StepCost cost = layers_[s]->cost(plan_, step);
+        info.kernel = std::move(cost.kernel);
+        info.flops = cost.flops;
+        info.weightBytes = cost.weightBytes;
         out.push_back(std::move(info));
     }
     return out;

@@ -12,19 +12,13 @@
 #pragma once
 
 #include "engine/graph.hpp"
+#include "engine/layer.hpp"
 #include "engine/network_plan.hpp"
-#include "engine/ops/activation.hpp"
-#include "engine/ops/concat.hpp"
-#include "engine/ops/conv2d.hpp"
-#include "engine/ops/elementwise.hpp"
-#include "engine/ops/fully_connected.hpp"
-#include "engine/ops/maxpool2d.hpp"
 #include "engine/recorded_commands.hpp"
 #include "engine/tuning.hpp"
 
 #include <memory>
 #include <span>
-#include <variant>
 
 namespace vkface {
 
@@ -116,11 +110,8 @@ public:
     std::size_t tunedLayerCount() const { return tunedLayers_; }
 
 private:
-    using Op =
-        std::variant<ops::Conv2d, ops::MaxPool2d, ops::FullyConnected, ops::Activation, ops::Elementwise, ops::Concat>;
     Network() = default;
     Result<void> instantiate();
-    Result<Op> makeOp(const plan::Step& step);
     struct Hazards;
     // The view of each plan root: the arena's, the network's own inputs and outputs, or the bindings'.
     Result<std::vector<TensorView>> rootViews(std::span<const NetworkBinding> bindings) const;
@@ -133,7 +124,7 @@ private:
     graph::Graph graph_;
     NetworkOptions options_;
     plan::Plan plan_;
-    std::vector<Op> ops_;
+    std::vector<std::unique_ptr<NetworkLayer>> layers_; // one per step (engine/layer.hpp)
     Tensor arena_;
     Tensor inputStorage_;
     std::vector<TensorView> inputs_; // into inputStorage_

@@ -8,12 +8,10 @@
 #pragma once
 
 #include "engine/graph.hpp"
-#include "engine/ops/activation.hpp"
-#include "engine/ops/conv2d.hpp"
-#include "engine/ops/elementwise.hpp"
-#include "engine/ops/maxpool2d.hpp"
+#include "engine/layer.hpp"
 #include "engine/tensor.hpp"
 
+#include <any>
 #include <string>
 #include <vector>
 
@@ -38,42 +36,45 @@ struct Value {
     std::uint32_t itemOffset = 0; // within each batch item of the root
 };
 
-enum class StepKind { Conv2d, MaxPool2d, FullyConnected, Activation, Elementwise, Copy };
-
 struct Step {
-    StepKind kind = StepKind::Copy;
-    std::string name;  // the ONNX node's name (the first node of a fused group)
-    std::string fused; // names of nodes folded into this step, for reports
+    const OpKind* kind = nullptr; // engine/layer.hpp: what the step is, how it is instantiated and recorded
+    std::string name;             // the ONNX node's name (the first node of a fused group)
+    std::string fused;            // names of nodes folded into this step, for reports
     std::vector<int> inputs;
     int output = -1;
-
-    ops::Conv2dConfig conv;
-    ops::MaxPool2dConfig pool;
-    ops::ActivationKind activation = ops::ActivationKind::Relu;
-    ops::BinaryOp binary = ops::BinaryOp::Add;
-    ops::Broadcast broadcast = ops::Broadcast::Same;
-    // Fully connected: weights as [out][in] after folding transB and alpha; bias scaled by beta.
-    std::uint32_t inFeatures = 0, outFeatures = 0;
-    bool relu = false;
-    std::string weights, bias; // initializer names
+    std::string weights, bias; // initializer names, where the kind uploads weights
     // Where the input's features are stored in another order than the graph's (a concatenation whose equal-shaped
-    // inputs, the outputs of one merged convolution, lie side by side): stored feature s is the graph's feature
-    // inputOrder[s], and the weights' columns follow. Empty: the graph's order.
+    // inputs, the outputs of one merged convolution, lie side by side), for kinds with OpKind::anyInputOrder:
+    // stored feature s is the graph's feature inputOrder[s]. Empty: the graph's order.
     std::vector<std::uint32_t> inputOrder;
-    bool transposeWeights = false; // the initializer is [in][out]
-    float weightScale = 1.0f, biasScale = 1.0f;
-    std::string constant; // elementwise constant operand
+    // The kind's own description of the step (ops::Conv2dConfig for conv2d, ...): set by its lowering, read by
+    // its instantiation.
+    std::any params;
 
-    // Convolutions of the same shapes on inputs that do not depend on this step's output or on each other (the
-    // towers of frame t and frame t-k), run in this step's dispatch (Conv2d only). Each has its own name,
-    // input, output, weights and bias; `weightSet` numbers the distinct weights (siblings that use the same
-    // initializers share a set), and conv.weightSets of the leading step counts them.
+    // Steps of the same kind and shapes on inputs that do not depend on this step's output or on each other (the
+    // towers of frame t and frame t-k), run in this step's dispatch (OpKind::shareDispatch). Each has its own
+    // name, input, output, weights and bias; `weightSet` numbers the distinct weights (siblings that use the
+    // same initializers share a set).
     std::vector<Step> siblings;
     std::uint32_t weightSet = 0;
     // 0 for a step that reads no other step's output; else one more than the deepest step it must follow.
     std::uint32_t depth = 0;
 
-    std::string label() const; // the name, and the siblings' names: "a + b"
+    std::string label() const;        // the name, and the siblings' names: "a + b"
+    std::uint32_t weightSets() const; // distinct weight sets of the step and its siblings
+    bool is(std::string_view kindName) const { return kind && kind->name == kindName; }
+    template <class T>
+    const T& as() const {
+        const T* p = std::any_cast<T>(&params);
+        VKFACE_CHECK_MSG(p, "a step's params are not of the type its kind uses");
+        return *p;
+    }
+    template <class T>
+    T& as() {
+        T* p = std::any_cast<T>(&params);
+        VKFACE_CHECK_MSG(p, "a step's params are not of the type its kind uses");
+        return *p;
+    }
 };
 
 struct Plan {

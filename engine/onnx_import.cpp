@@ -1,5 +1,7 @@
 #include "engine/onnx.hpp"
 
+#include "engine/layer.hpp"
+
 #include <onnx/onnx_pb.h>
 
 #include <bit>
@@ -21,10 +23,10 @@ static_assert(std::endian::native == std::endian::little, "ONNX raw_data decodin
 // The engine cannot allocate a tensor past 2^31 elements; nothing larger is worth reading.
 constexpr std::uint64_t kMaxElements = 1ull << 31;
 
-constexpr const char* kSupported =
-    "Conv, MaxPool, Gemm, MatMul, Add, Mul, Relu, Sigmoid, Flatten, Reshape, Concat, Identity, Dropout, Constant";
-const std::set<std::string> kOps = {"Conv",    "MaxPool", "Gemm",    "MatMul", "Add",      "Mul",    "Relu",
-                                    "Sigmoid", "Flatten", "Reshape", "Concat", "Identity", "Dropout"};
+// The ops some op kind lowers (engine/layer.hpp), and Constant, which the importer folds into initializers.
+std::string supportedOps() {
+    return supportedOnnxOps() + ", Constant";
+}
 
 std::string typeName(int type) {
     const std::string& name = onnx::TensorProto_DataType_IsValid(type)
@@ -350,11 +352,11 @@ Result<graph::Node> readNode(const onnx::NodeProto& n, const std::string& name) 
     if (!n.domain().empty() && n.domain() != "ai.onnx") {
         return makeError(fmt::format("node '{}': the op '{}' of domain '{}' is not supported by vkface (supported: "
                                      "ai.onnx {})",
-                                     name, n.op_type(), n.domain(), kSupported));
+                                     name, n.op_type(), n.domain(), supportedOps()));
     }
-    if (!kOps.count(n.op_type())) {
+    if (!opKindForOnnx(n.op_type())) {
         return makeError(fmt::format("node '{}': the op '{}' is not supported by vkface (supported: {})", name,
-                                     n.op_type(), kSupported));
+                                     n.op_type(), supportedOps()));
     }
     graph::Node node;
     node.name = name;

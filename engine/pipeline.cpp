@@ -3,6 +3,7 @@
 #include "kernels/shaders.hpp"
 
 #include <fmt/format.h>
+#include <map>
 #include <spirv-tools/libspirv.hpp>
 
 namespace vkface {
@@ -26,6 +27,51 @@ Result<void> validateSpirv(std::span<const std::uint32_t> spirv, std::string_vie
     return {};
 }
 
+Result<void> checkInterface(const ShaderInterface& shader, const PipelineDesc& desc) {
+    const std::string kernel = fmt::format(
+        "kernel '{}'{}", desc.kernel,
+        desc.name.empty() || desc.name == desc.kernel ? std::string() : fmt::format(" (for '{}')", desc.name));
+    std::map<std::uint32_t, const kernels::SpecValue*> given;
+    for (const kernels::SpecValue& c : desc.constants) {
+        // A constant the shader's code does not read may be gone from its SPIR-V (the optimizer removes it: the
+        // subgroup switch of a kernel built without subgroups); the list it came from is the shader's own.
+        auto declared = shader.constants.find(c.id);
+        if (declared != shader.constants.end() && declared->second != c.type) {
+            return makeError(fmt::format("{}: specialization constant {} ({}) is a {} in the shader; the host "
+                                         "passes a {}",
+                                         kernel, c.id, c.name, specTypeName(declared->second), specTypeName(c.type)));
+        }
+        if (!given.emplace(c.id, &c).second) {
+            return makeError(fmt::format("{}: the host sets specialization constant {} twice ({} and {})", kernel, c.id,
+                                         given[c.id]->name, c.name));
+        }
+    }
+    for (const auto& [id, type] : shader.constants) {
+        if (!given.count(id)) {
+            return makeError(fmt::format("{}: the shader's specialization constant {} ({}) is not set by the host",
+                                         kernel, id, specTypeName(type)));
+        }
+    }
+    for (std::uint32_t b = 0; b < desc.bindings.size(); ++b) {
+        auto declared = shader.bindings.find(b);
+        if (declared == shader.bindings.end()) {
+            return makeError(fmt::format("{}: the host declares binding {} ({}), which the shader does not have",
+                                         kernel, b, bindingKindName(desc.bindings[b])));
+        }
+        if (declared->second != desc.bindings[b]) {
+            return makeError(fmt::format("{}: binding {} is {} in the shader; the host declares {}", kernel, b,
+                                         bindingKindName(declared->second), bindingKindName(desc.bindings[b])));
+        }
+    }
+    for (const auto& [b, kind] : shader.bindings) {
+        if (b >= desc.bindings.size()) {
+            return makeError(fmt::format("{}: the shader's binding {} ({}) is missing from the host's {} bindings",
+                                         kernel, b, bindingKindName(kind), desc.bindings.size()));
+        }
+    }
+    return {};
+}
+
 Result<ComputePipeline> ComputePipeline::create(DeviceContext& device, const PipelineDesc& desc) {
     std::span<const std::uint32_t> spirv = kernels::findShader(desc.kernel);
     if (spirv.empty()) {
@@ -44,20 +90,19 @@ Result<ComputePipeline> ComputePipeline::build(DeviceContext& device, std::span<
                                                const PipelineDesc& desc) {
     const VkDevice vk = device.device();
     VKFACE_CHECK(desc.pushBytes <= device.limits().maxPushConstantsSize);
+    VKFACE_ASSIGN(const ShaderInterface shader, reflectShader(spirv, fmt::format("kernel '{}'", desc.kernel)));
+    VKFACE_TRY(checkInterface(shader, desc));
     ComputePipeline out;
     out.bindings_ = desc.bindings;
-    out.uniformBindings_ = desc.uniformBindings;
-    out.texelBindings_ = desc.texelBindings;
-    VKFACE_CHECK((desc.uniformBindings & desc.texelBindings) == 0);
     out.pushBytes_ = desc.pushBytes;
     out.name_ = desc.name.empty() ? desc.kernel : desc.name;
 
-    std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings);
-    for (std::uint32_t i = 0; i < desc.bindings; ++i) {
+    std::vector<VkDescriptorSetLayoutBinding> bindings(desc.bindings.size());
+    for (std::uint32_t i = 0; i < bindings.size(); ++i) {
         bindings[i] = {i, out.descriptorType(i), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    setInfo.bindingCount = desc.bindings;
+    setInfo.bindingCount = static_cast<std::uint32_t>(bindings.size());
     setInfo.pBindings = bindings.data();
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
     VK_TRY(vkCreateDescriptorSetLayout(vk, &setInfo, nullptr, &setLayout),
@@ -87,14 +132,16 @@ Result<ComputePipeline> ComputePipeline::build(DeviceContext& device, std::span<
     device.setName(module, VK_OBJECT_TYPE_SHADER_MODULE, out.name_);
 
     std::vector<VkSpecializationMapEntry> entries(desc.constants.size());
+    std::vector<std::uint32_t> data(desc.constants.size());
     for (std::uint32_t i = 0; i < entries.size(); ++i) {
-        entries[i] = {i, i * 4u, 4u};
+        entries[i] = {desc.constants[i].id, i * 4u, 4u};
+        data[i] = desc.constants[i].bits;
     }
     VkSpecializationInfo spec{};
     spec.mapEntryCount = static_cast<std::uint32_t>(entries.size());
     spec.pMapEntries = entries.data();
-    spec.dataSize = desc.constants.size() * 4;
-    spec.pData = desc.constants.data();
+    spec.dataSize = data.size() * 4;
+    spec.pData = data.data();
 
     VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
@@ -112,10 +159,8 @@ Result<ComputePipeline> ComputePipeline::build(DeviceContext& device, std::span<
 }
 
 VkDescriptorType ComputePipeline::descriptorType(std::uint32_t binding) const {
-    if ((texelBindings_ >> binding) & 1u) {
-        return VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-    }
-    return ((uniformBindings_ >> binding) & 1u) ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    return bindings_[binding] == BindingKind::UniformTexelBuffer ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER
+                                                                 : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
 }
 
 } // namespace vkface

@@ -1,11 +1,13 @@
-// Compute pipelines: one per (kernel, specialization). A kernel's bindings are buffers 0..n-1 in one
-// descriptor set (storage buffers, or uniform buffers where `uniformBindings` says), and its parameters one
-// push-constant block (kernels/config.h). Every pipeline is created through the device's pipeline cache and carries a
-// debug name.
+// Compute pipelines: one per (kernel, specialization). A kernel's bindings are 0..n-1 in one descriptor set
+// (storage buffers or uniform texel buffers), its parameters one push-constant block and its specialization
+// constants one list (kernels/config.h). The description is checked against the kernel's SPIR-V (its SpecIds,
+// their types and its bindings: spirv_interface.hpp) before anything is created, and the error names the
+// kernel. Every pipeline is created through the device's pipeline cache and carries a debug name.
 #pragma once
 
 #include "engine/device.hpp"
 #include "engine/handle.hpp"
+#include "engine/spirv_interface.hpp"
 
 #include <cstdint>
 #include <span>
@@ -15,14 +17,17 @@
 namespace vkface {
 
 struct PipelineDesc {
-    std::string kernel;                   // kernels/<kernel>.comp
-    std::vector<std::uint32_t> constants; // constant_id i takes constants[i] (4-byte values; floats as bits)
-    std::uint32_t bindings = 0;           // buffers at bindings 0..bindings-1
+    std::string kernel;                        // kernels/<kernel>.comp
+    std::vector<kernels::SpecValue> constants; // the kernel's constants struct's values() (kernels/config.h)
+    std::vector<BindingKind> bindings;         // binding i's kind, for every binding the shader declares
     std::uint32_t pushBytes = 0;
-    std::string name;                  // debug name; also the label in profiles
-    std::uint32_t uniformBindings = 0; // bit i: binding i is a uniform buffer, else a storage buffer
-    std::uint32_t texelBindings = 0;   // bit i: binding i is a uniform texel buffer (BufferBinding::texel)
+    std::string name; // debug name; also the label in profiles
 };
+
+// Whether `desc` is what `shader` declares: every constant the shader has set once, with its type (constants
+// the shader's SPIR-V lacks are allowed: the optimizer drops those its code does not read), and the same
+// bindings. The error names the kernel and the first disagreement.
+Result<void> checkInterface(const ShaderInterface& shader, const PipelineDesc& desc);
 
 class ComputePipeline {
 public:
@@ -39,11 +44,7 @@ public:
     VkPipeline pipeline() const { return pipeline_.get(); }
     VkPipelineLayout layout() const { return layout_.get(); }
     VkDescriptorSetLayout setLayout() const { return setLayout_.get(); }
-    std::uint32_t bindings() const { return bindings_; }
-    // Bit i set: binding i is a uniform buffer (read through the uniform path, which CPU drivers serve
-    // with one load for all lanes); otherwise a storage buffer.
-    std::uint32_t uniformBindings() const { return uniformBindings_; }
-    std::uint32_t texelBindings() const { return texelBindings_; }
+    std::uint32_t bindings() const { return static_cast<std::uint32_t>(bindings_.size()); }
     VkDescriptorType descriptorType(std::uint32_t binding) const;
     std::uint32_t pushBytes() const { return pushBytes_; }
     const std::string& name() const { return name_; }
@@ -52,9 +53,7 @@ private:
     static Result<ComputePipeline> build(DeviceContext& device, std::span<const std::uint32_t> spirv,
                                          const PipelineDesc& desc);
 
-    std::uint32_t bindings_ = 0;
-    std::uint32_t uniformBindings_ = 0;
-    std::uint32_t texelBindings_ = 0;
+    std::vector<BindingKind> bindings_;
     std::uint32_t pushBytes_ = 0;
     std::string name_;
     UniqueDescriptorSetLayout setLayout_;

@@ -1,5 +1,6 @@
-// The planner's working state, shared by its two halves: plan_lowering.cpp (ONNX ops to steps) and
-// plan_storage.cpp (concatenation in place, graph outputs, lifetimes and the arena). Internal to the engine.
+// The planner's working state: plan_lowering.cpp hands each node to the op kind that lowers it (engine/layers/,
+// through the helpers below), plan_storage.cpp places graph outputs, merges sibling steps, orders the steps and
+// places the intermediates in the arena. Internal to the engine.
 #pragma once
 
 #include "engine/network_plan.hpp"
@@ -17,6 +18,13 @@ using Dims = std::vector<std::int64_t>;
 std::uint64_t product(const Dims& d, std::size_t from = 0);
 std::string dimsText(const Dims& d);
 Error nodeError(const Node& n, const std::string& what);
+
+// A 2-D window of a Conv or MaxPool node: kernel, strides, dilations and padding (auto_pad resolved for an
+// input of inH x inW).
+struct Window {
+    std::uint32_t kh, kw, sh = 1, sw = 1, dh = 1, dw = 1, pt = 0, pl = 0, pb = 0, pr = 0;
+};
+Result<Window> readWindow(const Node& n, std::uint32_t inH, std::uint32_t inW, Dims kernel);
 
 class Builder {
 public:
@@ -50,7 +58,7 @@ public:
             if (fusedAway_.count(n.name)) {
                 continue;
             }
-            VKFACE_TRY(lower(n, i));
+            VKFACE_TRY(lower(n));
         }
         VKFACE_TRY(placeOutputs());
         if (mergeSiblings_) {
@@ -62,19 +70,7 @@ public:
         return std::move(plan_);
     }
 
-private:
-    const graph::Graph& g_;
-    bool mergeSiblings_;
-    Plan plan_;
-    std::map<std::string, int> ids_;
-    std::map<std::string, int> uses_; // node inputs plus graph outputs reading each tensor
-    std::set<std::string> fusedAway_;
-    std::set<std::string> lowered_;
-    // Values whose features are stored in another order than the graph's (a concatenation that puts its
-    // equal-shaped inputs side by side for the fully connected layer that alone reads it): stored feature s holds
-    // graph feature order[s].
-    std::map<int, std::vector<std::uint32_t>> featureOrder_;
-
+    // For the op kinds' lowerings.
     const TensorData* initializer(const std::string& name) const {
         auto it = g_.initializers.find(name);
         return it == g_.initializers.end() ? nullptr : &it->second;
@@ -163,29 +159,51 @@ private:
         return static_cast<int>(plan_.steps.size()) - 1;
     }
 
-    // Folds a following Relu into the step when the Relu is this tensor's only reader.
+    // Folds a following Relu into the step when the Relu is this tensor's only reader: whether it did (the kind
+    // then applies it), and `outputName` becomes the Relu's output.
     bool fuseRelu(const std::string& tensor, Step& step, std::string& outputName) {
         const Node* next = soleConsumer(tensor);
         if (!next || next->op != "Relu") {
             return false;
         }
-        step.relu = true;
-        step.conv.relu = true;
         step.fused += (step.fused.empty() ? "" : ",") + next->name;
         fusedAway_.insert(next->name);
         outputName = next->outputs[0];
         return true;
     }
 
-    Result<void> lower(const Node& n, std::size_t index);
-    Result<void> lowerConv(const Node& n);
-    Result<void> lowerPool(const Node& n);
-    Result<void> fusePool(const std::string& tensor, Step& step, std::string& outputName);
-    Result<void> lowerGemm(const Node& n);
-    Result<void> lowerMatMul(const Node& n);
-    Result<void> lowerBinary(const Node& n);
-    Result<void> lowerConcat(const Node& n);
-    Result<void> lowerReshape(const Node& n);
+    const graph::Graph& graph() const { return g_; }
+    std::uint32_t batch() const { return plan_.batch; }
+    const Root& root(int id) const { return plan_.roots[id]; }
+    // Names the node's output `tensor` as value `id` too (a tensor fused away whose readers read the step's).
+    void name(const std::string& tensor, int id) { ids_[tensor] = id; }
+    void lowered(const Node& n) { lowered_.insert(n.name); }
+    bool uses(const std::string& tensor) const { return uses_.count(tensor) > 0; }
+    // `n` is folded into an earlier node's step: it is not lowered on its own.
+    void fuse(const Node& n) { fusedAway_.insert(n.name); }
+    std::vector<Value>& values() { return plan_.values; }
+    Root& root(int id) { return plan_.roots[id]; }
+    // The feature order a concatenation gave value `id` (Step::inputOrder), empty for the graph's.
+    std::vector<std::uint32_t> featureOrder(int id) const {
+        auto it = featureOrder_.find(id);
+        return it == featureOrder_.end() ? std::vector<std::uint32_t>() : it->second;
+    }
+    void setFeatureOrder(int id, std::vector<std::uint32_t> order) { featureOrder_[id] = std::move(order); }
+
+private:
+    const graph::Graph& g_;
+    bool mergeSiblings_;
+    Plan plan_;
+    std::map<std::string, int> ids_;
+    std::map<std::string, int> uses_; // node inputs plus graph outputs reading each tensor
+    std::set<std::string> fusedAway_;
+    std::set<std::string> lowered_;
+    // Values whose features are stored in another order than the graph's (a concatenation that puts its
+    // equal-shaped inputs side by side for the fully connected layer that alone reads it): stored feature s holds
+    // graph feature order[s].
+    std::map<int, std::vector<std::uint32_t>> featureOrder_;
+
+    Result<void> lower(const Node& n);
     Result<void> placeOutputs();
     void mergeSiblings();
     void scheduleByDepth();

@@ -30,9 +30,9 @@ Result<std::unique_ptr<Profiler>> Profiler::create(DeviceContext& device, std::u
     // lavapipe runs each dispatch to its end before it reads the next command, and takes a timestamp at the top
     // of the pipe when it reads it, where at a later stage it first flushes its rasterizer, whose threads then
     // wake for an empty scene. Its pipeline barriers do that flush too, so that at the top of the pipe a run of
-    // dispatches between two barriers costs one wake-up instead of one per timestamp (one barrier every four
-    // dispatches, 2026-12-18: 11 us a timestamp against 20). Elsewhere the top of the pipe would not wait for
-    // the dispatch.
+    // dispatches between two barriers costs one wake-up instead of one per timestamp (about half the cost of a
+    // timestamp with a barrier every four dispatches). Elsewhere the top of the pipe would not wait for the
+    // dispatch.
     if (device.driverId() == VK_DRIVER_ID_MESA_LLVMPIPE) {
         p->endStage_ = VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT;
     }

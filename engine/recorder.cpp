@@ -62,7 +62,7 @@ void DescriptorArena::reset() {
 
 BoundView bindView(const DeviceContext& device, const TensorView& v) {
     VKFACE_CHECK(v.fitsBuffer());
-    const std::uint64_t elementBytes = dtypeBytes(v.dtype);
+    constexpr std::uint64_t elementBytes = 4; // float32
     const std::uint64_t align = std::max<std::uint64_t>(device.limits().minStorageBufferOffsetAlignment, elementBytes);
     const std::uint64_t begin = std::uint64_t(v.offset) * elementBytes;
     const std::uint64_t end =
@@ -97,7 +97,7 @@ std::uint32_t texelBatchRun(const DeviceContext& device, const TensorView& v) {
 }
 
 BoundView Recorder::texelView(const TensorView& v, bool vec4) {
-    VKFACE_CHECK(v.fitsBuffer() && v.dtype == DType::F32);
+    VKFACE_CHECK(v.fitsBuffer());
     const std::uint64_t texel = vec4 ? 16 : 4;
     const std::uint64_t align = std::max<std::uint64_t>(device_->limits().minTexelBufferOffsetAlignment, texel);
     const std::uint64_t begin = std::uint64_t(v.offset) * 4;

@@ -41,9 +41,13 @@ Result<void> expectAll(DeviceContext& device, const Buffer& out, std::uint64_t c
 
 Result<double> measureFma(DeviceContext& device, bool fp16, std::uint32_t runs) {
     const std::string kernel = fp16 ? "roofline_fma_f16" : "roofline_fma";
-    VKFACE_ASSIGN(
-        ComputePipeline pipeline,
-        ComputePipeline::create(device, {kernel, {kFmaIterations}, 1, sizeof(kernels::RooflineParams), kernel}));
+    VKFACE_ASSIGN(ComputePipeline pipeline,
+                  ComputePipeline::create(
+                      device, {.kernel = kernel,
+                               .constants = kernels::RooflineFmaConstants{.ITERATIONS = kFmaIterations}.values(),
+                               .bindings = {BindingKind::StorageBuffer},
+                               .pushBytes = sizeof(kernels::RooflineParams),
+                               .name = kernel}));
     const std::uint64_t invocations = std::uint64_t(kFmaGroups) * VKFACE_WG_ROOFLINE;
     VKFACE_ASSIGN(Buffer out, Buffer::create(device, invocations * 4, kStorageUsage, MemoryUse::Device, kernel));
     // acc = 0.5 acc + 0.5 converges to exactly 1 in either precision; 8 vec4 accumulators sum to 32.
@@ -65,7 +69,11 @@ Result<double> measureFma(DeviceContext& device, bool fp16, std::uint32_t runs) 
 Result<double> measureDispatch(DeviceContext& device, std::uint32_t runs) {
     const std::string kernel = "roofline_fma (one workgroup)";
     VKFACE_ASSIGN(ComputePipeline pipeline,
-                  ComputePipeline::create(device, {"roofline_fma", {1}, 1, sizeof(kernels::RooflineParams), kernel}));
+                  ComputePipeline::create(device, {.kernel = "roofline_fma",
+                                                   .constants = kernels::RooflineFmaConstants{.ITERATIONS = 1}.values(),
+                                                   .bindings = {BindingKind::StorageBuffer},
+                                                   .pushBytes = sizeof(kernels::RooflineParams),
+                                                   .name = kernel}));
     constexpr std::uint64_t invocations = VKFACE_WG_ROOFLINE;
     VKFACE_ASSIGN(Buffer out, Buffer::create(device, invocations * 4, kStorageUsage, MemoryUse::Device, kernel));
     // One round of acc = 0.5 acc + 0.5 from 0: 8 vec4 accumulators of 0.5 sum to 16.
@@ -85,13 +93,14 @@ Result<double> measureRead(DeviceContext& device, std::uint32_t runs, bool texel
     const std::string kernel = texel ? "roofline_read (texels)" : "roofline_read";
     // Blocks of a subgroup's lanes (see roofline_read.comp); the invocations below are a multiple of any such.
     const std::uint32_t laneBlock = std::clamp<std::uint32_t>(device.limits().subgroupSize, 1, VKFACE_WG_ROOFLINE);
-    VKFACE_ASSIGN(ComputePipeline pipeline, ComputePipeline::create(device, {"roofline_read",
-                                                                             {kReadLoads, texel ? 1u : 0u, laneBlock},
-                                                                             3,
-                                                                             sizeof(kernels::RooflineParams),
-                                                                             kernel,
-                                                                             0,
-                                                                             1u << 2}));
+    const kernels::RooflineReadConstants constants{.LOADS = kReadLoads, .TEXEL = texel, .LANE_BLOCK = laneBlock};
+    using enum BindingKind;
+    VKFACE_ASSIGN(ComputePipeline pipeline,
+                  ComputePipeline::create(device, {.kernel = "roofline_read",
+                                                   .constants = constants.values(),
+                                                   .bindings = {StorageBuffer, StorageBuffer, UniformTexelBuffer},
+                                                   .pushBytes = sizeof(kernels::RooflineParams),
+                                                   .name = kernel}));
     const std::uint32_t invocations =
         static_cast<std::uint32_t>(std::min<std::uint64_t>(kReadBytes, device.limits().maxStorageBufferRange) / 16 /
                                    kReadLoads / laneBlock * laneBlock);

@@ -36,10 +36,6 @@ Result<Precision> parsePrecision(std::string_view name) {
     return makeError(fmt::format("unknown precision '{}'; use fp32, fp16 or int8", name));
 }
 
-std::size_t dtypeBytes(DType t) {
-    return t == DType::F16 ? 2 : 4;
-}
-
 std::string toString(const Shape& s) {
     return fmt::format("{}x{}x{}x{}", s.n, s.c, s.h, s.w);
 }
@@ -72,7 +68,7 @@ bool TensorView::fitsBuffer() const {
         return true;
     }
     const std::uint64_t last = std::uint64_t(offset) + std::uint64_t(shape.n - 1) * batchStride + shape.perItem();
-    return last * dtypeBytes(dtype) <= bufferBytes && (shape.n == 1 || batchStride >= shape.perItem());
+    return last * 4 <= bufferBytes && (shape.n == 1 || batchStride >= shape.perItem());
 }
 
 Result<Tensor> Tensor::create(DeviceContext& device, const TensorDesc& desc, std::string_view name) {
@@ -104,18 +100,15 @@ TensorView Tensor::view() const {
     v.offset = 0;
     v.batchStride = static_cast<std::uint32_t>(desc_.shape.perItem());
     v.shape = desc_.shape;
-    v.dtype = desc_.dtype;
     return v;
 }
 
 Result<void> Tensor::upload(std::span<const float> values) {
-    VKFACE_CHECK(desc_.dtype == DType::F32);
     VKFACE_CHECK(values.size() == desc_.shape.elements());
     return uploadBytes(*device_, buffer_, 0, std::as_bytes(values));
 }
 
 Result<std::vector<float>> Tensor::download() const {
-    VKFACE_CHECK(desc_.dtype == DType::F32);
     std::vector<float> out(desc_.shape.elements());
     VKFACE_TRY(downloadBytes(*device_, buffer_, 0, std::as_writable_bytes(std::span(out))));
     return out;

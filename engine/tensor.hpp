@@ -1,5 +1,5 @@
-// Tensors: device buffers with a shape, a layout and a precision named in their type. Activations are NCHW
-// float32 ("NC" is NCHW with H = W = 1); weights may be stored as fp16, which each op converts to at upload.
+// Tensors: device buffers of float32 values with an NCHW shape ("NC" is NCHW with H = W = 1). Weights are
+// not tensors: each op packs them into the precision it stores (Precision) at upload.
 // Nothing moves between host and device unless upload() or download() is called.
 #pragma once
 
@@ -11,9 +11,6 @@
 #include <vector>
 
 namespace vkface {
-
-enum class DType : std::uint32_t { F32, F16 };
-enum class Layout : std::uint32_t { NCHW };
 
 // Weight storage precision; arithmetic is fp32 either way. Weights are packed into 32-bit words and unpacked
 // in the kernel (unpackHalf2x16, integer shifts), so every precision runs on every device without 16- or
@@ -30,8 +27,6 @@ struct PrecisionInfo {
 const PrecisionInfo& precisionInfo(Precision p);
 Result<Precision> parsePrecision(std::string_view name);
 
-std::size_t dtypeBytes(DType t);
-
 struct Shape {
     std::uint32_t n = 1, c = 1, h = 1, w = 1;
 
@@ -43,10 +38,8 @@ std::string toString(const Shape& s); // "1x3x58x65"
 
 struct TensorDesc {
     Shape shape;
-    DType dtype = DType::F32;
-    Layout layout = Layout::NCHW;
 
-    std::uint64_t bytes() const { return shape.elements() * dtypeBytes(dtype); }
+    std::uint64_t bytes() const { return shape.elements() * 4; }
 };
 
 // A window onto a buffer as a tensor of `shape`: item n, element i is buffer element offset + n*batchStride + i.
@@ -57,7 +50,6 @@ struct TensorView {
     std::uint32_t offset = 0;
     std::uint32_t batchStride = 0;
     Shape shape;
-    DType dtype = DType::F32;
 
     // Features [begin, begin + count) of each item, seen as an N×count×1×1 tensor.
     TensorView features(std::uint32_t begin, std::uint32_t count) const;

@@ -7,8 +7,7 @@
 
 layout(local_size_x = VKFACE_WG_ELEMENTWISE) in;
 
-layout(constant_id = 0) const uint ACT_COUNT = 1;
-layout(constant_id = 1) const uint ACT_KIND = 0; // 0 ReLU, 1 sigmoid
+VKFACE_ACTIVATION_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 layout(std430, binding = 0) readonly buffer Input { float src[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };

@@ -25,37 +25,7 @@
 // group does not leave most lanes of a 64-wide group idle.
 layout(local_size_x_id = 17) in;
 
-layout(constant_id = 0) const uint C_IN = 1;
-layout(constant_id = 1) const uint H_IN = 1;
-layout(constant_id = 2) const uint W_IN = 1;
-layout(constant_id = 3) const uint C_OUT = 1;
-layout(constant_id = 4) const uint H_OUT = 1;
-layout(constant_id = 5) const uint W_OUT = 1;
-layout(constant_id = 6) const uint K_H = 1;
-layout(constant_id = 7) const uint K_W = 1;
-layout(constant_id = 8) const uint STRIDE_H = 1;
-layout(constant_id = 9) const uint STRIDE_W = 1;
-layout(constant_id = 10) const int PAD_TOP = 0;
-layout(constant_id = 11) const int PAD_LEFT = 0;
-layout(constant_id = 12) const uint DIL_H = 1;
-layout(constant_id = 13) const uint DIL_W = 1;
-layout(constant_id = 14) const bool RELU = false;
-layout(constant_id = 15) const uint OX_BLOCK = 4;
-layout(constant_id = 16) const uint OC_VEC4 = 1;
-layout(constant_id = 17) const uint WG_SIZE = VKFACE_WG_CONV2D;
-layout(constant_id = 18) const bool TEXEL_WEIGHTS = false;
-layout(constant_id = 19) const bool TEXEL_INPUT = false;
-// With TEXEL_INPUT, stride and dilation 1 across and no left padding: binding 5 is an RGBA32F view and each
-// input row segment is fetched four floats at a time, then shifted into place by its offset within a vec4.
-layout(constant_id = 20) const bool ROW_VEC4 = false;
-layout(constant_id = 21) const uint POOL_H = 1; // 1 x 1: no pool; OX_BLOCK is a multiple of POOL_W
-layout(constant_id = 22) const uint POOL_W = 1;
-// The kernel's rows straight-line inside the channel loop (faster for wide inputs on lavapipe, slower for
-// few input channels; the host chooses, see conv2dTiling).
-layout(constant_id = 23) const bool UNROLL_ROWS = false;
-// Weight storage (config.h VKFACE_WEIGHTS_FP32 or _FP16); arithmetic is fp32 either way. A texel fetch costs
-// the same whatever it holds on a CPU driver, so fp16 halves the fetches: one word holds two vec4s.
-layout(constant_id = 24) const uint WEIGHT_FORMAT = VKFACE_WEIGHTS_FP32;
+VKFACE_CONV2D_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 const uint RES_H = H_OUT / POOL_H; // the output written: the pooled one, or the convolution's
 const uint RES_W = W_OUT / POOL_W;
@@ -94,8 +64,8 @@ vec4 unpackWeights(uvec4 word, uint slot) {
 // All of the row's inputs and weights are fetched before its arithmetic: lavapipe fetches a texel through an
 // out-of-line call that clobbers every vector register, so the accumulators are saved and restored around
 // each fetch, and fetching first does that once per row instead of once per weight. The arithmetic's loops
-// are unrolled explicitly: left to itself, NIR kept them as loops for wide blocks (12 columns x 8 channels,
-// the pooled first layer: 3.4 ms against 0.9 unrolled on lavapipe).
+// are unrolled explicitly: left to itself, NIR kept them as loops for wide blocks (12 columns x 8 channels),
+// several times slower on lavapipe.
 #define ACCUMULATE_ROW(ci, kh)                                                                      \
 {                                                                                                   \
     const int iy = iy0 + int(kh * DIL_H);                                                           \

@@ -7,9 +7,7 @@
 
 layout(local_size_x = VKFACE_WG_ELEMENTWISE) in;
 
-layout(constant_id = 0) const uint COUNT = 1;
-layout(constant_id = 1) const uint OP = 0; // 0 add, 1 multiply
-layout(constant_id = 2) const uint B_MODE = VKFACE_BROADCAST_SAME;
+VKFACE_ELEMENTWISE_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 layout(std430, binding = 0) readonly buffer A { float a[]; };
 layout(std430, binding = 1) readonly buffer B { float b[]; };

@@ -33,40 +33,18 @@
 
 layout(local_size_x_id = 13) in;
 
-layout(constant_id = 0) const uint K = 1;          // input features
-layout(constant_id = 1) const uint OUTPUTS = 1;    // output features of this chunk
-layout(constant_id = 2) const uint FEATURES = 1;   // output features of the whole layer
-layout(constant_id = 3) const bool RELU = false;
-layout(constant_id = 4) const uint K_STEPS = 8;    // input features per invocation
-layout(constant_id = 5) const uint WORDS = 1;      // uvec4s per invocation per feature
-layout(constant_id = 6) const uint BATCH_TILE = 1;
-layout(constant_id = 7) const uint PHASE = 0;
-layout(constant_id = 8) const uint WEIGHT_FORMAT = VKFACE_WEIGHTS_FP32;
-layout(constant_id = 9) const bool SUBGROUP_REDUCE = false;
-layout(constant_id = 10) const uint PARTIALS = 1; // partial sums per output, as the host computed them
-layout(constant_id = 11) const bool TEXEL_WEIGHTS = false;
-layout(constant_id = 12) const bool TEXEL_INPUT = false;
-layout(constant_id = 13) const uint WG_SIZE = VKFACE_WG_FC;
-layout(constant_id = 14) const bool FUSED_SUM = false;
-// The loop over the K_STEPS input features unrolled (host's choice, see fullyConnectedTiling): CPU drivers keep
-// a loop's accumulators in memory and blend every update with the loop's lane mask.
-layout(constant_id = 15) const bool UNROLL_STEPS = false;
-// Features in quads: step u of slice s is feature k = 4 * ((u / 4) * SLICES + s) + u % 4, so that an invocation's
-// steps 4i .. 4i + 3 take four consecutive features (the host packs the weights to match; K and K_STEPS are
-// multiples of 4). With VEC4_INPUT (and TEXEL_INPUT) the input view is RGBA32F and one fetch brings the four:
-// p.inOffset and p.inBatchStride, counted in floats from the view's start, are then multiples of 4. Without it
-// (an input view that is not so aligned) each feature is fetched on its own.
-layout(constant_id = 16) const bool QUAD_ORDER = false;
-layout(constant_id = 17) const bool VEC4_INPUT = false;
-// Slices per block of the weight layout (the host's choice: a subgroup's, at most 8): the weights of LANE_BLOCK
-// adjacent slices are stored step after step, so that a block's lanes read one contiguous stream (WEIGHT_INDEX).
-layout(constant_id = 18) const uint LANE_BLOCK = 1;
+VKFACE_FULLY_CONNECTED_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
+// CPU drivers keep a loop's accumulators in memory and blend every update with the loop's lane mask: hence
+// UNROLL_STEPS. QUAD_ORDER: step u of slice s is feature k = 4 * ((u / 4) * SLICES + s) + u % 4, so that an
+// invocation's steps 4i .. 4i + 3 take four consecutive features (the host packs the weights to match; K and
+// K_STEPS are multiples of 4). With VEC4_INPUT (and TEXEL_INPUT) the input view is RGBA32F and one fetch brings
+// the four: p.inOffset and p.inBatchStride, counted in floats from the view's start, are then multiples of 4.
+// Without it (an input view that is not so aligned) each feature is fetched on its own. LANE_BLOCK slices per
+// block of the weight layout (a subgroup's, at most 8): the weights of adjacent slices are stored step after step,
+// so that a block's lanes read one contiguous stream (WEIGHT_INDEX).
 
-// Unrolled steps fetched at once (see FETCH_STEP). On lavapipe, the paper's fc1 (int8), alternated rounds on
-// 2026-12-18: 2 steps 3.44 - 3.56 ms against 3.52 - 3.67 for 4 and 3.87 - 3.88 for 8; in a later, loaded
-// minute 4.02 - 4.28 against 3.82 - 5.01 for 1 step. With the input in quads (VEC4_INPUT), a group is a quad:
-// fc1 int8 in three alternated rounds of a loaded minute, 17.0 - 18.6 GFLOP/s with 2, 18.2 - 19.2 with 4 and
-// 17.0 - 19.6 with 8 (14.9 - 15.7 for the single-feature input before).
+// Unrolled steps fetched at once (see FETCH_STEP): 2, or a quad with VEC4_INPUT; the fastest on lavapipe of 1,
+// 2, 4 and 8 (docs/benchmarks/from-code.md).
 const uint STEP_GROUP = VEC4_INPUT ? 4 : 2;
 const uint STEP_SLOTS = UNROLL_STEPS ? STEP_GROUP : 1;
 const uint PER_WORD = WEIGHT_FORMAT == VKFACE_WEIGHTS_FP32 ? 1 : (WEIGHT_FORMAT == VKFACE_WEIGHTS_FP16 ? 2 : 4);

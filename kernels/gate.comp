@@ -9,7 +9,7 @@
 
 layout(local_size_x = VKFACE_WG_ELEMENTWISE) in;
 
-layout(constant_id = 0) const uint COUNT = 1;
+VKFACE_GATE_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 layout(std430, binding = 0) readonly buffer Logits { float logits[]; };
 layout(std430, binding = 1) readonly buffer Expression { float expression[]; };

@@ -21,16 +21,7 @@
 
 layout(local_size_x = VKFACE_WG_PREPROCESS) in;
 
-layout(constant_id = 0) const uint OUT_W = 1;
-layout(constant_id = 1) const uint OUT_H = 1;
-layout(constant_id = 2) const uint OUT_C = 3;
-layout(constant_id = 3) const uint FORMAT = VKFACE_PIXELS_RGB8;
-layout(constant_id = 4) const bool ANTIALIAS = false;
-layout(constant_id = 5) const bool TEXEL_FRAME = false;
-layout(constant_id = 6) const uint PASS = 0; // 0: the whole filter; 1: across each crop row; 2: down, from those
-// PASS 1 with its taps unrolled: ROW_TAPS of them, at least as many as the crop needs (the host checks; taps past
-// the last get weight 0). 0: a loop over the crop's taps. CPU drivers keep a loop's running sums in memory.
-layout(constant_id = 7) const uint ROW_TAPS = 0;
+VKFACE_PREPROCESS_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 layout(std430, binding = 0) readonly buffer Frame { uint words[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };
@@ -46,10 +37,6 @@ layout(binding = 5) uniform usamplerBuffer frameWords;
 // out-of-line call that saves and restores the registers live across it, so the paper's 640-pixel rows take 5
 // fetches per output instead of 23.
 layout(binding = 6) uniform usamplerBuffer frameQuads;
-layout(constant_id = 8) const bool QUAD_FRAME = false;
-// PASS 2 with its taps unrolled: COLUMN_TAPS filtered rows, at least as many as the crop needs (the host checks;
-// taps past the last get weight 0), all fetched before the arithmetic. 0: a loop over the crop's rows.
-layout(constant_id = 9) const uint COLUMN_TAPS = 0;
 layout(push_constant) uniform Push { PreprocessParams p; };
 
 const uint BYTES_PER_PIXEL = FORMAT == VKFACE_PIXELS_GRAY8 ? 1 : ((FORMAT == VKFACE_PIXELS_RGB8 || FORMAT == VKFACE_PIXELS_BGR8) ? 3 : 4);

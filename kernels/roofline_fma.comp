@@ -3,8 +3,8 @@
 // roofline_fma_f16), ITERATIONS rounds of acc = acc * a + b, no memory traffic but one store per invocation
 // so the work is not optimised away. With a = 1 and b = 1 each lane's sum is exactly 8 * 4 * ITERATIONS.
 // The rounds stay a loop on purpose: unrolled, lavapipe's compiler folds a chain of multiply-adds on the same
-// operands into fewer operations (a kernel like this one, unrolled, reported 270 - 370 'GFLOP/s' for work it did
-// not do; BENCHMARKS.md, 2026-12-18).
+// operands into fewer operations (a kernel like this one, unrolled, reported several times the true rate for
+// work it did not do).
 // Bindings: 0 output (one float per invocation). Dispatch: any grid; x*64 invocations.
 #include "config.h"
 
@@ -18,7 +18,7 @@
 #endif
 
 layout(local_size_x = VKFACE_WG_ROOFLINE) in;
-layout(constant_id = 0) const uint ITERATIONS = 1024;
+VKFACE_ROOFLINE_FMA_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 layout(std430, binding = 0) writeonly buffer Output { float dst[]; };
 layout(push_constant) uniform Push { RooflineParams p; };

@@ -12,9 +12,7 @@
 #include "common.glsl"
 
 layout(local_size_x = VKFACE_WG_ROOFLINE) in;
-layout(constant_id = 0) const uint LOADS = 8;
-layout(constant_id = 1) const bool TEXEL = false;
-layout(constant_id = 2) const uint LANE_BLOCK = 1;
+VKFACE_ROOFLINE_READ_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/config.h
 
 layout(std430, binding = 0) readonly buffer Input { vec4 src[]; };
 layout(std430, binding = 1) writeonly buffer Output { float dst[]; };

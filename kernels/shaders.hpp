@@ -1,5 +1,5 @@
 // The SPIR-V of every kernel, compiled at build time and embedded in the library, found by file name:
-// kernels/conv2d.comp is "conv2d"; an fp16-weight variant is "<name>_f16".
+// kernels/conv2d.comp is "conv2d"; its variants (kernels/CMakeLists.txt) "<name>_f16" and "<name>_plain".
 #pragma once
 
 #include <cstdint>

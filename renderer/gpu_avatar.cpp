@@ -77,7 +77,10 @@ Result<ComputePipeline> pipeline(DeviceContext& device, const char* shader, std:
     const std::span<const std::uint32_t> spirv = shaders::findShader(shader);
     VKFACE_CHECK_MSG(!spirv.empty(), shader);
     return ComputePipeline::createFromSpirv(device, spirv,
-                                            {shader, {}, bindings, pushBytes, fmt::format("{} ({})", shader, avatar)});
+                                            {.kernel = shader,
+                                             .bindings = std::vector(bindings, BindingKind::StorageBuffer),
+                                             .pushBytes = pushBytes,
+                                             .name = fmt::format("{} ({})", shader, avatar)});
 }
 
 } // namespace

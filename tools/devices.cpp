@@ -16,9 +16,8 @@ void setupDevices(CLI::App& cmd, GlobalOptions& global) {
         const DeviceFeatures& f = device->features();
         const DeviceLimits& l = device->limits();
         fmt::print("device: {}\n", device->describe());
-        fmt::print("features: fp16 storage {}, fp16 arithmetic {}, int8 storage {}, timestamps {}\n",
-                   f.fp16Storage ? "yes" : "no", f.fp16Arithmetic ? "yes" : "no", f.int8Storage ? "yes" : "no",
-                   f.timestamps ? "yes" : "no");
+        fmt::print("features: fp16 arithmetic {}, subgroup arithmetic {}, timestamps {}\n",
+                   f.fp16Arithmetic ? "yes" : "no", f.subgroupArithmetic ? "yes" : "no", f.timestamps ? "yes" : "no");
         fmt::print("limits: storage buffer range {:.0f} MiB, shared memory {} KiB, subgroup {}, device memory "
                    "{:.0f} MiB\n",
                    l.maxStorageBufferRange / 1048576.0, l.maxComputeSharedMemorySize / 1024, l.subgroupSize,

@@ -17,11 +17,13 @@ Result<Activation> Activation::create(DeviceContext& device, ActivationKind kind
     op.kind_ = kind;
     op.perItem_ = perItem;
     op.name_ = name;
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"activation",
-                                                                 {perItem, static_cast<std::uint32_t>(kind)},
-                                                                 2,
-                                                                 sizeof(kernels::ActivationParams),
-                                                                 fmt::format("{} ({})", name, activationName(kind))}));
+    const kernels::ActivationConstants constants{.ACT_COUNT = perItem, .ACT_KIND = static_cast<std::uint32_t>(kind)};
+    VKFACE_ASSIGN(op.pipeline_,
+                  ComputePipeline::create(device, {.kernel = "activation",
+                                                   .constants = constants.values(),
+                                                   .bindings = {BindingKind::StorageBuffer, BindingKind::StorageBuffer},
+                                                   .pushBytes = sizeof(kernels::ActivationParams),
+                                                   .name = fmt::format("{} ({})", name, activationName(kind))}));
     return op;
 }
 

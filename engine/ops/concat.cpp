@@ -23,8 +23,10 @@ Result<Concat> Concat::create(DeviceContext& device, std::string_view name) {
     Concat op;
     op.name_ = name;
     VKFACE_ASSIGN(op.pipeline_,
-                  ComputePipeline::create(
-                      device, {"concat", {}, 2, sizeof(kernels::ConcatParams), fmt::format("{} (concat)", name)}));
+                  ComputePipeline::create(device, {.kernel = "concat",
+                                                   .bindings = {BindingKind::StorageBuffer, BindingKind::StorageBuffer},
+                                                   .pushBytes = sizeof(kernels::ConcatParams),
+                                                   .name = fmt::format("{} (concat)", name)}));
     return op;
 }
 

@@ -49,23 +49,12 @@ Result<void> validate(const Conv2dConfig& c) {
     return {};
 }
 
-// Measured on lavapipe (the project's CI device) over the paper's shapes, fp16 weights, inputs and weights read
-// as texels, alternating builds (2026-12-18): wide blocks pay. Lavapipe fetches every texel through an
-// out-of-line call that saves and restores the vector registers, so the more outputs each fetched kernel row
-// of inputs and weights feeds, the better, even past the registers (the accumulators then live in memory,
-// which costs less than the fetches). The 32 -> 32 layer: 1.44 ms at 13 columns x 8 channels with the rows
-// looped, against 1.79 at 4 x 8 unrolled (the earlier choice) and 1.47 at 25 x 4; the pooled 3 -> 32 layer:
-// 0.85 - 0.91 ms at 12 x 8 against 1.34 at 4 x 8, 0.91 - 1.18 at 8 x 8 and 0.89 - 0.94 at 20 x 4; its small
-// scale 0.34 - 0.37 at 14 x 8 against 0.42 - 0.49 at 4 x 8. Unpooled layers take wider blocks still (one
-// dispatch of the two towers, timed alone, 2026-12-18 09:30): the 32 -> 32 layer 1.13 - 1.15 ms at its whole row
-// (25 x 8) against 1.32 - 1.33 at 13 x 8, 1.34 - 1.47 at 25 x 4, 1.86 - 2.60 at 25 x 12 and 1.93 at 13 x 16; its
-// small scale (9 columns) 0.19 ms at 9 x 16 against 0.20 at 9 x 8, 0.23 at 9 x 4 and 0.33 at 9 x 32. Pooled
-// blocks past 14 columns fall off (the 3 -> 32 layer 2.9 ms at 30 x 8; 20 x 8 0.80 - 1.17). So a row is cut into
-// the fewest blocks of at most 14 columns with a pool, 25 without, of equal width (whole pool windows), with 8
-// channels, or 16 for an unpooled row of 16 or fewer (4 for a pooled one), but never more channel groups than
-// the layer has. Rows stay looped but for blocks of few columns over many channels (there unrolling them
-// measured 10% faster: 2026-12-17). GPUs have not been measured: they may want narrower blocks (fewer
-// registers, more invocations).
+// Wide blocks: lavapipe fetches every texel through an out-of-line call that saves and restores the vector
+// registers, so the more outputs each fetched row of inputs and weights feeds, the better, even past the
+// registers. A row is cut into the fewest equal blocks (whole pool windows) of at most 14 columns with a pool
+// (wider pooled blocks fell off) and 25 without, 8 channels a block (16 for an unpooled row of 16 or fewer, 4
+// for a pooled one), never more channel groups than the layer has; rows unrolled only for narrow blocks over
+// many input channels. Measured on lavapipe only (docs/benchmarks/from-code.md); GPUs may want narrower blocks.
 Conv2dTiling conv2dTiling(const Conv2dConfig& config, const DeviceContext&) {
     const bool pooled = config.pooled();
     const std::uint32_t maxColumns = pooled ? 14 : 25;
@@ -118,33 +107,42 @@ Result<Conv2d> Conv2d::create(DeviceContext& device, const Conv2dConfig& config,
     op.tiling_.texelInput = tiling.texelInput && texelViewFits(device, config.inputShape(1).elements());
     op.name_ = name;
     const Conv2dConfig& c = config;
-    const std::vector<std::uint32_t> constants = {c.inChannels,
-                                                  c.inHeight,
-                                                  c.inWidth,
-                                                  c.outChannels,
-                                                  c.outHeight(),
-                                                  c.outWidth(),
-                                                  c.kernelH,
-                                                  c.kernelW,
-                                                  c.strideH,
-                                                  c.strideW,
-                                                  c.padTop,
-                                                  c.padLeft,
-                                                  c.dilationH,
-                                                  c.dilationW,
-                                                  c.relu ? 1u : 0u,
-                                                  tiling.outputsPerRow,
-                                                  tiling.channelVec4s,
-                                                  op.tiling_.workgroupSize,
-                                                  op.tiling_.texelWeights ? 1u : 0u,
-                                                  op.tiling_.texelInput ? 1u : 0u,
-                                                  op.rowVec4() ? 1u : 0u,
-                                                  c.poolH,
-                                                  c.poolW,
-                                                  tiling.unrollRows ? 1u : 0u,
-                                                  precisionInfo(c.precision).format};
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {"conv2d", constants, 6, sizeof(kernels::Conv2dParams),
-                                                                 fmt::format("{} (conv2d)", name), 0, 3u << 4}));
+    const kernels::Conv2dConstants constants{
+        .C_IN = c.inChannels,
+        .H_IN = c.inHeight,
+        .W_IN = c.inWidth,
+        .C_OUT = c.outChannels,
+        .H_OUT = c.outHeight(),
+        .W_OUT = c.outWidth(),
+        .K_H = c.kernelH,
+        .K_W = c.kernelW,
+        .STRIDE_H = c.strideH,
+        .STRIDE_W = c.strideW,
+        .PAD_TOP = static_cast<std::int32_t>(c.padTop),
+        .PAD_LEFT = static_cast<std::int32_t>(c.padLeft),
+        .DIL_H = c.dilationH,
+        .DIL_W = c.dilationW,
+        .RELU = c.relu,
+        .OX_BLOCK = tiling.outputsPerRow,
+        .OC_VEC4 = tiling.channelVec4s,
+        .WG_SIZE = op.tiling_.workgroupSize,
+        .TEXEL_WEIGHTS = op.tiling_.texelWeights,
+        .TEXEL_INPUT = op.tiling_.texelInput,
+        .ROW_VEC4 = op.rowVec4(),
+        .POOL_H = c.poolH,
+        .POOL_W = c.poolW,
+        .UNROLL_ROWS = tiling.unrollRows,
+        .WEIGHT_FORMAT = precisionInfo(c.precision).format,
+    };
+    using enum BindingKind;
+    VKFACE_ASSIGN(op.pipeline_,
+                  ComputePipeline::create(device, {.kernel = "conv2d",
+                                                   .constants = constants.values(),
+                                                   // input, weights, bias, output, weight texels, input texels
+                                                   .bindings = {StorageBuffer, StorageBuffer, StorageBuffer,
+                                                                StorageBuffer, UniformTexelBuffer, UniformTexelBuffer},
+                                                   .pushBytes = sizeof(kernels::Conv2dParams),
+                                                   .name = fmt::format("{} (conv2d)", name)}));
     return op;
 }
 

@@ -13,11 +13,16 @@ Result<Elementwise> Elementwise::create(DeviceContext& device, BinaryOp op, Broa
     e.broadcast_ = broadcast;
     e.perItem_ = perItem;
     e.name_ = name;
-    const std::vector<std::uint32_t> constants = {perItem, static_cast<std::uint32_t>(op),
-                                                  static_cast<std::uint32_t>(broadcast)};
-    VKFACE_ASSIGN(e.pipeline_,
-                  ComputePipeline::create(device, {"elementwise", constants, 3, sizeof(kernels::ElementwiseParams),
-                                                   fmt::format("{} ({})", name, op == BinaryOp::Add ? "add" : "mul")}));
+    const kernels::ElementwiseConstants constants{
+        .COUNT = perItem, .OP = static_cast<std::uint32_t>(op), .B_MODE = static_cast<std::uint32_t>(broadcast)};
+    using enum BindingKind;
+    VKFACE_ASSIGN(
+        e.pipeline_,
+        ComputePipeline::create(device, {.kernel = "elementwise",
+                                         .constants = constants.values(),
+                                         .bindings = {StorageBuffer, StorageBuffer, StorageBuffer},
+                                         .pushBytes = sizeof(kernels::ElementwiseParams),
+                                         .name = fmt::format("{} ({})", name, op == BinaryOp::Add ? "add" : "mul")}));
     return e;
 }
 

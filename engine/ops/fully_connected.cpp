@@ -24,10 +24,9 @@ std::uint32_t slicesOf(const FullyConnectedConfig& c, const FullyConnectedTiling
 }
 
 // Slices per block of the weight layout (fully_connected.comp LANE_BLOCK): a subgroup's, so that each subgroup
-// reads one contiguous stream of weights (lavapipe's 8), but at most 8 and never past the workgroup. A block's
-// lanes read 8 x words x 16 >= 128 contiguous bytes at each step, a GPU's whole cache line, and the slices are
-// padded to whole blocks: for the paper's fc1 (294 slices) 296 at 8 lanes, where a 32-lane block would take 320
-// (9% more weight memory).
+// reads one contiguous stream of weights, but at most 8 and never past the workgroup: a block's lanes then read
+// 8 x words x 16 >= 128 contiguous bytes at each step (a GPU's whole cache line), and padding the slices to
+// whole blocks costs little weight memory (the paper's fc1: 296 slices for 294 at 8 lanes, 320 at 32).
 constexpr std::uint32_t kMaxLaneBlock = 8;
 std::uint32_t laneBlockOf(const DeviceContext& device, const FullyConnectedTiling& t) {
     const std::uint32_t workgroup = t.workgroupSize ? t.workgroupSize : VKFACE_WG_FC;
@@ -49,30 +48,17 @@ std::uint64_t fullyConnectedGroupBytes(const FullyConnectedConfig& config, const
 
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const DeviceContext& device) {
     FullyConnectedTiling t;
-    // Measured on lavapipe with the paper's first layer (37632 -> 1000): with texel fetches of weights and
-    // input, 128 input features per invocation and 2 16-byte words per feature (int8: 5.2 - 5.4 ms against
-    // 6.1 for 64 x 2, 5.6 for 256 x 2 and 5.8 for 128 x 1; fp16 7.2 against 10.2 ms, fp32 9.4 against 11.6
-    // for 64 features); with storage-buffer loads, 16 x 2 (int8) or 16 x 4, past which the accumulators spill.
-    // Smaller layers keep fewer features per invocation, so that enough invocations share the work.
+    // Rules measured on lavapipe (docs/benchmarks/from-code.md has the figures). Texel fetches of weights and
+    // input; 4 words of weights per feature in fp32, 2 in the packed precisions, halved for a batch tile.
     t.texelWeights = true;
     t.words = c.precision == Precision::Fp32 ? 4 : 2;
-    // From 1025 inputs, 128 too, found by `vkface bench --tune` and timed in place in three alternated rounds
-    // (2026-12-18): the neutral network's fc1 (18816 -> 1000, int8) in the frame 1.65 - 1.79 ms at 128 features
-    // and workgroups of 32 against 2.03 - 2.06 at 64 and 64 (and 1.95 - 2.02 at 128 and 64: see the workgroup
-    // below); the small configuration's fc1 (7056 -> 48) 78 - 83 us, unrolled with quads, against 174 - 189 at 16,
-    // and its neutral network's (3528 -> 48) 65 - 72 us against 115 - 133. Layers of 1032 - 2040 inputs, alone
-    // (int8, 1000 outputs, three alternated rounds): 164 - 171 us against 250 - 400 at 16 features looped; 64
-    // features were 5 - 9% faster than 128 at 1032 and 1536 inputs and 9 - 20% slower at 1792 - 2040 (BENCHMARKS.md,
-    // "1024 to 2048 inputs"). Up to 1024 inputs one subgroup covers the layer on lavapipe (below).
+    // Past 1024 inputs (what one subgroup covers), 128 features per invocation, unrolled: lavapipe keeps a
+    // loop's accumulators in memory and blends each update with the loop's lane mask. Smaller layers keep 16,
+    // looped, so that enough invocations share the work.
     t.kSteps = c.inFeatures > 1024 ? 128 : 16;
-    // Those many features unrolled: fc1 int8 3.99 - 4.73 ms against 5.22 - 5.99 looped, three alternated rounds
-    // (2026-12-18; lavapipe keeps a loop's accumulators in memory, each update blended with the loop's lane mask). For
-    // the 1000-feature layers below the loop stays: unrolled, fc2 was the same and fc3 slower (0.14 - 0.18 against 0.12
-    // ms).
     t.unrollSteps = t.kSteps >= 64;
-    // Four input features a fetch, for those unrolled layers: fc1 int8 3.13 - 3.39 ms against 3.67 - 3.74, fp16
-    // 4.81 - 4.87 against 6.06 - 6.08 (two alternated rounds, 2026-12-18); not fp32, whose four weight words per
-    // feature made it slower (14.1 ms against 8.5 - 10.7 in three).
+    // Four input features a fetch for those unrolled layers, but not in fp32, whose four weight words per
+    // feature made it slower.
     t.vec4Input = t.unrollSteps && c.precision != Precision::Fp32;
     t.batchTile = c.maxBatch >= 4 ? 4 : 1;
     if (t.batchTile > 1) {
@@ -82,10 +68,7 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
     // Lanes past the last slice do a whole share of the work (zero weights, in-bounds loads) to take part in the
     // subgroup sums, and each workgroup costs about two lanes' work more (its start, its share of the fused
     // sum), so the workgroup is the multiple of the subgroup, up to the default, that costs the fewest lanes for
-    // the slices of an output group (the largest of those that tie). In place on lavapipe (2026-12-18): 147
-    // slices (the neutral fc1) in workgroups of 32 (160 lanes, 5 workgroups) rather than 64 (192, 3): above; 56
-    // slices (the small fc1) in 64 (64 lanes, 1) 78 - 83 us against 76 - 122 in 8 (56, 7) and 85 - 120 in 32; 294
-    // slices (the paper's fc1) in 64 (320, 5): 8 (296, 37) was faster in the mouth network and not in the frame.
+    // the slices of an output group (the largest of those that tie).
     const std::uint32_t sub = std::max<std::uint32_t>(device.limits().subgroupSize, 1);
     const std::uint32_t slices = ceilDiv(c.inFeatures, t.kSteps);
     constexpr std::uint32_t kWorkgroupLanes = 2;
@@ -98,8 +81,8 @@ FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& c, const D
         }
     }
     // A layer of up to 128 input features per lane of one subgroup (the paper's 1000 -> 1000 and 1000 -> 50)
-    // is one subgroup per output group, summed in registers and finished in one pass: on lavapipe the second
-    // dispatch cost more than the layer (fc2: 0.10 ms of 0.37).
+    // is one subgroup per output group, summed in registers and finished in one pass: a second dispatch cost
+    // more than such a layer.
     const std::uint32_t subgroup = device.limits().subgroupSize;
     if (t.subgroupReduce && t.batchTile == 1 && c.inFeatures <= subgroup * 128u) {
         t.kSteps = ceilDiv(c.inFeatures, subgroup);
@@ -175,6 +158,9 @@ Result<FullyConnected> FullyConnected::create(DeviceContext& device, const Fully
         chunk.features = std::min(featuresPerChunk, config.outFeatures - begin);
         chunk.groups = ceilDiv(chunk.features, op.outputsPerInvocation());
         VKFACE_ASSIGN(chunk.pipeline, ComputePipeline::create(device, op.pipelineDesc(chunk, 0, t.vec4Input)));
+        if (t.vec4Input) {
+            VKFACE_ASSIGN(chunk.unalignedInput, ComputePipeline::create(device, op.pipelineDesc(chunk, 0, false)));
+        }
         op.chunks_.push_back(std::move(chunk));
     }
     if (!op.onePass()) {
@@ -203,25 +189,27 @@ PipelineDesc FullyConnected::pipelineDesc(const Chunk& chunk, std::uint32_t phas
     const FullyConnectedTiling& t = tiling_;
     // The second pass has one invocation per output, in workgroups of the default size.
     const std::uint32_t wg = phase == 0 ? t.workgroupSize : VKFACE_WG_FC;
-    std::vector<std::uint32_t> constants{config.inFeatures,
-                                         chunk.features,
-                                         config.outFeatures,
-                                         config.relu ? 1u : 0u,
-                                         t.kSteps,
-                                         t.words,
-                                         t.batchTile,
-                                         phase,
-                                         precisionInfo(config.precision).format,
-                                         t.subgroupReduce ? 1u : 0u,
-                                         partials(),
-                                         t.texelWeights ? 1u : 0u,
-                                         t.texelInput ? 1u : 0u,
-                                         wg,
-                                         phase == 0 && t.fusedSum && partials() > 1 ? 1u : 0u,
-                                         phase == 0 && t.unrollSteps ? 1u : 0u,
-                                         phase == 0 && t.vec4Input ? 1u : 0u,
-                                         phase == 0 && vec4Input ? 1u : 0u,
-                                         laneBlock_};
+    const kernels::FullyConnectedConstants constants{
+        .K = config.inFeatures,
+        .OUTPUTS = chunk.features,
+        .FEATURES = config.outFeatures,
+        .RELU = config.relu,
+        .K_STEPS = t.kSteps,
+        .WORDS = t.words,
+        .BATCH_TILE = t.batchTile,
+        .PHASE = phase,
+        .WEIGHT_FORMAT = precisionInfo(config.precision).format,
+        .SUBGROUP_REDUCE = t.subgroupReduce,
+        .PARTIALS = partials(),
+        .TEXEL_WEIGHTS = t.texelWeights,
+        .TEXEL_INPUT = t.texelInput,
+        .WG_SIZE = wg,
+        .FUSED_SUM = phase == 0 && t.fusedSum && partials() > 1,
+        .UNROLL_STEPS = phase == 0 && t.unrollSteps,
+        .QUAD_ORDER = phase == 0 && t.vec4Input,
+        .VEC4_INPUT = phase == 0 && vec4Input,
+        .LANE_BLOCK = laneBlock_,
+    };
     std::string label;
     if (phase == 1) {
         label = fmt::format("{} (sum)", name_);
@@ -232,13 +220,14 @@ PipelineDesc FullyConnected::pipelineDesc(const Chunk& chunk, std::uint32_t phas
             label += " (unaligned input)";
         }
     }
-    return {t.subgroupReduce ? "fully_connected" : "fully_connected_plain",
-            std::move(constants),
-            9,
-            sizeof(kernels::FullyConnectedParams),
-            std::move(label),
-            0,
-            3u << 6};
+    using enum BindingKind;
+    return {.kernel = t.subgroupReduce ? "fully_connected" : "fully_connected_plain",
+            .constants = constants.values(),
+            // input, weights, bias, output, partial sums, int8 scales, weight texels, input texels, sum counters
+            .bindings = {StorageBuffer, StorageBuffer, StorageBuffer, StorageBuffer, StorageBuffer, StorageBuffer,
+                         UniformTexelBuffer, UniformTexelBuffer, StorageBuffer},
+            .pushBytes = sizeof(kernels::FullyConnectedParams),
+            .name = std::move(label)};
 }
 
 Result<void> FullyConnected::upload(std::span<const float> weights, std::span<const float> bias) {
@@ -381,14 +370,6 @@ void FullyConnected::record(Recorder& recorder, const TensorView& input, const T
         const std::string suffix = n == batch ? "" : fmt::format(" (items {}-{})", first, first + n - 1);
         for (std::size_t i = 0; i < chunks_.size(); ++i) {
             const Chunk& chunk = chunks_[i];
-            if (tiling_.vec4Input && !vec4 && chunk.unalignedInput.pipeline() == VK_NULL_HANDLE) {
-                Result<ComputePipeline> pipeline = ComputePipeline::create(*device_, pipelineDesc(chunk, 0, false));
-                if (!pipeline) {
-                    recorder.fail(std::move(pipeline).error().context(name_));
-                    return;
-                }
-                chunk.unalignedInput = std::move(pipeline).value();
-            }
             const kernels::FullyConnectedParams params{
                 n, inOffset, input.batchStride, out.view.offset, output.batchStride, chunk.featureBegin};
             const BufferBinding buffers[] = {

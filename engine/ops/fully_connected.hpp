@@ -36,7 +36,7 @@ struct FullyConnectedTiling {
     bool unrollSteps = false;        // the loop over an invocation's kSteps input features unrolled
     // With texelInput, four consecutive input features per fetch (an RGBA32F view; see fully_connected.comp
     // QUAD_ORDER): where inFeatures and kSteps are multiples of 4. An input view whose offset or batch stride
-    // is not gets its features fetched one by one, by a pipeline built when first needed.
+    // is not gets its features fetched one by one, by a second pipeline.
     bool vec4Input = false;
 };
 FullyConnectedTiling fullyConnectedTiling(const FullyConnectedConfig& config, const DeviceContext& device);
@@ -73,8 +73,8 @@ private:
         std::uint32_t groups = 0;
         ComputePipeline pipeline;
         // With vec4Input, the same kernel fetching the input feature by feature, for input views that are not
-        // 16-byte aligned: built by the first record() that needs it.
-        mutable ComputePipeline unalignedInput;
+        // 16-byte aligned.
+        ComputePipeline unalignedInput;
     };
 
     PipelineDesc pipelineDesc(const Chunk& chunk, std::uint32_t phase, bool vec4Input) const;

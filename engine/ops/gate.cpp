@@ -14,8 +14,12 @@ Result<Gate> Gate::create(DeviceContext& device, std::uint32_t count, std::strin
     op.count_ = count;
     op.name_ = name;
     VKFACE_ASSIGN(op.pipeline_,
-                  ComputePipeline::create(
-                      device, {"gate", {count}, 4, sizeof(kernels::GateParams), fmt::format("{} (gate)", name)}));
+                  ComputePipeline::create(device, {.kernel = "gate",
+                                                   .constants = kernels::GateConstants{.COUNT = count}.values(),
+                                                   // logits, expression, output, controls
+                                                   .bindings = std::vector(4, BindingKind::StorageBuffer),
+                                                   .pushBytes = sizeof(kernels::GateParams),
+                                                   .name = fmt::format("{} (gate)", name)}));
     VKFACE_ASSIGN(op.controlBuffer_, Buffer::create(device, sizeof(kernels::GateControls), kStorageUsage,
                                                     MemoryUse::Device, fmt::format("{} alpha, beta", name)));
     VKFACE_TRY(op.setControls({}));

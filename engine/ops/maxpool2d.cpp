@@ -54,12 +54,25 @@ Result<MaxPool2d> MaxPool2d::create(DeviceContext& device, const MaxPool2dConfig
     op.config_ = config;
     op.name_ = name;
     const MaxPool2dConfig& c = config;
-    const std::vector<std::uint32_t> constants = {c.channels, c.inHeight,  c.inWidth,  c.outHeight(), c.outWidth(),
-                                                  c.kernelH,  c.kernelW,   c.strideH,  c.strideW,     c.padTop,
-                                                  c.padLeft,  c.dilationH, c.dilationW};
+    const kernels::MaxPool2dConstants constants{.CHANNELS = c.channels,
+                                                .H_IN = c.inHeight,
+                                                .W_IN = c.inWidth,
+                                                .H_OUT = c.outHeight(),
+                                                .W_OUT = c.outWidth(),
+                                                .K_H = c.kernelH,
+                                                .K_W = c.kernelW,
+                                                .STRIDE_H = c.strideH,
+                                                .STRIDE_W = c.strideW,
+                                                .PAD_TOP = static_cast<std::int32_t>(c.padTop),
+                                                .PAD_LEFT = static_cast<std::int32_t>(c.padLeft),
+                                                .DIL_H = c.dilationH,
+                                                .DIL_W = c.dilationW};
     VKFACE_ASSIGN(op.pipeline_,
-                  ComputePipeline::create(device, {"maxpool2d", constants, 2, sizeof(kernels::MaxPool2dParams),
-                                                   fmt::format("{} (maxpool2d)", name)}));
+                  ComputePipeline::create(device, {.kernel = "maxpool2d",
+                                                   .constants = constants.values(),
+                                                   .bindings = {BindingKind::StorageBuffer, BindingKind::StorageBuffer},
+                                                   .pushBytes = sizeof(kernels::MaxPool2dParams),
+                                                   .name = fmt::format("{} (maxpool2d)", name)}));
     return op;
 }
 

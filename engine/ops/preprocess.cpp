@@ -24,10 +24,17 @@ std::uint64_t FrameLayout::bytes() const {
 }
 
 namespace {
-Result<ComputePipeline> createPipeline(DeviceContext& device, const std::vector<std::uint32_t>& constants,
+Result<ComputePipeline> createPipeline(DeviceContext& device, const kernels::PreprocessConstants& constants,
                                        const std::string& label) {
-    return ComputePipeline::create(device, {"preprocess", constants, 7, sizeof(kernels::PreprocessParams), label, 0,
-                                            (1u << 2) | (1u << 4) | (1u << 5) | (1u << 6)});
+    using enum BindingKind;
+    return ComputePipeline::create(device,
+                                   {.kernel = "preprocess",
+                                    .constants = constants.values(),
+                                    // frame, output, frame texels, rows, row texels, frame words, quads
+                                    .bindings = {StorageBuffer, StorageBuffer, UniformTexelBuffer, StorageBuffer,
+                                                 UniformTexelBuffer, UniformTexelBuffer, UniformTexelBuffer},
+                                    .pushBytes = sizeof(kernels::PreprocessParams),
+                                    .name = label});
 }
 } // namespace
 
@@ -52,9 +59,11 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
                                            fmt::format("{} rows", name)));
     VKFACE_ASSIGN(op.rowTexels_, TexelView::create(device, op.rows_, VK_FORMAT_R32G32B32A32_SFLOAT,
                                                    fmt::format("{} rows (texels)", name)));
-    const std::vector<std::uint32_t> constants = {config.outWidth, config.outHeight, config.outChannels,
-                                                  static_cast<std::uint32_t>(config.format),
-                                                  config.antialias ? 1u : 0u};
+    const kernels::PreprocessConstants constants{.OUT_W = config.outWidth,
+                                                 .OUT_H = config.outHeight,
+                                                 .OUT_C = config.outChannels,
+                                                 .FORMAT = static_cast<std::uint32_t>(config.format),
+                                                 .ANTIALIAS = config.antialias};
     // Both readings, so that one frame too large for a texel view does not need a new pipeline. Pass 2 does
     // not read the frame: one pipeline.
     for (std::uint32_t pass = 0; pass < (twoPass ? 3u : 1u); ++pass) {
@@ -62,26 +71,27 @@ Result<Preprocess> Preprocess::create(DeviceContext& device, const PreprocessCon
             if (texel && (!config.texelFrame || pass == 2)) {
                 continue;
             }
-            std::vector<std::uint32_t> c = constants;
-            c.push_back(texel ? 1u : 0u);
-            c.push_back(pass);
+            kernels::PreprocessConstants c = constants;
+            c.TEXEL_FRAME = texel;
+            c.PASS = pass;
             const std::string label =
                 fmt::format("{} (preprocess{})", name, pass == 0 ? "" : fmt::format(", pass {}", pass));
             VKFACE_ASSIGN(op.pipelines_[pass][texel], createPipeline(device, c, label));
             if (pass == 2 && config.columnTaps > 0) {
-                c.insert(c.end(), {0u, 0u, config.columnTaps}); // no ROW_TAPS, no QUAD_FRAME, COLUMN_TAPS
+                kernels::PreprocessConstants columns = c;
+                columns.COLUMN_TAPS = config.columnTaps;
                 VKFACE_ASSIGN(op.unrolledColumns_,
-                              createPipeline(device, c,
+                              createPipeline(device, columns,
                                              fmt::format("{} (preprocess, pass 2, {} taps)", name, config.columnTaps)));
             }
             // The unrolled first pass only for the reading the op is configured for; the other takes the loop.
             if (pass == 1 && config.rowTaps > 0 && texel == config.texelFrame) {
-                c.push_back(config.rowTaps);
+                c.ROW_TAPS = config.rowTaps;
                 VKFACE_ASSIGN(
                     op.unrolledRows_[texel],
                     createPipeline(device, c, fmt::format("{} (preprocess, pass 1, {} taps)", name, config.rowTaps)));
                 if (texel) {
-                    c.push_back(1u); // QUAD_FRAME
+                    c.QUAD_FRAME = true;
                     VKFACE_ASSIGN(op.quadRows_,
                                   createPipeline(device, c,
                                                  fmt::format("{} (preprocess, pass 1, {} taps, 16-byte fetches)", name,

@@ -85,17 +85,58 @@ TEST_F(DeviceTest, UploadAndDownloadRoundTrip) {
 
 TEST_F(DeviceTest, BadShaderBinaryIsAClearError) {
     const std::vector<std::uint32_t> notSpirv = {1, 2, 3, 4, 5, 6, 7, 8};
-    auto a = ComputePipeline::createFromSpirv(device(), notSpirv, {"bad", {}, 1, 0, "garbage"});
+    auto a = ComputePipeline::createFromSpirv(device(), notSpirv, {.kernel = "bad", .name = "garbage"});
     ASSERT_FALSE(a);
     EXPECT_NE(a.error().message.find("not SPIR-V"), std::string::npos) << a.error().message;
 
     // A real header followed by nonsense.
     std::vector<std::uint32_t> truncated = {0x07230203u, 0x00010500u, 0, 20, 0, 0x00020011u};
-    auto b = ComputePipeline::createFromSpirv(device(), truncated, {"bad", {}, 1, 0, "truncated"});
+    auto b = ComputePipeline::createFromSpirv(device(), truncated, {.kernel = "bad", .name = "truncated"});
     ASSERT_FALSE(b);
     EXPECT_NE(b.error().message.find("not valid SPIR-V"), std::string::npos) << b.error().message;
 
-    EXPECT_FALSE(ComputePipeline::create(device(), {"no_such_kernel", {}, 1, 0, "missing"}));
+    EXPECT_FALSE(ComputePipeline::create(device(), {.kernel = "no_such_kernel", .name = "missing"}));
+}
+
+// The host's description of a kernel is checked against the kernel's SPIR-V: each way of getting it wrong fails
+// at creation, naming the kernel and what differs.
+TEST_F(DeviceTest, MismatchedKernelInterfaceIsCaughtWithTheKernelsName) {
+    using enum BindingKind;
+    const kernels::ActivationConstants constants{.ACT_COUNT = 16, .ACT_KIND = 0};
+    const PipelineDesc good{.kernel = "activation",
+                            .constants = constants.values(),
+                            .bindings = {StorageBuffer, StorageBuffer},
+                            .pushBytes = sizeof(kernels::ActivationParams),
+                            .name = "contract test"};
+    ASSERT_TRUE(ComputePipeline::create(device(), good));
+
+    auto expectCaught = [&](PipelineDesc desc, const std::string& what) {
+        auto p = ComputePipeline::create(device(), desc);
+        ASSERT_FALSE(p) << what;
+        EXPECT_NE(p.error().message.find("kernel 'activation'"), std::string::npos) << p.error().message;
+        EXPECT_NE(p.error().message.find(what), std::string::npos) << p.error().message;
+    };
+    PipelineDesc shifted = good; // ids off by one, as a hand-kept list that lost an entry would be
+    shifted.constants = {kernels::SpecValue::of(1, "ACT_COUNT", 16u), kernels::SpecValue::of(2, "ACT_KIND", 0u)};
+    expectCaught(shifted, "specialization constant 0 (uint) is not set by the host");
+    PipelineDesc missing = good;
+    missing.constants.pop_back();
+    expectCaught(missing, "specialization constant 1 (uint) is not set by the host");
+    PipelineDesc wrongType = good;
+    wrongType.constants[0] = kernels::SpecValue::of(0, "ACT_COUNT", true);
+    expectCaught(wrongType, "constant 0 (ACT_COUNT) is a uint in the shader; the host passes a bool");
+    PipelineDesc twice = good;
+    twice.constants.push_back(twice.constants[0]);
+    expectCaught(twice, "sets specialization constant 0 twice");
+    PipelineDesc fewer = good;
+    fewer.bindings.pop_back();
+    expectCaught(fewer, "binding 1 (a storage buffer) is missing from the host's 1 bindings");
+    PipelineDesc more = good;
+    more.bindings.push_back(StorageBuffer);
+    expectCaught(more, "declares binding 2 (a storage buffer), which the shader does not have");
+    PipelineDesc texel = good;
+    texel.bindings[1] = UniformTexelBuffer;
+    expectCaught(texel, "binding 1 is a storage buffer in the shader; the host declares a uniform texel buffer");
 }
 
 TEST_F(DeviceTest, OneTimeSubmissionRuns) {
@@ -149,7 +190,7 @@ TEST(DeviceContextTest, WithoutFp16TheFeatureIsReportedMissing) {
     options.enableFp16 = false;
     auto device = DeviceContext::create(options);
     ASSERT_TRUE(device) << device.error().message;
-    EXPECT_FALSE((*device)->features().fp16Storage);
+    EXPECT_FALSE((*device)->features().fp16Arithmetic);
 }
 
 TEST(DeviceContextTest, PipelineCachePersistsBetweenRuns) {
@@ -161,7 +202,12 @@ TEST(DeviceContextTest, PipelineCachePersistsBetweenRuns) {
     {
         auto device = DeviceContext::create(options);
         ASSERT_TRUE(device) << device.error().message;
-        auto p = ComputePipeline::create(**device, {"activation", {16, 0}, 2, 20, "cache test"});
+        auto p =
+            ComputePipeline::create(**device, {.kernel = "activation",
+                                               .constants = kernels::ActivationConstants{.ACT_COUNT = 16}.values(),
+                                               .bindings = {BindingKind::StorageBuffer, BindingKind::StorageBuffer},
+                                               .pushBytes = 20,
+                                               .name = "cache test"});
         ASSERT_TRUE(p) << p.error().message;
         key = (*device)->cacheKey();
     }

@@ -162,11 +162,11 @@ TEST_F(NetworkTest, TowersMatchTheReferenceAndFuseAndConcatenateInPlace) {
         1);
     ASSERT_TRUE(plan) << plan.error().message;
     for (const plan::Step& s : plan->steps) {
-        EXPECT_NE(s.kind, plan::StepKind::Activation) << s.name << ": every ReLU here follows a Conv or Gemm";
-        EXPECT_NE(s.kind, plan::StepKind::Copy) << s.name << ": the towers write into the concatenation";
+        EXPECT_FALSE(s.is("activation")) << s.name << ": every ReLU here follows a Conv or Gemm";
+        EXPECT_FALSE(s.is("concat")) << s.name << ": the towers write into the concatenation";
     }
     for (const plan::Step& s : plan->steps) {
-        EXPECT_NE(s.kind, plan::StepKind::MaxPool2d) << s.name << ": every pool here follows a Conv + ReLU";
+        EXPECT_FALSE(s.is("maxpool2d")) << s.name << ": every pool here follows a Conv + ReLU";
     }
     EXPECT_EQ(plan->steps.size(), 2u * 2 + 2) << "per tower conv (+ReLU +pool), conv; then two fully connected";
     EXPECT_EQ(plan->steps.front().fused, "big.relu1,big.pool");
@@ -283,7 +283,7 @@ TEST_F(NetworkTest, ConvolutionsOfTheSameShapesOnIndependentInputsShareADispatch
         const std::string layer = i == 0 ? "conv1" : "conv2";
         EXPECT_EQ(s.label(), fmt::format("t.{0} + tk.{0} + t2.{0}", layer));
         ASSERT_EQ(s.siblings.size(), 2u);
-        EXPECT_EQ(s.conv.weightSets, 2u) << "t2 uses t's weights";
+        EXPECT_EQ(s.weightSets(), 2u) << "t2 uses t's weights";
         EXPECT_EQ(s.weightSet, 0u);
         EXPECT_EQ(s.siblings[0].weightSet, 1u);
         EXPECT_EQ(s.siblings[1].weightSet, 0u);
@@ -355,7 +355,7 @@ TEST_F(NetworkTest, PoolsThatCannotFuseRunOnTheirOwn) {
     ASSERT_TRUE(plan) << plan.error().message;
     std::size_t pools = 0;
     for (const plan::Step& s : plan->steps) {
-        pools += s.kind == plan::StepKind::MaxPool2d;
+        pools += s.is("maxpool2d");
     }
     EXPECT_EQ(pools, 3u) << "an overlapping window, a ceil-mode pool that leaves a part, a pool of a graph output";
 }

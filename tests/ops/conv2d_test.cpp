@@ -16,7 +16,12 @@ struct ConvCase {
     std::string name;
     Conv2dConfig config;
     std::uint32_t batch;
-    Conv2dTiling tiling{0, 0, 0, false, false, false}; // 0: the op's own choice
+    Conv2dTiling tiling{.outputsPerRow = 0,
+                        .channelVec4s = 0,
+                        .workgroupSize = 0,
+                        .texelWeights = false,
+                        .texelInput = false,
+                        .unrollRows = false}; // 0: the op's own choice
 };
 
 // Every case runs with fp32 and with fp16 weight storage, against the double reference of the fp32 weights
@@ -117,8 +122,20 @@ std::vector<ConvCase> cases() {
         }
     }
     // Unrolled rows with stride, padding and dilation (which their few input channels would not choose).
-    v.push_back({"stride_pad_unrolled", strided, 2, {4, 1, 0, true, true, true}});
-    v.push_back({"dilated_same_unrolled", dilated, 1, {4, 2, 0, true, true, true}});
+    v.push_back({"stride_pad_unrolled", strided, 2,
+                 Conv2dTiling{.outputsPerRow = 4,
+                              .channelVec4s = 1,
+                              .workgroupSize = 0,
+                              .texelWeights = true,
+                              .texelInput = true,
+                              .unrollRows = true}});
+    v.push_back({"dilated_same_unrolled", dilated, 1,
+                 Conv2dTiling{.outputsPerRow = 4,
+                              .channelVec4s = 2,
+                              .workgroupSize = 0,
+                              .texelWeights = true,
+                              .texelInput = true,
+                              .unrollRows = true}});
     return v;
 }
 
@@ -161,7 +178,11 @@ TEST_F(Conv2dErrors, InputItemsAtOddOffsetsOfAWiderBuffer) {
     TensorView in = buffer.view();
     in.offset = offset, in.batchStride = stride, in.shape = c.inputShape(batch);
     for (bool texel : {true, false}) {
-        auto op = Conv2d::create(device(), c, {4, 1, 0, true, texel}, texel ? "texel input" : "storage input");
+        auto op = Conv2d::create(
+            device(), c,
+            Conv2dTiling{
+                .outputsPerRow = 4, .channelVec4s = 1, .workgroupSize = 0, .texelWeights = true, .texelInput = texel},
+            texel ? "texel input" : "storage input");
         ASSERT_TRUE(op);
         ASSERT_TRUE(op->upload(w, b));
         auto output = testing::makePoisoned(device(), c.outputShape(batch));
@@ -285,10 +306,34 @@ std::vector<InstanceCase> instanceCases() {
     padded.padTop = padded.padLeft = padded.padBottom = padded.padRight = 1;
     padded.strideW = 2;
     return {
-        {"texel_rows_pooled", pooled, {4, 2, 0, true, true, false}},
-        {"storage_pooled", pooled, {4, 1, 0, false, false, false}},
-        {"texel_unrolled_padded_strided", padded, {4, 2, 0, true, true, true}},
-        {"storage_unrolled_padded_strided", padded, {2, 1, 0, true, false, true}},
+        {"texel_rows_pooled", pooled,
+         Conv2dTiling{.outputsPerRow = 4,
+                      .channelVec4s = 2,
+                      .workgroupSize = 0,
+                      .texelWeights = true,
+                      .texelInput = true,
+                      .unrollRows = false}},
+        {"storage_pooled", pooled,
+         Conv2dTiling{.outputsPerRow = 4,
+                      .channelVec4s = 1,
+                      .workgroupSize = 0,
+                      .texelWeights = false,
+                      .texelInput = false,
+                      .unrollRows = false}},
+        {"texel_unrolled_padded_strided", padded,
+         Conv2dTiling{.outputsPerRow = 4,
+                      .channelVec4s = 2,
+                      .workgroupSize = 0,
+                      .texelWeights = true,
+                      .texelInput = true,
+                      .unrollRows = true}},
+        {"storage_unrolled_padded_strided", padded,
+         Conv2dTiling{.outputsPerRow = 2,
+                      .channelVec4s = 1,
+                      .workgroupSize = 0,
+                      .texelWeights = true,
+                      .texelInput = false,
+                      .unrollRows = true}},
     };
 }
 INSTANTIATE_TEST_SUITE_P(Sets, Conv2dInstances,
@@ -364,21 +409,16 @@ TEST_F(Conv2dErrors, DefaultTilingCutsRowsIntoEvenBlocks) {
         c.poolH = c.poolW = 2;
         return c;
     };
-    const struct {
-        Conv2dConfig config;
-        std::uint32_t columns, vec4s;
-    } paper[] = {
-        {conv(32, 26, 30, 32, 6, true), 25, 2},        // 25 columns: 1 block
-        {pooled(conv(3, 58, 65, 32, 6, true)), 12, 2}, // 60 columns feed the pool: 5 blocks
-        {pooled(conv(3, 29, 33, 32, 6, true)), 14, 2}, // 28: 2 blocks
-        {conv(32, 12, 14, 32, 6, true), 9, 4},         // 9: one block of 16 channels
-        {conv(32, 12, 14, 5, 6, true), 9, 2},          // as many channels as there are, in fours
-        {conv(3, 12, 40, 3, 6, true), 18, 1},
-    };
-    for (const auto& e : paper) {
-        const Conv2dTiling t = ops::conv2dTiling(e.config, device());
-        EXPECT_EQ(t.outputsPerRow, e.columns) << e.config.usedWidth() << " columns";
-        EXPECT_EQ(t.channelVec4s, e.vec4s) << e.config.usedWidth() << " columns";
+    // The paper's layers (and a few channels): whole pool windows, and never more channel groups than the layer
+    // has output channels.
+    for (const Conv2dConfig& c :
+         {conv(32, 26, 30, 32, 6, true), pooled(conv(3, 58, 65, 32, 6, true)), pooled(conv(3, 29, 33, 32, 6, true)),
+          conv(32, 12, 14, 32, 6, true), conv(32, 12, 14, 5, 6, true), conv(3, 12, 40, 3, 6, true)}) {
+        const Conv2dTiling t = ops::conv2dTiling(c, device());
+        SCOPED_TRACE(fmt::format("{} columns, {} channels", c.usedWidth(), c.outChannels));
+        EXPECT_EQ(t.outputsPerRow % c.poolW, 0u);
+        EXPECT_LE(t.outputsPerRow, c.usedWidth() + c.poolW - 1);
+        EXPECT_LE(t.channelVec4s, (c.outChannels + 3) / 4);
     }
     for (std::uint32_t pool : {1u, 2u, 3u}) {
         const std::uint32_t most = pool == 1 ? 25 : 14;

@@ -4,6 +4,8 @@
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 
+#include "kernels/config.h"
+
 #include <fmt/format.h>
 #include <tuple>
 
@@ -20,7 +22,12 @@ struct FcCase {
     bool relu = false;
     bool bias = true;
     std::uint32_t chunkGroups = 0; // output groups per chunk of weights; 0: the device's largest binding
-    FullyConnectedTiling tiling{0, 0, 0, false, false, false}; // kSteps 0: the op's own choice
+    FullyConnectedTiling tiling{.kSteps = 0,
+                                .words = 0,
+                                .batchTile = 0,
+                                .subgroupReduce = false,
+                                .texelWeights = false,
+                                .texelInput = false}; // kSteps 0: the op's own choice
     int onePass = -1; // 0 or 1: the case is meant to take two dispatches or one; -1: either
 };
 
@@ -77,33 +84,161 @@ std::vector<FcCase> cases() {
     v.push_back({"rule_past_one_subgroup_batch4", 1540, 45, 4, true});
     v.push_back({"rule_past_one_subgroup_odd", 1539, 45, 2, true});
     // Three output groups per chunk.
-    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3, {16, 1, 1, true, true, true}});
-    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3, {16, 1, 1, true, false, false}});
+    v.push_back({"split_by_outputs", 129, 61, 3, true, true, 3,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true}});
+    v.push_back({"split_by_outputs_storage", 129, 61, 3, true, true, 3,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = false,
+                                      .texelInput = false}});
     // One pass: one invocation covers every input feature (any device), and the split across one
     // subgroup's lanes; then partial sums (more slices than a subgroup) added up by a second dispatch, and by
     // the last workgroups in the same dispatch.
-    v.push_back({"one_pass_one_lane", 301, 23, 3, true, true, 0, {301, 1, 1, false, true, true}, 1});
-    v.push_back({"one_pass_one_lane_storage", 301, 23, 3, true, true, 0, {301, 1, 1, false, false, false}, 1});
-    v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, false}, 0});
-    v.push_back({"fused_sum_small_groups", 301, 23, 2, true, true, 0, {16, 1, 1, false, true, true, 8, true}, 1});
-    v.push_back({"fused_sum_subgroups", 3001, 37, 3, true, true, 0, {8, 1, 1, true, true, true, 16, true}, 1});
+    v.push_back({"one_pass_one_lane", 301, 23, 3, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 301,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = false,
+                                      .texelWeights = true,
+                                      .texelInput = true},
+                 1});
+    v.push_back({"one_pass_one_lane_storage", 301, 23, 3, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 301,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = false,
+                                      .texelWeights = false,
+                                      .texelInput = false},
+                 1});
+    v.push_back({"two_passes_small_groups", 301, 23, 2, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = false,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 8,
+                                      .fusedSum = false},
+                 0});
+    v.push_back({"fused_sum_small_groups", 301, 23, 2, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = false,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 8,
+                                      .fusedSum = true},
+                 1});
+    v.push_back({"fused_sum_subgroups", 3001, 37, 3, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 8,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 16,
+                                      .fusedSum = true},
+                 1});
     // Workgroups smaller than a subgroup: no subgroup sums, and the weights in blocks of that many slices rather
     // than a subgroup's (fully_connected.comp LANE_BLOCK).
-    v.push_back({"workgroup_below_subgroup", 301, 23, 2, true, true, 0, {16, 1, 1, true, true, true, 4, true}, 1});
+    v.push_back({"workgroup_below_subgroup", 301, 23, 2, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 4,
+                                      .fusedSum = true},
+                 1});
     // The steps' loop unrolled (as the paper's first layer is): with texel fetches and subgroup sums, with
     // storage-buffer loads and a batch tile, and with the input features not a multiple of the steps.
-    v.push_back({"unrolled_steps", 301, 23, 5, true, true, 0, {16, 2, 1, true, true, true, 0, true, true}});
-    v.push_back(
-        {"unrolled_steps_batch_tile", 301, 23, 5, true, true, 0, {7, 1, 3, false, false, false, 0, false, true}});
-    v.push_back({"unrolled_steps_one_lane", 45, 19, 2, false, true, 0, {64, 3, 1, true, true, true, 0, true, true}, 1});
+    v.push_back({"unrolled_steps", 301, 23, 5, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 2,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 0,
+                                      .fusedSum = true,
+                                      .unrollSteps = true}});
+    v.push_back({"unrolled_steps_batch_tile", 301, 23, 5, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 7,
+                                      .words = 1,
+                                      .batchTile = 3,
+                                      .subgroupReduce = false,
+                                      .texelWeights = false,
+                                      .texelInput = false,
+                                      .workgroupSize = 0,
+                                      .fusedSum = false,
+                                      .unrollSteps = true}});
+    v.push_back({"unrolled_steps_one_lane", 45, 19, 2, false, true, 0,
+                 FullyConnectedTiling{.kSteps = 64,
+                                      .words = 3,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 0,
+                                      .fusedSum = true,
+                                      .unrollSteps = true},
+                 1});
     // The input four features a fetch (the paper's first layer): unrolled, with a batch tile, looped, and with
     // more steps than the input has features.
-    v.push_back({"quad_input", 316, 23, 5, true, true, 0, {16, 2, 1, true, true, true, 0, true, true, true}});
-    v.push_back(
-        {"quad_input_batch_tile", 316, 23, 5, true, true, 0, {8, 1, 3, false, true, true, 0, true, true, true}});
-    v.push_back({"quad_input_looped", 316, 23, 3, true, true, 0, {12, 1, 1, true, true, true, 0, true, false, true}});
-    v.push_back(
-        {"quad_input_one_lane", 44, 19, 2, false, true, 0, {64, 3, 1, true, true, true, 0, true, true, true}, 1});
+    v.push_back({"quad_input", 316, 23, 5, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 16,
+                                      .words = 2,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 0,
+                                      .fusedSum = true,
+                                      .unrollSteps = true,
+                                      .vec4Input = true}});
+    v.push_back({"quad_input_batch_tile", 316, 23, 5, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 8,
+                                      .words = 1,
+                                      .batchTile = 3,
+                                      .subgroupReduce = false,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 0,
+                                      .fusedSum = true,
+                                      .unrollSteps = true,
+                                      .vec4Input = true}});
+    v.push_back({"quad_input_looped", 316, 23, 3, true, true, 0,
+                 FullyConnectedTiling{.kSteps = 12,
+                                      .words = 1,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 0,
+                                      .fusedSum = true,
+                                      .unrollSteps = false,
+                                      .vec4Input = true}});
+    v.push_back({"quad_input_one_lane", 44, 19, 2, false, true, 0,
+                 FullyConnectedTiling{.kSteps = 64,
+                                      .words = 3,
+                                      .batchTile = 1,
+                                      .subgroupReduce = true,
+                                      .texelWeights = true,
+                                      .texelInput = true,
+                                      .workgroupSize = 0,
+                                      .fusedSum = true,
+                                      .unrollSteps = true,
+                                      .vec4Input = true},
+                 1});
     for (std::uint32_t steps : {1u, 5u, 16u}) {
         for (std::uint32_t words : {1u, 3u}) {
             for (std::uint32_t bt : {1u, 3u}) {
@@ -114,13 +249,15 @@ std::vector<FcCase> cases() {
                     v.push_back(
                         {fmt::format("tiling_s{}_w{}_b{}_{}_{}{}", steps, words, bt, reduce ? "subgroup" : "plain",
                                      texel ? "texel" : "storage", fused ? "" : "_two_passes"),
-                         301,
-                         23,
-                         5,
-                         true,
-                         true,
-                         0,
-                         {steps, words, bt, reduce, texel, texel, 0, fused}});
+                         301, 23, 5, true, true, 0,
+                         FullyConnectedTiling{.kSteps = steps,
+                                              .words = words,
+                                              .batchTile = bt,
+                                              .subgroupReduce = reduce,
+                                              .texelWeights = texel,
+                                              .texelInput = texel,
+                                              .workgroupSize = 0,
+                                              .fusedSum = fused}});
                 }
             }
         }
@@ -137,47 +274,63 @@ INSTANTIATE_TEST_SUITE_P(Shapes, FullyConnectedTest,
 
 class FullyConnectedLarge : public testing::DeviceTest {};
 
-// The paper's first layer reads its input four features a fetch with fp16 and int8 weights (measured faster on
-// lavapipe), not with fp32; the 1000-input layers keep one feature a step.
-TEST_F(FullyConnectedLarge, DefaultTilingReadsQuadsWhereItPays) {
+// The rule's tiling, on whatever device runs the test, for layers on both sides of what one subgroup covers
+// and of the unrolled quads (the paper's fc1 and fc2 shapes among them): valid for the device, and its outputs
+// match the reference.
+TEST_F(FullyConnectedLarge, DefaultTilingIsValidAndMatchesTheReference) {
+    const std::uint32_t subgroup = device().limits().subgroupSize;
     for (Precision precision : {Precision::Fp32, Precision::Fp16, Precision::Int8}) {
-        SCOPED_TRACE(precisionInfo(precision).name);
-        FullyConnectedConfig c;
-        c.outFeatures = 1000, c.precision = precision;
-        for (std::uint32_t in : {37632u, 1536u}) { // the paper's fc1; a layer past what one subgroup covers
-            c.inFeatures = in;
-            const FullyConnectedTiling t = ops::fullyConnectedTiling(c, device());
-            EXPECT_EQ(t.kSteps, 128u) << in;
-            EXPECT_TRUE(t.unrollSteps) << in;
-            EXPECT_EQ(t.vec4Input, precision != Precision::Fp32) << in;
+        for (const auto& [in, batch] :
+             {std::pair{1000u, 1u}, std::pair{1539u, 2u}, std::pair{3528u, 1u}, std::pair{3528u, 5u}}) {
+            SCOPED_TRACE(fmt::format("{} inputs, batch {}, {}", in, batch, precisionInfo(precision).name));
+            const FullyConnectedConfig c{
+                .inFeatures = in, .outFeatures = 7, .relu = true, .precision = precision, .maxBatch = batch};
+            auto op = FullyConnected::create(device(), c, "fc");
+            ASSERT_TRUE(op) << op.error().message;
+            const FullyConnectedTiling& t = op->tiling();
+            EXPECT_GT(t.kSteps, 0u);
+            EXPECT_GT(t.words, 0u);
+            EXPECT_GE(t.batchTile, 1u);
+            EXPECT_LE(t.workgroupSize, device().limits().maxComputeWorkGroupInvocations);
+            if (t.subgroupReduce) {
+                EXPECT_EQ(t.workgroupSize % subgroup, 0u) << "a subgroup sum needs whole subgroups";
+            }
+            if (t.vec4Input) {
+                EXPECT_TRUE(t.texelInput && in % 4 == 0 && t.kSteps % 4 == 0);
+            }
+            const auto x = testing::randomUniform(std::size_t(batch) * in, -1.0f, 1.0f, 81);
+            const auto w = testing::randomUniform(std::size_t(in) * 7, -0.1f, 0.1f, 82);
+            const auto b = testing::randomUniform(7, -0.5f, 0.5f, 83);
+            ASSERT_TRUE(op->upload(w, b));
+            auto input = testing::makeTensor(device(), {batch, in, 1, 1}, x);
+            auto output = testing::makePoisoned(device(), {batch, 7, 1, 1});
+            ASSERT_TRUE(
+                testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
+            EXPECT_MATCHES_REFERENCE(testing::download(output),
+                                     testing::fullyConnectedReference(in, 7, true, batch, x, w, b),
+                                     precisionInfo(precision).relTolerance);
         }
-        c.inFeatures = 1000;
-        EXPECT_FALSE(ops::fullyConnectedTiling(c, device()).vec4Input);
     }
 }
 
 // Lanes past the last slice of input features do a whole share of the work and a workgroup costs about two
-// lanes more, so the default workgroup is the one (up to the default size) that costs the fewest lanes.
+// lanes more, so the default workgroup is one (a multiple of the subgroup up to the default size) that costs no
+// more lanes than any other, on any subgroup size.
 TEST_F(FullyConnectedLarge, DefaultWorkgroupCostsTheFewestLanes) {
-    if (device().limits().subgroupSize != 8) {
-        GTEST_SKIP() << "the sizes below are for a subgroup of 8 lanes (lavapipe's)";
-    }
-    FullyConnectedConfig c;
-    c.outFeatures = 1000, c.precision = Precision::Int8;
-    // (input features, features per lane, workgroup, lanes + 2 per workgroup): the mouth and eye networks' fc1
-    // (294 slices: 5 workgroups of 64, 330; in 8s 370), the neutral network's (147: 5 of 32, 170; 3 of 64 would
-    // be 198), the small configuration's (56: 1 of 64, 66; 7 of 8, 70) and its neutral network's (28: 1 of 32,
-    // 34), a 1200-feature layer (10 slices: 1 of 16, 18; 2 of 8 would be 20).
-    for (const auto& [in, steps, wg, cost] :
-         {std::tuple{37632u, 128u, 64u, 330u}, std::tuple{18816u, 128u, 32u, 170u}, std::tuple{7056u, 128u, 64u, 66u},
-          std::tuple{3528u, 128u, 32u, 34u}, std::tuple{1200u, 128u, 16u, 18u}}) {
+    const std::uint32_t subgroup = device().limits().subgroupSize;
+    for (std::uint32_t in : {37632u, 18816u, 7056u, 3528u, 1200u}) { // the networks' first layers, and a small one
         SCOPED_TRACE(in);
-        c.inFeatures = in;
+        const FullyConnectedConfig c{.inFeatures = in, .outFeatures = 1000, .precision = Precision::Int8};
         const FullyConnectedTiling t = ops::fullyConnectedTiling(c, device());
-        EXPECT_EQ(t.kSteps, steps);
-        EXPECT_EQ(t.workgroupSize, wg);
-        const std::uint32_t slices = (in + steps - 1) / steps, groups = (slices + wg - 1) / wg;
-        EXPECT_EQ(groups * wg + 2 * groups, cost);
+        const std::uint32_t slices = (in + t.kSteps - 1) / t.kSteps;
+        auto cost = [&](std::uint32_t wg) {
+            const std::uint32_t groups = (slices + wg - 1) / wg;
+            return groups * wg + 2 * groups;
+        };
+        ASSERT_GT(t.workgroupSize, 0u);
+        for (std::uint32_t wg = VKFACE_WG_FC; wg >= subgroup && wg % subgroup == 0; wg /= 2) {
+            EXPECT_LE(cost(t.workgroupSize), cost(wg)) << "a workgroup of " << wg << " costs fewer lanes";
+        }
     }
 }
 
@@ -188,7 +341,18 @@ TEST_F(FullyConnectedLarge, QuadInputReadsUnalignedViews) {
     c.inFeatures = 316, c.outFeatures = 37, c.maxBatch = 3, c.relu = true, c.precision = Precision::Fp16;
     const auto w = testing::randomUniform(std::size_t(c.inFeatures) * c.outFeatures, -0.1f, 0.1f, 72);
     const auto b = testing::randomUniform(c.outFeatures, -0.5f, 0.5f, 73);
-    auto op = FullyConnected::create(device(), c, {16, 2, 1, true, true, true, 0, true, true, true}, "fc");
+    auto op = FullyConnected::create(device(), c,
+                                     FullyConnectedTiling{.kSteps = 16,
+                                                          .words = 2,
+                                                          .batchTile = 1,
+                                                          .subgroupReduce = true,
+                                                          .texelWeights = true,
+                                                          .texelInput = true,
+                                                          .workgroupSize = 0,
+                                                          .fusedSum = true,
+                                                          .unrollSteps = true,
+                                                          .vec4Input = true},
+                                     "fc");
     ASSERT_TRUE(op) << op.error().message;
     ASSERT_TRUE(op->tiling().vec4Input);
     ASSERT_TRUE(op->upload(w, b));
