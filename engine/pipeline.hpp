@@ -24,6 +24,11 @@ struct PipelineDesc {
     std::string name; // debug name; also the label in profiles
 };
 
+// `count` storage buffers at bindings 0..count-1: the bindings of most kernels.
+inline std::vector<BindingKind> storageBindings(std::uint32_t count) {
+    return std::vector<BindingKind>(count, BindingKind::StorageBuffer);
+}
+
 // Whether `desc` is what `shader` declares: every constant the shader has set once, with its type (constants
 // the shader's SPIR-V lacks are allowed: the optimizer drops those its code does not read), and the same
 // bindings. The error names the kernel and the first disagreement.

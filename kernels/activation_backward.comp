@@ -8,8 +8,7 @@
 
 layout(local_size_x = VKFACE_WG_TRAIN) in;
 
-layout(constant_id = 0) const uint COUNT = 1;
-layout(constant_id = 1) const uint KIND = 0; // 0 ReLU, 1 sigmoid (as activation.comp)
+VKFACE_ACTIVATION_BACKWARD_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/training.h
 
 layout(std430, binding = 0) readonly buffer Forward { float y[]; };
 layout(std430, binding = 1) readonly buffer GradOut { float dy[]; };

@@ -8,8 +8,7 @@
 
 layout(local_size_x = VKFACE_WG_TRAIN) in;
 
-layout(constant_id = 0) const uint CHANNELS = 1;
-layout(constant_id = 1) const uint PLANE = 1;
+VKFACE_BIAS_GRAD_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/training.h
 
 layout(std430, binding = 0) readonly buffer Grad { float dy[]; };
 layout(std430, binding = 1) writeonly buffer Out { float db[]; };

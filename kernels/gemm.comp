@@ -10,30 +10,10 @@
 
 layout(local_size_x = VKFACE_GEMM_LANES_X, local_size_y = VKFACE_GEMM_LANES_Y) in;
 
-layout(constant_id = 0) const uint A_MODE = VKFACE_GEMM_DENSE;
-layout(constant_id = 1) const uint B_MODE = VKFACE_GEMM_DENSE;
-layout(constant_id = 2) const uint C_MODE = VKFACE_GEMM_DENSE;
-layout(constant_id = 3) const uint BIAS_MODE = VKFACE_GEMM_BIAS_NONE;
-layout(constant_id = 4) const bool RELU = false;
-layout(constant_id = 5) const bool ACCUMULATE = false;
-// The convolution's geometry, for the gathered modes.
-layout(constant_id = 6) const uint CIN = 1;
-layout(constant_id = 7) const uint H_IN = 1;
-layout(constant_id = 8) const uint W_IN = 1;
-layout(constant_id = 9) const uint H_OUT = 1;
-layout(constant_id = 10) const uint W_OUT = 1;
-layout(constant_id = 11) const uint K_H = 1;
-layout(constant_id = 12) const uint K_W = 1;
-layout(constant_id = 13) const uint STRIDE_H = 1;
-layout(constant_id = 14) const uint STRIDE_W = 1;
-layout(constant_id = 15) const int PAD_TOP = 0;
-layout(constant_id = 16) const int PAD_LEFT = 0;
-// Pixels per channel of A and C in the CHANNELS mode.
-layout(constant_id = 17) const uint A_PLANE = 1;
-layout(constant_id = 18) const uint C_PLANE = 1;
-// Rows per invocation: 4 or VKFACE_GEMM_BLOCK (a product with few rows, a convolution's channels, wastes less
-// of a smaller tile).
-layout(constant_id = 19) const uint BLOCK_M = VKFACE_GEMM_BLOCK;
+// The operands' modes, the convolution's geometry (for the gathered modes), the pixels per channel of A and C
+// in the CHANNELS mode, and the rows per invocation: 4 or VKFACE_GEMM_BLOCK (a product with few rows, a
+// convolution's channels, wastes less of a smaller tile). kernels/training.h lists them.
+VKFACE_GEMM_CONSTANTS(VKFACE_SPEC_DECLARE)
 
 layout(std430, binding = 0) readonly buffer MatA { float a[]; };
 layout(std430, binding = 1) readonly buffer MatB { float b[]; };

@@ -9,8 +9,7 @@
 
 layout(local_size_x = VKFACE_WG_TRAIN) in;
 
-layout(constant_id = 0) const uint FEATURES = 1;
-layout(constant_id = 1) const uint KIND = VKFACE_LOSS_L2;
+VKFACE_LOSS_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/training.h
 
 layout(std430, binding = 0) readonly buffer Prediction { float pred[]; };
 layout(std430, binding = 1) readonly buffer Target { float target[]; };

@@ -9,19 +9,7 @@
 
 layout(local_size_x = VKFACE_WG_TRAIN) in;
 
-layout(constant_id = 0) const uint CHANNELS = 1;
-layout(constant_id = 1) const uint H_IN = 1;
-layout(constant_id = 2) const uint W_IN = 1;
-layout(constant_id = 3) const uint H_OUT = 1;
-layout(constant_id = 4) const uint W_OUT = 1;
-layout(constant_id = 5) const uint K_H = 2;
-layout(constant_id = 6) const uint K_W = 2;
-layout(constant_id = 7) const uint STRIDE_H = 2;
-layout(constant_id = 8) const uint STRIDE_W = 2;
-layout(constant_id = 9) const int PAD_TOP = 0;
-layout(constant_id = 10) const int PAD_LEFT = 0;
-layout(constant_id = 11) const uint DIL_H = 1;
-layout(constant_id = 12) const uint DIL_W = 1;
+VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/training.h
 
 layout(std430, binding = 0) readonly buffer Input { float x[]; };
 layout(std430, binding = 1) readonly buffer GradOut { float dy[]; };

@@ -5,6 +5,8 @@
 #ifndef VKFACE_KERNELS_TRAINING_H
 #define VKFACE_KERNELS_TRAINING_H
 
+#include "config.h"
+
 #ifdef __cplusplus
 #include <cstdint>
 namespace vkface::kernels {
@@ -109,6 +111,61 @@ struct AdagradParams {
     float learningRate;
     float epsilon;
 };
+
+// Specialization constants, as config.h declares every kernel's: X(constant_id, type, name, default).
+#define VKFACE_GEMM_CONSTANTS(X)                                                                                       \
+    X(0, uint, A_MODE, VKFACE_GEMM_DENSE)                                                                              \
+    X(1, uint, B_MODE, VKFACE_GEMM_DENSE)                                                                              \
+    X(2, uint, C_MODE, VKFACE_GEMM_DENSE)                                                                              \
+    X(3, uint, BIAS_MODE, VKFACE_GEMM_BIAS_NONE)                                                                       \
+    X(4, bool, RELU, false)                                                                                            \
+    X(5, bool, ACCUMULATE, false)                                                                                      \
+    X(6, uint, CIN, 1) /* the convolution's geometry, for the gathered modes */                                        \
+    X(7, uint, H_IN, 1)                                                                                                \
+    X(8, uint, W_IN, 1)                                                                                                \
+    X(9, uint, H_OUT, 1)                                                                                               \
+    X(10, uint, W_OUT, 1)                                                                                              \
+    X(11, uint, K_H, 1)                                                                                                \
+    X(12, uint, K_W, 1)                                                                                                \
+    X(13, uint, STRIDE_H, 1)                                                                                           \
+    X(14, uint, STRIDE_W, 1)                                                                                           \
+    X(15, int, PAD_TOP, 0)                                                                                             \
+    X(16, int, PAD_LEFT, 0)                                                                                            \
+    X(17, uint, A_PLANE, 1)                                                                                            \
+    X(18, uint, C_PLANE, 1)                                                                                            \
+    X(19, uint, BLOCK_M, VKFACE_GEMM_BLOCK) /* 4 or VKFACE_GEMM_BLOCK rows per invocation */
+VKFACE_KERNEL_CONSTANTS(GemmConstants, VKFACE_GEMM_CONSTANTS)
+
+#define VKFACE_LOSS_CONSTANTS(X)                                                                                       \
+    X(0, uint, FEATURES, 1)                                                                                            \
+    X(1, uint, KIND, VKFACE_LOSS_L2)
+VKFACE_KERNEL_CONSTANTS(LossConstants, VKFACE_LOSS_CONSTANTS)
+
+#define VKFACE_ACTIVATION_BACKWARD_CONSTANTS(X)                                                                        \
+    X(0, uint, COUNT, 1)                                                                                               \
+    X(1, uint, KIND, 0) /* 0 ReLU, 1 sigmoid (as activation.comp) */
+VKFACE_KERNEL_CONSTANTS(ActivationBackwardConstants, VKFACE_ACTIVATION_BACKWARD_CONSTANTS)
+
+#define VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(X)                                                                         \
+    X(0, uint, CHANNELS, 1)                                                                                            \
+    X(1, uint, H_IN, 1)                                                                                                \
+    X(2, uint, W_IN, 1)                                                                                                \
+    X(3, uint, H_OUT, 1)                                                                                               \
+    X(4, uint, W_OUT, 1)                                                                                               \
+    X(5, uint, K_H, 2)                                                                                                 \
+    X(6, uint, K_W, 2)                                                                                                 \
+    X(7, uint, STRIDE_H, 2)                                                                                            \
+    X(8, uint, STRIDE_W, 2)                                                                                            \
+    X(9, int, PAD_TOP, 0)                                                                                              \
+    X(10, int, PAD_LEFT, 0)                                                                                            \
+    X(11, uint, DIL_H, 1)                                                                                              \
+    X(12, uint, DIL_W, 1)
+VKFACE_KERNEL_CONSTANTS(MaxPool2dBackwardConstants, VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS)
+
+#define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
+    X(0, uint, CHANNELS, 1)                                                                                            \
+    X(1, uint, PLANE, 1)
+VKFACE_KERNEL_CONSTANTS(BiasGradConstants, VKFACE_BIAS_GRAD_CONSTANTS)
 
 #ifdef __cplusplus
 } // namespace vkface::kernels

@@ -17,8 +17,11 @@ Result<ActivationBackward> ActivationBackward::create(DeviceContext& device, Act
     op.name_ = name;
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(
                                     device, {.kernel = "activation_backward",
-                                             .constants = {perItem, static_cast<std::uint32_t>(kind)},
-                                             .bindings = 3,
+                                             .constants =
+                                                 kernels::ActivationBackwardConstants{
+                                                     .COUNT = perItem, .KIND = static_cast<std::uint32_t>(kind)}
+                                                     .values(),
+                                             .bindings = storageBindings(3),
                                              .pushBytes = sizeof(kernels::ActivationBackwardParams),
                                              .name = fmt::format("{} ({} backward)", name, activationName(kind))}));
     return op;

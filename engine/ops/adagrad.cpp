@@ -30,7 +30,7 @@ Result<Adagrad> Adagrad::create(DeviceContext& device, float epsilon, std::strin
     op.epsilon_ = epsilon;
     op.name_ = name;
     VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {.kernel = "adagrad",
-                                                                 .bindings = 3,
+                                                                 .bindings = storageBindings(3),
                                                                  .pushBytes = sizeof(kernels::AdagradParams),
                                                                  .name = fmt::format("{} (adagrad)", name)}));
     return op;

@@ -15,11 +15,13 @@ Result<BiasGrad> BiasGrad::create(DeviceContext& device, std::uint32_t channels,
     op.channels_ = channels;
     op.plane_ = plane;
     op.name_ = name;
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {.kernel = "bias_grad",
-                                                                 .constants = {channels, plane},
-                                                                 .bindings = 2,
-                                                                 .pushBytes = sizeof(kernels::BiasGradParams),
-                                                                 .name = fmt::format("{} (bias_grad)", name)}));
+    VKFACE_ASSIGN(op.pipeline_,
+                  ComputePipeline::create(
+                      device, {.kernel = "bias_grad",
+                               .constants = kernels::BiasGradConstants{.CHANNELS = channels, .PLANE = plane}.values(),
+                               .bindings = storageBindings(2),
+                               .pushBytes = sizeof(kernels::BiasGradParams),
+                               .name = fmt::format("{} (bias_grad)", name)}));
     return op;
 }
 

@@ -18,12 +18,16 @@ Result<Loss> Loss::create(DeviceContext& device, LossKind kind, std::uint32_t fe
     op.kind_ = kind;
     op.features_ = features;
     op.name_ = name;
-    VKFACE_ASSIGN(op.pipeline_,
-                  ComputePipeline::create(device, {.kernel = "loss",
-                                                   .constants = {features, static_cast<std::uint32_t>(kind)},
-                                                   .bindings = 4,
-                                                   .pushBytes = sizeof(kernels::LossParams),
-                                                   .name = fmt::format("{} ({} loss)", name, lossName(kind))}));
+    VKFACE_ASSIGN(
+        op.pipeline_,
+        ComputePipeline::create(
+            device,
+            {.kernel = "loss",
+             .constants =
+                 kernels::LossConstants{.FEATURES = features, .KIND = static_cast<std::uint32_t>(kind)}.values(),
+             .bindings = storageBindings(4),
+             .pushBytes = sizeof(kernels::LossParams),
+             .name = fmt::format("{} ({} loss)", name, lossName(kind))}));
     return op;
 }
 

@@ -15,13 +15,23 @@ Result<MaxPool2dBackward> MaxPool2dBackward::create(DeviceContext& device, const
     op.config_ = config;
     op.name_ = name;
     const MaxPool2dConfig& c = config;
-    const std::vector<std::uint32_t> constants = {c.channels, c.inHeight,  c.inWidth,  c.outHeight(), c.outWidth(),
-                                                  c.kernelH,  c.kernelW,   c.strideH,  c.strideW,     c.padTop,
-                                                  c.padLeft,  c.dilationH, c.dilationW};
+    const kernels::MaxPool2dBackwardConstants constants{.CHANNELS = c.channels,
+                                                        .H_IN = c.inHeight,
+                                                        .W_IN = c.inWidth,
+                                                        .H_OUT = c.outHeight(),
+                                                        .W_OUT = c.outWidth(),
+                                                        .K_H = c.kernelH,
+                                                        .K_W = c.kernelW,
+                                                        .STRIDE_H = c.strideH,
+                                                        .STRIDE_W = c.strideW,
+                                                        .PAD_TOP = static_cast<std::int32_t>(c.padTop),
+                                                        .PAD_LEFT = static_cast<std::int32_t>(c.padLeft),
+                                                        .DIL_H = c.dilationH,
+                                                        .DIL_W = c.dilationW};
     VKFACE_ASSIGN(op.pipeline_,
                   ComputePipeline::create(device, {.kernel = "maxpool2d_backward",
-                                                   .constants = constants,
-                                                   .bindings = 3,
+                                                   .constants = constants.values(),
+                                                   .bindings = storageBindings(3),
                                                    .pushBytes = sizeof(kernels::MaxPoolBackwardParams),
                                                    .name = fmt::format("{} (maxpool2d backward)", name)}));
     return op;
