@@ -23,6 +23,10 @@ if(VKFACE_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     add_link_options(-fsanitize=address,undefined)
 endif()
+if(VKFACE_FUZZ)
+    # Coverage for libFuzzer in every library the targets reach, not only in the targets' own files.
+    add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(Vulkan 1.3 REQUIRED COMPONENTS glslc)
 find_program(SPIRV_VAL spirv-val REQUIRED)

@@ -3,8 +3,12 @@
 #include <samplerate.h>
 #include <sndfile.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <fmt/format.h>
+#include <fstream>
 #include <memory>
 
 namespace vkface::align {
@@ -16,6 +20,54 @@ struct SndfileCloser {
 };
 using SndfileHandle = std::unique_ptr<SNDFILE, SndfileCloser>;
 
+// Limits on what a header may claim, checked before anything is allocated: libsndfile's own channel limit,
+// rates up to 1 MHz (studio audio stops at 768 kHz), and 2^31 frames (over 12 hours at 48 kHz).
+constexpr int kMaxChannels = 1024;
+constexpr int kMaxSampleRate = 1'000'000;
+constexpr sf_count_t kMaxFrames = sf_count_t{1} << 31;
+constexpr std::size_t kReadBlockSamples = 1 << 16; // samples of all channels read at a time
+
+std::uint32_t le32(const char* p) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) {
+        v = (v << 8) | static_cast<unsigned char>(p[i]);
+    }
+    return v;
+}
+
+// libsndfile reads a WAV file whose data chunk claims more bytes than the file holds as a shorter file,
+// silently; here that is an error (the file was cut short). 0 and 0xFFFFFFFF are the sizes streaming
+// writers leave when they cannot seek back, and mean "to the end of the file".
+Result<void> checkWavDataSize(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    char riff[12];
+    if (!in.read(riff, sizeof(riff)) || std::memcmp(riff, "RIFF", 4) != 0 || std::memcmp(riff + 8, "WAVE", 4) != 0) {
+        return {}; // not a RIFF WAVE file: libsndfile's checks apply
+    }
+    std::error_code ec;
+    const std::uintmax_t fileSize = std::filesystem::file_size(path, ec);
+    if (ec) {
+        return {};
+    }
+    std::uintmax_t offset = sizeof(riff);
+    char chunk[8];
+    while (offset + sizeof(chunk) <= fileSize && in.seekg(static_cast<std::streamoff>(offset)) &&
+           in.read(chunk, sizeof(chunk))) {
+        const std::uint32_t size = le32(chunk + 4);
+        const std::uintmax_t available = fileSize - offset - sizeof(chunk);
+        if (std::memcmp(chunk, "data", 4) == 0) {
+            if (size != 0 && size != 0xFFFFFFFFu && size > available) {
+                return makeError(fmt::format("audio file {} is truncated: its header claims {} bytes of samples but "
+                                             "the file holds {}",
+                                             path.string(), size, available));
+            }
+            return {};
+        }
+        offset += sizeof(chunk) + size + (size & 1u);
+    }
+    return {};
+}
+
 } // namespace
 
 Result<Audio> readAudio(const std::filesystem::path& path) {
@@ -25,27 +77,46 @@ Result<Audio> readAudio(const std::filesystem::path& path) {
         return makeError(fmt::format("cannot read audio file {}: {} (WAV, FLAC, Ogg and AIFF are supported)",
                                      path.string(), sf_strerror(nullptr)));
     }
-    if (info.channels < 1 || info.samplerate < 1) {
-        return makeError(
-            fmt::format("audio file {} declares {} channels at {} Hz", path.string(), info.channels, info.samplerate));
+    if (info.channels < 1 || info.samplerate < 1 || info.channels > kMaxChannels || info.samplerate > kMaxSampleRate) {
+        return makeError(fmt::format("audio file {} declares {} channels at {} Hz (vkface reads 1 to {} channels at "
+                                     "1 Hz to {} Hz)",
+                                     path.string(), info.channels, info.samplerate, kMaxChannels, kMaxSampleRate));
     }
+    if (info.frames < 0 || info.frames > kMaxFrames) {
+        return makeError(fmt::format("audio file {} declares {} frames; vkface reads files of up to {} frames",
+                                     path.string(), info.frames, kMaxFrames));
+    }
+    VKFACE_TRY(checkWavDataSize(path));
+    // Read in blocks, so what the header claims is never allocated before the samples are there.
     const auto channels = static_cast<std::size_t>(info.channels);
-    std::vector<float> interleaved(static_cast<std::size_t>(info.frames) * channels);
-    const sf_count_t read = sf_readf_float(file.get(), interleaved.data(), info.frames);
-    if (read != info.frames) {
-        return makeError(fmt::format("audio file {} is truncated: read {} of {} frames ({})", path.string(), read,
-                                     info.frames, sf_strerror(file.get())));
-    }
+    const auto blockFrames = static_cast<sf_count_t>(std::max<std::size_t>(1, kReadBlockSamples / channels));
+    std::vector<float> block(static_cast<std::size_t>(blockFrames) * channels);
     Audio audio;
     audio.sampleRate = info.samplerate;
-    audio.samples.resize(static_cast<std::size_t>(info.frames));
     const float scale = 1.0f / static_cast<float>(channels);
-    for (std::size_t i = 0; i < audio.samples.size(); ++i) {
-        float sum = 0.0f;
-        for (std::size_t c = 0; c < channels; ++c) {
-            sum += interleaved[i * channels + c];
+    sf_count_t total = 0;
+    while (total < info.frames) {
+        const sf_count_t want = std::min(blockFrames, info.frames - total);
+        const sf_count_t read = sf_readf_float(file.get(), block.data(), want);
+        if (read <= 0) {
+            break;
         }
-        audio.samples[i] = sum * scale;
+        for (sf_count_t i = 0; i < read; ++i) {
+            float sum = 0.0f;
+            for (std::size_t c = 0; c < channels; ++c) {
+                sum += block[static_cast<std::size_t>(i) * channels + c];
+            }
+            if (!std::isfinite(sum)) {
+                return makeError(fmt::format("audio file {} holds a sample that is not a number (frame {})",
+                                             path.string(), total + i));
+            }
+            audio.samples.push_back(sum * scale);
+        }
+        total += read;
+    }
+    if (total != info.frames) {
+        return makeError(fmt::format("audio file {} is truncated: read {} of {} frames ({})", path.string(), total,
+                                     info.frames, sf_strerror(file.get())));
     }
     return audio;
 }

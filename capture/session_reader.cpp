@@ -11,6 +11,35 @@ namespace {
 
 constexpr std::uint32_t kMaxDimension = 16384;
 
+// nlohmann's value() throws when a field is there with another type; a manifest or stream header is input,
+// so every field read with value() is checked here first.
+bool fieldIs(const nlohmann::json& object, const char* key, bool (nlohmann::json::*is)() const noexcept) {
+    return !object.contains(key) || (object[key].*is)();
+}
+
+Result<void> checkManifest(const nlohmann::json& m, const std::string& path) {
+    if (!fieldIs(m, "format", &nlohmann::json::is_string) ||
+        !fieldIs(m, "version", &nlohmann::json::is_number_integer) ||
+        !fieldIs(m, "complete", &nlohmann::json::is_boolean) ||
+        !fieldIs(m, "startNs", &nlohmann::json::is_number_integer) ||
+        !fieldIs(m, "created", &nlohmann::json::is_string) || !fieldIs(m, "stopReason", &nlohmann::json::is_string)) {
+        return makeError(fmt::format(
+            "{} is damaged: its format, version, complete, startNs, created or stopReason field has the wrong type",
+            path));
+    }
+    if (m.contains("streams") && m["streams"].is_object()) {
+        for (const auto& [name, entry] : m["streams"].items()) {
+            if (!entry.is_object() || !fieldIs(entry, "file", &nlohmann::json::is_string) ||
+                !fieldIs(entry, "source", &nlohmann::json::is_string)) {
+                return makeError(fmt::format("{} is damaged: its entry for stream '{}' is not an object with a file "
+                                             "and a source named by strings",
+                                             path, name));
+            }
+        }
+    }
+    return {};
+}
+
 } // namespace
 
 Result<SessionReader> SessionReader::open(const std::filesystem::path& folder) {
@@ -26,6 +55,7 @@ Result<SessionReader> SessionReader::open(const std::filesystem::path& folder) {
     if (m.is_discarded() || !m.is_object()) {
         return makeError(fmt::format("{} is damaged: it is not valid JSON", path.string()));
     }
+    VKFACE_TRY(checkManifest(m, path.string()));
     if (m.value("format", "") != "vkface-session" || !m.contains("streams") || !m["streams"].is_object()) {
         return makeError(fmt::format("{} is not a vkface session manifest", path.string()));
     }
@@ -75,6 +105,12 @@ Result<StreamReader> StreamReader::open(const SessionReader& session, StreamId s
         return makeError(fmt::format("session {} has no {} stream", session.folder().string(), streamName(stream)));
     }
     VKFACE_ASSIGN(RecordReader reader, RecordReader::open(session.file(stream)));
+    if (!reader.header().is_object() || !fieldIs(reader.header(), "stream", &nlohmann::json::is_string) ||
+        !fieldIs(reader.header(), "codec", &nlohmann::json::is_string)) {
+        return makeError(fmt::format("{} is damaged: its header is not an object with the stream and codec named by "
+                                     "strings",
+                                     reader.path().string()));
+    }
     if (reader.header().value("stream", "") != streamName(stream)) {
         return makeError(fmt::format("{} holds stream '{}', not '{}'", reader.path().string(),
                                      reader.header().value("stream", "?"), streamName(stream)));
@@ -107,12 +143,22 @@ Result<void> decodeFrame(const Record& record, VideoCodec codec, Frame& frame) {
             fmt::format("a frame record has an impossible shape ({}x{}, format {})", p.width, p.height, p.format));
     }
     const std::span<const std::uint8_t> data(record.payload.data() + sizeof(p), record.payload.size() - sizeof(p));
-    frame.reshape(p.width, p.height, static_cast<PixelFormat>(p.format));
+    const auto format = static_cast<PixelFormat>(p.format);
+    const std::uint64_t bytes = std::uint64_t{p.width} * p.height * bytesPerPixel(format);
+    // The pixels the record stands for are checked against what it holds before the frame is allocated: a
+    // damaged 24-byte prefix must not cost a gigabyte.
+    const unsigned long long content =
+        codec == VideoCodec::Raw ? data.size() : ZSTD_getFrameContentSize(data.data(), data.size());
+    if (content != bytes) {
+        return makeError(fmt::format("a {}x{} {} frame record holds {} of pixels instead of {} bytes", p.width,
+                                     p.height, pixelFormatName(format),
+                                     codec == VideoCodec::Raw || content < ZSTD_CONTENTSIZE_ERROR
+                                         ? fmt::format("{} bytes", content)
+                                         : std::string("a compressed block of no known size"),
+                                     bytes));
+    }
+    frame.reshape(p.width, p.height, format);
     if (codec == VideoCodec::Raw) {
-        if (data.size() != frame.pixels.size()) {
-            return makeError(fmt::format("a {}x{} {} frame record holds {} bytes of pixels instead of {}", p.width,
-                                         p.height, pixelFormatName(frame.format), data.size(), frame.pixels.size()));
-        }
         std::copy(data.begin(), data.end(), frame.pixels.begin());
     } else {
         const std::size_t n = ZSTD_decompress(frame.pixels.data(), frame.pixels.size(), data.data(), data.size());

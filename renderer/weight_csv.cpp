@@ -107,6 +107,14 @@ Result<std::optional<WeightFrame>> WeightCsvReader::next() {
                 return makeError(
                     fmt::format("{}, line {}, column {}: '{}' is not a number", what_, line_, c + 1, cells[c]));
             }
+            // A frame number must fit an int64 exactly and a weight a float: converting a larger number is
+            // undefined behaviour, not merely a wrong value.
+            const bool fits = columnShape_[c] == kFrame ? std::abs(v) <= 9007199254740992.0 // 2^53
+                                                        : columnShape_[c] == kTime || std::abs(v) <= 3.4e38;
+            if (!fits) {
+                return makeError(
+                    fmt::format("{}, line {}, column {}: {} is out of range", what_, line_, c + 1, cells[c]));
+            }
             switch (columnShape_[c]) {
             case kFrame:
                 f.frame = static_cast<std::int64_t>(v);

@@ -76,6 +76,59 @@ TEST(Audio, UnreadableFilesAreNamedInTheError) {
     EXPECT_NE(r.error().message.find("cannot read audio file"), std::string::npos) << r.error().message;
 }
 
+// A WAV file cut short after writing: its header claims more samples than it holds. libsndfile reads what is
+// there without complaint; readAudio refuses it, naming the file.
+TEST(Audio, AHeaderClaimingMoreThanTheFileHoldsIsAnError) {
+    testing::TempDir dir;
+    const Audio a = sine(440, 0.1, 16000);
+    ASSERT_TRUE(writeWav(dir / "cut.wav", a.samples, wavFormat(a)).ok());
+    std::filesystem::resize_file(dir / "cut.wav", std::filesystem::file_size(dir / "cut.wav") - 200);
+    const Result<Audio> r = readAudio(dir / "cut.wav");
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("cut.wav is truncated"), std::string::npos) << r.error().message;
+}
+
+// A 16-bit PCM WAV file written byte by byte, with the header's rate and channel count as given.
+void writeRawWav(const std::filesystem::path& path, std::uint32_t rate, std::uint16_t channels, std::uint32_t frames) {
+    std::string bytes;
+    auto u32 = [&](std::uint32_t v) {
+        for (int i = 0; i < 4; ++i) {
+            bytes += static_cast<char>((v >> (8 * i)) & 0xff);
+        }
+    };
+    auto u16 = [&](std::uint16_t v) {
+        bytes += static_cast<char>(v & 0xff);
+        bytes += static_cast<char>(v >> 8);
+    };
+    const std::uint32_t data = frames * channels * 2;
+    bytes += "RIFF";
+    u32(36 + data);
+    bytes += "WAVEfmt ";
+    u32(16);
+    u16(1);
+    u16(channels);
+    u32(rate);
+    u32(rate * channels * 2);
+    u16(static_cast<std::uint16_t>(channels * 2));
+    u16(16);
+    bytes += "data";
+    u32(data);
+    bytes += std::string(data, '\0');
+    std::ofstream(path, std::ios::binary) << bytes;
+}
+
+TEST(Audio, ARatePastTheLimitIsAnError) {
+    testing::TempDir dir;
+    writeRawWav(dir / "fast.wav", 2'000'000, 1, 4);
+    const Result<Audio> r = readAudio(dir / "fast.wav");
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("fast.wav"), std::string::npos) << r.error().message;
+    writeRawWav(dir / "ok.wav", 48'000, 2, 4);
+    const Result<Audio> ok = readAudio(dir / "ok.wav");
+    ASSERT_TRUE(ok.ok()) << ok.error().message;
+    EXPECT_EQ(ok->samples.size(), 4u);
+}
+
 TEST(Audio, ResamplingKeepsDurationAndPitch) {
     const Audio a = sine(1000, 1.0, 22050);
     const Result<Audio> b = resample(a, 16000);

@@ -340,6 +340,21 @@ TEST(Session, RefusesFoldersItShouldNotTouch) {
     EXPECT_NE(SessionReader::open(dir.path()).error().message.find("not valid JSON"), std::string::npos);
 }
 
+// Fields of the wrong type, in the manifest or in a stream's header, are a damaged session, not an exception.
+TEST(Session, FieldsOfTheWrongTypeAreADamagedSession) {
+    TempDir dir;
+    for (const char* manifest : {R"({"format": 5, "version": 1, "streams": {}})",
+                                 R"({"format": "vkface-session", "version": "1", "streams": {}})",
+                                 R"({"format": "vkface-session", "version": 1, "complete": "yes", "streams": {}})",
+                                 R"({"format": "vkface-session", "version": 1, "streams": {"imu": 7}})",
+                                 R"({"format": "vkface-session", "version": 1, "streams": {"imu": {"file": 3}}})"}) {
+        std::ofstream(dir / "manifest.json", std::ios::trunc) << manifest;
+        Result<std::unique_ptr<Replay>> r = openReplay(dir.path(), {.speed = 0});
+        ASSERT_FALSE(r.ok()) << manifest;
+        EXPECT_NE(r.error().message.find("manifest.json"), std::string::npos) << r.error().message;
+    }
+}
+
 // A clock the test owns: it reads a set time, and a sleep records its deadline and moves the time there at once.
 class FakeClock final : public Clock {
 public:

@@ -1,11 +1,22 @@
-# libFuzzer targets, built only with VKFACE_FUZZ (the `fuzz` preset: clang, ASan and UBSan). Their crashers and
-# a few seeds are kept in tests/engine/onnx_corpus/, which a test in the normal suite replays.
-#   cmake --preset fuzz && cmake --build --preset fuzz --target onnx_fuzz
-#   mkdir -p fuzz-out/onnx fuzz-out/artifacts
-#   build-fuzz/tests/fuzz/onnx_fuzz -max_total_time=600 -max_len=8192 -dict=tests/fuzz/onnx.dict \
-#       -artifact_prefix=fuzz-out/artifacts/ fuzz-out/onnx tests/engine/onnx_corpus
-# fuzz-out/onnx collects the growing corpus (ignored by git); copy a crasher into tests/engine/onnx_corpus
-# once it is fixed.
+# Fuzz targets. Their entry points (targets.hpp) are built in every build: corpus_test.cpp replays each
+# target's kept inputs through them in the normal suite (which is what CI runs). The libFuzzer programs are
+# built only with VKFACE_FUZZ (the `fuzz` preset: clang, ASan, UBSan, coverage in every library); how to run
+# each is in docs/DEVELOPING.md ("Fuzzing"). A fuzzer's growing corpus goes to fuzz-out/ (ignored by git);
+# an input that found a failure is copied into the target's corpus folder once it is fixed.
+# One library per target, so a target builds with only the module it reads.
+foreach(target IN ITEMS gltf:vkface_renderer weight_csv:vkface_renderer audio:vkface_align session:vkface_capture)
+    string(REPLACE ":" ";" target "${target}")
+    list(GET target 0 name)
+    list(GET target 1 module)
+    add_library(vkface_fuzz_${name} STATIC ${name}_target.cpp targets.cpp)
+    target_include_directories(vkface_fuzz_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+    target_link_libraries(vkface_fuzz_${name} PUBLIC ${module})
+    vkface_warnings(vkface_fuzz_${name})
+endforeach()
+
+vkface_test_binary(fuzz_corpus_tests SOURCES corpus_test.cpp
+    LIBS vkface_fuzz_gltf vkface_fuzz_weight_csv vkface_fuzz_audio vkface_fuzz_session)
+
 if(NOT VKFACE_FUZZ)
     return()
 endif()
@@ -14,3 +25,15 @@ target_link_libraries(onnx_fuzz PRIVATE vkface_engine)
 target_compile_options(onnx_fuzz PRIVATE -fsanitize=fuzzer)
 target_link_options(onnx_fuzz PRIVATE -fsanitize=fuzzer)
 vkface_warnings(onnx_fuzz)
+
+foreach(target IN ITEMS gltf:loadGltf weight_csv:loadWeightCsv audio:loadAudio session:loadSession)
+    string(REPLACE ":" ";" target "${target}")
+    list(GET target 0 name)
+    list(GET target 1 entry)
+    add_executable(${name}_fuzz fuzz_main.cpp)
+    target_compile_definitions(${name}_fuzz PRIVATE VKFACE_FUZZ_ENTRY=${entry})
+    target_link_libraries(${name}_fuzz PRIVATE vkface_fuzz_${name})
+    target_compile_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+    target_link_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+    vkface_warnings(${name}_fuzz)
+endforeach()
