@@ -3,6 +3,7 @@
 #include "capture/clock.hpp"
 
 #include <charconv>
+#include <exception>
 #include <filesystem>
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
@@ -73,7 +74,7 @@ Result<void> OpenCvSource::connect() {
             }
             opened = capture_->capture.open(input);
         }
-    } catch (const cv::Exception& e) {
+    } catch (const std::exception& e) { // cv::Exception, or std::bad_alloc from its allocations
         return makeError(fmt::format("OpenCV cannot open {}: {}", input, e.what()));
     }
     if (!opened) {
@@ -99,7 +100,7 @@ Result<SourceEvent> OpenCvSource::next(Frame& frame) {
     bool read = false;
     try {
         read = capture_->capture.read(capture_->image);
-    } catch (const cv::Exception& e) {
+    } catch (const std::exception& e) { // cv::Exception, or std::bad_alloc from its allocations
         lastProblem_ = e.what();
     }
     if (!read || capture_->image.empty()) {

@@ -2,6 +2,7 @@
 
 #include "capture/v4l2_device.hpp"
 
+#include <exception>
 #include <fmt/format.h>
 #include <linux/videodev2.h>
 #include <opencv2/core.hpp>
@@ -94,7 +95,7 @@ Result<void> convertPayload(const CameraPayload& payload, PixelFormat output, Fr
         try {
             decoded =
                 cv::imdecode(encoded, (gray ? cv::IMREAD_GRAYSCALE : cv::IMREAD_COLOR) | cv::IMREAD_IGNORE_ORIENTATION);
-        } catch (const cv::Exception& e) {
+        } catch (const std::exception& e) { // cv::Exception, or std::bad_alloc from its allocations
             return makeError(fmt::format("corrupt {} frame: {}", name, e.what()));
         }
         if (decoded.empty()) {

@@ -2,6 +2,7 @@
 
 #include "core/files.hpp"
 
+#include <exception>
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -14,7 +15,7 @@ Result<void> writeImageFile(const std::filesystem::path& path, const cv::Mat& im
         std::string reason;
         try {
             written = cv::imwrite(partial.string(), image);
-        } catch (const cv::Exception& e) {
+        } catch (const std::exception& e) { // cv::Exception, or std::bad_alloc from its allocations
             reason = e.what();
         }
         if (!written) {

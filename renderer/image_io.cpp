@@ -3,6 +3,7 @@
 #include "core/files.hpp"
 #include "core/image_file.hpp"
 
+#include <exception>
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -127,7 +128,7 @@ Result<VideoWriter> VideoWriter::open(const std::filesystem::path& path, std::ui
     try {
         opened = out.state_->writer.open(out.temporary_.string(), cv::CAP_FFMPEG, fourcc, fps,
                                          cv::Size(static_cast<int>(width), static_cast<int>(height)), true);
-    } catch (const cv::Exception&) {
+    } catch (const std::exception&) { // cv::Exception, or std::bad_alloc from its allocations
         opened = false;
     }
     if (!opened) {

@@ -6,6 +6,7 @@ file(GLOB tool_lib_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/*.c
 add_library(vkface_tools STATIC ${tool_lib_sources})
 target_include_directories(vkface_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_tools PUBLIC vkface_engine PRIVATE opencv_core opencv_dnn)
+target_compile_definitions(vkface_tools PRIVATE VKFACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 vkface_warnings(vkface_tools)
 
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)

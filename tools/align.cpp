@@ -4,6 +4,7 @@
 //   vkface align --reference-dir ref/ --subjects-dir subjects/ --out-dir labels/ [--plots]
 #include "align/label_transfer.hpp"
 #include "tools/commands.hpp"
+#include "tools/lib/progress.hpp"
 #include "tools/options.hpp"
 
 #include <fmt/format.h>
@@ -30,11 +31,13 @@ void addOptions(CLI::App& cmd, AlignArguments& a) {
     cmd.add_option("--reference", a.reference, "Reference utterance audio (WAV, FLAC, ...)");
     cmd.add_option("--reference-labels", a.referenceLabels, "Reference labels CSV (frame,time,<shapes>,neutral)");
     cmd.add_option("--subject", a.subject, "Subject utterance audio, the same sentence");
-    cmd.add_option("--out", a.out, "Subject labels CSV to write");
-    cmd.add_option("--plot", a.plot, "PNG to write: cost matrix with the path, and transferred curves");
+    cmd.add_option("-o,--out", a.out, "Subject labels CSV to write")->check(outputPath());
+    cmd.add_option("--plot", a.plot, "PNG to write: cost matrix with the path, and transferred curves")
+        ->check(outputPath());
     cmd.add_option("--reference-dir", a.referenceDir, "Batch: folder of <sentence>.wav + <sentence>.csv");
     cmd.add_option("--subjects-dir", a.subjectsDir, "Batch: folder of <subject>/<sentence>.wav");
-    cmd.add_option("--out-dir", a.outDir, "Batch: labels are written to <out-dir>/<subject>/<sentence>.csv");
+    cmd.add_option("--out-dir", a.outDir, "Batch: labels are written to <out-dir>/<subject>/<sentence>.csv")
+        ->check(outputPath());
     cmd.add_flag("--plots", a.plots, "Batch: write a PNG beside every CSV");
 
     align::TransferOptions& t = a.settings.transfer;
@@ -107,20 +110,6 @@ void runSingle(AlignArguments& a) {
                a.plot.empty() ? "" : " and ", a.plot, r.seconds * 1000);
 }
 
-void drawProgress(std::size_t done, std::size_t total, const std::string& item, bool terminal) {
-    if (!terminal) {
-        return;
-    }
-    constexpr int kBar = 30;
-    const int filled = total == 0 ? kBar : static_cast<int>(kBar * done / total);
-    std::fprintf(stderr, "\r[%s%s] %zu/%zu %-40.40s", std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(kBar - filled), '.').c_str(), done, total, item.c_str());
-    if (done == total) {
-        std::fprintf(stderr, "\n");
-    }
-    std::fflush(stderr);
-}
-
 struct SubjectSummary {
     std::size_t aligned = 0, failed = 0;
     double cost = 0, minRatio = 1e9, maxRatio = 0, seconds = 0;
@@ -145,10 +134,11 @@ void runBatch(AlignArguments& a) {
     align::Aligner aligner(options); // one for the batch: its buffers are reused from pair to pair
     std::map<std::string, SubjectSummary> subjects;
     std::vector<std::string> failures;
+    Progress progress("aligning", jobs.size(), "recordings");
     for (std::size_t k = 0; k < jobs.size(); ++k) {
         const align::TransferJob& job = jobs[k];
         const std::string name = job.subject + "/" + job.sentence;
-        drawProgress(k, jobs.size(), name, terminal);
+        progress.update(k, name);
         Result<align::TransferReport> report = align::runTransfer(job, a.settings, &aligner);
         SubjectSummary& s = subjects[job.subject];
         if (report) {
@@ -171,7 +161,7 @@ void runBatch(AlignArguments& a) {
             }
         }
     }
-    drawProgress(jobs.size(), jobs.size(), "", terminal);
+    progress.finish();
 
     fmt::print("\n{:<20} {:>8} {:>7} {:>10} {:>14} {:>9}\n", "subject", "aligned", "failed", "mean cost",
                "pace min-max", "time");

@@ -5,6 +5,8 @@
 #include "align/aligner.hpp"
 #include "align/speech_corpus.hpp"
 #include "tools/commands.hpp"
+#include "tools/lib/shared_data.hpp"
+#include "tools/options.hpp"
 
 #include <fmt/format.h>
 
@@ -22,7 +24,7 @@ namespace {
 struct BenchArguments {
     double seconds = 10;
     int repeats = 21;
-    std::string sentences = "../shared/data/harvard-sentences.txt";
+    std::string sentences = sharedData("data/harvard-sentences.txt").string();
     std::string referenceVoice = "en-us";
     std::string subjectVoice = "en-us+f3";
     double bandMs = 0;
@@ -134,15 +136,17 @@ void runBench(const BenchArguments& args) {
 void setupAlignBench(CLI::App& cmd, GlobalOptions&) {
     cmd.description("Benchmark audio alignment on a ~10 s pair of synthetic speech (checked against the true map)");
     auto args = std::make_shared<BenchArguments>();
-    cmd.add_option("--seconds", args->seconds, "Length of the pair")
-        ->capture_default_str()
-        ->check(CLI::Range(1.0, 3600.0));
-    cmd.add_option("--repeats", args->repeats, "Timed runs")->capture_default_str()->check(CLI::Range(1, 1000));
+    cmd.add_option("--seconds", args->seconds, "Length of the pair")->capture_default_str()->check(finiteIn(1, 3600));
+    cmd.add_option("--repeats", args->repeats, "Timed runs")->capture_default_str()->check(countIn(1, 1000));
     cmd.add_option("--sentences", args->sentences, "Text, one sentence a line")->capture_default_str();
     cmd.add_option("--reference-voice", args->referenceVoice, "espeak-ng voice")->capture_default_str();
     cmd.add_option("--subject-voice", args->subjectVoice, "espeak-ng voice")->capture_default_str();
-    cmd.add_option("--band-ms", args->bandMs, "Sakoe-Chiba band half-width (0: none)")->capture_default_str();
-    cmd.add_option("--max-cells", args->maxCells, "Larger pairs use the multiscale search")->capture_default_str();
+    cmd.add_option("--band-ms", args->bandMs, "Sakoe-Chiba band half-width (0: none)")
+        ->capture_default_str()
+        ->check(finiteIn(0, 1e7));
+    cmd.add_option("--max-cells", args->maxCells, "Larger pairs use the multiscale search")
+        ->capture_default_str()
+        ->check(countIn(1000, 4'000'000'000));
     cmd.callback([args] { runBench(*args); });
 }
 

@@ -9,6 +9,7 @@
 #include "capture/scripted_v4l2.hpp"
 #include "capture/v4l2_camera.hpp"
 #include "tools/commands.hpp"
+#include "tools/options.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -203,7 +204,7 @@ Result<void> benchDevice(const BenchOptions& o) {
 void setupBenchCapture(CLI::App& cmd, GlobalOptions&) {
     static BenchOptions o;
     cmd.description("Benchmark capture: decode CPU time per frame and capture-to-frame latency, MJPEG and YUYV");
-    cmd.add_option("--frames", o.frames, "Frames per measurement")->check(CLI::Range(10, 100000));
+    cmd.add_option("--frames", o.frames, "Frames per measurement")->check(countIn(10, 100000));
     cmd.add_option("--device", o.device, "Also measure a real camera (/dev/videoN)");
     cmd.add_flag("--libv4l2", o.libv4l2, "Open the real camera through libv4l2");
     cmd.callback([] {

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <new>
 #include <string>
@@ -37,7 +38,16 @@ const char* unknownCommand(CLI::App& app, int argc, char** argv) {
 } // namespace
 
 int main(int argc, char** argv) {
+    // OpenCV's own warnings and info lines (its video backends, its plugin loader) are not vkface's messages;
+    // OPENCV_LOG_LEVEL set by the user (INFO, DEBUG) brings them back. OpenCV reads it at its first log line.
+    ::setenv("OPENCV_LOG_LEVEL", "ERROR", /*overwrite=*/0);
     CLI::App app{"vkface: real-time facial animation for VR headsets, on a Vulkan compute engine"};
+    app.footer("Conventions: -o/--out names a command's output; relative paths are from the current folder; an "
+               "output whose folder does not exist is refused; outputs replace an existing file only when complete. "
+               "OPENCV_LOG_LEVEL=INFO shows OpenCV's own log lines.\n"
+               "Exit status: 0 success, 1 run-time error (a file, a device: the message says what to do), 2 usage "
+               "error (an unknown command or flag, a value outside its range), 3 internal error (a bug: please "
+               "report it).");
     app.require_subcommand(1);
     app.set_version_flag("--version", std::string("vkface ") + VKFACE_VERSION);
     vkface::tools::GlobalOptions global;

@@ -8,6 +8,7 @@
 #include "tools/commands.hpp"
 #include "tools/lib/bench_report.hpp"
 #include "tools/lib/fc_stack.hpp"
+#include "tools/options.hpp"
 
 #include <fmt/format.h>
 #include <map>
@@ -143,9 +144,12 @@ void setupModel(CLI::App& cmd, GlobalOptions& global) {
     CLI::App* initCmd = cmd.add_subcommand("init", "Write a randomly initialised network of the paper's shape");
     initCmd->add_option("--network", in->network, "mouth, neutral or eye")->capture_default_str();
     initCmd->add_option("--config", in->config, "paper (32 filters) or small")->capture_default_str();
-    initCmd->add_option("--out", in->out, "The ONNX file to write")->required();
-    initCmd->add_option("--seed", in->seed, "Seed of the random weights")->capture_default_str();
-    initCmd->add_option("--frame-offset", in->frameOffset, "k, the offset of the second frame (default 3)");
+    initCmd->add_option("-o,--out", in->out, "The ONNX file to write")->required()->check(outputPath());
+    initCmd->add_option("--seed", in->seed, "Seed of the random weights")
+        ->capture_default_str()
+        ->check(countIn(0, 4294967295));
+    initCmd->add_option("--frame-offset", in->frameOffset, "k, the offset of the second frame (default 3)")
+        ->check(countIn(1, 1000));
     initCmd->add_flag("--shared-towers", in->sharedTowers, "Share tower weights between frames t and t-k");
     initCmd->callback([in] {
         if (Result<void> r = init(*in); !r) {
@@ -158,9 +162,12 @@ void setupModel(CLI::App& cmd, GlobalOptions& global) {
         "fc", "Write fully connected layers of given sizes (ReLU between), to time a layer shape with `bench --model`");
     fcCmd->add_option("--sizes", fc->sizes, "Input features, then each layer's outputs: 1536,1000 or 2040,1000,50")
         ->required()
-        ->delimiter(',');
-    fcCmd->add_option("--out", fc->out, "The ONNX file to write")->required();
-    fcCmd->add_option("--seed", fc->seed, "Seed of the random weights")->capture_default_str();
+        ->delimiter(',')
+        ->check(countIn(1, 1'000'000));
+    fcCmd->add_option("-o,--out", fc->out, "The ONNX file to write")->required()->check(outputPath());
+    fcCmd->add_option("--seed", fc->seed, "Seed of the random weights")
+        ->capture_default_str()
+        ->check(countIn(0, 4294967295));
     fcCmd->callback([fc] {
         if (Result<void> r = writeFullyConnected(*fc); !r) {
             fail(r.error().message);

@@ -7,7 +7,9 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
+#include <system_error>
 
 namespace vkface::tools {
 
@@ -35,6 +37,24 @@ inline CLI::Validator countIn(long long lo, long long hi) {
             return {};
         },
         fmt::format("in [{}, {}]", lo, hi));
+}
+
+// An output path whose folder exists: every command refuses a missing folder the same way, before any work,
+// naming the path (it does not create folders a typo may have named).
+inline CLI::Validator outputPath() {
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            if (text.empty()) {
+                return "an empty path";
+            }
+            const std::filesystem::path parent = std::filesystem::path(text).parent_path();
+            std::error_code ec;
+            if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+                return fmt::format("{}: the folder {} does not exist (create it first)", text, parent.string());
+            }
+            return {};
+        },
+        "PATH");
 }
 
 } // namespace vkface::tools

@@ -7,6 +7,8 @@
 #include "capture/session_recorder.hpp"
 #include "capture/v4l2_camera.hpp"
 #include "tools/commands.hpp"
+#include "tools/lib/shared_data.hpp"
+#include "tools/options.hpp"
 
 #include <atomic>
 #include <chrono>
@@ -27,7 +29,7 @@ struct RecordOptions {
     double imuAccelScale = 0;
     std::string imuAxes;
     std::string audio = "default";
-    std::string sentences;
+    std::string sentences = sharedData("data/harvard-sentences.txt").string();
     bool noPrompts = false;
     std::size_t firstSentence = 0;
     std::size_t sentenceCount = 30;
@@ -241,20 +243,26 @@ void record(const RecordOptions& o) {
 void setupRecord(CLI::App& cmd, GlobalOptions&) {
     static RecordOptions o;
     cmd.description("Record a training session from the headset: mouth and eye video, IMU, audio and the prompts");
-    cmd.add_option("--out", o.out, "New session folder")->required();
+    cmd.add_option("-o,--out", o.out, "New session folder")->required()->check(outputPath());
     cmd.add_option("--mouth", o.mouth, "Mouth camera: /dev/videoN, part of its name, or auto (the first camera)");
     cmd.add_option("--eye", o.eye, "Eye camera: /dev/videoN or part of its name; none to skip");
     cmd.add_option("--imu", o.imu, "Headset IMU: VID:PID (hexadecimal) or /dev/hidrawN; none to skip");
-    cmd.add_option("--imu-gyro-scale", o.imuGyroScale, "IMU gyroscope scale, rad/s per count (default: the layout's)");
-    cmd.add_option("--imu-accel-scale", o.imuAccelScale, "IMU accelerometer scale, m/s² per count");
+    cmd.add_option("--imu-gyro-scale", o.imuGyroScale, "IMU gyroscope scale, rad/s per count (default: the layout's)")
+        ->check(finiteIn(0, 1e3));
+    cmd.add_option("--imu-accel-scale", o.imuAccelScale, "IMU accelerometer scale, m/s² per count")
+        ->check(finiteIn(0, 1e3));
     cmd.add_option("--imu-axes", o.imuAxes, "Head axes (x left, y up, z forward) from sensor axes, e.g. -x,z,y");
     cmd.add_option("--audio", o.audio, "Microphone: an ALSA capture device (default, hw:1,0); none to skip");
-    cmd.add_option("--sentences", o.sentences, "The Harvard sentences, one per line");
+    cmd.add_option("--sentences", o.sentences, "The Harvard sentences, one per line")->capture_default_str();
     cmd.add_flag("--no-prompts", o.noPrompts, "Record freely (for --duration seconds, or until Ctrl-C)");
-    cmd.add_option("--first-sentence", o.firstSentence, "First sentence to read (0-based line)");
-    cmd.add_option("--sentence-count", o.sentenceCount, "How many sentences (the paper: 30)");
-    cmd.add_option("--repetitions", o.repetitions, "Repetitions of each FACS expression (the paper: 2)");
-    cmd.add_option("--duration", o.duration, "Seconds to record with --no-prompts (default: until Ctrl-C)");
+    cmd.add_option("--first-sentence", o.firstSentence, "First sentence to read (0-based line)")
+        ->check(countIn(0, 1'000'000));
+    cmd.add_option("--sentence-count", o.sentenceCount, "How many sentences (the paper: 30)")
+        ->check(countIn(1, 1'000'000));
+    cmd.add_option("--repetitions", o.repetitions, "Repetitions of each FACS expression (the paper: 2)")
+        ->check(countIn(1, 100));
+    cmd.add_option("--duration", o.duration, "Seconds to record with --no-prompts (default: until Ctrl-C)")
+        ->check(finiteIn(0, 7 * 86400));
     cmd.add_option("--codec", o.codec, "Video: zstd (lossless, compressed) or raw");
     cmd.add_flag("--libv4l2", o.libv4l2, "Open cameras through libv4l2 (converts more formats)");
     cmd.callback([] { record(o); });

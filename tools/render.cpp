@@ -3,6 +3,7 @@
 #include "tools/commands.hpp"
 
 #include "core/files.hpp"
+#include "tools/lib/progress.hpp"
 #include "tools/options.hpp"
 
 #include "renderer/avatar.hpp"
@@ -203,7 +204,7 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
         fmt::print(stderr, "vkface: warning: {}\n", avatar.rig.report.missingWarning());
     }
     if (o.output.empty()) {
-        return makeError("no output: give --output image.png, frames_%05d.png or video.avi/.mkv/.mp4");
+        return makeError("no output: give -o image.png, frames_%05d.png or video.avi/.mkv/.mp4");
     }
 
     ViewSpec view;
@@ -265,6 +266,7 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
     const FrameSetup setup = frameSetup(view, avatar.mesh, width, height);
 
     std::size_t frames = 0;
+    Progress progress("rendering", 0, "frames"); // a stream of rows: the total is not known
     while (true) {
         if (reader) {
             VKFACE_ASSIGN(std::optional<WeightFrame> frame, reader->next());
@@ -281,7 +283,9 @@ Result<void> runRender(const RenderOptions& o, const GlobalOptions& global) {
         VKFACE_ASSIGN(Image image, renderer.render(setup));
         VKFACE_TRY(output.write(image, frames));
         ++frames;
+        progress.update(frames);
     }
+    progress.finish();
     VKFACE_TRY(output.close(frames));
     fmt::print("rendered {} frame{} of {} ({} view, {}×{}) to {}\n", frames, frames == 1 ? "" : "s", avatar.mesh.name,
                viewKindName(view.kind), width, height, o.output);
@@ -315,7 +319,10 @@ void setupRender(CLI::App& cmd, GlobalOptions& global) {
         ->check(countIn(0, 2147483647));
     cmd.add_option("--slippage-scale", o.slippageScale, "scale of the slippage (1: ±2.5°, ±3 mm)")
         ->check(finiteIn(0, 10));
-    cmd.add_option("--output,-o", o.output, "out.png, frames_%05d.png, or out.avi/.mkv/.mp4");
+    cmd.add_option("-o,--out", o.output, "out.png, frames_%05d.png, or out.avi/.mkv/.mp4")->check(outputPath());
+    cmd.add_option("--output", o.output)
+        ->group("")
+        ->check(outputPath()); // the spelling before -o/--out, kept for old scripts
     cmd.add_option("--fps", o.fps, "video frame rate")->capture_default_str()->check(finiteIn(1, 1000));
     cmd.add_flag("--list-shapes", o.listShapes, "list the rig's shapes and exit");
     cmd.add_flag("--list-targets", o.listTargets, "list the avatar's targets and what drives them, and exit");

@@ -2,6 +2,7 @@
 // changing every frame. It first checks the output (the deformed vertices against Eq. 1 on the host, and an
 // image that is not empty and changes with the weights), then times, and prints medians with the device.
 #include "tools/commands.hpp"
+#include "tools/options.hpp"
 
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
@@ -175,10 +176,10 @@ void setupRenderBench(CLI::App& cmd, GlobalOptions& global) {
     cmd.description("Time the renderer: frames per second with all rig weights changing every frame");
     cmd.add_option("--avatar", o.avatars, "'reference' or glTF files (repeatable)")->capture_default_str();
     cmd.add_option("--view", o.view, "front, mouth or eye")->capture_default_str();
-    cmd.add_option("--width", o.width, "image width")->capture_default_str();
-    cmd.add_option("--height", o.height, "image height")->capture_default_str();
-    cmd.add_option("--frames", o.frames, "timed frames")->capture_default_str()->check(CLI::Range(1, 100000));
-    cmd.add_option("--warmup", o.warmup, "untimed frames first")->capture_default_str()->check(CLI::Range(0, 10000));
+    cmd.add_option("--width", o.width, "image width")->capture_default_str()->check(countIn(1, 8192));
+    cmd.add_option("--height", o.height, "image height")->capture_default_str()->check(countIn(1, 8192));
+    cmd.add_option("--frames", o.frames, "timed frames")->capture_default_str()->check(countIn(1, 100000));
+    cmd.add_option("--warmup", o.warmup, "untimed frames first")->capture_default_str()->check(countIn(0, 10000));
     cmd.callback([&global] {
         std::unique_ptr<DeviceContext> device = openDevice(global);
         if (!device) {

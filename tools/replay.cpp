@@ -6,7 +6,11 @@
 #include "capture/frame_image.hpp"
 #include "core/audio_file.hpp"
 #include "tools/commands.hpp"
+#include "tools/lib/progress.hpp"
+#include "tools/options.hpp"
 
+#include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <fmt/format.h>
 #include <mutex>
@@ -111,27 +115,54 @@ void replay(const ReplayOptions& o) {
                 std::filesystem::path(o.exportFrames) / fmt::format("{}_{:06}.png", name, f.sequence), f);
         };
     };
-    // The streams play together, each on its own thread, on the session's one clock.
+    // The streams play together, each on its own thread, on the session's one clock; this thread shows the
+    // records delivered so far (against the manifest's counts, in a complete session).
+    std::atomic<std::uint64_t> delivered{0};
+    std::atomic<int> running{0};
+    auto counted = [&delivered](auto onItem) {
+        return [&delivered, onItem](const auto& item) -> Result<void> {
+            delivered.fetch_add(1, std::memory_order_relaxed);
+            return onItem(item);
+        };
+    };
+    std::uint64_t total = 0;
+    for (capture::StreamId id :
+         {capture::StreamId::Mouth, capture::StreamId::Eye, capture::StreamId::Imu, capture::StreamId::Audio}) {
+        total += r.session.expectedRecords(id).value_or(0);
+    }
     StreamReport mouth, eye, imu, audio;
     std::vector<std::thread> threads;
+    auto start = [&](auto body) {
+        running.fetch_add(1);
+        threads.emplace_back([&running, body] {
+            body();
+            running.fetch_sub(1);
+        });
+    };
     if (r.mouth) {
-        threads.emplace_back(
-            [&] { mouth = play<capture::ReplayFrameSource, capture::Frame>(*r.mouth, framesTo("mouth")); });
+        start([&] { mouth = play<capture::ReplayFrameSource, capture::Frame>(*r.mouth, counted(framesTo("mouth"))); });
     }
     if (r.eye) {
-        threads.emplace_back([&] { eye = play<capture::ReplayFrameSource, capture::Frame>(*r.eye, framesTo("eye")); });
+        start([&] { eye = play<capture::ReplayFrameSource, capture::Frame>(*r.eye, counted(framesTo("eye"))); });
     }
     if (r.imu) {
-        threads.emplace_back([&] {
+        start([&] {
             imu = play<capture::ReplayImuSource, capture::ImuSample>(
-                *r.imu, [](const capture::ImuSample&) { return Result<void>(); });
+                *r.imu, counted([](const capture::ImuSample&) { return Result<void>(); }));
         });
     }
     if (r.audio) {
-        threads.emplace_back([&] {
+        start([&] {
             audio = play<capture::ReplayAudioSource, capture::AudioChunk>(
-                *r.audio, [](const capture::AudioChunk&) { return Result<void>(); });
+                *r.audio, counted([](const capture::AudioChunk&) { return Result<void>(); }));
         });
+    }
+    {
+        Progress progress("replaying", total, "records");
+        while (running.load() > 0) {
+            progress.update(delivered.load(std::memory_order_relaxed));
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
     }
     for (std::thread& t : threads) {
         t.join();
@@ -189,10 +220,10 @@ void setupReplay(CLI::App& cmd, GlobalOptions&) {
     static ReplayOptions o;
     cmd.description("Play a recorded session back, checking every record, and say what it holds");
     cmd.add_option("session", o.session, "The session folder")->required();
-    cmd.add_option("--speed", o.speed, "Playback speed relative to the recording")->check(CLI::PositiveNumber);
+    cmd.add_option("--speed", o.speed, "Playback speed relative to the recording")->check(finiteIn(0.01, 100));
     cmd.add_flag("--fast", o.fast, "As fast as possible, ignoring the recorded timing");
-    cmd.add_option("--export-frames", o.exportFrames, "Write every frame to this folder as PNG");
-    cmd.add_option("--export-audio", o.exportAudio, "Write the audio to this WAV file");
+    cmd.add_option("--export-frames", o.exportFrames, "Write every frame to this folder as PNG")->check(outputPath());
+    cmd.add_option("--export-audio", o.exportAudio, "Write the audio to this WAV file")->check(outputPath());
     cmd.callback([] { replay(o); });
 }
 

@@ -1,6 +1,7 @@
 // vkface view: shows an avatar in a window, animated by a CSV of rig weights (looped at its frame rate) or,
 // without one, by a tour of the rig's shapes, each rising and falling in turn.
 #include "tools/commands.hpp"
+#include "tools/options.hpp"
 
 #include "renderer/avatar.hpp"
 #include "renderer/gpu_avatar.hpp"
@@ -113,13 +114,15 @@ void setupView(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--avatar", o.avatar, "'reference' (the procedural head) or a .gltf/.glb file")
         ->capture_default_str();
     cmd.add_option("--mapping", o.mapping, "JSON file mapping a glTF avatar's target names to rig shapes");
-    cmd.add_option("--appearance-seed", o.appearanceSeed, "random appearance of the reference head (seed)");
+    cmd.add_option("--appearance-seed", o.appearanceSeed, "random appearance of the reference head (seed)")
+        ->check(countIn(-1, 2147483647));
     cmd.add_option("--weights", o.weights, "CSV of rig weights (frame,time,<shapes...>,neutral), looped");
-    cmd.add_option("--fps", o.fps, "frame rate of the CSV")->capture_default_str();
+    cmd.add_option("--fps", o.fps, "frame rate of the CSV")->capture_default_str()->check(finiteIn(1, 1000));
     cmd.add_option("--view", o.view, "front, mouth or eye")->capture_default_str();
-    cmd.add_option("--width", o.width, "window width")->capture_default_str()->check(CLI::Range(1, 8192));
-    cmd.add_option("--height", o.height, "window height")->capture_default_str()->check(CLI::Range(1, 8192));
-    cmd.add_option("--frames", o.frames, "close after this many frames (0: when the window is closed)");
+    cmd.add_option("--width", o.width, "window width")->capture_default_str()->check(countIn(1, 8192));
+    cmd.add_option("--height", o.height, "window height")->capture_default_str()->check(countIn(1, 8192));
+    cmd.add_option("--frames", o.frames, "close after this many frames (0: when the window is closed)")
+        ->check(countIn(0, 1'000'000'000));
     cmd.callback([&global] {
         if (Result<void> r = runView(o, global); !r) {
             fail(r.error().message);

@@ -1,6 +1,7 @@
 #include "tools/lib/timing.hpp"
 
 #include "engine/profiler.hpp"
+#include "tools/lib/progress.hpp"
 
 #include <algorithm>
 
@@ -30,9 +31,11 @@ Timing summarize(const std::vector<double>& ms) {
 Result<std::pair<Timing, Timing>> timeAlternating(std::size_t warmup, std::size_t runs,
                                                   const std::function<Result<void>()>& a,
                                                   const std::function<Result<void>()>& b) {
+    Progress progress("timing", warmup + runs, "runs"); // a run here is one of a and one of b
     for (std::size_t i = 0; i < warmup; ++i) {
         VKFACE_TRY(a());
         VKFACE_TRY(b());
+        progress.update(i + 1);
     }
     std::vector<double> msA, msB;
     for (std::size_t i = 0; i < runs; ++i) {
@@ -40,18 +43,22 @@ Result<std::pair<Timing, Timing>> timeAlternating(std::size_t warmup, std::size_
         VKFACE_ASSIGN(double tb, timeOnce(b));
         msA.push_back(ta);
         msB.push_back(tb);
+        progress.update(warmup + i + 1);
     }
     return std::pair{summarize(msA), summarize(msB)};
 }
 
 Result<Timing> timeRuns(std::size_t warmup, std::size_t runs, const std::function<Result<void>()>& body) {
+    Progress progress("timing", warmup + runs, "runs");
     for (std::size_t i = 0; i < warmup; ++i) {
         VKFACE_TRY(body());
+        progress.update(i + 1);
     }
     std::vector<double> ms;
     for (std::size_t i = 0; i < runs; ++i) {
         VKFACE_ASSIGN(double t, timeOnce(body));
         ms.push_back(t);
+        progress.update(warmup + i + 1);
     }
     return summarize(ms);
 }

@@ -1,0 +1,90 @@
+// One command-line convention in every command: numeric flags in a documented range (a negative count is
+// refused, not wrapped; NaN and infinity are refused), -o/--out for the output, a missing output folder
+// refused before any work with the path named, damaged input files ending in a run-time error that names
+// the file (never an internal error), and the conventions stated in `vkface --help`.
+#include "tests/cli/program.hpp"
+#include "tests/support/temp_dir.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace vkface::testing {
+namespace {
+
+constexpr int kRunTimeError = 1;
+constexpr int kUsageError = 2;
+
+void expectRefused(const std::vector<std::string>& args, int status, const std::string& named) {
+    const ProgramRun run = runVkface(args);
+    std::string command;
+    for (const std::string& a : args) {
+        command += a + " ";
+    }
+    EXPECT_EQ(run.status, status) << command << "\n" << run.output;
+    EXPECT_NE(run.output.find(named), std::string::npos)
+        << command << ": expected '" << named << "' in: " << run.output;
+}
+
+TEST(Conventions, EveryCommandsNumbersHaveARange) {
+    expectRefused({"align-bench", "--max-cells", "-1"}, kUsageError, "--max-cells");
+    expectRefused({"bench-capture", "--frames", "-1"}, kUsageError, "--frames");
+    expectRefused({"model", "init", "--seed", "-1", "-o", "m.onnx"}, kUsageError, "--seed");
+    expectRefused({"model", "fc", "--sizes", "-1,10", "-o", "m.onnx"}, kUsageError, "--sizes");
+    expectRefused({"record", "--duration", "nan", "-o", "s"}, kUsageError, "--duration");
+    expectRefused({"replay", "s", "--speed", "inf"}, kUsageError, "--speed");
+    expectRefused({"render-bench", "--warmup", "-1"}, kUsageError, "--warmup");
+    expectRefused({"view", "--fps", "nan"}, kUsageError, "--fps");
+}
+
+TEST(Conventions, TheOutputFlagIsDashODashDashOut) {
+    for (std::vector<std::string> command :
+         {std::vector<std::string>{"render"}, {"align"}, {"record"}, {"model", "init"}, {"model", "fc"}}) {
+        command.push_back("--help");
+        const ProgramRun run = runVkface(command);
+        EXPECT_EQ(run.status, 0) << command[0] << run.output;
+        EXPECT_NE(run.output.find("-o,--out"), std::string::npos) << command[0] << ": " << run.output;
+    }
+}
+
+TEST(Conventions, AMissingOutputFolderIsRefusedWithItsPath) {
+    TempDir dir;
+    const std::string missing = (dir / "no-such-folder").string();
+    expectRefused({"render", "--view", "mouth", "-o", missing + "/x.png"}, kUsageError, missing);
+    expectRefused({"render", "--view", "mouth", "--output", missing + "/x.png"}, kUsageError, missing); // old spelling
+    expectRefused({"align", "--reference", "r.wav", "-o", missing + "/x.csv"}, kUsageError, missing);
+    expectRefused({"model", "fc", "--sizes", "8,4", "-o", missing + "/fc.onnx"}, kUsageError, missing);
+    expectRefused({"record", "-o", missing + "/session"}, kUsageError, missing);
+    expectRefused({"replay", "s", "--export-audio", missing + "/a.wav"}, kUsageError, missing);
+    EXPECT_FALSE(std::filesystem::exists(missing));
+}
+
+TEST(Conventions, ARefusedFlagLeavesAnExistingOutputAsItWas) {
+    TempDir dir;
+    const std::filesystem::path model = dir / "fc.onnx";
+    std::ofstream(model, std::ios::binary) << "the user's old model";
+    expectRefused({"model", "fc", "--sizes", "-1,10", "-o", model.string()}, kUsageError, "--sizes");
+    EXPECT_EQ(fileBytes(model), "the user's old model");
+    EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
+}
+
+TEST(Conventions, ADamagedSessionIsARunTimeErrorNamingTheFile) {
+    TempDir dir;
+    // Fields of the wrong type once escaped as nlohmann::json::type_error (an "internal error", status 3).
+    std::ofstream(dir / "manifest.json") << R"({"format": 5, "version": "1", "streams": {}})";
+    expectRefused({"replay", dir.path().string(), "--fast"}, kRunTimeError, "manifest.json");
+    std::ofstream(dir / "manifest.json") << R"({"format": "vkface-session", "version": 1, "streams": {"imu": 7}})";
+    expectRefused({"replay", dir.path().string(), "--fast"}, kRunTimeError, "manifest.json");
+}
+
+TEST(Conventions, TheHelpStatesTheExitStatusesAndConventions) {
+    const ProgramRun run = runVkface({"--help"});
+    EXPECT_EQ(run.status, 0) << run.output;
+    for (const char* text :
+         {"Exit status: 0 success, 1 run-time error", "2 usage", "3 internal", "-o/--out", "OPENCV_LOG_LEVEL"}) {
+        EXPECT_NE(run.output.find(text), std::string::npos) << text << " in: " << run.output;
+    }
+}
+
+} // namespace
+} // namespace vkface::testing

@@ -1,0 +1,49 @@
+#include "tools/lib/progress.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <string>
+
+namespace vkface::tools {
+namespace {
+
+TEST(ProgressLine, CountsRateAndTimeLeft) {
+    EXPECT_EQ(progressLine("rendering", "frames", 120, 300, 4.0), "rendering: 120/300 frames, 30 frames/s, 6 s left");
+    EXPECT_EQ(progressLine("bench", "runs", 10, 0, 2.0), "bench: 10 runs, 5 runs/s");
+    EXPECT_EQ(progressLine("replay", "frames", 0, 100, 0.0), "replay: 0/100 frames");
+    EXPECT_EQ(progressLine("align", "files", 1, 201, 10.0), "align: 1/201 files, 0.1 files/s, 33 min 20 s left");
+    EXPECT_EQ(progressLine("align", "files", 300, 300, 10.0), "align: 300/300 files, 30 files/s");
+}
+
+std::string written(bool enabled) {
+    std::FILE* f = std::tmpfile();
+    {
+        Progress p("rendering", 3, "frames", f, enabled);
+        p.update(1);
+        p.update(2); // within 100 ms of the last line: not drawn
+        p.update(3); // the last item: drawn
+    }
+    std::rewind(f);
+    std::string text;
+    for (int c = std::fgetc(f); c != EOF; c = std::fgetc(f)) {
+        text += static_cast<char>(c);
+    }
+    std::fclose(f);
+    return text;
+}
+
+TEST(Progress, DrawsInPlaceAndClearsTheLine) {
+    const std::string text = written(true);
+    EXPECT_EQ(text.find("rendering: 1/3 frames"), 1u) << text;
+    EXPECT_EQ(text.find("2/3"), std::string::npos) << text;
+    EXPECT_NE(text.find("rendering: 3/3 frames"), std::string::npos) << text;
+    EXPECT_TRUE(text.ends_with("\r\x1b[K")) << text;
+}
+
+TEST(Progress, WritesNothingWhenNotATerminal) {
+    EXPECT_EQ(written(false), "");
+}
+
+} // namespace
+} // namespace vkface::tools
