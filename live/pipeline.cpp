@@ -563,14 +563,15 @@ RunSummary Run::summarize() {
     s.readback = readback_.summary();
     s.render = render_.summary();
     s.toSinks = toSinks_.summary();
-    s.endToEnd = endToEnd_.summary();
-    s.endToEndSent = anySends_;
+    // The sinks drain first: the records still queued add their latencies when they are sent.
     for (Sink& sink : sinks_) {
         const Result<void> finished = sink.queue->finish();
         const SinkCounts c = sink.queue->counts();
         s.sinks.push_back({sink.queue->name(), c.written, c.dropped,
                            finished ? std::nullopt : std::optional<std::string>(finished.error().message)});
     }
+    s.endToEnd = endToEnd_.summary();
+    s.endToEndSent = anySends_;
     if (videoQueue_) {
         const Result<void> finished = videoQueue_->finish();
         const SinkCounts c = videoQueue_->counts();
