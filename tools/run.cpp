@@ -212,14 +212,9 @@ Result<void> runLive(RunOptions o, const GlobalOptions& global) {
     options.window = o.window;
     options.seconds = synthetic ? 0.0 : std::max(0.0, o.seconds); // the synthetic source ends by itself
     const bool tty = isatty(fileno(stderr)) != 0;
-    if (!o.quiet) {
-        options.status = [tty](const std::string& line) {
-            if (tty) {
-                fmt::print(stderr, "\r\033[K{}", line);
-            } else {
-                fmt::print(stderr, "{}\n", line);
-            }
-        };
+    // The status line is for a person watching a terminal; redirected output gets the summary only.
+    if (!o.quiet && tty) {
+        options.status = [](const std::string& line) { fmt::print(stderr, "\r\033[K{}", line); };
     }
     options.say = [tty](const std::string& text) { fmt::print(stderr, "{}vkface: {}\n", tty ? "\r\033[K" : "", text); };
 
