@@ -3,6 +3,7 @@
 // paper's data path: a reference session's labels carried to a subject's by `vkface align`, then
 // `vkface dataset from-session`.
 #include "tools/commands.hpp"
+#include "tools/lib/shared_data.hpp"
 
 #include "align/audio.hpp"
 #include "align/speech_corpus.hpp"
@@ -35,7 +36,7 @@ struct SynthOptions {
     std::uint32_t sentences = 10;
     std::uint32_t scriptSeed = 1;
     int repetitions = 2;
-    std::string sentenceFile = "../shared/data/harvard-sentences.txt";
+    std::string sentenceFile = sharedData("data/harvard-sentences.txt").string();
     std::string cameras = "mouth,eye";
     std::uint64_t frames = 0;   // at most this many mouth frames in all (0: the whole performances)
     double seconds = 0;         // at most this long of each performance (0: the whole)

@@ -10,6 +10,7 @@
 #include "synth/performance.hpp"
 #include "synth/transfer_study.hpp"
 #include "tools/commands.hpp"
+#include "tools/lib/shared_data.hpp"
 
 #include <fmt/format.h>
 
@@ -25,7 +26,7 @@ struct TransferArguments {
     std::uint32_t sentences = 10;
     std::uint32_t firstSentence = 0;
     std::uint32_t reference = 0; // training identity index
-    std::string sentencesFile = "../shared/data/harvard-sentences.txt";
+    std::string sentencesFile = sharedData("data/harvard-sentences.txt").string();
 };
 
 constexpr double kFps = 30;
