@@ -9,7 +9,7 @@
 
 layout(local_size_x = VKFACE_WG_TRAIN) in;
 
-VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/training.h
+VKFACE_MAXPOOL2D_CONSTANTS(VKFACE_SPEC_DECLARE) // the forward pass's geometry (kernels/config.h)
 
 layout(std430, binding = 0) readonly buffer Input { float x[]; };
 layout(std430, binding = 1) readonly buffer GradOut { float dy[]; };

@@ -146,21 +146,7 @@ VKFACE_KERNEL_CONSTANTS(LossConstants, VKFACE_LOSS_CONSTANTS)
     X(1, uint, KIND, 0) /* 0 ReLU, 1 sigmoid (as activation.comp) */
 VKFACE_KERNEL_CONSTANTS(ActivationBackwardConstants, VKFACE_ACTIVATION_BACKWARD_CONSTANTS)
 
-#define VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(X)                                                                         \
-    X(0, uint, CHANNELS, 1)                                                                                            \
-    X(1, uint, H_IN, 1)                                                                                                \
-    X(2, uint, W_IN, 1)                                                                                                \
-    X(3, uint, H_OUT, 1)                                                                                               \
-    X(4, uint, W_OUT, 1)                                                                                               \
-    X(5, uint, K_H, 2)                                                                                                 \
-    X(6, uint, K_W, 2)                                                                                                 \
-    X(7, uint, STRIDE_H, 2)                                                                                            \
-    X(8, uint, STRIDE_W, 2)                                                                                            \
-    X(9, int, PAD_TOP, 0)                                                                                              \
-    X(10, int, PAD_LEFT, 0)                                                                                            \
-    X(11, uint, DIL_H, 1)                                                                                              \
-    X(12, uint, DIL_W, 1)
-VKFACE_KERNEL_CONSTANTS(MaxPool2dBackwardConstants, VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS)
+// maxpool2d_backward reads the forward pass's geometry: VKFACE_MAXPOOL2D_CONSTANTS (config.h).
 
 #define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
     X(0, uint, CHANNELS, 1)                                                                                            \

@@ -46,6 +46,22 @@ Result<void> validate(const MaxPool2dConfig& c) {
     return {};
 }
 
+kernels::MaxPool2dConstants specialization(const MaxPool2dConfig& c) {
+    return {.CHANNELS = c.channels,
+            .H_IN = c.inHeight,
+            .W_IN = c.inWidth,
+            .H_OUT = c.outHeight(),
+            .W_OUT = c.outWidth(),
+            .K_H = c.kernelH,
+            .K_W = c.kernelW,
+            .STRIDE_H = c.strideH,
+            .STRIDE_W = c.strideW,
+            .PAD_TOP = static_cast<std::int32_t>(c.padTop),
+            .PAD_LEFT = static_cast<std::int32_t>(c.padLeft),
+            .DIL_H = c.dilationH,
+            .DIL_W = c.dilationW};
+}
+
 Result<MaxPool2d> MaxPool2d::create(DeviceContext& device, const MaxPool2dConfig& config, std::string_view name) {
     if (Result<void> valid = validate(config); !valid) {
         return std::move(valid).error().context(name);
@@ -53,20 +69,7 @@ Result<MaxPool2d> MaxPool2d::create(DeviceContext& device, const MaxPool2dConfig
     MaxPool2d op;
     op.config_ = config;
     op.name_ = name;
-    const MaxPool2dConfig& c = config;
-    const kernels::MaxPool2dConstants constants{.CHANNELS = c.channels,
-                                                .H_IN = c.inHeight,
-                                                .W_IN = c.inWidth,
-                                                .H_OUT = c.outHeight(),
-                                                .W_OUT = c.outWidth(),
-                                                .K_H = c.kernelH,
-                                                .K_W = c.kernelW,
-                                                .STRIDE_H = c.strideH,
-                                                .STRIDE_W = c.strideW,
-                                                .PAD_TOP = static_cast<std::int32_t>(c.padTop),
-                                                .PAD_LEFT = static_cast<std::int32_t>(c.padLeft),
-                                                .DIL_H = c.dilationH,
-                                                .DIL_W = c.dilationW};
+    const kernels::MaxPool2dConstants constants = specialization(config);
     VKFACE_ASSIGN(op.pipeline_,
                   ComputePipeline::create(device, {.kernel = "maxpool2d",
                                                    .constants = constants.values(),

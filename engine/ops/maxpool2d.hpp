@@ -3,6 +3,7 @@
 #pragma once
 
 #include "engine/recorder.hpp"
+#include "kernels/config.h"
 
 namespace vkface::ops {
 
@@ -21,6 +22,8 @@ struct MaxPool2dConfig {
 };
 
 Result<void> validate(const MaxPool2dConfig& config);
+// The kernels' specialization constants for `config` (maxpool2d and maxpool2d_backward share them).
+kernels::MaxPool2dConstants specialization(const MaxPool2dConfig& config);
 
 class MaxPool2d {
 public:
