@@ -1,0 +1,7 @@
+if(NOT TARGET vkface_train)
+    return()
+endif()
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+if(sources)
+    vkface_test_binary(train_tests SOURCES ${sources} LIBS vkface_train)
+endif()
