@@ -44,7 +44,7 @@ set_target_properties(vkface_volk PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # Modules, in dependency order (ARCHITECTURE.md: who may use whom). tools/ links whichever exist.
 # VKFACE_SKIP_MODULES (a developer setting) leaves modules out of a build folder, with their tests.
-set(VKFACE_MODULES core rig kernels engine face renderer capture align synth stream train live)
+set(VKFACE_MODULES core rig kernels engine face api renderer capture align synth stream train live)
 set(VKFACE_SKIP_MODULES "" CACHE STRING "Modules to leave out of this build (developer setting)")
 foreach(module IN LISTS VKFACE_MODULES)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST VKFACE_SKIP_MODULES)
@@ -52,6 +52,7 @@ foreach(module IN LISTS VKFACE_MODULES)
     endif()
 endforeach()
 add_subdirectory(tools)
+include(Library) # libvkface, its headers and its install rules (docs/DEVELOPING.md)
 
 if(VKFACE_BUILD_TESTS)
     enable_testing()

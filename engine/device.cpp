@@ -80,7 +80,9 @@ Validation validationFromEnvironment(Validation requested) {
     return requested;
 }
 
-std::filesystem::path resolveCacheDir(const std::filesystem::path& requested) {
+} // namespace
+
+std::filesystem::path DeviceContext::resolveCacheDir(const std::filesystem::path& requested) {
     if (!requested.empty()) {
         return requested;
     }
@@ -95,8 +97,6 @@ std::filesystem::path resolveCacheDir(const std::filesystem::path& requested) {
     }
     return "none";
 }
-
-} // namespace
 
 Result<std::unique_ptr<DeviceContext>> DeviceContext::create(const DeviceOptions& options) {
     VKFACE_TRY(initializeLoader(options.loaderPath));
@@ -222,6 +222,7 @@ Result<void> DeviceContext::createInstance(const DeviceOptions& options) {
     VkInstance instance = VK_NULL_HANDLE;
     VK_TRY(vkCreateInstance(&info, nullptr, &instance), "creating the Vulkan instance");
     instance_ = UniqueInstance(instance);
+    instanceHandle_ = instance;
     volkLoadInstance(instance);
 
     if (validation_ != Validation::Off) {
@@ -235,13 +236,13 @@ Result<void> DeviceContext::createInstance(const DeviceOptions& options) {
 
 Result<void> DeviceContext::choosePhysicalDevice(const DeviceOptions& options) {
     std::uint32_t count = 0;
-    VkResult r = vkEnumeratePhysicalDevices(instance_.get(), &count, nullptr);
+    VkResult r = vkEnumeratePhysicalDevices(instanceHandle_, &count, nullptr);
     if (r != VK_SUCCESS && r != VK_INCOMPLETE) {
         return vkError(r, "listing Vulkan devices");
     }
     std::vector<VkPhysicalDevice> devices(count);
     if (count > 0) {
-        VK_TRY(vkEnumeratePhysicalDevices(instance_.get(), &count, devices.data()), "listing Vulkan devices");
+        VK_TRY(vkEnumeratePhysicalDevices(instanceHandle_, &count, devices.data()), "listing Vulkan devices");
     }
     std::vector<PhysicalDeviceInfo> infos;
     for (VkPhysicalDevice device : devices) {
@@ -276,7 +277,7 @@ Result<void> DeviceContext::choosePhysicalDevice(const DeviceOptions& options) {
     return {};
 }
 
-Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
+void DeviceContext::readProperties(std::uint64_t memoryBudgetBytes) {
     VkPhysicalDeviceDriverProperties driver{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES};
     VkPhysicalDeviceVulkan11Properties props11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_PROPERTIES};
     props11.pNext = &driver;
@@ -304,8 +305,12 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
                                    (props11.subgroupSupportedOperations & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);
     limits_.timestampPeriodNs = l.timestampPeriod;
     limits_.deviceLocalHeapBytes = info_.deviceLocalBytes;
-    memoryBudget_ = options.memoryBudgetBytes ? options.memoryBudgetBytes : info_.deviceLocalBytes;
+    memoryBudget_ = memoryBudgetBytes ? memoryBudgetBytes : info_.deviceLocalBytes;
+    timestampComputeAndGraphics_ = l.timestampComputeAndGraphics;
+}
 
+Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
+    readProperties(options.memoryBudgetBytes);
     std::uint32_t familyCount = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(physicalDevice_, &familyCount, nullptr);
     std::vector<VkQueueFamilyProperties> families(familyCount);
@@ -316,7 +321,7 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
             break;
         }
     }
-    features_.timestamps = l.timestampComputeAndGraphics && families[queueFamily_].timestampValidBits > 0;
+    features_.timestamps = timestampComputeAndGraphics_ && families[queueFamily_].timestampValidBits > 0;
 
     // Optional features: only what some shader uses. fp16 arithmetic is the roofline's fp16 kernel's (network
     // kernels unpack fp16 and int8 weights from 32-bit words, which needs no feature).
@@ -363,30 +368,40 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     VkDevice device = VK_NULL_HANDLE;
     VK_TRY(vkCreateDevice(physicalDevice_, &info, nullptr, &device), "creating the Vulkan device");
     device_ = UniqueDevice(device);
+    deviceHandle_ = device;
     vkGetDeviceQueue(device, queueFamily_, 0, &queue_);
 
-    setName(device_.get(), VK_OBJECT_TYPE_DEVICE, "vkface device");
+    setName(deviceHandle_, VK_OBJECT_TYPE_DEVICE, "vkface device");
     setName(queue_, VK_OBJECT_TYPE_QUEUE, "vkface queue (compute + graphics)");
+    return createOwnObjects();
+}
 
+Result<void> DeviceContext::createOwnObjects() {
     VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
     poolInfo.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT | VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
     poolInfo.queueFamilyIndex = queueFamily_;
     VkCommandPool pool = VK_NULL_HANDLE;
-    VK_TRY(vkCreateCommandPool(device_.get(), &poolInfo, nullptr, &pool), "creating a command pool");
-    commandPool_ = UniqueCommandPool(device_.get(), pool);
+    VK_TRY(vkCreateCommandPool(deviceHandle_, &poolInfo, nullptr, &pool), "creating a command pool");
+    commandPool_ = UniqueCommandPool(deviceHandle_, pool);
     setName(pool, VK_OBJECT_TYPE_COMMAND_POOL, "one-time submissions");
 
     VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
     VkFence fence = VK_NULL_HANDLE;
-    VK_TRY(vkCreateFence(device_.get(), &fenceInfo, nullptr, &fence), "creating a fence");
-    fence_ = UniqueFence(device_.get(), fence);
+    VK_TRY(vkCreateFence(deviceHandle_, &fenceInfo, nullptr, &fence), "creating a fence");
+    fence_ = UniqueFence(deviceHandle_, fence);
     setName(fence, VK_OBJECT_TYPE_FENCE, "one-time submissions");
     return {};
 }
 
 DeviceContext::~DeviceContext() {
-    if (device_) {
-        vkDeviceWaitIdle(device_.get());
+    if (deviceHandle_) {
+        if (device_) {
+            vkDeviceWaitIdle(deviceHandle_);
+        } else {
+            // Not vkDeviceWaitIdle: that would need every queue of the application's device locked.
+            std::lock_guard lock(*queueLock_);
+            vkQueueWaitIdle(queue_);
+        }
         if (Result<void> saved = savePipelineCache(); !saved) {
             std::fprintf(stderr, "vkface: warning: %s\n", saved.error().message.c_str());
         }
@@ -408,22 +423,22 @@ void DeviceContext::setName(VkObjectType type, std::uint64_t handle, std::string
     info.objectType = type;
     info.objectHandle = handle;
     info.pObjectName = text.c_str();
-    vkSetDebugUtilsObjectNameEXT(device_.get(), &info);
+    vkSetDebugUtilsObjectNameEXT(deviceHandle_, &info);
 }
 
 Result<void> DeviceContext::queueSubmit(const VkSubmitInfo& submit, VkFence fence, std::string_view what) {
-    std::lock_guard lock(queueMutex_);
+    std::lock_guard lock(*queueLock_);
     VK_TRY(vkQueueSubmit(queue_, 1, &submit, fence), fmt::format("submitting {}", what));
     return {};
 }
 
 VkResult DeviceContext::queuePresent(const VkPresentInfoKHR& present) {
-    std::lock_guard lock(queueMutex_);
+    std::lock_guard lock(*queueLock_);
     return vkQueuePresentKHR(queue_, &present);
 }
 
 Result<void> DeviceContext::waitFence(VkFence fence, std::string_view what) {
-    VkResult r = vkWaitForFences(device_.get(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
+    VkResult r = vkWaitForFences(deviceHandle_, 1, &fence, VK_TRUE, kFenceTimeoutNs);
     if (r == VK_TIMEOUT) {
         return makeError(
             fmt::format("{} did not finish within {} s; the device may be hung", what, kFenceTimeoutNs / 1000000000ull),
@@ -439,13 +454,13 @@ Result<void> DeviceContext::submitAndWait(const std::function<void(VkCommandBuff
     alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     alloc.commandBufferCount = 1;
     VkCommandBuffer cmd = VK_NULL_HANDLE;
-    VK_TRY(vkAllocateCommandBuffers(device_.get(), &alloc, &cmd), "allocating a command buffer");
+    VK_TRY(vkAllocateCommandBuffers(deviceHandle_, &alloc, &cmd), "allocating a command buffer");
     struct FreeOnExit {
         VkDevice device;
         VkCommandPool pool;
         VkCommandBuffer cmd;
         ~FreeOnExit() { vkFreeCommandBuffers(device, pool, 1, &cmd); }
-    } freeOnExit{device_.get(), commandPool_.get(), cmd};
+    } freeOnExit{deviceHandle_, commandPool_.get(), cmd};
 
     VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -454,7 +469,7 @@ Result<void> DeviceContext::submitAndWait(const std::function<void(VkCommandBuff
     VK_TRY(vkEndCommandBuffer(cmd), fmt::format("recording {}", what));
 
     VkFence fence = fence_.get();
-    VK_TRY(vkResetFences(device_.get(), 1, &fence), "resetting a fence");
+    VK_TRY(vkResetFences(deviceHandle_, 1, &fence), "resetting a fence");
     VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
     submit.commandBufferCount = 1;
     submit.pCommandBuffers = &cmd;

@@ -1,9 +1,11 @@
 // DeviceContext: the one Vulkan instance, physical device, device, queue and pipeline cache of a process.
-// The application creates it and lends it by reference to the engine and the renderer; neither owns it and
-// there is no global device. It outlives every object created from it.
+// The application creates it (create()), or makes it from the Vulkan objects it already has (adopt()), and
+// lends it by reference to the engine and the renderer; neither owns it and there is no global device. It
+// outlives every object created from it.
 //
 // Thread safety: the queue is shared by compute and graphics; submissions go through queueSubmit(), which
-// serialises them. submitAndWait() uses one internal command pool and is for one thread at a time.
+// serialises them (with an adopted device, under the application's queue mutex when it gave one).
+// submitAndWait() uses one internal command pool and is for one thread at a time.
 #pragma once
 
 #include "core/result.hpp"
@@ -54,6 +56,29 @@ struct DeviceOptions {
     std::function<void(const ValidationMessage&)> onValidationMessage;
 };
 
+// An application's own Vulkan objects, for DeviceContext::adopt. vkface destroys none of them (it destroys only
+// what it creates on the device: its command pool, fence, pipeline cache, buffers and pipelines), and they must
+// outlive the context. Vulkan cannot be asked what was enabled on a device, so the application says it.
+struct AdoptedDevice {
+    VkInstance instance = VK_NULL_HANDLE;
+    VkPhysicalDevice physicalDevice = VK_NULL_HANDLE;
+    VkDevice device = VK_NULL_HANDLE;
+    std::uint32_t queueFamily = 0; // a family with compute
+    std::uint32_t queueIndex = 0;
+    std::uint32_t apiVersion = 0; // the instance's VkApplicationInfo::apiVersion; vkface needs 1.2
+    // The VkPhysicalDeviceFeatures2 chain given to vkCreateDevice (its pNext), and the enabled extensions.
+    const VkPhysicalDeviceFeatures2* enabledFeatures = nullptr;
+    std::vector<std::string> instanceExtensions;
+    std::vector<std::string> deviceExtensions;
+    // The loader entry point the application uses (e.g. from OpenXR); null: the system's libvulkan.so.1.
+    PFN_vkGetInstanceProcAddr getInstanceProcAddr = nullptr;
+    // Locked around each vkface use of the queue. Null: the application promises not to use the queue (nor
+    // vkDeviceWaitIdle) while a vkface call runs, e.g. by calling vkface from its render thread.
+    std::mutex* queueMutex = nullptr;
+    std::filesystem::path pipelineCacheDir; // as DeviceOptions::pipelineCacheDir
+    std::uint64_t memoryBudgetBytes = 0;    // as DeviceOptions::memoryBudgetBytes
+};
+
 struct DeviceFeatures {
     bool fp16Arithmetic = false; // shaderFloat16 enabled
     bool timestamps = false;     // timestamps valid on the compute/graphics queue
@@ -84,14 +109,20 @@ struct MemoryStats {
 class DeviceContext {
 public:
     static Result<std::unique_ptr<DeviceContext>> create(const DeviceOptions& options = {});
+    // Works on the application's device (device_adopt.cpp). Refused, naming each missing item, when the
+    // Vulkan version, a required feature or a required extension is not there: requiredAdoptedFeatures().
+    static Result<std::unique_ptr<DeviceContext>> adopt(const AdoptedDevice& adopted);
+    // The device features an adopted device must have enabled, by their Vulkan names.
+    static std::vector<std::string> requiredAdoptedFeatures();
 
     DeviceContext(const DeviceContext&) = delete;
     DeviceContext& operator=(const DeviceContext&) = delete;
     ~DeviceContext();
 
-    VkInstance instance() const { return instance_.get(); }
+    VkInstance instance() const { return instanceHandle_; }
     VkPhysicalDevice physicalDevice() const { return physicalDevice_; }
-    VkDevice device() const { return device_.get(); }
+    VkDevice device() const { return deviceHandle_; }
+    bool adopted() const { return !device_ && deviceHandle_ != VK_NULL_HANDLE; }
     VkQueue queue() const { return queue_; }
     std::uint32_t queueFamily() const { return queueFamily_; }
     VkPipelineCache pipelineCache() const { return pipelineCache_.get(); }
@@ -139,7 +170,12 @@ private:
     Result<void> createInstance(const DeviceOptions& options);
     Result<void> choosePhysicalDevice(const DeviceOptions& options);
     Result<void> createDevice(const DeviceOptions& options);
+    // What both create() and adopt() read of the physical device, and the objects vkface owns on the device.
+    void readProperties(std::uint64_t memoryBudgetBytes);
+    Result<void> createOwnObjects();
     Result<void> createPipelineCache(); // from cacheDir_ (engine/device_pipeline_cache.cpp)
+    // DeviceOptions::pipelineCacheDir, else VKFACE_CACHE_DIR, else the user's cache folder.
+    static std::filesystem::path resolveCacheDir(const std::filesystem::path& requested);
     static VKAPI_ATTR VkBool32 VKAPI_CALL onDebugMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                          VkDebugUtilsMessageTypeFlagsEXT types,
                                                          const VkDebugUtilsMessengerCallbackDataEXT* data, void* self);
@@ -149,7 +185,9 @@ private:
     Validation validation_ = Validation::Off;
 
     // Owners are destroyed in reverse order of declaration: the device's objects (below), the device, the
-    // messenger, the instance.
+    // messenger, the instance. An adopted context leaves instance_, messenger_ and device_ empty.
+    VkInstance instanceHandle_ = VK_NULL_HANDLE;
+    VkDevice deviceHandle_ = VK_NULL_HANDLE;
     UniqueInstance instance_;
     UniqueDebugMessenger messenger_;
     VkPhysicalDevice physicalDevice_ = VK_NULL_HANDLE;
@@ -159,6 +197,7 @@ private:
     PhysicalDeviceInfo info_;
     std::string driverName_;
     VkDriverId driverId_ = VkDriverId(0);
+    bool timestampComputeAndGraphics_ = false;
     std::uint8_t pipelineCacheUuid_[VK_UUID_SIZE] = {};
     std::uint32_t vendorId_ = 0;
     std::uint32_t deviceId_ = 0;
@@ -169,6 +208,7 @@ private:
     std::filesystem::path pipelineCachePath_;
 
     std::mutex queueMutex_;
+    std::mutex* queueLock_ = &queueMutex_; // the application's, for an adopted device that has one
     std::uint64_t memoryBudget_ = 0;
     std::atomic<std::uint64_t> memoryCurrent_{0};
     std::atomic<std::uint64_t> memoryPeak_{0};

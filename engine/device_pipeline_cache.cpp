@@ -47,8 +47,8 @@ Result<void> DeviceContext::createPipelineCache() {
     info.initialDataSize = data.size();
     info.pInitialData = data.empty() ? nullptr : data.data();
     VkPipelineCache cache = VK_NULL_HANDLE;
-    VK_TRY(vkCreatePipelineCache(device_.get(), &info, nullptr, &cache), "creating the pipeline cache");
-    pipelineCache_ = UniquePipelineCache(device_.get(), cache);
+    VK_TRY(vkCreatePipelineCache(deviceHandle_, &info, nullptr, &cache), "creating the pipeline cache");
+    pipelineCache_ = UniquePipelineCache(deviceHandle_, cache);
     setName(cache, VK_OBJECT_TYPE_PIPELINE_CACHE, "vkface pipeline cache");
     return {};
 }
@@ -58,9 +58,9 @@ Result<void> DeviceContext::savePipelineCache() {
         return {};
     }
     std::size_t size = 0;
-    VK_TRY(vkGetPipelineCacheData(device_.get(), pipelineCache_.get(), &size, nullptr), "reading the pipeline cache");
+    VK_TRY(vkGetPipelineCacheData(deviceHandle_, pipelineCache_.get(), &size, nullptr), "reading the pipeline cache");
     std::vector<char> data(size);
-    VK_TRY(vkGetPipelineCacheData(device_.get(), pipelineCache_.get(), &size, data.data()),
+    VK_TRY(vkGetPipelineCacheData(deviceHandle_, pipelineCache_.get(), &size, data.data()),
            "reading the pipeline cache");
     std::error_code ec;
     std::filesystem::create_directories(cacheDir_, ec);

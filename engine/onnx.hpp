@@ -17,6 +17,11 @@
 // Every error says what is wrong and names the node or tensor; no input makes import crash, and memory
 // stays proportional to the size of the file.
 //
+// Output names also travel as the metadata key blendshape_names, a JSON array of strings (the key Baballonia
+// and other face-tracking tools read): export writes it from Graph::metadata's vkface.output_names, and import
+// turns it back into vkface.output_names (a model from elsewhere may carry only blendshape_names; one that
+// carries both must have them agree), so it never appears in Graph::metadata itself.
+//
 // Export writes ir_version 7 and opset 13 (ai.onnx), producer "vkface", float weights as raw_data, the batch
 // dimension of inputs and outputs as the dim_param "batch", and Graph::metadata as metadata_props. An output
 // without dims gets the shape the planner infers (other readers, OpenCV among them, need it); one of a graph
@@ -37,6 +42,7 @@ inline constexpr std::int64_t kOnnxExportOpset = 13;
 inline constexpr std::int64_t kOnnxExportIrVersion = 7;
 inline constexpr std::int64_t kOnnxMinOpset = 7;
 inline constexpr std::int64_t kOnnxMaxOpset = 21;
+inline constexpr const char* kOnnxBlendshapeNames = "blendshape_names";
 
 Result<graph::Graph> importOnnx(std::span<const std::byte> bytes);
 // Errors are prefixed with the path.

@@ -9,6 +9,7 @@
 #include <climits>
 #include <cstring>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 namespace vkface {
 
@@ -115,9 +116,18 @@ Result<std::vector<std::byte>> exportOnnx(const graph::Graph& g) {
     opset->set_domain("");
     opset->set_version(kOnnxExportOpset);
     for (const auto& [key, value] : g.metadata) {
+        if (key == kOnnxBlendshapeNames) {
+            return makeError(fmt::format("the graph's metadata has '{}' of its own; export writes it from '{}'",
+                                         kOnnxBlendshapeNames, graph::kMetaOutputNames));
+        }
         onnx::StringStringEntryProto* entry = model.add_metadata_props();
         entry->set_key(key);
         entry->set_value(value);
+    }
+    if (auto names = g.metadata.find(graph::kMetaOutputNames); names != g.metadata.end()) {
+        onnx::StringStringEntryProto* entry = model.add_metadata_props();
+        entry->set_key(kOnnxBlendshapeNames);
+        entry->set_value(nlohmann::json(graph::splitNames(names->second)).dump());
     }
     onnx::GraphProto* og = model.mutable_graph();
     og->set_name(g.name);

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <set>
 
 namespace vkface {
@@ -429,6 +430,40 @@ Result<graph::Graph> readGraph(const onnx::GraphProto& og) {
 
 } // namespace
 
+namespace {
+
+// blendshape_names (onnx.hpp) into vkface.output_names.
+Result<void> readBlendshapeNames(std::map<std::string, std::string>& metadata) {
+    auto found = metadata.find(kOnnxBlendshapeNames);
+    if (found == metadata.end()) {
+        return {};
+    }
+    std::vector<std::string> names;
+    try {
+        names = nlohmann::json::parse(found->second).get<std::vector<std::string>>();
+    } catch (const nlohmann::json::exception&) {
+        return makeError(fmt::format("the metadata '{}' must be a JSON array of strings, such as [\"jawOpen\"]",
+                                     kOnnxBlendshapeNames));
+    }
+    for (const std::string& name : names) {
+        if (name.empty() || name.find(',') != std::string::npos) {
+            return makeError(fmt::format("the metadata '{}' holds the name '{}'; names must be non-empty and have no "
+                                         "comma",
+                                         kOnnxBlendshapeNames, name));
+        }
+    }
+    const std::string joined = graph::joinNames(names);
+    metadata.erase(found);
+    auto [ours, added] = metadata.emplace(graph::kMetaOutputNames, joined);
+    if (!added && ours->second != joined) {
+        return makeError(fmt::format("the metadata '{}' ({}) and '{}' ({}) name different outputs",
+                                     kOnnxBlendshapeNames, joined, graph::kMetaOutputNames, ours->second));
+    }
+    return {};
+}
+
+} // namespace
+
 Result<graph::Graph> importOnnx(std::span<const std::byte> bytes) {
     if (bytes.empty()) {
         return makeError("the model is empty (0 bytes)");
@@ -451,6 +486,7 @@ Result<graph::Graph> importOnnx(std::span<const std::byte> bytes) {
             return makeError(fmt::format("the metadata key '{}' appears twice", entry.key()));
         }
     }
+    VKFACE_TRY(readBlendshapeNames(g.metadata));
     return g;
 }
 

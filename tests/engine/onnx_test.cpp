@@ -123,7 +123,7 @@ TEST(Onnx, ExportIsAValidOnnxModelAndSaysWhoWroteIt) {
     EXPECT_EQ(m.graph().input(0).type().tensor_type().shape().dim(0).dim_param(), "batch");
     EXPECT_EQ(m.graph().input(0).type().tensor_type().shape().dim(3).dim_value(), 11);
     EXPECT_TRUE(m.graph().initializer(0).has_raw_data());
-    EXPECT_EQ(m.metadata_props_size(), 3);
+    EXPECT_EQ(m.metadata_props_size(), 4); // vkface's three and blendshape_names (onnx.hpp)
 }
 
 TEST(Onnx, ExportRejectsWeightsThatDoNotFitTheirShape) {
