@@ -4,6 +4,7 @@
 #include "vkface/vkface.hpp"
 
 #include "engine/device.hpp"
+#include "engine/memory.hpp"
 #include "engine/onnx.hpp"
 #include "face/face_model.hpp"
 #include "rig/rig.hpp"
@@ -21,6 +22,25 @@ Status toStatus(const Error& e) {
 }
 Status toStatus(const Result<void>& r) {
     return r ? Status() : toStatus(r.error());
+}
+
+// Waits on the host for the application's timeline value; a null semaphore is no wait.
+Status waitFor(VkDevice device, const TimelinePoint& point, const char* what) {
+    if (!point.semaphore) {
+        return {};
+    }
+    VkSemaphoreWaitInfo wait{VK_STRUCTURE_TYPE_SEMAPHORE_WAIT_INFO};
+    wait.semaphoreCount = 1;
+    wait.pSemaphores = &point.semaphore;
+    wait.pValues = &point.value;
+    const VkResult r = vkWaitSemaphores(device, &wait, kSemaphoreTimeoutNs);
+    if (r == VK_TIMEOUT) {
+        return Status(fmt::format("the application's timeline semaphore did not reach {} within {} s ({}); is the "
+                                  "work that signals it submitted?",
+                                  point.value, kSemaphoreTimeoutNs / 1000000000ull, what),
+                      r);
+    }
+    return r == VK_SUCCESS ? Status() : toStatus(vkError(r, "waiting for the application's timeline semaphore"));
 }
 
 ops::PixelFormat toPixelFormat(PixelFormat f) {
@@ -164,23 +184,53 @@ Status FaceTracker::setFrames(std::span<const std::uint8_t> mouth, std::span<con
     return toStatus(model_->setFrames(mouth, eye));
 }
 
+Status FaceTracker::setFrames(const BufferRange& mouth, const BufferRange& eye, const TimelinePoint& ready) {
+    if (!mouth.buffer || !eye.buffer || mouth.size == 0 || eye.size == 0) {
+        return Status("setFrames from buffers needs the application's mouth and eye buffers, each with a size");
+    }
+    DeviceContext& device = *device_->context_;
+    if (Status s = waitFor(device.device(), ready, "the frames' ready point"); !s) {
+        return s;
+    }
+    const VkDeviceSize bytes = mouth.size + eye.size;
+    if (!frameStaging_ || frameStaging_->size() < bytes) {
+        Result<Buffer> staging = Buffer::create(device, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::Readback,
+                                                "frames from the application's buffers");
+        if (!staging) {
+            return toStatus(staging.error());
+        }
+        frameStaging_ = std::make_unique<Buffer>(std::move(*staging));
+    }
+    const VkBuffer staging = frameStaging_->handle();
+    Result<void> copied = device.submitAndWait(
+        [&](VkCommandBuffer cmd) {
+            // The application's writes: by earlier commands on this queue, or by the host before the submission.
+            VkMemoryBarrier in{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            in.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
+            in.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &in, 0,
+                                 nullptr, 0, nullptr);
+            const VkBufferCopy mouthRegion{mouth.offset, 0, mouth.size}, eyeRegion{eye.offset, mouth.size, eye.size};
+            vkCmdCopyBuffer(cmd, mouth.buffer, staging, 1, &mouthRegion);
+            vkCmdCopyBuffer(cmd, eye.buffer, staging, 1, &eyeRegion);
+            VkMemoryBarrier out{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            out.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+            out.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+            vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &out, 0,
+                                 nullptr, 0, nullptr);
+        },
+        "copying the application's frames");
+    if (!copied) {
+        return toStatus(copied.error());
+    }
+    const auto* bytesIn = static_cast<const std::uint8_t*>(frameStaging_->mapped());
+    return setFrames(std::span(bytesIn, mouth.size), std::span(bytesIn + mouth.size, eye.size));
+}
+
 Status FaceTracker::step(const StepSync& sync) {
     VkDevice device = device_->context_->device();
-    if (sync.wait.semaphore) {
-        VkSemaphoreWaitInfo wait{VK_STRUCTURE_TYPE_SEMAPHORE_WAIT_INFO};
-        wait.semaphoreCount = 1;
-        wait.pSemaphores = &sync.wait.semaphore;
-        wait.pValues = &sync.wait.value;
-        const VkResult r = vkWaitSemaphores(device, &wait, kSemaphoreTimeoutNs);
-        if (r == VK_TIMEOUT) {
-            return Status(fmt::format("the application's timeline semaphore did not reach {} within {} s (StepSync::"
-                                      "wait); is the work that signals it submitted?",
-                                      sync.wait.value, kSemaphoreTimeoutNs / 1000000000ull),
-                          r);
-        }
-        if (r != VK_SUCCESS) {
-            return toStatus(vkError(r, "waiting for the application's timeline semaphore"));
-        }
+    if (Status s = waitFor(device, sync.wait, "StepSync::wait"); !s) {
+        return s;
     }
     if (Status s = toStatus(model_->step()); !s) {
         return s;

@@ -51,6 +51,7 @@
 
 namespace vkface {
 
+class Buffer;        // internal
 class DeviceContext; // internal
 namespace face {
 class FaceModel; // internal
@@ -218,6 +219,11 @@ public:
 
     // Copies one frame of each camera, laid out as TrackerOptions said, for the next step().
     Status setFrames(std::span<const std::uint8_t> mouth, std::span<const std::uint8_t> eye);
+    // The same from frames in the application's buffers (VK_BUFFER_USAGE_TRANSFER_SRC_BIT), written by its
+    // work on the same queue or from the host: vkface waits on the host until `ready` is reached, then copies
+    // them on the queue, after a barrier from all earlier commands' writes. They travel through host memory
+    // (a copy down and one up) until the face model takes frames on the device.
+    Status setFrames(const BufferRange& mouth, const BufferRange& eye, const TimelinePoint& ready = {});
     // Runs the networks on the frames of the last setFrames() (see "Synchronisation" above).
     Status step(const StepSync& sync = {});
 
@@ -238,6 +244,7 @@ private:
     FaceTracker() = default;
     Device* device_ = nullptr;
     std::unique_ptr<face::FaceModel> model_;
+    std::unique_ptr<Buffer> frameStaging_; // for frames from the application's buffers
     std::string modelDescription_;
 };
 

@@ -150,5 +150,62 @@ TEST(AdoptDevice, TracksOnTheApplicationsDeviceWhichWorksAfterVkfaceIsGone) {
     EXPECT_EQ(app->validationMessages.load(), 0);
 }
 
+// Frames the application wrote into its own buffer give the weights the same frames give from host memory.
+TEST(AdoptDevice, FramesFromTheApplicationsBufferMatchHostFrames) {
+    auto app = makeApplication({.validation = true});
+    ASSERT_TRUE(app);
+    constexpr std::size_t kMouth = 67 * 61 * 3, kEye = 35 * 31;
+    VkBufferCreateInfo bufferInfo{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+    bufferInfo.size = 256 + kMouth + kEye;
+    bufferInfo.usage = VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+    VkBuffer buffer = VK_NULL_HANDLE;
+    ASSERT_EQ(vkCreateBuffer(app->device, &bufferInfo, nullptr, &buffer), VK_SUCCESS);
+    VkMemoryRequirements needs;
+    vkGetBufferMemoryRequirements(app->device, buffer, &needs);
+    VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    alloc.allocationSize = needs.size;
+    alloc.memoryTypeIndex = app->memoryType(needs.memoryTypeBits,
+                                            VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    ASSERT_EQ(vkAllocateMemory(app->device, &alloc, nullptr, &memory), VK_SUCCESS);
+    ASSERT_EQ(vkBindBufferMemory(app->device, buffer, memory, 0), VK_SUCCESS);
+    void* mapped = nullptr;
+    ASSERT_EQ(vkMapMemory(app->device, memory, 0, VK_WHOLE_SIZE, 0, &mapped), VK_SUCCESS);
+    // The eye frame first, the mouth frame after it at an odd offset, as an application may lay them out.
+    auto* bytes = static_cast<std::uint8_t*>(mapped);
+    std::vector<std::uint8_t> mouth(kMouth), eye(kEye);
+    for (std::size_t i = 0; i < kMouth; ++i) {
+        mouth[i] = bytes[kEye + 3 + i] = static_cast<std::uint8_t>(i * 5 + i / 200);
+    }
+    for (std::size_t i = 0; i < kEye; ++i) {
+        eye[i] = bytes[i] = static_cast<std::uint8_t>(i * 11);
+    }
+    {
+        Expected<std::unique_ptr<Device>> device = Device::adopt(app->vkfaceObjects());
+        ASSERT_TRUE(device) << device.status().message();
+        TrackerOptions options;
+        options.models.randomConfig = "small";
+        options.mouth = {PixelFormat::Rgb8, 67, 61, 0};
+        options.eye = {PixelFormat::Gray8, 35, 31, 0};
+        Expected<std::unique_ptr<FaceTracker>> fromHost = FaceTracker::create(**device, options);
+        Expected<std::unique_ptr<FaceTracker>> fromBuffer = FaceTracker::create(**device, options);
+        ASSERT_TRUE(fromHost && fromBuffer);
+        ASSERT_TRUE((*fromHost)->setFrames(mouth, eye));
+        ASSERT_TRUE((*fromHost)->step());
+        const Status set =
+            (*fromBuffer)->setFrames(BufferRange{buffer, kEye + 3, kMouth}, BufferRange{buffer, 0, kEye});
+        ASSERT_TRUE(set) << set.message();
+        ASSERT_TRUE((*fromBuffer)->step());
+        Expected<std::vector<float>> a = (*fromHost)->readWeights(), b = (*fromBuffer)->readWeights();
+        ASSERT_TRUE(a && b);
+        EXPECT_EQ(*a, *b);
+        EXPECT_FALSE((*fromBuffer)->setFrames(BufferRange{buffer, 0, 0}, BufferRange{buffer, 0, kEye}));
+    }
+    vkUnmapMemory(app->device, memory);
+    vkDestroyBuffer(app->device, buffer, nullptr);
+    vkFreeMemory(app->device, memory, nullptr);
+    EXPECT_EQ(app->validationMessages.load(), 0);
+}
+
 } // namespace
 } // namespace vkface
