@@ -3,6 +3,11 @@
 # same objects as the rest of the build (position-independent for that). Installed with the headers of
 # include/ only (the internals are not), the vkface program, a CMake package (find_package(vkface CONFIG):
 # vkface::vkface, vkface::vkface_static) and a pkg-config file (vkface.pc). The version is the project()'s.
+if(VKFACE_SANITIZE OR VKFACE_FUZZ)
+    # An instrumented libvkface.so would need its users to bring the sanitizer's runtime; these builds test.
+    message(STATUS "libvkface: off in sanitizer and fuzz builds")
+    return()
+endif()
 set(VKFACE_LIBRARY_MODULES vkface_api vkface_face vkface_rig vkface_engine vkface_kernels vkface_core vkface_volk)
 foreach(module IN LISTS VKFACE_LIBRARY_MODULES)
     if(NOT TARGET ${module})
