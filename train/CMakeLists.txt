@@ -12,5 +12,5 @@ add_library(vkface_train STATIC ${train_sources})
 target_include_directories(vkface_train PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vkface_train
     PUBLIC vkface_core vkface_engine vkface_face vkface_synth nlohmann_json::nlohmann_json
-    PRIVATE opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt)
+    PRIVATE vkface_core_image opencv_core opencv_imgproc opencv_imgcodecs fmt::fmt)
 vkface_warnings(vkface_train)
