@@ -80,6 +80,7 @@ std::vector<float> tsne(std::span<const float> points, std::size_t dims, const T
     for (std::size_t i = 0; i < n * 2; ++i) {
         y[i] = 1e-4 * std::sqrt(-2 * std::log(uniform())) * std::cos(2 * M_PI * uniform());
     }
+    const double rate = o.learningRate > 0 ? o.learningRate : std::max(static_cast<double>(n) / 48, 50.0);
     for (std::uint32_t it = 0; it < o.iterations; ++it) {
         const bool early = it < o.exaggerationIterations;
         const double exaggeration = early ? 12 : 1, momentum = early ? 0.5 : 0.8;
@@ -107,7 +108,7 @@ std::vector<float> tsne(std::span<const float> points, std::size_t dims, const T
         for (std::size_t k = 0; k < n * 2; ++k) {
             // Gains grow where the gradient keeps changing sign against the motion, shrink where it agrees.
             gains[k] = (grad[k] > 0) != (velocity[k] > 0) ? gains[k] + 0.2 : std::max(gains[k] * 0.8, 0.01);
-            velocity[k] = momentum * velocity[k] - o.learningRate * gains[k] * grad[k];
+            velocity[k] = momentum * velocity[k] - rate * gains[k] * grad[k];
             y[k] += velocity[k];
         }
         for (int axis = 0; axis < 2; ++axis) {

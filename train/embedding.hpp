@@ -19,7 +19,7 @@ struct TsneOptions {
     double perplexity = 30;
     std::uint32_t iterations = 1000;
     std::uint32_t exaggerationIterations = 250; // with affinities x12 and momentum 0.5, then 0.8
-    double learningRate = 200;
+    double learningRate = 0;                    // 0: max(n / 48, 50), which suits small and large n alike
     std::uint32_t seed = 1;
 };
 

@@ -120,7 +120,8 @@ Result<StripFigure> writeSortedStrip(const std::filesystem::path& png, const syn
 
 std::string frameActivity(const synth::Dataset& d, Camera camera, std::uint64_t frame) {
     const synth::Sequence& s = d.sequenceOf(camera, frame);
-    const double t = d.labels(camera).times[frame] - s.start;
+    // The labels' times and the sequence's start went through text: allow for their rounding.
+    const double t = d.labels(camera).times[frame] - s.start + 1e-6;
     const auto segments = s.about.find("segments");
     if (segments != s.about.end() && segments->is_array()) {
         for (const nlohmann::json& seg : *segments) {

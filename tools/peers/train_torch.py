@@ -27,7 +27,10 @@ What it reproduces:
   - recipe: AdaGrad, mini-batches of 64, learning rate from --lr-start to --lr-end geometrically over the
     epochs (one value per epoch), L2 loss (mean squared error) for expression networks and the logistic loss
     for the neutral network. No augmentation: compare with `vkface train` run without it.
-Prints the time of each epoch's training pass and the held-out mean absolute error (neutral: accuracy) after it.
+Prints the time of each epoch's training pass (wall clock, and the process's CPU time, which a shared machine
+disturbs less) and the held-out mean absolute error (neutral: accuracy) after it. The network inputs of every
+frame are built once before training (a frame's t-k input is another frame's t input), so epochs time the
+forward pass, the loss, the backward pass and AdaGrad.
 """
 
 import argparse
@@ -125,8 +128,21 @@ class Inputs(torch.nn.Module):
 
     def forward(self, fields):
         x = fields.float() / 255.0
-        return [torch.einsum("hy,bcyx,wx->bchw", getattr(self, f"{s}_y"), x, getattr(self, f"{s}_x"))
+        return [torch.matmul(getattr(self, f"{s}_y"), torch.matmul(x, getattr(self, f"{s}_x").T))
                 for s in ("large", "small")]
+
+
+def precompute(frames, inputs):
+    """Every decoded frame's large and small inputs, once: frame t-k's inputs are another frame's."""
+    start = time.time()
+    large, small = [], []
+    with torch.no_grad():
+        for b in range(0, frames.count, 512):
+            l, s = inputs(torch.from_numpy(frames.fields[b:b + 512]))
+            large.append(l)
+            small.append(s)
+    frames.large, frames.small = torch.cat(large), torch.cat(small)
+    print(f"built the network inputs of {frames.count} frames in {time.time() - start:.1f} s", flush=True)
 
 
 class Tower(torch.nn.Module):
@@ -169,20 +185,21 @@ def targets(frames, kind, idx):
     return torch.from_numpy(1.0 - frames.neutral[idx]).unsqueeze(1)
 
 
-def network_inputs(frames, inputs, kind, k, idx):
-    t = inputs(torch.from_numpy(frames.fields[idx]))
+def network_inputs(frames, kind, k, idx):
+    t = [frames.large[idx], frames.small[idx]]
     if kind == "neutral":
         return t
-    return t + inputs(torch.from_numpy(frames.fields[frames.previous(idx, k)]))
+    p = frames.previous(idx, k)
+    return t + [frames.large[p], frames.small[p]]
 
 
-def evaluate(model, frames, inputs, kind, k, idx):
+def evaluate(model, frames, kind, k, idx):
     model.eval()
     errors, correct = [], 0
     with torch.no_grad():
         for b in range(0, len(idx), 256):
             i = idx[b:b + 256]
-            y = model(*network_inputs(frames, inputs, kind, k, i))
+            y = model(*network_inputs(frames, kind, k, i))
             t = targets(frames, kind, i)
             if kind == "neutral":
                 correct += int(((y > 0).float() == (t >= 0.5).float()).sum())
@@ -264,6 +281,9 @@ def main():
     if len(train_idx) == 0 or len(val_idx) == 0:
         fail("need training frames in --dataset and held-out frames in --validation (or --dataset)")
     inputs = Inputs(train.fields.shape[2], train.fields.shape[3], config)
+    for f in (train, val) if val is not train else (train,):
+        precompute(f, inputs)
+        f.fields = None
     outputs = {"mouth": LOWER_FACE, "eye": SHAPES - LOWER_FACE, "neutral": 1}[a.network]
     model = FaceNetwork(a.network, config, train.channels, outputs)
     optimizer = torch.optim.Adagrad(model.parameters(), lr=a.lr_start)
@@ -279,21 +299,21 @@ def main():
         for g in optimizer.param_groups:
             g["lr"] = lr
         order = rng.permutation(train_idx)
-        start, total, batches = time.time(), 0.0, 0
+        start, cpu, total, batches = time.time(), time.process_time(), 0.0, 0
         for b in range(0, len(order), a.batch):
             i = np.sort(order[b:b + a.batch])
-            loss = loss_fn(model(*network_inputs(train, inputs, a.network, k, i)), targets(train, a.network, i))
+            loss = loss_fn(model(*network_inputs(train, a.network, k, i)), targets(train, a.network, i))
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             total += float(loss)
             batches += 1
-        seconds = time.time() - start
-        held_out = evaluate(model, val, inputs, a.network, k, val_idx)
-        log.append({"epoch": epoch + 1, "lr": lr, "loss": total / batches, "seconds": seconds,
+        seconds, cpu = time.time() - start, time.process_time() - cpu
+        held_out = evaluate(model, val, a.network, k, val_idx)
+        log.append({"epoch": epoch + 1, "lr": lr, "loss": total / batches, "seconds": seconds, "cpu_seconds": cpu,
                     "seconds_per_batch": seconds / batches, "held_out": held_out})
         print(f"epoch {epoch + 1}/{a.epochs}: lr {lr:.5f}, loss {total / batches:.5f}, {seconds:.1f} s "
-              f"({seconds / batches:.3f} s per batch of {a.batch}), held-out {figure} {held_out:.4f}", flush=True)
+              f"({seconds / batches:.3f} s per batch of {a.batch}; CPU time {cpu:.1f} s), held-out {figure} {held_out:.4f}", flush=True)
     if a.output:
         export(model, a.network, config, train.shape_names, train.channels, a.output)
         print(f"wrote {a.output}")
