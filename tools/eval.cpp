@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include <memory>
+#include <optional>
 
 namespace vkface::tools {
 
@@ -51,13 +52,18 @@ Result<void> runEval(const EvalOptions& o, GlobalOptions& global) {
     options.maxFrames = o.maxFrames;
     options.gate = {o.alpha, o.beta};
     options.precision = precision;
-    Progress progress("evaluating", 0, "frames");
+    // The total is known once the evaluation has chosen its frames, at its first report.
+    std::optional<Progress> progress;
     options.progress = [&](std::uint64_t done, std::uint64_t total) {
-        (void)total;
-        progress.update(done);
+        if (!progress) {
+            progress.emplace("evaluating", total, "frames");
+        }
+        progress->update(done);
     };
     VKFACE_ASSIGN(const train::Evaluation evaluation, train::evaluate(*device, models, dataset, o.dataset, options));
-    progress.finish();
+    if (progress) {
+        progress->finish();
+    }
     fmt::print("{}", train::formatReport(evaluation));
     if (!o.json.empty()) {
         VKFACE_TRY(replaceFile(o.json, train::toJson(evaluation).dump(2) + "\n"));

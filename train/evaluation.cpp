@@ -341,6 +341,9 @@ Result<Evaluation> evaluate(DeviceContext& device, const ModelSet& models, const
         total += frames[camera].size();
     }
     std::uint64_t done = 0;
+    if (options.progress) {
+        options.progress(0, total);
+    }
     for (const auto& [camera, nets] : byCamera) {
         VKFACE_ASSIGN(std::unique_ptr<CameraRun> run, makeRun(device, dataset, camera, nets, options));
         CameraPredictions& p = camera == Camera::Mouth ? ev.mouthFrames : ev.eyeFrames;

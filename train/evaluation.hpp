@@ -59,7 +59,7 @@ struct EvaluationOptions {
     std::uint64_t maxFrames = 0; // per camera, evenly spaced through the split's frames; 0: all of them
     ops::GateControls gate;      // the paper's alpha = 1, beta = 0
     Precision precision = Precision::Fp32;
-    // Called after each batch with the frames done and the total of all cameras.
+    // Called once the frames are chosen (with 0 done), then after each batch, with the total of all cameras.
     std::function<void(std::uint64_t done, std::uint64_t total)> progress;
 };
 
