@@ -102,7 +102,8 @@ Result<std::unique_ptr<CameraRun>> makeRun(DeviceContext& device, const synth::D
     for (const LoadedNetwork* m : models) {
         CameraRun::Net n;
         n.model = m;
-        Result<FrameInputs> inputs = FrameInputs::create(device, dataset, camera, m->kind, m->config, options.batch);
+        Result<FrameInputs> inputs =
+            FrameInputs::create(device, dataset, camera, m->kind, m->config, m->twoFrames, options.batch);
         if (!inputs) {
             return makeError(fmt::format("{}: {}", m->file, inputs.error().message));
         }
@@ -197,12 +198,14 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
     r.file = model.file;
     r.frames = p.frames.size();
     const bool gated = !p.gated.empty();
-    std::vector<double> sum(p.outputs), gatedSum(p.outputs), worst(p.outputs);
+    std::vector<double> sum(p.outputs), clampedSum(p.outputs), gatedSum(p.outputs), worst(p.outputs);
     for (std::size_t f = 0; f < p.frames.size(); ++f) {
         for (std::uint32_t s = 0; s < p.outputs; ++s) {
             const double t = truth[f * rig::kShapeCount + p.firstShape + s];
-            const double e = std::abs(p.expression[f * p.outputs + s] - t);
+            const float v = p.expression[f * p.outputs + s];
+            const double e = std::abs(v - t);
             sum[s] += e;
+            clampedSum[s] += std::abs(std::clamp(v, 0.0f, 1.0f) - t);
             worst[s] = std::max(worst[s], e);
             if (gated) {
                 gatedSum[s] += std::abs(p.gated[f * p.outputs + s] - t);
@@ -214,8 +217,10 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
     for (std::uint32_t s = 0; s < p.outputs; ++s) {
         const rig::Blendshape& b = rig::shapes()[p.firstShape + s];
         ShapeError e{std::string(b.name), b.group, sum[s] / n, worst[s], std::nullopt};
-        GroupError& g = groups.try_emplace(b.group, GroupError{b.group, 0, 0, std::nullopt}).first->second;
+        GroupError& g = groups.try_emplace(b.group, GroupError{b.group, 0, 0, 0, std::nullopt}).first->second;
         g.mae += e.mae;
+        g.maeClamped += clampedSum[s] / n;
+        r.maeClamped += clampedSum[s] / n;
         if (gated) {
             e.gatedMae = gatedSum[s] / n;
             g.gatedMae = g.gatedMae.value_or(0) + *e.gatedMae;
@@ -226,12 +231,14 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
     }
     for (auto& [group, g] : groups) {
         g.mae /= static_cast<double>(g.shapes);
+        g.maeClamped /= static_cast<double>(g.shapes);
         if (g.gatedMae) {
             *g.gatedMae /= static_cast<double>(g.shapes);
         }
         r.groups.push_back(g);
     }
     r.mae /= static_cast<double>(std::max<std::uint32_t>(p.outputs, 1));
+    r.maeClamped /= static_cast<double>(std::max<std::uint32_t>(p.outputs, 1));
     countRange(r.range, p.expression);
     return r;
 }

@@ -37,6 +37,7 @@ Result<EvalSplit> evalSplitByName(std::string_view name);
 struct LoadedNetwork {
     face::NetworkKind kind;
     face::NetworkConfig config;
+    bool twoFrames = false; // reads frame t-k too (an expression network with the inputs frame_tk.*)
     graph::Graph graph;
     std::string file; // where it came from, for messages
 };
@@ -74,7 +75,8 @@ struct ShapeError {
 struct GroupError {
     rig::Group group;
     std::size_t shapes = 0;
-    double mae = 0; // over the group's shapes and the frames
+    double mae = 0;        // over the group's shapes and the frames
+    double maeClamped = 0; // of the outputs clamped to [0, 1], as the rig takes them (vkface train's figure)
     std::optional<double> gatedMae;
 };
 
@@ -94,6 +96,7 @@ struct ExpressionReport {
     std::vector<ShapeError> shapes; // the network's outputs, in rig order
     std::vector<GroupError> groups; // the groups that have shapes here, in rig order
     double mae = 0;                 // over all shapes and frames
+    double maeClamped = 0;          // the same with the outputs clamped to [0, 1]
     RangeCount range;
 };
 

@@ -29,16 +29,14 @@ json expressionJson(const ExpressionReport& r) {
     }
     json groups = json::object();
     for (const GroupError& g : r.groups) {
-        groups[rig::groupName(g.group)] = {
-            {"shapes", g.shapes}, {"mae", g.mae}, {"gated_mae", optionalNumber(g.gatedMae)}};
+        groups[rig::groupName(g.group)] = {{"shapes", g.shapes},
+                                           {"mae", g.mae},
+                                           {"mae_clamped", g.maeClamped},
+                                           {"gated_mae", optionalNumber(g.gatedMae)}};
     }
-    return {{"network", face::kindName(r.kind)},
-            {"file", r.file},
-            {"frames", r.frames},
-            {"mae", r.mae},
-            {"groups", groups},
-            {"shapes", shapes},
-            {"range", rangeJson(r.range)}};
+    return {
+        {"network", face::kindName(r.kind)}, {"file", r.file},   {"frames", r.frames}, {"mae", r.mae},
+        {"mae_clamped", r.maeClamped},       {"groups", groups}, {"shapes", shapes},   {"range", rangeJson(r.range)}};
 }
 
 json gatedJson(const GatedError& e) {
@@ -51,12 +49,13 @@ std::string optionalText(const std::optional<double>& v) {
 
 void appendExpression(std::string& out, const ExpressionReport& r) {
     const bool gated = !r.groups.empty() && r.groups.front().gatedMae.has_value();
-    out += fmt::format("\n{} network ({}), {} frames: mean absolute error {:.4f}\n", face::kindName(r.kind), r.file,
-                       r.frames, r.mae);
-    out += fmt::format("  {:<12} {:>6} {:>8}{}\n", "group", "shapes", "MAE", gated ? "    gated" : "");
+    out += fmt::format("\n{} network ({}), {} frames: mean absolute error {:.4f} (outputs clamped to [0, 1]: "
+                       "{:.4f})\n",
+                       face::kindName(r.kind), r.file, r.frames, r.mae, r.maeClamped);
+    out += fmt::format("  {:<12} {:>6} {:>8} {:>8}{}\n", "group", "shapes", "MAE", "clamped", gated ? "    gated" : "");
     for (const GroupError& g : r.groups) {
-        out += fmt::format("  {:<12} {:>6} {:8.4f} {}\n", rig::groupName(g.group), g.shapes, g.mae,
-                           gated ? optionalText(g.gatedMae) : "");
+        out += fmt::format("  {:<12} {:>6} {:8.4f} {:8.4f} {}\n", rig::groupName(g.group), g.shapes, g.mae,
+                           g.maeClamped, gated ? optionalText(g.gatedMae) : "");
     }
     out += fmt::format("  {:<24} {:<11} {:>8} {:>8}{}\n", "shape", "group", "MAE", "max", gated ? "    gated" : "");
     for (const ShapeError& s : r.shapes) {

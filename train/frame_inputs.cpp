@@ -7,7 +7,7 @@
 namespace vkface::train {
 
 Result<FrameInputs> FrameInputs::create(DeviceContext& device, const synth::Dataset& dataset, synth::Camera camera,
-                                        face::NetworkKind kind, const face::NetworkConfig& config,
+                                        face::NetworkKind kind, const face::NetworkConfig& config, bool twoFrames,
                                         std::uint32_t batch) {
     VKFACE_CHECK(batch > 0);
     FrameInputs in;
@@ -15,7 +15,7 @@ Result<FrameInputs> FrameInputs::create(DeviceContext& device, const synth::Data
     in.camera_ = camera;
     in.batch_ = batch;
     in.frameOffset_ = config.frameOffset;
-    in.twoFrames_ = face::usesTwoFrames(kind);
+    in.twoFrames_ = twoFrames;
     const synth::StoredLayout stored = dataset.layout(camera);
     const std::uint32_t channels = synth::storedChannels(camera);
     if (channels != face::inputChannels(kind)) {

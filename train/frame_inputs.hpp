@@ -20,9 +20,11 @@ namespace vkface::train {
 
 class FrameInputs {
 public:
-    // For network `kind` of configuration `config` on `camera`'s frames, `batch` items at a time.
+    // For network `kind` of configuration `config` on `camera`'s frames, `batch` items at a time; with
+    // `twoFrames`, also frame t-k (config.frameOffset).
     static Result<FrameInputs> create(DeviceContext& device, const synth::Dataset& dataset, synth::Camera camera,
-                                      face::NetworkKind kind, const face::NetworkConfig& config, std::uint32_t batch);
+                                      face::NetworkKind kind, const face::NetworkConfig& config, bool twoFrames,
+                                      std::uint32_t batch);
 
     // Decodes frames `indices` (at most batch(); fewer leave the rest of the batch as it was); an error names
     // a damaged image file.

@@ -47,8 +47,14 @@ Result<LoadedNetwork> checkNetwork(graph::Graph graph, std::string file) {
     }
     const face::NetworkConfig& c = *config;
     const std::uint32_t channels = face::inputChannels(*kind);
+    // Expression networks of the current frame only are a configuration too (the paper's Figure 13): the
+    // graph's inputs say which it is.
+    const bool twoFrames = face::usesTwoFrames(*kind) &&
+                           std::any_of(graph.inputs.begin(), graph.inputs.end(), [](const graph::ValueInfo& v) {
+                               return v.name == face::frameInput(true, true) || v.name == face::frameInput(true, false);
+                           });
     for (bool previous : {false, true}) {
-        if (previous && !face::usesTwoFrames(*kind)) {
+        if (previous && !twoFrames) {
             continue;
         }
         for (bool large : {true, false}) {
@@ -81,7 +87,7 @@ Result<LoadedNetwork> checkNetwork(graph::Graph graph, std::string file) {
     if (Result<void> valid = graph.validate(); !valid) {
         return makeError(fmt::format("{}: {}", file, valid.error().message));
     }
-    return LoadedNetwork{*kind, c, std::move(graph), std::move(file)};
+    return LoadedNetwork{*kind, c, twoFrames, std::move(graph), std::move(file)};
 }
 
 Result<ModelSet> loadModels(const fs::path& path) {

@@ -62,6 +62,8 @@ public:
         , camera_(camera) {
         kind_ = *face::networkKind(g);
         config_ = *face::networkConfig(g);
+        twoFrames_ = std::any_of(g.inputs.begin(), g.inputs.end(),
+                                 [](const graph::ValueInfo& v) { return v.name == face::frameInput(true, true); });
         network_ = std::move(*Network::create(device, g, {}));
     }
     std::vector<float> outputs(std::uint64_t frame) {
@@ -70,7 +72,7 @@ public:
         const ops::FrameLayout layout{channels == 3 ? ops::PixelFormat::Rgb8 : ops::PixelFormat::Gray8, l.width,
                                       l.height, 0, 0};
         for (bool previous : {false, true}) {
-            if (previous && !face::usesTwoFrames(kind_)) {
+            if (previous && !twoFrames_) {
                 continue;
             }
             const std::uint64_t index = previous ? dataset_->previous(camera_, frame, config_.frameOffset) : frame;
@@ -93,6 +95,7 @@ private:
     Camera camera_;
     NetworkKind kind_{};
     face::NetworkConfig config_;
+    bool twoFrames_ = false;
     std::unique_ptr<Network> network_;
 };
 
@@ -120,7 +123,7 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
     ASSERT_EQ(e->mouthFrames.frames, mouthFrames);
     ASSERT_GT(mouthFrames.size(), options.batch);
     FrameByFrame mouth(device(), n.mouth, d, Camera::Mouth), neutral(device(), n.neutral, d, Camera::Mouth);
-    std::vector<double> sum(50), gatedSum(50);
+    std::vector<double> sum(50), clampedSum(50), gatedSum(50);
     double neutralUngated = 0, neutralGated = 0;
     std::uint64_t correct = 0, neutralCount = 0;
     for (std::uint64_t f : mouthFrames) {
@@ -133,6 +136,7 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
         double ungated = 0, gated = 0;
         for (int s = 0; s < 50; ++s) {
             sum[s] += std::abs(weights[s] - truth[s]);
+            clampedSum[s] += std::abs(std::clamp(weights[s], 0.0f, 1.0f) - truth[s]);
             gatedSum[s] += std::abs(gate * weights[s] - truth[s]);
             ungated += std::abs(weights[s] - truth[s]) / 50;
             gated += std::abs(gate * weights[s] - truth[s]) / 50;
@@ -147,14 +151,18 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
     ASSERT_EQ(e->mouth->shapes.size(), 50u);
     const double frames = static_cast<double>(mouthFrames.size());
     std::map<rig::Group, std::pair<double, int>> groups;
+    double clamped = 0;
     for (int s = 0; s < 50; ++s) {
         EXPECT_EQ(e->mouth->shapes[s].name, rig::shapes()[s].name);
         EXPECT_NEAR(e->mouth->shapes[s].mae, sum[s] / frames, kTolerance) << rig::shapes()[s].name;
         EXPECT_NEAR(*e->mouth->shapes[s].gatedMae, gatedSum[s] / frames, kTolerance) << rig::shapes()[s].name;
         groups[rig::shapes()[s].group].first += sum[s] / frames;
+        clamped += clampedSum[s] / frames / 50;
         ++groups[rig::shapes()[s].group].second;
     }
-    ASSERT_EQ(e->mouth->groups.size(), 3u); // speech, tongue, FACS mouth
+    EXPECT_NEAR(e->mouth->maeClamped, clamped, kTolerance);
+    EXPECT_LT(e->mouth->maeClamped, e->mouth->mae); // random weights: many outputs lie outside [0, 1]
+    ASSERT_EQ(e->mouth->groups.size(), 3u);         // speech, tongue, FACS mouth
     for (const GroupError& g : e->mouth->groups) {
         EXPECT_EQ(static_cast<int>(g.shapes), groups[g.group].second);
         EXPECT_NEAR(g.mae, groups[g.group].first / groups[g.group].second, kTolerance) << rig::groupName(g.group);
@@ -201,9 +209,11 @@ TEST_F(EvaluationTest, TheJsonHoldsEveryFigure) {
     for (const char* group : {"speech", "tongue", "facs-mouth"}) {
         EXPECT_TRUE(j.at("mouth").at("groups").at(group).at("mae").is_number()) << group;
         EXPECT_TRUE(j.at("mouth").at("groups").at(group).at("gated_mae").is_number()) << group;
+        EXPECT_TRUE(j.at("mouth").at("groups").at(group).at("mae_clamped").is_number()) << group;
     }
     EXPECT_EQ(j.at("eye").at("groups").at("eye").at("shapes"), 7);
     EXPECT_DOUBLE_EQ(j.at("mouth").at("mae").get<double>(), e->mouth->mae);
+    EXPECT_DOUBLE_EQ(j.at("mouth").at("mae_clamped").get<double>(), e->mouth->maeClamped);
     EXPECT_EQ(j.at("mouth").at("shapes").at(0).at("name"), std::string(rig::shapes()[0].name));
     EXPECT_EQ(j.at("eye").at("shapes").at(6).at("name"), std::string(rig::shapes()[56].name));
     EXPECT_EQ(j.at("mouth").at("range").at("values"), 50 * e->mouthFrames.frames.size());
