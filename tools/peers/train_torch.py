@@ -24,9 +24,12 @@ What it reproduces:
     face::buildNetwork draws them (not the same numbers: another generator). Shared towers are not offered.
   - targets (CONTRACT.md): mouth = the first 50 label columns (the rig's lower face, rig order), eye = the
     last 7, neutral = 1 - the labels' neutral column (the logit that the mouth is expressive).
-  - recipe: AdaGrad, mini-batches of 64, learning rate from --lr-start to --lr-end geometrically over the
-    epochs (one value per epoch), L2 loss (mean squared error) for expression networks and the logistic loss
-    for the neutral network. No augmentation: compare with `vkface train` run without it.
+  - recipe (train/trainer.hpp): AdaGrad, mini-batches of 64 shuffled each epoch (the last partial batch left
+    out), the learning rate from --lr-start to --lr-end geometrically over all the steps (ops::learningRateAt),
+    L2 loss (MSELoss) for expression networks and the logistic loss (BCEWithLogitsLoss) for the neutral
+    network. No augmentation: compare with `vkface train` run without it.
+  - configurations: --preset paper|small, overridden by --conv1 --conv2 --hidden --frame-offset, and the
+    ablations' --conv-layers 1|2|3 and --current-frame-only (the metadata's conv_layers and temporal).
 Prints the time of each epoch's training pass (wall clock, and the process's CPU time, which a shared machine
 disturbs less) and the held-out mean absolute error (neutral: accuracy) after it. The network inputs of every
 frame are built once before training (a frame's t-k input is another frame's t input), so epochs time the
@@ -146,20 +149,27 @@ def precompute(frames, inputs):
 
 
 class Tower(torch.nn.Module):
+    """conv1 -> ReLU -> pool [-> conv2 -> ReLU [-> conv3 -> ReLU]] -> flatten; conv3 has conv2_filters."""
+
     def __init__(self, channels, c):
         super().__init__()
-        self.conv1 = torch.nn.Conv2d(channels, c["conv1_filters"], c["kernel"])
+        widths = [channels, c["conv1_filters"]] + [c["conv2_filters"]] * (c["conv_layers"] - 1)
+        self.convs = torch.nn.ModuleList(torch.nn.Conv2d(widths[i], widths[i + 1], c["kernel"])
+                                         for i in range(c["conv_layers"]))
         self.pool = torch.nn.MaxPool2d(c["pool"], c["pool"])
-        self.conv2 = torch.nn.Conv2d(c["conv1_filters"], c["conv2_filters"], c["kernel"])
 
     def forward(self, x):
-        return torch.relu(self.conv2(self.pool(torch.relu(self.conv1(x))))).flatten(1)
+        for i, conv in enumerate(self.convs):
+            x = torch.relu(conv(x))
+            if i == 0:
+                x = self.pool(x)
+        return x.flatten(1)
 
 
 class FaceNetwork(torch.nn.Module):
     def __init__(self, kind, c, channels, outputs):
         super().__init__()
-        frames = 2 if kind != "neutral" else 1
+        frames = 2 if kind != "neutral" and c["temporal"] else 1
         self.towers = torch.nn.ModuleList([Tower(channels, c) for _ in range(2 * frames)])
         with torch.no_grad():
             features = sum(t(torch.zeros(1, channels, *(c[s][1], c[s][0]))).shape[1]
@@ -185,30 +195,33 @@ def targets(frames, kind, idx):
     return torch.from_numpy(1.0 - frames.neutral[idx]).unsqueeze(1)
 
 
-def network_inputs(frames, kind, k, idx):
+def network_inputs(frames, kind, config, idx):
     t = [frames.large[idx], frames.small[idx]]
-    if kind == "neutral":
+    if kind == "neutral" or not config["temporal"]:
         return t
+    k = config["frame_offset"]
     p = frames.previous(idx, k)
     return t + [frames.large[p], frames.small[p]]
 
 
-def evaluate(model, frames, kind, k, idx):
+def evaluate(model, frames, kind, config, idx):
+    """Held-out accuracy (neutral) or the mean absolute error, raw and with outputs clamped to [0, 1]."""
     model.eval()
-    errors, correct = [], 0
+    errors, clamped, correct = [], [], 0
     with torch.no_grad():
         for b in range(0, len(idx), 256):
             i = idx[b:b + 256]
-            y = model(*network_inputs(frames, kind, k, i))
+            y = model(*network_inputs(frames, kind, config, i))
             t = targets(frames, kind, i)
             if kind == "neutral":
                 correct += int(((y > 0).float() == (t >= 0.5).float()).sum())
             else:
                 errors.append((y - t).abs().mean(dim=1))
+                clamped.append((y.clamp(0, 1) - t).abs().mean(dim=1))
     model.train()
     if kind == "neutral":
-        return correct / len(idx)
-    return float(torch.cat(errors).mean())
+        return correct / len(idx), None
+    return float(torch.cat(errors).mean()), float(torch.cat(clamped).mean())
 
 
 def protobuf_string(field, data):
@@ -224,7 +237,7 @@ def protobuf_string(field, data):
 
 
 def export(model, kind, config, shape_names, channels, path):
-    frames = ["frame_t"] if kind == "neutral" else ["frame_t", "frame_tk"]
+    frames = ["frame_t"] if kind == "neutral" or not config["temporal"] else ["frame_t", "frame_tk"]
     names = [f"{f}.{s}" for f in frames for s in ("large", "small")]
     dummy = [torch.zeros(1, channels, *(config[n.split(".")[1]][1], config[n.split(".")[1]][0])) for n in names]
     output = "expressive_logit" if kind == "neutral" else "weights"
@@ -253,6 +266,8 @@ def main():
     p.add_argument("--conv2", type=int)
     p.add_argument("--hidden", type=int)
     p.add_argument("--frame-offset", type=int, default=3)
+    p.add_argument("--conv-layers", type=int, choices=[1, 2, 3], default=2, help="convolutions per tower")
+    p.add_argument("--current-frame-only", action="store_true", help="expression networks without frame t-k")
     p.add_argument("--kernel", type=int, default=6)
     p.add_argument("--pool", type=int, default=2)
     p.add_argument("--epochs", type=int, default=5)
@@ -270,7 +285,8 @@ def main():
     preset = PRESETS[a.preset]
     config = {"preset": a.preset, "conv1_filters": a.conv1 or preset["conv1"], "conv2_filters": a.conv2 or preset["conv2"],
               "kernel": a.kernel, "pool": a.pool, "hidden": a.hidden or preset["hidden"], "frame_offset": a.frame_offset,
-              "large": [65, 58], "small": [33, 29], "shared_towers": False}
+              "large": [65, 58], "small": [33, 29], "shared_towers": False, "conv_layers": a.conv_layers,
+              "temporal": not a.current_frame_only}
     camera = "eye" if a.network == "eye" else "mouth"
     if a.max_frames and not a.validation:
         fail("--max-frames needs --validation (the held-out frames of --dataset may lie past the limit)")
@@ -293,27 +309,34 @@ def main():
     print(f"{a.network} network, {json.dumps(config)}: {len(train_idx)} training frames, {len(val_idx)} held-out "
           f"frames, batch {a.batch}, {torch.get_num_threads()} threads, torch {torch.__version__}", flush=True)
     log = []
-    k = config["frame_offset"]
+    per_epoch = len(train_idx) // a.batch  # the last partial batch of each epoch is left out, as vkface train does
+    if per_epoch == 0:
+        fail(f"fewer training frames ({len(train_idx)}) than one batch ({a.batch})")
+    steps = per_epoch * a.epochs
+    step = 0
     for epoch in range(a.epochs):
-        lr = a.lr_start * (a.lr_end / a.lr_start) ** (epoch / max(a.epochs - 1, 1))
-        for g in optimizer.param_groups:
-            g["lr"] = lr
         order = rng.permutation(train_idx)
         start, cpu, total, batches = time.time(), time.process_time(), 0.0, 0
-        for b in range(0, len(order), a.batch):
+        for b in range(0, per_epoch * a.batch, a.batch):
+            # ops::learningRateAt: geometric from the first rate to the last over all the steps.
+            lr = a.lr_start * (a.lr_end / a.lr_start) ** (min(step, steps - 1) / max(steps - 1, 1))
+            for g in optimizer.param_groups:
+                g["lr"] = lr
+            step += 1
             i = np.sort(order[b:b + a.batch])
-            loss = loss_fn(model(*network_inputs(train, a.network, k, i)), targets(train, a.network, i))
+            loss = loss_fn(model(*network_inputs(train, a.network, config, i)), targets(train, a.network, i))
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             total += float(loss)
             batches += 1
         seconds, cpu = time.time() - start, time.process_time() - cpu
-        held_out = evaluate(model, val, a.network, k, val_idx)
+        held_out, clamped = evaluate(model, val, a.network, config, val_idx)
         log.append({"epoch": epoch + 1, "lr": lr, "loss": total / batches, "seconds": seconds, "cpu_seconds": cpu,
-                    "seconds_per_batch": seconds / batches, "held_out": held_out})
+                    "seconds_per_batch": seconds / batches, "held_out": held_out, "held_out_clamped": clamped})
+        shown = f"held-out {figure} {held_out:.4f}" + (f" (clamped to [0, 1]: {clamped:.4f})" if clamped is not None else "")
         print(f"epoch {epoch + 1}/{a.epochs}: lr {lr:.5f}, loss {total / batches:.5f}, {seconds:.1f} s "
-              f"({seconds / batches:.3f} s per batch of {a.batch}; CPU time {cpu:.1f} s), held-out {figure} {held_out:.4f}", flush=True)
+              f"({seconds / batches:.3f} s per batch of {a.batch}; CPU time {cpu:.1f} s), {shown}", flush=True)
     if a.output:
         export(model, a.network, config, train.shape_names, train.channels, a.output)
         print(f"wrote {a.output}")
