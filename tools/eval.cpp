@@ -10,6 +10,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include <memory>
 #include <optional>
 
@@ -32,7 +34,28 @@ struct EvalOptions {
     std::uint64_t maxFrames = 0;
     float alpha = 1, beta = 0;
     std::string precision = "fp32";
+    std::string networks; // comma-separated kinds to keep; empty: all the model has
 };
+
+// Keeps the networks named in `list` ("mouth,neutral"), e.g. to evaluate the gate on a dataset without the
+// eye camera.
+Result<void> keepNetworks(train::ModelSet& models, const std::string& list) {
+    std::vector<face::NetworkKind> wanted;
+    for (std::size_t begin = 0; begin <= list.size();) {
+        const std::size_t end = std::min(list.find(',', begin), list.size());
+        VKFACE_ASSIGN(const face::NetworkKind kind, face::kindByName(list.substr(begin, end - begin)));
+        if (!models.find(kind)) {
+            return makeError(fmt::format("--networks {}: the model {} has no {} network", list, models.source,
+                                         face::kindName(kind)));
+        }
+        wanted.push_back(kind);
+        begin = end + 1;
+    }
+    std::erase_if(models.networks, [&](const train::LoadedNetwork& n) {
+        return std::find(wanted.begin(), wanted.end(), n.kind) == wanted.end();
+    });
+    return {};
+}
 
 Result<void> runEval(const EvalOptions& o, GlobalOptions& global) {
     VKFACE_ASSIGN(const train::EvalSplit split, train::evalSplitByName(o.split));
@@ -40,7 +63,10 @@ Result<void> runEval(const EvalOptions& o, GlobalOptions& global) {
     if (o.embedding != "tsne" && o.embedding != "pca") {
         return makeError(fmt::format("--embedding {}: use tsne or pca", o.embedding));
     }
-    VKFACE_ASSIGN(const train::ModelSet models, train::loadModels(o.model));
+    VKFACE_ASSIGN(train::ModelSet models, train::loadModels(o.model));
+    if (!o.networks.empty()) {
+        VKFACE_TRY(keepNetworks(models, o.networks));
+    }
     VKFACE_ASSIGN(const synth::Dataset dataset, synth::Dataset::open(o.dataset));
     std::unique_ptr<DeviceContext> device = openDevice(global);
     if (!device) {
@@ -110,6 +136,7 @@ void setupEval(CLI::App& cmd, GlobalOptions& global) {
         ->capture_default_str();
     cmd.add_option("--alpha", o.alpha, "The gate's alpha (Eq. 6)")->capture_default_str();
     cmd.add_option("--beta", o.beta, "The gate's beta (Eq. 6)")->capture_default_str();
+    cmd.add_option("--networks", o.networks, "Evaluate only these of the model's networks, e.g. mouth,neutral");
     cmd.add_option("--precision", o.precision, "Weight storage: fp32, fp16 or int8")->capture_default_str();
     cmd.callback([&global] {
         if (Result<void> r = runEval(o, global); !r) {
