@@ -33,7 +33,9 @@ What it reproduces:
 Prints the time of each epoch's training pass (wall clock, and the process's CPU time, which a shared machine
 disturbs less) and the held-out mean absolute error (neutral: accuracy) after it. The network inputs of every
 frame are built once before training (a frame's t-k input is another frame's t input), so epochs time the
-forward pass, the loss, the backward pass and AdaGrad.
+forward pass, the loss, the backward pass and AdaGrad. On a machine whose cores are already busy, --threads 2
+(the default, as the issue's figures) spins: a small network's batch took 0.2 - 0.5 s of CPU with 2 threads
+against 0.05 s with 1 (same results), so time there with --threads 1 as well.
 """
 
 import argparse
