@@ -282,6 +282,9 @@ def main():
     p.add_argument("--output", help="write the trained network as ONNX here")
     p.add_argument("--json", help="write the per-epoch figures here")
     a = p.parse_args()
+    for out in (a.output, a.json):  # refused now, not after the training
+        if out and not os.path.isdir(os.path.dirname(os.path.abspath(out))):
+            fail(f"{out}: its folder does not exist")
     torch.set_num_threads(a.threads)
     torch.manual_seed(a.seed)
     preset = PRESETS[a.preset]
