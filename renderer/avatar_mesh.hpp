@@ -48,6 +48,9 @@ struct MeshPart {
     std::uint32_t firstIndex = 0;
     std::uint32_t indexCount = 0;
     bool doubleSided = false;
+    // +1 the left eyeball, -1 the right: a rigid part the view's gaze turns about Landmarks' eyeball centre
+    // (scene.hpp); 0 for everything else.
+    std::int8_t eyeball = 0;
 };
 
 // Where the cameras look. The reference head knows its own; for a glTF avatar they are estimated from its
@@ -56,8 +59,9 @@ struct Landmarks {
     glm::vec3 mouth{0.0f};   // centre of the lips, on their surface
     glm::vec3 leftEye{0.0f}; // centre of the left eye's opening, on the surface
     glm::vec3 rightEye{0.0f};
-    glm::vec3 pivot{0.0f};    // where the head turns about (top of the neck)
-    float headHeight = 0.25f; // chin to crown, for framing the front view
+    glm::vec3 pivot{0.0f};                           // where the head turns about (top of the neck)
+    glm::vec3 leftEyeball{0.0f}, rightEyeball{0.0f}; // the eyeballs' centres, where gaze turns them
+    float headHeight = 0.25f;                        // chin to crown, for framing the front view
 };
 
 struct AvatarMesh {

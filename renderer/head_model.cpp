@@ -421,6 +421,8 @@ Landmarks HeadModel::landmarks() const {
     l.leftEye = glm::vec3(eyeCentreX, 0.0f, d.eyeZ + d.eyeRadius);
     l.rightEye = glm::vec3(-eyeCentreX, 0.0f, d.eyeZ + d.eyeRadius);
     l.pivot = glm::vec3(0.0f, -0.08f, -0.02f);
+    l.leftEyeball = glm::vec3(d.eyeX, 0.0f, d.eyeZ);
+    l.rightEyeball = glm::vec3(-d.eyeX, 0.0f, d.eyeZ);
     l.headHeight = d.centre.y + d.skullUp - d.bottomY;
     return l;
 }

@@ -157,6 +157,7 @@ void HeadModel::buildEyes() {
     const Dimensions& d = dims_;
     for (std::int8_t eye : {std::int8_t(1), std::int8_t(-1)}) {
         beginPart(eye > 0 ? "left eye" : "right eye");
+        parts_.back().eyeball = eye;
         const glm::vec3 centre(eye * d.eyeX, 0.0f, d.eyeZ);
         auto point = [&](float theta, float phi) {
             // The cornea bulges 1 mm over the iris.

@@ -196,9 +196,12 @@ Result<MeshPipeline> MeshPipeline::create(DeviceContext& device, const RenderPas
            fmt::format("creating the descriptor set layout of '{}'", name));
     out.setLayout_ = UniqueDescriptorSetLayout(vk, setLayout);
 
+    const VkPushConstantRange pushRange{VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(shaders::MeshParams)};
     VkPipelineLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     layoutInfo.setLayoutCount = 1;
     layoutInfo.pSetLayouts = &setLayout;
+    layoutInfo.pushConstantRangeCount = 1;
+    layoutInfo.pPushConstantRanges = &pushRange;
     VkPipelineLayout layout = VK_NULL_HANDLE;
     VK_TRY(vkCreatePipelineLayout(vk, &layoutInfo, nullptr, &layout),
            fmt::format("creating the pipeline layout of '{}'", name));
@@ -244,6 +247,8 @@ void MeshPipeline::recordDraw(VkCommandBuffer cmd, VkFramebuffer framebuffer, Vk
             vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline);
             bound = pipeline;
         }
+        const shaders::MeshParams params{part.eyeball > 0 ? 1u : part.eyeball < 0 ? 2u : 0u};
+        vkCmdPushConstants(cmd, layout_.get(), VK_SHADER_STAGE_VERTEX_BIT, 0, sizeof(params), &params);
         vkCmdDrawIndexed(cmd, part.indexCount, 1, part.firstIndex, 0, 0);
     }
     vkCmdEndRenderPass(cmd);

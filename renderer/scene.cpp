@@ -141,6 +141,15 @@ ViewDefaults viewDefaults(ViewKind kind) {
     return {};
 }
 
+glm::mat4 eyeballTurn(const Gaze& gaze, const glm::vec3& centre) {
+    const float yaw = std::clamp(gaze.yaw, -kMaxGazeRadians, kMaxGazeRadians);
+    const float pitch = std::clamp(gaze.pitch, -kMaxGazeRadians, kMaxGazeRadians);
+    // The eye looks along +Z: a yaw about +Y turns it towards +X, a pitch about −X turns it up.
+    const glm::mat4 turn = glm::rotate(glm::mat4(1.0f), yaw, glm::vec3(0.0f, 1.0f, 0.0f)) *
+                           glm::rotate(glm::mat4(1.0f), -pitch, glm::vec3(1.0f, 0.0f, 0.0f));
+    return glm::translate(glm::mat4(1.0f), centre) * turn * glm::translate(glm::mat4(1.0f), -centre);
+}
+
 FrameSetup frameSetup(const ViewSpec& view, const AvatarMesh& avatar, std::uint32_t width, std::uint32_t height) {
     VKFACE_CHECK(width > 0 && height > 0);
     const Landmarks& lm = avatar.landmarks;
@@ -151,6 +160,8 @@ FrameSetup frameSetup(const ViewSpec& view, const AvatarMesh& avatar, std::uint3
     model = model * glm::mat4_cast(glm::normalize(view.pose.rotation));
     model = glm::translate(model, -lm.pivot);
     u.model = model;
+    u.eyeballs[0] = eyeballTurn(view.gaze, lm.leftEyeball);
+    u.eyeballs[1] = eyeballTurn(view.gaze, lm.rightEyeball);
 
     const glm::vec3 eyesMid = 0.5f * (lm.leftEye + lm.rightEye);
     const glm::vec3 hmdCentre = eyesMid + glm::vec3(0.0f, 0.0f, 0.03f);

@@ -53,6 +53,17 @@ struct Lighting {
     float leds = 1.0f; // the LEDs' intensity (1 as built; 0 off)
 };
 
+// Where the eyes look, in the head's frame, radians: yaw towards the head's left (+X), pitch up; 0 straight
+// ahead. Both eyeballs turn alike about their centres (parts with MeshPart::eyeball; an avatar without such
+// parts looks ahead whatever the gaze). kMaxGazeRadians bounds both: the eye's own range of motion.
+struct Gaze {
+    float yaw = 0.0f;
+    float pitch = 0.0f;
+};
+inline constexpr float kMaxGazeRadians = 0.7f; // about 40 degrees
+// The eyeball's turn for `gaze`, about `centre`: avatar → avatar.
+glm::mat4 eyeballTurn(const Gaze& gaze, const glm::vec3& centre);
+
 struct ViewSpec {
     ViewKind kind = ViewKind::Front;
     EyeSide eye = EyeSide::Left; // which eye the eye camera watches
@@ -60,6 +71,7 @@ struct ViewSpec {
     Slippage slippage;
     Lighting lighting;
     bool facialHair = true; // draw the avatar's facial hair (its density is part of the avatar)
+    Gaze gaze;
 };
 
 struct ViewDefaults {

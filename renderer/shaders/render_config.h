@@ -35,6 +35,11 @@ struct DeformParams {
     uint vertexCount;
 };
 
+// mesh.vert, per drawn part: 1 the left eyeball, 2 the right (turned by FrameUniforms::eyeballs), 0 otherwise.
+struct MeshParams {
+    uint eyeball;
+};
+
 struct Light {
     vec4 position; // w = 1: a point light at xyz; w = 0: a directional light coming from direction xyz
     vec4 color;    // rgb: radiant intensity of a point light (per steradian) or irradiance of a directional one
@@ -48,12 +53,13 @@ struct FrameUniforms {
     vec4 ambientGround;  // rgb irradiance from below
     vec4 hair;           // rgb facial-hair colour, a facial-hair density in [0, 1]
     vec4 settings;       // x exposure, y 1 for an infrared (grayscale) camera, z lights, w lights with highlights
+    mat4 eyeballs[2];    // avatar → avatar for the left and right eyeball's vertices: the gaze's turn about each
     Light lights[VKFACE_MAX_LIGHTS]; // brightest first: the first settings.w also give specular highlights
 };
 
 #ifdef __cplusplus
 static_assert(sizeof(Light) == 32);
-static_assert(sizeof(FrameUniforms) == 2 * 64 + 5 * 16 + VKFACE_MAX_LIGHTS * 32);
+static_assert(sizeof(FrameUniforms) == 4 * 64 + 5 * 16 + VKFACE_MAX_LIGHTS * 32);
 } // namespace vkface::renderer::shaders
 #endif
 
