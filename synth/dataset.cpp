@@ -12,13 +12,10 @@
 #include <cerrno>
 #include <cmath>
 #include <condition_variable>
-#include <cstdio>
 #include <cstring>
 #include <deque>
 #include <fcntl.h>
-#include <fstream>
 #include <mutex>
-#include <sstream>
 #include <thread>
 #include <unistd.h>
 
@@ -70,16 +67,6 @@ Result<void> writeWhole(const fs::path& path, std::span<const std::uint8_t> byte
     return {};
 }
 
-Result<std::string> readText(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        return makeError(fmt::format("{} is missing or cannot be read", path.string()));
-    }
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-}
-
 nlohmann::json sequenceJson(const Sequence& s) {
     nlohmann::json j{{"identity", s.identity}, {"heldOut", s.split == Split::HeldOut},
                      {"session", s.session},   {"start", s.start},
@@ -88,21 +75,6 @@ nlohmann::json sequenceJson(const Sequence& s) {
         j[cameraName(c)] = {{"first", s.first[slot(c)]}, {"frames", s.frames[slot(c)]}};
     }
     return j;
-}
-
-Result<Sequence> sequenceFromJson(const nlohmann::json& j) {
-    Sequence s;
-    s.identity = j.at("identity").get<std::uint32_t>();
-    s.split = j.at("heldOut").get<bool>() ? Split::HeldOut : Split::Training;
-    s.session = j.at("session").get<std::uint32_t>();
-    s.start = j.at("start").get<double>();
-    s.duration = j.at("duration").get<double>();
-    s.about = j.value("about", nlohmann::json::object());
-    for (Camera c : kCameras) {
-        s.first[slot(c)] = j.at(cameraName(c)).at("first").get<std::uint64_t>();
-        s.frames[slot(c)] = j.at(cameraName(c)).at("frames").get<std::uint64_t>();
-    }
-    return s;
 }
 
 } // namespace
@@ -310,7 +282,7 @@ Result<void> DatasetWriter::beginSequence(Sequence sequence) {
 }
 
 Result<void> DatasetWriter::addFrame(Camera camera, double time, renderer::Image image, const Weights& weights,
-                                     float neutral) {
+                                     float neutral, std::optional<renderer::Gaze> gaze) {
     VKFACE_CHECK(open_ && has(camera));
     if (failure_) {
         return makeError(*failure_);
@@ -323,6 +295,13 @@ Result<void> DatasetWriter::addFrame(Camera camera, double time, renderer::Image
                  image.channels == storedChannels(camera));
     const std::uint64_t index = frames(camera);
     labels_[slot(camera)].append(static_cast<long>(index), open_->start + time, weights, neutral);
+    if (camera == Camera::Eye) {
+        gazeKnown_ = gazeKnown_ && gaze.has_value();
+        if (gazeKnown_) {
+            gazeRows_ += fmt::format("{},{:.6f},{:.3f},{:.3f}\n", index, open_->start + time, glm::degrees(gaze->yaw),
+                                     glm::degrees(gaze->pitch));
+        }
+    }
     ++open_->frames[slot(camera)];
     open_->duration = std::max(open_->duration, time);
     encoder_->push({folder_ / cameraName(camera) / frameFileName(index), camera, index, std::move(image)});
@@ -351,6 +330,9 @@ Result<void> DatasetWriter::writeDescription(bool complete, const std::string& r
             {"field", {{"x", l.fieldX}, {"y", l.fieldY}, {"width", l.fieldWidth}, {"height", l.fieldHeight}}},
             {"frames", frames(c)},
         };
+        if (c == Camera::Eye && gazeWritten_) {
+            cameras[cameraName(c)]["gaze"] = "gaze.csv";
+        }
     }
     nlohmann::json sequences = nlohmann::json::array();
     nlohmann::json identities = nlohmann::json::array();
@@ -391,6 +373,12 @@ Result<void> DatasetWriter::finish() {
         }
         if (Result<void> r = replaceFile(dir / "index.csv", index); !r) {
             return fail(std::move(r).error());
+        }
+        if (c == Camera::Eye && gazeKnown_ && frames(c) > 0) {
+            if (Result<void> r = replaceFile(dir / "gaze.csv", std::string(kGazeHeader) + "\n" + gazeRows_); !r) {
+                return fail(std::move(r).error());
+            }
+            gazeWritten_ = true;
         }
     }
     // Every frame on the disk before the description says so.
@@ -435,175 +423,13 @@ Result<void> writeTake(DatasetWriter& writer, SyntheticHeadset& headset, const T
         Moment moment = take.at(t);
         moment.progress = t / take.duration;
         VKFACE_ASSIGN(renderer::Image image, headset.frame(camera, moment, index));
-        VKFACE_TRY(writer.addFrame(camera, t, std::move(image), moment.weights, moment.neutral));
+        VKFACE_TRY(writer.addFrame(camera, t, std::move(image), moment.weights, moment.neutral, moment.gaze));
         ++index;
         if (progress) {
             progress(++done);
         }
     }
     return writer.endSequence();
-}
-
-// ---- reading ----
-
-Result<Dataset> Dataset::open(const fs::path& folder) {
-    Dataset d;
-    d.folder_ = folder;
-    const fs::path descriptionPath = folder / "dataset.json";
-    if (!fs::exists(descriptionPath)) {
-        return makeError(fmt::format("{} is missing: {} is not a dataset (vkface synth and vkface dataset "
-                                     "from-session write them)",
-                                     descriptionPath.string(), folder.string()));
-    }
-    VKFACE_ASSIGN(const std::string text, readText(descriptionPath));
-    try {
-        d.description_ = nlohmann::json::parse(text);
-        if (!d.description_.value("complete", false)) {
-            return makeError(fmt::format("{} says the dataset is incomplete ({}): it was cut off while being "
-                                         "written; write it again",
-                                         descriptionPath.string(), d.description_.value("status", "no reason given")));
-        }
-        for (const nlohmann::json& s : d.description_.at("sequences")) {
-            VKFACE_ASSIGN(Sequence sequence, sequenceFromJson(s));
-            d.sequences_.push_back(std::move(sequence));
-        }
-        for (Camera c : kCameras) {
-            const nlohmann::json& cameras = d.description_.at("cameras");
-            if (!cameras.contains(cameraName(c))) {
-                continue;
-            }
-            const nlohmann::json& cam = cameras.at(cameraName(c));
-            const StoredLayout l = storedLayout(c);
-            if (cam.at("width").get<std::uint32_t>() != l.width || cam.at("height").get<std::uint32_t>() != l.height) {
-                return makeError(fmt::format("{}: the {} frames are {}x{}, where this version stores {}x{}",
-                                             descriptionPath.string(), cameraName(c), cam.at("width").dump(),
-                                             cam.at("height").dump(), l.width, l.height));
-            }
-            d.has_[slot(c)] = true;
-        }
-    } catch (const nlohmann::json::exception& e) {
-        return makeError(fmt::format("{} is not a dataset description: {}", descriptionPath.string(), e.what()));
-    }
-
-    for (Camera c : kCameras) {
-        if (!d.has_[slot(c)]) {
-            continue;
-        }
-        const fs::path dir = folder / cameraName(c);
-        const std::uint64_t expected = d.description_["cameras"][cameraName(c)].value("frames", std::uint64_t{0});
-        VKFACE_ASSIGN(d.labels_[slot(c)], rig::readLabels(dir / "labels.csv"));
-        const rig::LabelTable& labels = d.labels_[slot(c)];
-        if (labels.rows() != expected || labels.frames.back() != static_cast<long>(expected) - 1) {
-            return makeError(fmt::format("{} has {} frames (the last numbered {}) where {} lists {}: the labels "
-                                         "belong to another dataset or were cut",
-                                         (dir / "labels.csv").string(), labels.rows(), labels.frames.back(),
-                                         descriptionPath.string(), expected));
-        }
-        const fs::path indexPath = dir / "index.csv";
-        VKFACE_ASSIGN(const std::string index, readText(indexPath));
-        std::istringstream lines(index);
-        std::string line;
-        std::getline(lines, line);
-        if (line != "frame,bytes") {
-            return makeError(fmt::format("{} does not start with the header frame,bytes", indexPath.string()));
-        }
-        std::uint64_t rows = 0;
-        while (std::getline(lines, line)) {
-            std::uint64_t frame = 0, bytes = 0;
-            if (std::sscanf(line.c_str(), "%lu,%lu", &frame, &bytes) != 2 || frame != rows) {
-                return makeError(fmt::format("{}, line {}: '{}' is not the next frame and its size", indexPath.string(),
-                                             rows + 2, line));
-            }
-            const fs::path image = dir / frameFileName(frame);
-            std::error_code ec;
-            const std::uintmax_t size = fs::file_size(image, ec);
-            if (ec) {
-                return makeError(fmt::format("{} is missing ({}): the dataset is damaged; write it again",
-                                             image.string(), ec.message()));
-            }
-            if (size != bytes) {
-                return makeError(fmt::format("{} has {} bytes where {} says {}: the file was truncated or "
-                                             "replaced; write the dataset again",
-                                             image.string(), size, indexPath.string(), bytes));
-            }
-            ++rows;
-        }
-        if (rows != expected) {
-            return makeError(fmt::format("{} lists {} frames where {} lists {}", indexPath.string(), rows,
-                                         descriptionPath.string(), expected));
-        }
-    }
-    return d;
-}
-
-bool Dataset::has(Camera camera) const {
-    return has_[slot(camera)];
-}
-std::uint64_t Dataset::frames(Camera camera) const {
-    return labels_[slot(camera)].rows();
-}
-
-fs::path Dataset::imagePath(Camera camera, std::uint64_t index) const {
-    return folder_ / cameraName(camera) / frameFileName(index);
-}
-
-Result<renderer::Image> Dataset::image(Camera camera, std::uint64_t index) const {
-    VKFACE_CHECK(has(camera) && index < frames(camera));
-    const fs::path path = imagePath(camera, index);
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        return makeError(fmt::format("{} is missing or cannot be read", path.string()));
-    }
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    cv::Mat decoded;
-    try {
-        decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-    } catch (const cv::Exception&) {
-        decoded.release();
-    }
-    const StoredLayout l = storedLayout(camera);
-    const std::uint32_t channels = storedChannels(camera);
-    if (decoded.empty() || decoded.cols != static_cast<int>(l.width) || decoded.rows != static_cast<int>(l.height) ||
-        decoded.channels() != static_cast<int>(channels) || decoded.depth() != CV_8U) {
-        return makeError(fmt::format("{} is damaged: not a whole {}x{} {} PNG; write the dataset again", path.string(),
-                                     l.width, l.height, channels == 3 ? "RGB" : "gray"));
-    }
-    if (channels == 3) {
-        cv::cvtColor(decoded, decoded, cv::COLOR_BGR2RGB);
-    }
-    renderer::Image out;
-    out.width = l.width;
-    out.height = l.height;
-    out.channels = channels;
-    out.pixels.assign(decoded.data, decoded.data + decoded.total() * decoded.elemSize());
-    return out;
-}
-
-const Sequence& Dataset::sequenceOf(Camera camera, std::uint64_t index) const {
-    VKFACE_CHECK(!sequences_.empty());
-    const auto it = std::upper_bound(sequences_.begin(), sequences_.end(), index,
-                                     [&](std::uint64_t i, const Sequence& s) { return i < s.first[slot(camera)]; });
-    VKFACE_CHECK(it != sequences_.begin());
-    return *(it - 1);
-}
-
-std::uint64_t Dataset::previous(Camera camera, std::uint64_t index, std::uint64_t k) const {
-    const std::uint64_t first = sequenceOf(camera, index).first[slot(camera)];
-    return index - std::min(k, index - first);
-}
-
-Result<void> Dataset::verify() const {
-    for (Camera c : kCameras) {
-        if (!has(c)) {
-            continue;
-        }
-        for (std::uint64_t i = 0; i < frames(c); ++i) {
-            if (Result<renderer::Image> r = image(c, i); !r) {
-                return std::move(r).error();
-            }
-        }
-    }
-    return {};
 }
 
 } // namespace vkface::synth

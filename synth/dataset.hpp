@@ -6,7 +6,10 @@
 //   mouth/labels.csv    the label format (rig/labels.hpp): frame,time,<the rig's 57 shapes>,neutral
 //   mouth/index.csv     frame,bytes: each image file's size, so a truncated or missing file is found at open
 //   mouth/000000.png …  one lossless PNG per frame, numbered from 0 across the whole dataset
-//   eye/…               the same for the eye camera (gray PNGs)
+//   eye/…               the same for the eye camera (gray PNGs), and where the frames' gaze is known
+//   eye/gaze.csv        frame,time,yaw,pitch: where the eyes look in each eye frame, degrees (renderer::Gaze:
+//                       yaw towards the subject's left, pitch up). Not a label of the rig, so not in labels.csv
+//                       (whose columns are the rig's shapes); the eye camera's entry in dataset.json names it
 //
 // Frames come in sequences (one subject's session, in time order), laid end to end on one clock, so the
 // labels' frames and times increase through the whole file. The frame k earlier (the networks' I^(t-k)) is
@@ -38,6 +41,7 @@
 namespace vkface::synth {
 
 constexpr const char* kDatasetGenerator = "vkface synth 1";
+constexpr const char* kGazeHeader = "frame,time,yaw,pitch";
 
 struct StoredLayout {
     std::uint32_t width = 96, height = 72;
@@ -90,9 +94,11 @@ public:
 
     bool has(Camera camera) const { return camera == Camera::Mouth ? options_.mouth : options_.eye; }
     // Sequences are written one at a time, frames of each camera in time order. `time` is the frame's time
-    // within the sequence; `image` is at the stored size.
+    // within the sequence; `image` is at the stored size. `gaze` where it is known (synthetic frames): the
+    // eye camera's gaze.csv is written when every eye frame has one.
     Result<void> beginSequence(Sequence sequence);
-    Result<void> addFrame(Camera camera, double time, renderer::Image image, const Weights& weights, float neutral);
+    Result<void> addFrame(Camera camera, double time, renderer::Image image, const Weights& weights, float neutral,
+                          std::optional<renderer::Gaze> gaze = std::nullopt);
     Result<void> endSequence();
     // Writes the labels, the indexes and the description with "complete": true. After a failure (a full
     // disk) the description stays "complete": false with the reason, and the error is returned.
@@ -114,6 +120,8 @@ private:
     std::array<rig::LabelTable, 2> labels_;
     std::unique_ptr<Encoder> encoder_;
     std::optional<std::string> failure_;
+    std::string gazeRows_; // gaze.csv's rows so far
+    bool gazeKnown_ = true, gazeWritten_ = false;
     bool finished_ = false;
 };
 
@@ -143,6 +151,8 @@ public:
     StoredLayout layout(Camera camera) const { return storedLayout(camera); }
     const std::vector<Sequence>& sequences() const { return sequences_; }
     const rig::LabelTable& labels(Camera camera) const { return labels_[static_cast<int>(camera)]; }
+    // Where the eyes look in an eye frame; nullopt where the dataset does not say (no eye/gaze.csv).
+    std::optional<renderer::Gaze> gaze(std::uint64_t eyeFrame) const;
 
     // The frame's image (decoded, checked against the stored size); an error names a damaged file.
     Result<renderer::Image> image(Camera camera, std::uint64_t index) const;
@@ -161,6 +171,7 @@ private:
     std::vector<Sequence> sequences_;
     std::array<rig::LabelTable, 2> labels_;
     std::array<bool, 2> has_{};
+    std::vector<renderer::Gaze> gaze_; // per eye frame, or empty
 };
 
 std::string frameFileName(std::uint64_t index); // "000042.png"

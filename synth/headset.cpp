@@ -70,6 +70,7 @@ public:
         view.kind = camera == Camera::Mouth ? renderer::ViewKind::Mouth : renderer::ViewKind::Eye;
         view.eye = options_.eyeSide;
         view.pose.rotation = moment.head;
+        view.gaze = moment.gaze;
         view.slippage = slippageAt(conditions_, moment.progress);
         view.lighting = conditions_.lighting;
         renderer::FrameSetup setup = renderer::frameSetup(view, avatar_.mesh, size.width, size.height);

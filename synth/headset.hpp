@@ -51,6 +51,7 @@ struct Moment {
     Weights weights{};                      // rig order
     float neutral = 0;                      // the label: 1 neutral, 0 expressive (not drawn)
     glm::quat head{1.0f, 0.0f, 0.0f, 0.0f}; // the head's rotation
+    renderer::Gaze gaze;                    // where the eyes look (not a rig weight: synth/gaze.hpp)
     double progress = 0;                    // through the session, 0 … 1: how far the slippage has drifted
 };
 

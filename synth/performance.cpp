@@ -3,6 +3,7 @@
 #include "synth/performance.hpp"
 
 #include "synth/expressions.hpp"
+#include "synth/gaze.hpp"
 #include "synth/random.hpp"
 #include "synth/speech.hpp"
 #include "synth/visemes.hpp"
@@ -19,6 +20,7 @@ namespace {
 constexpr std::uint64_t kTimelineStream = 21;
 constexpr std::uint64_t kBlinkStream = 22;
 constexpr std::uint64_t kHeadStream = 23;
+constexpr std::uint64_t kGazeStream = 24;
 
 constexpr double kMaxItemSeconds = 600;
 // espeak-ng's output rate, and so the audio track's.
@@ -361,6 +363,8 @@ Result<Performance> perform(const Identity& identity, const Script& script) {
     for (std::size_t i = 0; i < samples; ++i) {
         out.head[i] = head.at(static_cast<double>(i) / Performance::kCurveRate);
     }
+    out.gaze = gazeCurve(derive(identity.seed, {hash, kGazeStream}), line.duration, tempo, Performance::kCurveRate);
+    out.gaze.resize(samples, out.gaze.back());
 
     out.audio.sampleRate = kAudioRate;
     out.audio.samples.assign(static_cast<std::size_t>(std::ceil(line.duration * kAudioRateHz)), 0.0f);
@@ -412,6 +416,17 @@ glm::quat Performance::headAt(double t) const {
         return head.back();
     }
     return glm::slerp(head[i], head[i + 1], static_cast<float>(x - static_cast<double>(i)));
+}
+
+renderer::Gaze Performance::gazeAt(double t) const {
+    VKFACE_CHECK(!gaze.empty());
+    const double x = std::clamp(t, 0.0, duration) * kCurveRate;
+    const auto i = std::min(static_cast<std::size_t>(x), gaze.size() - 1);
+    if (i + 1 >= gaze.size()) {
+        return gaze.back();
+    }
+    const auto u = static_cast<float>(x - static_cast<double>(i));
+    return {gaze[i].yaw + u * (gaze[i + 1].yaw - gaze[i].yaw), gaze[i].pitch + u * (gaze[i + 1].pitch - gaze[i].pitch)};
 }
 
 glm::vec3 Performance::angularVelocityAt(double t) const {

@@ -115,6 +115,7 @@ struct Performance {
     std::vector<Weights> weights;         // one per curve sample, rig order, each in [0, 1]
     std::vector<float> neutral;           // one per curve sample: 1 neutral, 0 expressive (kNeutralThreshold)
     std::vector<glm::quat> head;          // one per curve sample: the head's rotation (IMU frame)
+    std::vector<renderer::Gaze> gaze;     // one per curve sample: where the eyes look (synth/gaze.hpp)
     align::Audio audio;                   // espeak-ng's audio, placed at the sentences' times
     std::vector<align::Phoneme> phonemes; // onsets in the performance's time
     std::vector<Segment> segments;
@@ -122,7 +123,8 @@ struct Performance {
     // Linear interpolation between curve samples; t clamped to [0, duration].
     Weights weightsAt(double t) const;
     float neutralAt(double t) const;
-    glm::quat headAt(double t) const;            // slerp
+    glm::quat headAt(double t) const; // slerp
+    renderer::Gaze gazeAt(double t) const;
     glm::vec3 angularVelocityAt(double t) const; // rad/s in the head frame, what the gyroscope reports
     std::size_t sampleCount() const { return weights.size(); }
 };

@@ -52,6 +52,7 @@ Take takeOf(const Performance& performance, const SessionConditions& conditions,
         m.weights = performance.weightsAt(t);
         m.neutral = performance.neutralAt(t);
         m.head = performance.headAt(t);
+        m.gaze = performance.gazeAt(t);
         return m;
     };
     nlohmann::json segments = nlohmann::json::array();

@@ -63,6 +63,14 @@ TEST_F(DatasetTest, TheReaderSeesFramesLabelsIdentitiesAndSequences) {
     const std::size_t jaw = *rig::indexOf("jawOpen");
     EXPECT_NEAR(labels.weight(4, jaw), testing::testMoment(4 / 30.0).weights[jaw], 1e-6);
     EXPECT_GT(labels.times[9], labels.times[8] + 0.5) << "sequences are laid end to end with a gap";
+    // The eye frames' gaze, in eye/gaze.csv beside the labels (degrees, to a thousandth).
+    for (std::uint64_t i : {0u, 5u, 17u}) {
+        ASSERT_TRUE(d->gaze(i)) << i;
+        const renderer::Gaze truth = testing::testMoment(static_cast<double>(i) / 60.0).gaze;
+        EXPECT_NEAR(d->gaze(i)->yaw, truth.yaw, 1e-4) << i;
+        EXPECT_NEAR(d->gaze(i)->pitch, truth.pitch, 1e-4) << i;
+    }
+    EXPECT_FALSE(d->gaze(d->frames(Camera::Eye)));
 
     const Result<renderer::Image> mouth = d->image(Camera::Mouth, 3);
     ASSERT_TRUE(mouth) << mouth.error().message;

@@ -1,5 +1,6 @@
 // Small hand-made takes for the synthetic user's tests: a subject opening the jaw, smiling and blinking,
-// with a slight head turn, over a fraction of a second (a few dozen frames).
+// with a slight head turn and the eyes looking from side to side, over a fraction of a second (a few dozen
+// frames).
 #pragma once
 
 #include "rig/rig.hpp"
@@ -37,6 +38,7 @@ inline Moment testMoment(double t) {
     m.weights[*rig::indexOf("eyeBlinkLeft")] = open > 0.8f ? 1.0f : 0.0f;
     m.neutral = open < 0.05f ? 1.0f : 0.0f;
     m.head = glm::angleAxis(static_cast<float>(0.05 * t), glm::vec3(0.0f, 1.0f, 0.0f));
+    m.gaze = {static_cast<float>(0.4 * std::sin(2 * M_PI * t / 0.4)), -0.1f};
     return m;
 }
 
