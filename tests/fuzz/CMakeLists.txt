@@ -4,7 +4,8 @@
 # each is in docs/DEVELOPING.md ("Fuzzing"). A fuzzer's growing corpus goes to fuzz-out/ (ignored by git);
 # an input that found a failure is copied into the target's corpus folder once it is fixed.
 # One library per target, so a target builds with only the module it reads.
-foreach(target IN ITEMS gltf:vkface_renderer weight_csv:vkface_rig audio:vkface_align session:vkface_capture)
+foreach(target IN ITEMS gltf:vkface_renderer weight_csv:vkface_rig audio:vkface_align session:vkface_capture
+        dataset:vkface_synth)
     string(REPLACE ":" ";" target "${target}")
     list(GET target 0 name)
     list(GET target 1 module)
@@ -15,7 +16,7 @@ foreach(target IN ITEMS gltf:vkface_renderer weight_csv:vkface_rig audio:vkface_
 endforeach()
 
 vkface_test_binary(fuzz_corpus_tests SOURCES corpus_test.cpp
-    LIBS vkface_fuzz_gltf vkface_fuzz_weight_csv vkface_fuzz_audio vkface_fuzz_session)
+    LIBS vkface_fuzz_gltf vkface_fuzz_weight_csv vkface_fuzz_audio vkface_fuzz_session vkface_fuzz_dataset)
 
 if(NOT VKFACE_FUZZ)
     return()
@@ -38,7 +39,8 @@ if(TARGET vkface_stream)
     vkface_warnings(raw_packet_fuzz)
 endif()
 
-foreach(target IN ITEMS gltf:loadGltf weight_csv:loadWeightCsv audio:loadAudio session:loadSession)
+foreach(target IN ITEMS gltf:loadGltf weight_csv:loadWeightCsv audio:loadAudio session:loadSession
+        dataset:loadDataset)
     string(REPLACE ":" ";" target "${target}")
     list(GET target 0 name)
     list(GET target 1 entry)

@@ -49,6 +49,9 @@ TEST(FuzzCorpus, AudioFilesLoadOrFailCleanly) {
 TEST(FuzzCorpus, SessionsReplayOrFailCleanly) {
     replayCorpus("session", &loadSession);
 }
+TEST(FuzzCorpus, DatasetsOpenOrFailCleanly) {
+    replayCorpus("dataset", &loadDataset);
+}
 
 } // namespace
 } // namespace vkface::fuzz

@@ -25,6 +25,10 @@ bool loadAudio(Bytes data);
 // kPartSeparator, and the parts after it are the stream files mouth, eye, imu, audio and prompts .vkrec
 // (absent when there are fewer parts); every stream is then read to its end and decoded.
 bool loadSession(Bytes data);
+// A training dataset (synth/dataset.hpp) opened and its first frames read as training reads them. The parts
+// are, in order: dataset.json, mouth/labels.csv, mouth/index.csv, mouth/000000.png, mouth/000001.png,
+// eye/labels.csv, eye/index.csv, eye/000000.png and eye/gaze.csv (absent when there are fewer parts).
+bool loadDataset(Bytes data);
 
 inline constexpr char kPartSeparator[] = "\n--8<--\n";
 
