@@ -58,9 +58,20 @@ Result<TransferReport> runTransfer(const TransferJob& job, const TransferSetting
         return makeError(fmt::format("the output {} is the reference labels file: choose another output path",
                                      job.outLabels.string()));
     }
+    const auto stage = [&](std::string_view name) {
+        if (settings.onStage) {
+            settings.onStage(name);
+        }
+    };
+    const auto since = [](std::chrono::steady_clock::time_point from) {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - from).count();
+    };
+    TransferReport report;
+    stage("reading the audio and labels");
     VKFACE_ASSIGN(const Audio reference, readAudio(job.referenceAudio));
     VKFACE_ASSIGN(const LabelTable referenceLabels, readLabels(job.referenceLabels));
     VKFACE_ASSIGN(const Audio subject, readAudio(job.subjectAudio));
+    report.readSeconds = since(start);
 
     std::optional<Aligner> local;
     if (aligner == nullptr) {
@@ -70,17 +81,23 @@ Result<TransferReport> runTransfer(const TransferJob& job, const TransferSetting
         }
         aligner = &local.emplace(options);
     }
+    stage("aligning the audio (spectrograms, then the DTW search)");
     Result<Alignment> aligned = aligner->align(reference, subject);
     if (!aligned) {
         return std::move(aligned).error().context(
             fmt::format("aligning {} to {}", job.subjectAudio.string(), job.referenceAudio.string()));
     }
     const Alignment& alignment = aligned.value();
+    stage("carrying the labels");
+    auto from = std::chrono::steady_clock::now();
     Result<LabelTable> transferred = transferLabels(referenceLabels, alignment, settings.transfer);
     if (!transferred) {
         return std::move(transferred).error().context(job.referenceLabels.string());
     }
 
+    report.transferSeconds = since(from);
+    stage("writing");
+    from = std::chrono::steady_clock::now();
     std::error_code error;
     if (job.outLabels.has_parent_path()) {
         std::filesystem::create_directories(job.outLabels.parent_path(), error);
@@ -98,7 +115,8 @@ Result<TransferReport> runTransfer(const TransferJob& job, const TransferSetting
         VKFACE_TRY(writeAlignmentPlot(job.plot, alignment, &referenceLabels, &transferred.value(), plot));
     }
 
-    TransferReport report;
+    report.writeSeconds = since(from);
+    report.align = alignment.seconds;
     report.referenceSpeechSeconds = alignment.referenceSpeech.end - alignment.referenceSpeech.begin;
     report.subjectSpeechSeconds = alignment.subjectSpeech.end - alignment.subjectSpeech.begin;
     report.meanPathCost = alignment.dtw.normalizedCost;

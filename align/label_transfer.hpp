@@ -13,7 +13,9 @@
 #include "core/result.hpp"
 
 #include <filesystem>
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace vkface::align {
@@ -32,6 +34,9 @@ struct TransferSettings {
     AlignOptions align;
     TransferOptions transfer;
     PlotOptions plot;
+    // Called as each stage of a job starts ("reading the audio and labels", "aligning the audio", ...), for
+    // a progress line; may be empty.
+    std::function<void(std::string_view stage)> onStage;
 };
 
 struct TransferReport {
@@ -43,6 +48,9 @@ struct TransferReport {
     std::size_t peakBytes = 0;
     std::size_t frames = 0; // subject label rows written
     double seconds = 0;     // wall time of the whole job
+    // Where the time went: reading the inputs, the alignment's own stages, carrying the labels, writing.
+    double readSeconds = 0, transferSeconds = 0, writeSeconds = 0;
+    StageSeconds align;
 };
 
 // Creates the output folder if needed; a failure leaves no partial output file. `aligner`, when given,

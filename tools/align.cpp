@@ -89,14 +89,28 @@ std::string megabytes(std::size_t bytes) {
     return fmt::format("{:.1f} MiB", static_cast<double>(bytes) / 1048576.0);
 }
 
-void runSingle(AlignArguments& a) {
+// --verbose: where one job's time went.
+void printStages(const align::TransferReport& r) {
+    fmt::print(stderr,
+               "stages: reading {:.0f} ms, resampling {:.0f} ms, spectrograms {:.0f} ms, DTW {:.0f} ms, carrying the "
+               "labels {:.0f} ms, writing {:.0f} ms\n",
+               r.readSeconds * 1000, r.align.resample * 1000, r.align.stft * 1000, r.align.dtw * 1000,
+               r.transferSeconds * 1000, r.writeSeconds * 1000);
+}
+
+void runSingle(AlignArguments& a, bool verbose) {
     if (a.reference.empty() || a.referenceLabels.empty() || a.subject.empty() || a.out.empty()) {
         fail("give --reference, --reference-labels, --subject and --out (or the batch options --reference-dir, "
              "--subjects-dir and --out-dir)");
         return;
     }
     align::TransferJob job{"", "", a.reference, a.referenceLabels, a.subject, a.out, a.plot};
-    Result<align::TransferReport> report = align::runTransfer(job, a.settings);
+    // One long file: the stage it is in and the time so far (a count would mean nothing).
+    Progress progress("aligning", 0, "");
+    align::TransferSettings settings = a.settings;
+    settings.onStage = [&progress](std::string_view stage) { progress.stage(stage); };
+    Result<align::TransferReport> report = align::runTransfer(job, settings);
+    progress.finish();
     if (!report) {
         fail(report.error().message);
         return;
@@ -108,6 +122,9 @@ void runSingle(AlignArguments& a) {
                r.cells, megabytes(r.peakBytes), r.meanPathCost);
     fmt::print("wrote {} frames at {:g} fps to {}{}{} ({:.0f} ms)\n", r.frames, a.settings.transfer.fps, a.out,
                a.plot.empty() ? "" : " and ", a.plot, r.seconds * 1000);
+    if (verbose) {
+        printStages(r);
+    }
 }
 
 struct SubjectSummary {
@@ -115,7 +132,7 @@ struct SubjectSummary {
     double cost = 0, minRatio = 1e9, maxRatio = 0, seconds = 0;
 };
 
-void runBatch(AlignArguments& a) {
+void runBatch(AlignArguments& a, bool verbose) {
     if (a.referenceDir.empty() || a.subjectsDir.empty() || a.outDir.empty()) {
         fail("a batch needs --reference-dir, --subjects-dir and --out-dir");
         return;
@@ -153,6 +170,11 @@ void runBatch(AlignArguments& a) {
                 fmt::print("[{}/{}] {}: {} frames, pace {:.2f}, cost {:.3f}\n", k + 1, jobs.size(), name, r.frames,
                            ratio, r.meanPathCost);
             }
+            if (verbose) {
+                progress.finish();
+                fmt::print(stderr, "{}: ", name);
+                printStages(r);
+            }
         } else {
             ++s.failed;
             failures.push_back(fmt::format("{}: {}", name, report.error().message));
@@ -186,12 +208,12 @@ void runBatch(AlignArguments& a) {
     }
 }
 
-void setupAlign(CLI::App& cmd, GlobalOptions&) {
+void setupAlign(CLI::App& cmd, GlobalOptions& global) {
     cmd.description("Transfer blendshape labels from a reference performance to another subject's by aligning their "
                     "audio (STFT, cosine distance, DTW)");
     auto args = std::make_shared<AlignArguments>();
     addOptions(cmd, *args);
-    cmd.callback([args] {
+    cmd.callback([args, &global] {
         AlignArguments& a = *args;
         a.settings.align.stft.windowSeconds = a.windowMs / 1000;
         a.settings.align.stft.hopSeconds = a.hopMs / 1000;
@@ -203,9 +225,9 @@ void setupAlign(CLI::App& cmd, GlobalOptions&) {
             fail("choose one pair (--reference, --subject, --out) or a batch (--reference-dir, --subjects-dir, "
                  "--out-dir), not both");
         } else if (batch) {
-            runBatch(a);
+            runBatch(a, global.verbose);
         } else {
-            runSingle(a);
+            runSingle(a, global.verbose);
         }
     });
 }

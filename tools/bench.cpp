@@ -9,6 +9,7 @@
 #include "tools/commands.hpp"
 #include "tools/lib/bench_report.hpp"
 #include "tools/lib/opencv_dnn.hpp"
+#include "tools/lib/progress.hpp"
 #include "tools/lib/reference_check.hpp"
 #include "tools/options.hpp"
 
@@ -35,6 +36,7 @@ struct BenchOptions {
     bool tune = false;
     bool untuned = false;
     std::uint32_t tuneRuns = 15;
+    bool verbose = false; // the global --verbose: every candidate tiling's line while tuning
 };
 
 // Outputs of the same model from vkface and OpenCV agree to this fraction of the output's scale.
@@ -136,7 +138,8 @@ Result<LayerTimes> layerTimes(DeviceContext& device, const Roofline& roofline,
     return times;
 }
 
-// --tune: each distinct layer timed alone with candidate tilings (progress on stderr), the winners confirmed in
+// --tune: each distinct layer timed alone with candidate tilings (a progress line on a terminal; with --verbose
+// a line per candidate on stderr), the winners confirmed in
 // place (the whole workload with the rules and with them, in turns), merged into the device's cache and saved;
 // the tables go to stdout.
 Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& all, std::optional<Tunings>& tunings,
@@ -151,7 +154,15 @@ Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& 
     TuningOptions options;
     options.runs = o.tuneRuns;
     options.seed = o.seed;
-    options.progress = [](const std::string& line) { fmt::print(stderr, "  tuning {}\n", line); };
+    Progress progress("tuning", layers.size(), "layers");
+    std::size_t done = 0;
+    options.progress = [&](const std::string& line) {
+        if (o.verbose) {
+            progress.finish();
+            fmt::print(stderr, "  tuning {}\n", line);
+        }
+        progress.update(done, line);
+    };
     if (!tunings) {
         tunings.emplace();
     }
@@ -163,19 +174,24 @@ Result<void> tuneLayers(DeviceContext& device, const std::vector<TunableLayer>& 
                "best us", "gain", "tried");
     std::vector<LayerTuning> results;
     for (const TunableLayer& layer : layers) {
+        progress.update(done, layer.name);
         VKFACE_ASSIGN(LayerTuning t, tuneLayer(device, layer, options));
+        progress.finish(); // the table's row starts at the left
+        ++done;
         fmt::print("{:<50} {:<28} {:>10.1f} {:<28} {:>10.1f} {:>6.0f}% {:>6}{}\n", layer.name, t.ruleTiling,
                    t.entry.ruleMicroseconds, t.tunedTiling, t.entry.microseconds,
                    100.0 * (1.0 - t.entry.microseconds / t.entry.ruleMicroseconds), t.candidates,
                    t.rejected ? fmt::format(" ({} rejected)", t.rejected) : std::string());
         results.push_back(std::move(t));
     }
+    progress.update(done, "confirming in place");
     Tunings candidate = *tunings;
     for (const LayerTuning& t : results) {
         candidate.entries[t.key] = t.entry;
     }
     VKFACE_ASSIGN(TimeWorkload time, workload(candidate));
     VKFACE_ASSIGN(std::vector<InPlaceCheck> checks, confirmInPlace(results, all, time, options));
+    progress.finish();
     if (!checks.empty()) {
         fmt::print("\nin place: the whole workload with the rules and with the best tilings, {} alternated rounds; a "
                    "tiling kept where its layer's rows won {} of them and by {:.0f}% on the medians:\n",
@@ -475,6 +491,7 @@ void setupBench(CLI::App& cmd, GlobalOptions& global) {
         ->capture_default_str()
         ->check(countIn(1, 1000));
     cmd.callback([o, &global] {
+        o->verbose = global.verbose;
         Result<void> r = o->allNetworks ? benchFrame(global, *o) : benchNetwork(global, *o);
         if (!r && exitCode() == 0) {
             fail(r.error().message);

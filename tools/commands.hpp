@@ -18,6 +18,10 @@ namespace vkface::tools {
 struct GlobalOptions {
     std::string device;
     bool validation = false;
+    // --verbose: more of what a command does (OpenCV's own log lines, per-stage timings, every tuning
+    // candidate), on stderr. Progress lines are drawn on a terminal either way, and never when stderr is
+    // redirected.
+    bool verbose = false;
 };
 
 using CommandSetup = void (*)(CLI::App& command, GlobalOptions& global);

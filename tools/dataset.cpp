@@ -2,6 +2,7 @@
 // (sheet), and a dataset made from a recorded session and its aligned labels (from-session), so real
 // recordings take the same path as synthetic ones: session -> vkface align -> dataset.
 #include "tools/commands.hpp"
+#include "tools/options.hpp"
 
 #include "core/files.hpp"
 #include "rig/rig.hpp"
@@ -197,7 +198,7 @@ void setupDataset(CLI::App& cmd, GlobalOptions&) {
     auto so = std::make_shared<SheetOptions>();
     CLI::App* sheetCmd = cmd.add_subcommand("sheet", "A contact sheet of frames with their largest weights");
     sheetCmd->add_option("folder", so->folder, "A dataset folder")->required();
-    sheetCmd->add_option("--output,-o", so->output, "The image to write (.png)")->required();
+    sheetCmd->add_option("-o,--out,--output", so->output, "The image to write (.png)")->required()->check(outputPath());
     sheetCmd->add_option("--camera", so->camera, "mouth or eye")->capture_default_str();
     sheetCmd->add_option("--tiles", so->tiles, "Frames to show, spread over the dataset")->capture_default_str();
     sheetCmd->add_option("--columns", so->columns, "Tiles per row")->capture_default_str();
@@ -213,7 +214,9 @@ void setupDataset(CLI::App& cmd, GlobalOptions&) {
         "from-session", "A dataset of a recorded session and its labels (e.g. carried by `vkface align`)");
     fromCmd->add_option("session", fo->session, "A session folder (vkface record, vkface synth --session)")->required();
     fromCmd->add_option("--labels", fo->labels, "The session's labels, frame,time,<shapes>,neutral")->required();
-    fromCmd->add_option("--output,-o", fo->output, "The dataset folder to write")->required();
+    fromCmd->add_option("-o,--out,--output", fo->output, "The dataset folder to write")
+        ->required()
+        ->check(outputPath());
     fromCmd->add_option("--identity", fo->identity, "A number naming the recorded subject")->capture_default_str();
     fromCmd->add_flag("--held-out", fo->heldOut, "The subject is held out from training");
     fromCmd->add_flag("--force", fo->force, "Replace the output folder if it exists");

@@ -38,8 +38,13 @@ TEST(Conventions, EveryCommandsNumbersHaveARange) {
 }
 
 TEST(Conventions, TheOutputFlagIsDashODashDashOut) {
-    for (std::vector<std::string> command :
-         {std::vector<std::string>{"render"}, {"align"}, {"record"}, {"model", "init"}, {"model", "fc"}}) {
+    for (std::vector<std::string> command : {std::vector<std::string>{"render"},
+                                             {"align"},
+                                             {"record"},
+                                             {"model", "init"},
+                                             {"model", "fc"},
+                                             {"dataset", "sheet"},
+                                             {"dataset", "from-session"}}) {
         command.push_back("--help");
         const ProgramRun run = runVkface(command);
         EXPECT_EQ(run.status, 0) << command[0] << run.output;

@@ -45,5 +45,29 @@ TEST(Progress, WritesNothingWhenNotATerminal) {
     EXPECT_EQ(written(false), "");
 }
 
+std::string stages(bool enabled) {
+    std::FILE* f = std::tmpfile();
+    {
+        Progress p("aligning", 0, "", f, enabled);
+        p.stage("reading the audio");
+        p.stage("searching the alignment");
+    }
+    std::rewind(f);
+    std::string text;
+    for (int c = std::fgetc(f); c != EOF; c = std::fgetc(f)) {
+        text += static_cast<char>(c);
+    }
+    std::fclose(f);
+    return text;
+}
+
+TEST(Progress, StagesNameTheStageAndTheTimeSoFar) {
+    const std::string text = stages(true);
+    EXPECT_EQ(text.find("\raligning: reading the audio, 0 s so far\x1b[K"), 0u) << text;
+    EXPECT_NE(text.find("\raligning: searching the alignment, 0 s so far\x1b[K"), std::string::npos) << text;
+    EXPECT_TRUE(text.ends_with("\r\x1b[K")) << text;
+    EXPECT_EQ(stages(false), "");
+}
+
 } // namespace
 } // namespace vkface::tools

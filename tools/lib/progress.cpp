@@ -67,6 +67,17 @@ void Progress::update(std::uint64_t done, std::string_view detail) {
     std::fflush(out_);
 }
 
+void Progress::stage(std::string_view stage) {
+    if (!enabled_) {
+        return;
+    }
+    lastDraw_ = Clock::now();
+    drawn_ = true;
+    const double seconds = std::chrono::duration<double>(lastDraw_ - start_).count();
+    fmt::print(out_, "\r{}: {}, {} so far\x1b[K", what_, stage, duration(seconds));
+    std::fflush(out_);
+}
+
 void Progress::finish() {
     if (enabled_ && drawn_) {
         fmt::print(out_, "\r\x1b[K");

@@ -29,6 +29,9 @@ public:
     // `done` items so far, and what is being worked on (a file name; may be empty); redraws if the last
     // line is 100 ms old (or this is the last item).
     void update(std::uint64_t done, std::string_view detail = {});
+    // For work in stages of unequal length (one long alignment): "aligning: <stage>, 12 s" instead of a count
+    // and a rate that would mean nothing. Always redraws (stages change seldom).
+    void stage(std::string_view stage);
     // Clears the line, so that the command's next output starts at the left.
     void finish();
 
