@@ -299,6 +299,11 @@ Result<Dataset> Dataset::open(const fs::path& folder) {
         withGaze[slot(c)] = c == Camera::Eye && cam.contains("gaze");
         d.has_[slot(c)] = true;
     }
+    if (!d.has_[0] && !d.has_[1]) {
+        return makeError(fmt::format("{}: \"cameras\" names neither the mouth nor the eye camera; write the dataset "
+                                     "again",
+                                     descriptionPath.string()));
+    }
 
     for (Camera c : kCameras) {
         if (!d.has_[slot(c)]) {
