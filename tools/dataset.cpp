@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <set>
 
 namespace vkface::tools {
 
@@ -36,15 +37,22 @@ Result<void> info(const InfoOptions& o) {
         VKFACE_TRY(d.verify());
     }
     fmt::print("dataset {}{}\n", o.folder, o.verify ? " (every frame decoded)" : "");
-    fmt::print("  made by {}: {}\n", d.description().value("generator", "?"), d.description().at("made").dump());
-    std::map<std::string, std::size_t> identities;
-    for (const nlohmann::json& i : d.description().at("identities")) {
-        ++identities[i.at("heldOut").get<bool>() ? "held-out" : "training"];
+    // The description as written (the reader checked what it uses; these two are only shown).
+    const nlohmann::json generator = d.description().value("generator", nlohmann::json("?"));
+    fmt::print("  made by {}: {}\n", generator.is_string() ? generator.get<std::string>() : generator.dump(),
+               d.description().value("made", nlohmann::json::object()).dump());
+    // Identities from the sequences, which the reader checked.
+    std::map<std::string, std::set<std::uint32_t>> identities;
+    for (const synth::Sequence& s : d.sequences()) {
+        identities[s.split == synth::Split::HeldOut ? "held-out" : "training"].insert(s.identity);
     }
-    for (const auto& [split, count] : identities) {
-        fmt::print("  {} identities: {}\n", split, count);
+    for (const auto& [split, seeds] : identities) {
+        fmt::print("  {} identities: {}\n", split, seeds.size());
     }
     fmt::print("  sequences: {}\n", d.sequences().size());
+    if (d.has(Camera::Eye)) {
+        fmt::print("  gaze: {}\n", d.gaze(0) ? "recorded for every eye frame (eye/gaze.csv)" : "not recorded");
+    }
     for (Camera camera : {Camera::Mouth, Camera::Eye}) {
         if (!d.has(camera)) {
             continue;

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 namespace vkface::testing {
@@ -80,6 +81,49 @@ TEST(Conventions, ADamagedSessionIsARunTimeErrorNamingTheFile) {
     expectRefused({"replay", dir.path().string(), "--fast"}, kRunTimeError, "manifest.json");
     std::ofstream(dir / "manifest.json") << R"({"format": "vkface-session", "version": 1, "streams": {"imu": 7}})";
     expectRefused({"replay", dir.path().string(), "--fast"}, kRunTimeError, "manifest.json");
+}
+
+// The dataset of the dataset fuzz target's seed, written out as its files (tests/fuzz/targets.hpp).
+void writeSeedDataset(const std::filesystem::path& folder, const std::string& description) {
+    std::string bytes = fileBytes("tests/fuzz/corpus/dataset/seed_two_cameras_with_gaze");
+    const char* files[] = {"dataset.json",     "mouth/labels.csv", "mouth/index.csv",
+                           "mouth/000000.png", "mouth/000001.png", "eye/labels.csv",
+                           "eye/index.csv",    "eye/000000.png",   "eye/gaze.csv"};
+    std::filesystem::create_directories(folder / "mouth");
+    std::filesystem::create_directories(folder / "eye");
+    const std::string separator = "\n--8<--\n";
+    for (const char* file : files) {
+        const std::size_t end = std::min(bytes.find(separator), bytes.size());
+        std::ofstream(folder / file, std::ios::binary) << bytes.substr(0, end);
+        bytes.erase(0, std::min(end + separator.size(), bytes.size()));
+    }
+    if (!description.empty()) {
+        std::ofstream(folder / "dataset.json", std::ios::binary) << description;
+    }
+}
+
+TEST(Conventions, ADatasetsDescriptionIsShownOrRefusedNeverAnInternalError) {
+    TempDir dir;
+    writeSeedDataset(dir / "set", "");
+    const ProgramRun info = runVkface({"dataset", "info", (dir / "set").string()});
+    EXPECT_EQ(info.status, 0) << info.output;
+    EXPECT_NE(info.output.find("gaze: recorded for every eye frame"), std::string::npos) << info.output;
+    // What only `info` reads, of the wrong type or missing, once escaped as a JSON exception (status 3).
+    std::string description = fileBytes(dir / "set" / "dataset.json");
+    const auto replace = [&](const std::string& from, const std::string& to) {
+        ASSERT_NE(description.find(from), std::string::npos) << from;
+        description.replace(description.find(from), from.size(), to);
+    };
+    replace("\"generator\": \"vkface synth 1\"", "\"generator\": 7");
+    replace("\"made\"", "\"mad\"");
+    replace("\"identities\"", "\"identity\"");
+    writeSeedDataset(dir / "odd", description);
+    const ProgramRun odd = runVkface({"dataset", "info", (dir / "odd").string()});
+    EXPECT_EQ(odd.status, 0) << odd.output;
+    EXPECT_NE(odd.output.find("training identities: 1"), std::string::npos) << odd.output;
+    // What the reader needs, damaged: a run-time error naming the file.
+    writeSeedDataset(dir / "bad", R"({"complete": true, "sequences": [{"identity": -1}], "cameras": {}})");
+    expectRefused({"dataset", "info", (dir / "bad").string()}, kRunTimeError, "dataset.json");
 }
 
 TEST(Conventions, TheHelpStatesTheExitStatusesAndConventions) {
