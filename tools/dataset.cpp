@@ -2,6 +2,7 @@
 // (sheet), and a dataset made from a recorded session and its aligned labels (from-session), so real
 // recordings take the same path as synthetic ones: session -> vkface align -> dataset.
 #include "tools/commands.hpp"
+#include "tools/options.hpp"
 
 #include "core/files.hpp"
 #include "rig/rig.hpp"
@@ -16,6 +17,7 @@
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <set>
 
 namespace vkface::tools {
 
@@ -35,15 +37,22 @@ Result<void> info(const InfoOptions& o) {
         VKFACE_TRY(d.verify());
     }
     fmt::print("dataset {}{}\n", o.folder, o.verify ? " (every frame decoded)" : "");
-    fmt::print("  made by {}: {}\n", d.description().value("generator", "?"), d.description().at("made").dump());
-    std::map<std::string, std::size_t> identities;
-    for (const nlohmann::json& i : d.description().at("identities")) {
-        ++identities[i.at("heldOut").get<bool>() ? "held-out" : "training"];
+    // The description as written (the reader checked what it uses; these two are only shown).
+    const nlohmann::json generator = d.description().value("generator", nlohmann::json("?"));
+    fmt::print("  made by {}: {}\n", generator.is_string() ? generator.get<std::string>() : generator.dump(),
+               d.description().value("made", nlohmann::json::object()).dump());
+    // Identities from the sequences, which the reader checked.
+    std::map<std::string, std::set<std::uint32_t>> identities;
+    for (const synth::Sequence& s : d.sequences()) {
+        identities[s.split == synth::Split::HeldOut ? "held-out" : "training"].insert(s.identity);
     }
-    for (const auto& [split, count] : identities) {
-        fmt::print("  {} identities: {}\n", split, count);
+    for (const auto& [split, seeds] : identities) {
+        fmt::print("  {} identities: {}\n", split, seeds.size());
     }
     fmt::print("  sequences: {}\n", d.sequences().size());
+    if (d.has(Camera::Eye)) {
+        fmt::print("  gaze: {}\n", d.gaze(0) ? "recorded for every eye frame (eye/gaze.csv)" : "not recorded");
+    }
     for (Camera camera : {Camera::Mouth, Camera::Eye}) {
         if (!d.has(camera)) {
             continue;
@@ -197,7 +206,7 @@ void setupDataset(CLI::App& cmd, GlobalOptions&) {
     auto so = std::make_shared<SheetOptions>();
     CLI::App* sheetCmd = cmd.add_subcommand("sheet", "A contact sheet of frames with their largest weights");
     sheetCmd->add_option("folder", so->folder, "A dataset folder")->required();
-    sheetCmd->add_option("--output,-o", so->output, "The image to write (.png)")->required();
+    sheetCmd->add_option("-o,--out,--output", so->output, "The image to write (.png)")->required()->check(outputPath());
     sheetCmd->add_option("--camera", so->camera, "mouth or eye")->capture_default_str();
     sheetCmd->add_option("--tiles", so->tiles, "Frames to show, spread over the dataset")->capture_default_str();
     sheetCmd->add_option("--columns", so->columns, "Tiles per row")->capture_default_str();
@@ -213,7 +222,9 @@ void setupDataset(CLI::App& cmd, GlobalOptions&) {
         "from-session", "A dataset of a recorded session and its labels (e.g. carried by `vkface align`)");
     fromCmd->add_option("session", fo->session, "A session folder (vkface record, vkface synth --session)")->required();
     fromCmd->add_option("--labels", fo->labels, "The session's labels, frame,time,<shapes>,neutral")->required();
-    fromCmd->add_option("--output,-o", fo->output, "The dataset folder to write")->required();
+    fromCmd->add_option("-o,--out,--output", fo->output, "The dataset folder to write")
+        ->required()
+        ->check(outputPath());
     fromCmd->add_option("--identity", fo->identity, "A number naming the recorded subject")->capture_default_str();
     fromCmd->add_flag("--held-out", fo->heldOut, "The subject is held out from training");
     fromCmd->add_flag("--force", fo->force, "Replace the output folder if it exists");
