@@ -7,7 +7,7 @@
 
 namespace vkface::face {
 
-struct FaceModel::Camera {
+struct FaceModel::CameraState {
     std::string name;
     CameraInput input;
     Buffer staging;
@@ -75,8 +75,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     const std::uint32_t slots = c.frameOffset + 1;
 
     auto makeCamera = [&](const std::string& name, const CameraInput& input, graph::Graph g,
-                          std::uint32_t channels) -> Result<std::unique_ptr<Camera>> {
-        auto cam = std::make_unique<Camera>();
+                          std::uint32_t channels) -> Result<std::unique_ptr<CameraState>> {
+        auto cam = std::make_unique<CameraState>();
         cam->name = name;
         cam->input = input;
         const std::uint64_t bytes = (input.layout.byteOffset + input.layout.bytes() + 3) / 4 * 4;
@@ -141,25 +141,37 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     return {};
 }
 
-Result<void> FaceModel::setFrames(std::span<const std::uint8_t> mouth, std::span<const std::uint8_t> eye) {
-    for (auto [cam, bytes] : {std::pair{mouth_.get(), mouth}, std::pair{eye_.get(), eye}}) {
-        const ops::FrameLayout& l = cam->input.layout;
-        const std::uint64_t needed = l.byteOffset + l.bytes();
-        if (bytes.size() < needed) {
-            return makeError(fmt::format("the {} frame has {} bytes; a {}x{} frame in its format needs {}", cam->name,
-                                         bytes.size(), l.width, l.height, needed));
-        }
-        std::memcpy(cam->staging.mapped(), bytes.data(), std::min<std::uint64_t>(bytes.size(), cam->staging.size()));
+Result<void> FaceModel::setFrame(CameraState& cam, std::span<const std::uint8_t> bytes) {
+    const ops::FrameLayout& l = cam.input.layout;
+    const std::uint64_t needed = l.byteOffset + l.bytes();
+    if (bytes.size() < needed) {
+        return makeError(fmt::format("the {} frame has {} bytes; a {}x{} frame in its format needs {}", cam.name,
+                                     bytes.size(), l.width, l.height, needed));
     }
+    std::memcpy(cam.staging.mapped(), bytes.data(), std::min<std::uint64_t>(bytes.size(), cam.staging.size()));
     return {};
 }
 
-void FaceModel::recordUpload(Recorder& r, const Camera& cam) const {
+Result<void> FaceModel::setFrames(std::span<const std::uint8_t> mouth, std::span<const std::uint8_t> eye) {
+    VKFACE_TRY(setFrame(*mouth_, mouth));
+    return setFrame(*eye_, eye);
+}
+
+Result<void> FaceModel::setMouthFrame(std::span<const std::uint8_t> mouth) {
+    return setFrame(*mouth_, mouth);
+}
+
+Result<void> FaceModel::setEyeFrame(std::span<const std::uint8_t> eye) {
+    return setFrame(*eye_, eye);
+}
+
+void FaceModel::recordUpload(Recorder& r, const CameraState& cam) const {
     VkBufferCopy region{0, 0, cam.staging.size()};
     vkCmdCopyBuffer(r.commandBuffer(), cam.staging.handle(), cam.frame.handle(), 1, &region);
 }
 
-void FaceModel::preprocessJobs(const Camera& cam, std::uint64_t slot, std::vector<ops::Preprocess::Job>& jobs) const {
+void FaceModel::preprocessJobs(const CameraState& cam, std::uint64_t slot,
+                               std::vector<ops::Preprocess::Job>& jobs) const {
     const ops::FrameLayout& layout = cam.input.layout;
     const TensorView large = config_.sharedTowers ? cam.largeInput.view() : cam.largeRing->slot(slot);
     const TensorView small = config_.sharedTowers ? cam.smallInput.view() : cam.smallRing->slot(slot);
@@ -169,7 +181,7 @@ void FaceModel::preprocessJobs(const Camera& cam, std::uint64_t slot, std::vecto
                     cam.frame.allocatedSize()});
 }
 
-Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, const Camera& cam,
+Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, const CameraState& cam,
                                                                std::uint64_t frame) const {
     const std::uint32_t slots = config_.frameOffset + 1;
     const bool first = frame == 0;
@@ -202,45 +214,79 @@ Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, cons
 }
 
 Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
-    // Work of the previous frame (reading the rings, the frame buffers) finishes before this one writes them.
-    r.barrier(kAllWork, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT, kAllWork,
+    return recordSteps(r, frame, frame);
+}
+
+Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mouthFrame,
+                                    std::optional<std::uint64_t> eyeFrame) const {
+    // Work submitted before (reading the rings, the frame buffers, the weights: the renderer's vertex shader
+    // too) finishes before this one writes them.
+    r.barrier(kAllWork | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
+              VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT, kAllWork,
               VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
-    // Both cameras' frames uploaded behind one barrier, then both cameras' preprocessing (each scale's first
-    // passes together, then the second: Preprocess::record), then the networks.
-    recordUpload(r, *mouth_);
-    recordUpload(r, *eye_);
+    struct Part {
+        const CameraState* cam;
+        std::uint64_t frame;
+    };
+    std::vector<Part> parts;
+    if (mouthFrame) {
+        parts.push_back({mouth_.get(), *mouthFrame});
+    }
+    if (eyeFrame) {
+        parts.push_back({eye_.get(), *eyeFrame});
+    }
+    // The frames uploaded behind one barrier, then their preprocessing (each scale's first passes together, then
+    // the second: Preprocess::record), then the networks.
+    for (const Part& p : parts) {
+        recordUpload(r, *p.cam);
+    }
     r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
               VK_ACCESS_SHADER_READ_BIT);
     std::vector<ops::Preprocess::Job> jobs;
     if (config_.sharedTowers) {
-        preprocessJobs(*mouth_, 0, jobs);
-        preprocessJobs(*eye_, 0, jobs);
+        for (const Part& p : parts) {
+            preprocessJobs(*p.cam, 0, jobs);
+        }
     } else {
-        // The first frame fills every slot, so I^(t-k) exists from the start; slot by slot, so that each round of
-        // Preprocess::record has all four ops.
+        // A history's first frame fills every slot, so I^(t-k) exists from the start; slot by slot, so that each
+        // round of Preprocess::record has both cameras' ops.
         const std::uint64_t slots = config_.frameOffset + 1;
-        for (std::uint64_t s = frame == 0 ? 0 : frame; s < (frame == 0 ? slots : frame + 1); ++s) {
-            preprocessJobs(*mouth_, s, jobs);
-            preprocessJobs(*eye_, s, jobs);
+        for (std::uint64_t s = 0; s < slots; ++s) {
+            for (const Part& p : parts) {
+                if (p.frame == 0 || s == 0) {
+                    preprocessJobs(*p.cam, p.frame == 0 ? s : p.frame, jobs);
+                }
+            }
         }
     }
     ops::Preprocess::record(r, jobs);
-    VKFACE_ASSIGN(const std::vector<NetworkBinding> mouthIo, networkBindings(r, *mouth_, frame));
-    VKFACE_ASSIGN(const std::vector<NetworkBinding> eyeIo, networkBindings(r, *eye_, frame));
-    std::vector<NetworkBinding> neutralIo;
-    if (!config_.sharedTowers) {
-        neutralIo = {{frameInput(false, true), mouth_->largeRing->slot(frame)},
-                     {frameInput(false, false), mouth_->smallRing->slot(frame)}};
-    } else {
-        neutralIo = {{frameInput(false, true), mouth_->largeInput.view()},
-                     {frameInput(false, false), mouth_->smallInput.view()}};
+    std::vector<std::vector<NetworkBinding>> io;
+    std::vector<NetworkRun> runs;
+    io.reserve(3);
+    for (const Part& p : parts) {
+        VKFACE_ASSIGN(std::vector<NetworkBinding> bindings, networkBindings(r, *p.cam, p.frame));
+        io.push_back(std::move(bindings));
+        runs.push_back({p.cam->net.get(), io.back()});
     }
-    neutralIo.push_back({networkOutput(NetworkKind::Neutral), logit_.view()});
-    // The three networks layer by layer: one barrier for each layer of all three.
-    const NetworkRun runs[] = {{mouth_->net.get(), mouthIo}, {eye_->net.get(), eyeIo}, {neutral_.get(), neutralIo}};
+    if (mouthFrame) {
+        std::vector<NetworkBinding> neutralIo;
+        if (!config_.sharedTowers) {
+            neutralIo = {{frameInput(false, true), mouth_->largeRing->slot(*mouthFrame)},
+                         {frameInput(false, false), mouth_->smallRing->slot(*mouthFrame)}};
+        } else {
+            neutralIo = {{frameInput(false, true), mouth_->largeInput.view()},
+                         {frameInput(false, false), mouth_->smallInput.view()}};
+        }
+        neutralIo.push_back({networkOutput(NetworkKind::Neutral), logit_.view()});
+        io.push_back(std::move(neutralIo));
+        runs.push_back({neutral_.get(), io.back()});
+    }
+    // The networks layer by layer: one barrier for each layer of all of them.
     VKFACE_TRY(Network::recordAll(r, runs));
-    r.computeBarrier();
-    gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
+    if (mouthFrame) {
+        r.computeBarrier();
+        gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
+    }
     // The weights are read next by the renderer (vertex or compute), a copy or the host.
     r.barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
               VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT |
@@ -249,20 +295,62 @@ Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
     return {};
 }
 
-Result<void> FaceModel::step() {
+std::size_t FaceModel::commandIndex(std::uint64_t t) const {
+    // Command buffer 0 runs a history's first frame; buffer 1 + p runs the frames t with t mod (k+1) == p.
     const std::uint32_t phases = config_.frameOffset + 1;
-    if (!commands_) {
-        // Command buffer 0 runs the first frame; buffer 1 + p runs the frames t with t mod (k+1) == p.
-        VKFACE_ASSIGN(RecordedCommands commands, RecordedCommands::create(*device_, "face frame", phases + 1));
-        for (std::uint32_t i = 0; i <= phases; ++i) {
-            const std::uint64_t frame = i == 0 ? 0 : phases + (i - 1);
-            VKFACE_TRY(commands.record(i, [&](Recorder& r) { return recordFrame(r, frame); }));
-        }
-        commands_ = std::make_unique<RecordedCommands>(std::move(commands));
+    return t == 0 ? 0 : 1 + t % phases;
+}
+
+Result<void> FaceModel::ensureCommands(std::unique_ptr<RecordedCommands>& commands, const char* name, bool mouth,
+                                       bool eye) {
+    if (commands) {
+        return {};
     }
-    VKFACE_TRY(commands_->submitAndWait(frame_ == 0 ? 0 : 1 + frame_ % phases));
-    ++frame_;
+    const std::uint32_t phases = config_.frameOffset + 1;
+    VKFACE_ASSIGN(RecordedCommands recorded, RecordedCommands::create(*device_, name, phases + 1));
+    for (std::uint32_t i = 0; i <= phases; ++i) {
+        const std::uint64_t frame = i == 0 ? 0 : phases + (i - 1);
+        VKFACE_TRY(recorded.record(i, [&](Recorder& r) {
+            return recordSteps(r, mouth ? std::optional(frame) : std::nullopt,
+                               eye ? std::optional(frame) : std::nullopt);
+        }));
+    }
+    commands = std::make_unique<RecordedCommands>(std::move(recorded));
     return {};
+}
+
+Result<void> FaceModel::step() {
+    if (mouthFrame_ != eyeFrame_) {
+        VKFACE_TRY(stepMouth());
+        return stepEye();
+    }
+    VKFACE_TRY(ensureCommands(bothCommands_, "face frame", true, true));
+    VKFACE_TRY(bothCommands_->submitAndWait(commandIndex(mouthFrame_)));
+    ++mouthFrame_;
+    ++eyeFrame_;
+    ++mouthRun_;
+    ++eyeRun_;
+    return {};
+}
+
+Result<void> FaceModel::stepMouth() {
+    VKFACE_TRY(ensureCommands(mouthCommands_, "mouth step", true, false));
+    VKFACE_TRY(mouthCommands_->submitAndWait(commandIndex(mouthFrame_)));
+    ++mouthFrame_;
+    ++mouthRun_;
+    return {};
+}
+
+Result<void> FaceModel::stepEye() {
+    VKFACE_TRY(ensureCommands(eyeCommands_, "eye step", false, true));
+    VKFACE_TRY(eyeCommands_->submitAndWait(commandIndex(eyeFrame_)));
+    ++eyeFrame_;
+    ++eyeRun_;
+    return {};
+}
+
+void FaceModel::resetHistory(Camera camera) {
+    (camera == Camera::Mouth ? mouthFrame_ : eyeFrame_) = 0;
 }
 
 Result<float> FaceModel::readLogit() const {
@@ -274,11 +362,13 @@ Result<std::map<std::string, std::vector<float>>> FaceModel::readNetworkInputs(N
     if (config_.sharedTowers) {
         return makeError("with shared towers the model keeps tower outputs, not preprocessed frames");
     }
-    if (frame_ == 0) {
-        return makeError("no frame has run yet");
+    const bool eye = kind == NetworkKind::EyeExpression;
+    const std::uint64_t next = eye ? eyeFrame_ : mouthFrame_;
+    if (next == 0) {
+        return makeError(fmt::format("no {} frame has run yet (since its history started)", eye ? "eye" : "mouth"));
     }
-    const Camera& cam = kind == NetworkKind::EyeExpression ? *eye_ : *mouth_;
-    const std::uint64_t t = frame_ - 1;
+    const CameraState& cam = eye ? *eye_ : *mouth_;
+    const std::uint64_t t = next - 1;
     auto read = [&](const TensorRing& ring, std::uint64_t slot) -> Result<std::vector<float>> {
         const TensorView v = ring.slot(slot);
         std::vector<float> values(v.shape.elements());
@@ -303,7 +393,7 @@ FaceModelMemory FaceModel::memory() const {
         m.networks.activations += n->memory().activations;
         m.networks.io += n->memory().io;
     }
-    for (const Camera* c : {mouth_.get(), eye_.get()}) {
+    for (const CameraState* c : {mouth_.get(), eye_.get()}) {
         m.rings += c->largeRing->storage().buffer().size() + c->smallRing->storage().buffer().size();
         m.frames += c->staging.size() + c->frame.size();
         if (c->largeInput.buffer()) {
@@ -316,7 +406,7 @@ FaceModelMemory FaceModel::memory() const {
 
 std::vector<const Network*> FaceModel::networks() const {
     std::vector<const Network*> out;
-    for (const Camera* c : {mouth_.get(), eye_.get()}) {
+    for (const CameraState* c : {mouth_.get(), eye_.get()}) {
         if (c->towers) {
             out.push_back(c->towers.get());
         }

@@ -1,15 +1,25 @@
 // The paper's full model on the device: camera frames in, the rig's 57 weights out (Section 5, Eq. 6).
-// Per frame, in one submission: the mouth and eye frames are copied up, preprocessed at both scales into
-// rings of the last k+1 frames, the mouth expression network reads I^t and I^(t-k) from its ring, the
-// neutral network reads I^t, the eye network reads its own ring, and the gate writes
-// sigmoid(alpha (psi_N + beta)) * psi_E into weights 0..49 while the eye network writes 50..56 directly. psi_N is
-// the logit that the mouth is expressive, so a neutral face damps the mouth weights towards 0.
+// The mouth and eye frames are copied up, preprocessed at both scales into rings of the last k+1 frames, the
+// mouth expression network reads I^t and I^(t-k) from its ring, the neutral network reads I^t, the eye network
+// reads its own ring, and the gate writes sigmoid(alpha (psi_N + beta)) * psi_E into weights 0..49 while the
+// eye network writes 50..56 directly. psi_N is the logit that the mouth is expressive, so a neutral face damps
+// the mouth weights towards 0.
+//
+// Two steps, one per camera, each its own submission, so that each camera runs on its own clock: the mouth
+// step (upload, preprocessing, ring, expression and neutral networks, gate: weights 0..49) and the eye step
+// (upload, preprocessing, ring, eye network: weights 50..56). step() runs both in one submission (the three
+// networks layer by layer, one barrier a layer), the way a frame of both cameras is cheapest.
 //
 // With shared tower weights (NetworkConfig::sharedTowers), the rings hold tower outputs instead of frames:
 // each frame's towers run once, and k frames later the head reads them again.
 //
-// The first frame fills every slot of the rings, so frames 0..k-1 see I^0 as their I^(t-k).
-// One thread at a time; runs do not overlap.
+// Each camera's history starts at its first frame, which fills every slot of its ring, so frames 0..k-1 see
+// I^0 as their I^(t-k); resetHistory() starts it again (after a camera gap, whose frames before it are stale).
+//
+// Thread safety: the mouth calls (setMouthFrame, stepMouth, readWeights, readExpression, readLogit, setGate)
+// and the eye calls (setEyeFrame, stepEye) may run on two threads at once: each camera's step has its own
+// upload buffer, command buffers and fence, and the device's queue lock serialises their submissions. Within
+// each, and for everything else, one thread at a time.
 #pragma once
 
 #include "engine/network.hpp"
@@ -64,10 +74,21 @@ public:
     FaceModel& operator=(const FaceModel&) = delete;
     ~FaceModel();
 
+    enum class Camera { Mouth, Eye };
+
     // Copies one frame of each camera (laid out as the options said) for the next step().
     Result<void> setFrames(std::span<const std::uint8_t> mouth, std::span<const std::uint8_t> eye);
-    // Runs one frame and waits for it.
+    // Runs one frame of both cameras and waits for it: one submission when both histories are at the same
+    // frame (as when only step() is used), else the two steps one after the other.
     Result<void> step();
+    // One camera's frame for its next step, and the step (waited for).
+    Result<void> setMouthFrame(std::span<const std::uint8_t> mouth);
+    Result<void> setEyeFrame(std::span<const std::uint8_t> eye);
+    Result<void> stepMouth();
+    Result<void> stepEye();
+    // The camera's next step starts its history afresh, as its first frame did: every ring slot gets that
+    // frame, so no frame from before is taken as I^(t-k).
+    void resetHistory(Camera camera);
     // Records frame `frame`'s work (as step() runs it) into a recorder, e.g. one with a profiler attached.
     Result<void> recordFrame(Recorder& recorder, std::uint64_t frame) const;
 
@@ -82,7 +103,8 @@ public:
     Result<std::map<std::string, std::vector<float>>> readNetworkInputs(NetworkKind kind) const;
 
     Result<void> setGate(ops::GateControls controls) { return gate_.setControls(controls); }
-    std::uint64_t framesRun() const { return frame_; }
+    std::uint64_t framesRun() const { return mouthRun_; } // mouth steps, by step() or stepMouth()
+    std::uint64_t eyeFramesRun() const { return eyeRun_; }
     std::uint32_t frameOffset() const { return config_.frameOffset; }
     bool sharedTowers() const { return config_.sharedTowers; }
     FaceModelMemory memory() const;
@@ -91,28 +113,40 @@ public:
 
 private:
     FaceModel() = default;
-    struct Camera; // one camera's upload, preprocessing, history and networks
+    struct CameraState; // one camera's upload, preprocessing, history and networks
     Result<void> setUp(FaceNetworks networks);
-    void recordUpload(Recorder& r, const Camera& c) const;
+    Result<void> setFrame(CameraState& c, std::span<const std::uint8_t> bytes);
+    void recordUpload(Recorder& r, const CameraState& c) const;
     // The preprocessing of camera c's frame into ring slot `slot` (with shared towers, into its inputs).
-    void preprocessJobs(const Camera& c, std::uint64_t slot, std::vector<ops::Preprocess::Job>& jobs) const;
+    void preprocessJobs(const CameraState& c, std::uint64_t slot, std::vector<ops::Preprocess::Job>& jobs) const;
     // With shared towers, records camera c's towers; the bindings of its network (recorded with the others).
-    Result<std::vector<NetworkBinding>> networkBindings(Recorder& r, const Camera& c, std::uint64_t frame) const;
+    Result<std::vector<NetworkBinding>> networkBindings(Recorder& r, const CameraState& c, std::uint64_t frame) const;
+    // Records the mouth's work at its history's frame `mouthFrame` (when set) and the eye's at `eyeFrame`.
+    Result<void> recordSteps(Recorder& r, std::optional<std::uint64_t> mouthFrame,
+                             std::optional<std::uint64_t> eyeFrame) const;
+    // The command buffers of one kind of step (both cameras, mouth, eye), recorded unless they are, and the
+    // one for history frame t.
+    Result<void> ensureCommands(std::unique_ptr<RecordedCommands>& commands, const char* name, bool mouth, bool eye);
+    std::size_t commandIndex(std::uint64_t t) const;
 
     DeviceContext* device_ = nullptr;
     FaceModelOptions options_;
     NetworkConfig config_;
-    std::unique_ptr<Camera> mouth_;
-    std::unique_ptr<Camera> eye_;
+    std::unique_ptr<CameraState> mouth_;
+    std::unique_ptr<CameraState> eye_;
     std::unique_ptr<Network> neutral_;
     ops::Gate gate_;
     Tensor expression_;
     Tensor logit_;
     Tensor weights_;
-    std::uint64_t frame_ = 0;
+    // Frames into each camera's history (since its first frame or its last reset), and steps run.
+    std::uint64_t mouthFrame_ = 0, eyeFrame_ = 0;
+    std::uint64_t mouthRun_ = 0, eyeRun_ = 0;
 
-    // One command buffer per ring phase, plus one for the first frame; recorded on the first step().
-    std::unique_ptr<RecordedCommands> commands_;
+    // Per kind of step, one command buffer per ring phase plus one for a history's first frame; recorded on
+    // the first such step (which takes long on lavapipe: run each step once before the camera threads do, so
+    // that two threads do not record at once and no frame's latency pays for it).
+    std::unique_ptr<RecordedCommands> bothCommands_, mouthCommands_, eyeCommands_;
 };
 
 } // namespace vkface::face

@@ -126,6 +126,73 @@ TEST_P(FaceModelRing, RingMatchesFreshFrames) {
 INSTANTIATE_TEST_SUITE_P(Towers, FaceModelRing, ::testing::Values(false, true),
                          [](const auto& p) { return p.param ? std::string("shared") : std::string("separate"); });
 
+class FaceModelSteps : public testing::DeviceTest {};
+
+// The two cameras' steps, each its own submission, compute what the one-submission step does; an eye step
+// alone leaves the mouth's weights as they were; a reset history takes the next frame as its I^(t-k) too.
+TEST_F(FaceModelSteps, SeparateStepsAndHistoryReset) {
+    const NetworkConfig config = smallConfig();
+    auto networks = buildFaceNetworks(config, 13);
+    ASSERT_TRUE(networks) << networks.error().message;
+    FaceModelOptions options;
+    options.mouth.layout = {ops::PixelFormat::Rgb8, 97, 61, 0, 0};
+    options.eye.layout = {ops::PixelFormat::Gray8, 51, 37, 0, 0};
+    auto together = FaceModel::create(device(), *networks, options);
+    auto apart = FaceModel::create(device(), *networks, options);
+    ASSERT_TRUE(together && apart);
+    FaceModel& a = **together;
+    FaceModel& b = **apart;
+    const std::uint32_t k = config.frameOffset;
+    for (std::uint32_t t = 0; t < k + 2; ++t) {
+        const auto mouth = randomFrame(options.mouth.layout, 300 + t);
+        const auto eye = randomFrame(options.eye.layout, 400 + t);
+        ASSERT_TRUE(a.setFrames(mouth, eye));
+        ASSERT_TRUE(a.step());
+        ASSERT_TRUE(b.setMouthFrame(mouth));
+        ASSERT_TRUE(b.stepMouth());
+        ASSERT_TRUE(b.setEyeFrame(eye));
+        ASSERT_TRUE(b.stepEye());
+        const auto wa = a.readWeights().value();
+        const auto wb = b.readWeights().value();
+        ASSERT_EQ(wa.size(), wb.size());
+        for (std::size_t i = 0; i < wa.size(); ++i) {
+            ASSERT_NEAR(wa[i], wb[i], 1e-6 * (1 + std::abs(wa[i]))) << "frame " << t << " weight " << i;
+        }
+    }
+    EXPECT_EQ(b.framesRun(), std::uint64_t(k + 2));
+    EXPECT_EQ(b.eyeFramesRun(), std::uint64_t(k + 2));
+
+    const auto before = b.readWeights().value();
+    ASSERT_TRUE(b.setEyeFrame(randomFrame(options.eye.layout, 500)));
+    ASSERT_TRUE(b.stepEye());
+    const auto after = b.readWeights().value();
+    for (std::size_t i = 0; i < 50; ++i) {
+        ASSERT_EQ(before[i], after[i]) << "mouth weight " << i << " changed by an eye step";
+    }
+    EXPECT_NE(std::vector<float>(before.begin() + 50, before.end()),
+              std::vector<float>(after.begin() + 50, after.end()));
+    EXPECT_EQ(b.framesRun(), std::uint64_t(k + 2));
+    EXPECT_EQ(b.eyeFramesRun(), std::uint64_t(k + 3));
+
+    // Without the reset, I^(t-k) is an earlier frame; with it, the frame itself, in the mouth's ring only.
+    auto inputs = [&](NetworkKind kind) { return b.readNetworkInputs(kind).value(); };
+    ASSERT_NE(inputs(NetworkKind::MouthExpression)[frameInput(true, true)],
+              inputs(NetworkKind::MouthExpression)[frameInput(false, true)]);
+    b.resetHistory(FaceModel::Camera::Mouth);
+    EXPECT_FALSE(b.readNetworkInputs(NetworkKind::MouthExpression)); // nothing run since the reset
+    ASSERT_TRUE(b.setMouthFrame(randomFrame(options.mouth.layout, 600)));
+    ASSERT_TRUE(b.stepMouth());
+    auto mouth = inputs(NetworkKind::MouthExpression);
+    EXPECT_EQ(mouth[frameInput(true, true)], mouth[frameInput(false, true)]);
+    EXPECT_EQ(mouth[frameInput(true, false)], mouth[frameInput(false, false)]);
+    auto eye = inputs(NetworkKind::EyeExpression);
+    EXPECT_NE(eye[frameInput(true, true)], eye[frameInput(false, true)]);
+    // The next frames take the reset frame as their I^(t-k) until k frames have passed.
+    ASSERT_TRUE(b.setMouthFrame(randomFrame(options.mouth.layout, 601)));
+    ASSERT_TRUE(b.stepMouth());
+    EXPECT_EQ(inputs(NetworkKind::MouthExpression)[frameInput(true, true)], mouth[frameInput(false, true)]);
+}
+
 class FaceModelErrors : public testing::DeviceTest {};
 
 TEST_F(FaceModelErrors, WrongNetworkInASlotIsAnError) {
