@@ -55,22 +55,37 @@ bool DeviceStage::sameLayout(const ops::FrameLayout& l, const capture::Frame& f)
            l.stride() == f.rowBytes;
 }
 
-bool DeviceStage::fits(const capture::Frame& mouth, const capture::Frame& eye) const {
-    return model_ && sameLayout(mouthLayout_, mouth) && sameLayout(eyeLayout_, eye);
+bool DeviceStage::fitsMouth(const capture::Frame& mouth) const {
+    return model_ && sameLayout(mouthLayout_, mouth);
+}
+
+bool DeviceStage::fitsEye(const capture::Frame& eye) const {
+    return model_ && sameLayout(eyeLayout_, eye);
+}
+
+std::optional<DeviceStage::Layouts> DeviceStage::layouts() const {
+    if (!model_) {
+        return std::nullopt;
+    }
+    return Layouts{mouthLayout_, eyeLayout_};
 }
 
 Result<void> DeviceStage::ensureModel(const capture::Frame& mouth, const capture::Frame& eye) {
+    return ensureModel(layoutOf(mouth), layoutOf(eye));
+}
+
+Result<void> DeviceStage::ensureModel(const ops::FrameLayout& mouth, const ops::FrameLayout& eye) {
     if (model_) {
         return {};
     }
-    if (mouth.format == capture::PixelFormat::Gray8) {
+    if (mouth.format == ops::PixelFormat::Gray8) {
         return makeError("the mouth camera delivers gray frames; the mouth network needs colour (RGB) frames");
     }
     VKFACE_ASSIGN(face::FaceNetworks networks, options_->networks());
     face::FaceModelOptions o;
     o.precision = options_->precision;
-    o.mouth.layout = layoutOf(mouth);
-    o.eye.layout = layoutOf(eye);
+    o.mouth.layout = mouth;
+    o.eye.layout = eye;
     VKFACE_ASSIGN(model_, face::FaceModel::create(*opened_.device, std::move(networks), o));
     mouthLayout_ = o.mouth.layout;
     eyeLayout_ = o.eye.layout;

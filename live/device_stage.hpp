@@ -26,12 +26,20 @@ public:
 
     // Makes the model for frames of these layouts, unless it exists.
     Result<void> ensureModel(const capture::Frame& mouth, const capture::Frame& eye);
-    // Whether frames of this shape fit the model made.
-    bool fits(const capture::Frame& mouth, const capture::Frame& eye) const;
+    Result<void> ensureModel(const ops::FrameLayout& mouth, const ops::FrameLayout& eye);
+    // Whether a frame of this shape fits the model made.
+    bool fitsMouth(const capture::Frame& mouth) const;
+    bool fitsEye(const capture::Frame& eye) const;
+    // The layouts the model was made for, if it was.
+    struct Layouts {
+        ops::FrameLayout mouth, eye;
+    };
+    std::optional<Layouts> layouts() const;
 
     face::FaceModel& model() { return *model_; }
     bool rendering() const { return renderer_.has_value(); }
-    // Renders the avatar with the model's latest weights in place, or with `hostWeights` when given.
+    // Renders the avatar with the model's latest weights in place, or with `hostWeights` when given. The render
+    // and show calls may run on another thread than the model's steps (one thread for both).
     Result<renderer::Image> render(const glm::quat& head, const RigWeights* hostWeights);
     bool showing() const { return window_ != nullptr; }
     // Draws the window's frame likewise.

@@ -3,20 +3,29 @@
 //
 // Clocks: with paced sources, each camera has a thread of its own that hands its frames to inference
 // through a one-frame mailbox (latest_frame.hpp): the newest frame wins, a frame older than one period of
-// its stream when inference comes to it is dropped as late, and both are counted; nothing is queued. The IMU
-// thread feeds the orientation filter. With unpaced sources (--fast) every frame is read in turn on the
-// inference thread, the eye frame and IMU samples up to each mouth frame's time with it.
+// its stream when inference comes to it is dropped as late, and both are counted; nothing is queued. Each
+// camera has an inference thread of its own too: the mouth step (preprocessing, ring, expression and neutral
+// networks, gate: weights 0..49) per mouth frame, the eye step (preprocessing, ring, eye network: weights
+// 50..56) per eye frame, both writing the one weight buffer on the device (submissions serialised by the
+// device's queue lock). The IMU thread feeds the orientation filter.
 //
-// Per mouth frame: setFrames and step on the device (preprocessing, rings, the expression, neutral and eye
-// networks and the gate), then the weights are read back for the sinks (CSV, OSC, UDP: each on its own
-// thread, with a bounded queue that drops) and the avatar is rendered from the model's weight buffer in
-// place (or from the host's copy when smoothing or a remap changed it), with the head's rotation; the
-// rendered frame goes to the video sink's queue. The face model runs the eye network in the same step as the
-// mouth's (FaceModel has one step for both), so the eye frame goes at the mouth's rate: its newest frame
-// goes with each mouth frame and the others are counted as not run.
+// Per mouth frame, the weights are read back for the sinks (CSV, OSC, UDP: each on its own thread, with a
+// bounded queue that drops), and a render job (the head's rotation, the host's copy of the weights when
+// smoothing or a remap changed them, the camera image for the video) goes to the render thread (the calling
+// thread, which also runs the window and the status line) through a mailbox where the newest job wins: the
+// avatar is drawn from the model's weight buffer in place, and inference never waits for it. The rendered
+// frame goes to the video sink's queue.
 //
-// Faults: a lost device (VK_ERROR_DEVICE_LOST) moves the model and the renderer to lavapipe, with a message;
-// a camera that disappears shows in the status and resumes when capture's reconnection brings it back.
+// With unpaced sources (--fast) every frame is read in turn on the calling thread: the eye frames captured up
+// to each mouth frame, each through the eye step, the IMU samples, then the mouth frame, rendered before the
+// next is read, so that the video has every frame.
+//
+// A camera gap (lost and back, or more than k frame periods without a frame) starts that camera's ring of past
+// frames afresh (camera_history.hpp), so that no stale frame is taken as I^(t-k).
+//
+// Faults: a lost device (VK_ERROR_DEVICE_LOST, from any stage) moves the model and the renderer to a fresh
+// lavapipe device, with a message (stage_guard.hpp); the frame it was lost with is not run. A camera that
+// disappears shows in the status and resumes when capture's reconnection brings it back.
 #pragma once
 
 #include "engine/device.hpp"
@@ -56,6 +65,9 @@ struct VideoSpec {
     double fps = 30;
 };
 
+// The device work of one frame, for PipelineOptions::injectFault.
+enum class PipelineStage { Mouth, Eye, Render };
+
 struct PipelineOptions {
     DeviceOptions device; // the device asked for; lavapipe if it cannot be used or is lost
     Precision precision = Precision::Int8;
@@ -74,6 +86,9 @@ struct PipelineOptions {
     double statusSeconds = 1;                       // how often `status` is called
     std::function<void(const std::string&)> status; // the status line
     std::function<void(const std::string&)> say;    // messages: device fallback, camera lost and back
+    // For tests of the fault paths: called before each stage's device work with the stage and the frames it
+    // ran before; an error returned is that stage's (VK_ERROR_DEVICE_LOST: a lost device). Empty in use.
+    std::function<Result<void>(PipelineStage stage, std::uint64_t frame)> injectFault;
 };
 
 struct StreamFigures {
@@ -83,8 +98,8 @@ struct StreamFigures {
     std::uint64_t processed = 0;  // frames inference ran
     std::uint64_t superseded = 0; // replaced by a newer frame before inference took them
     std::uint64_t late = 0;       // older than one period when inference came to them
-    std::uint64_t notRun = 0;     // eye frames between mouth steps (the model runs the eye with the mouth)
     std::uint64_t mismatched = 0; // of another size or format than the model was made for
+    std::uint64_t restarts = 0;   // times the ring of past frames started afresh after a gap
     capture::SourceStats source;  // the source's own counts: frames lost by the camera, gaps, reconnects
     double fps = 0;               // processed per second of the run
 };
@@ -99,6 +114,7 @@ struct SinkFigures {
 struct RunSummary {
     std::string device;
     std::vector<std::string> notes; // fallbacks and other things the user must know
+    std::uint64_t deviceLosses = 0; // devices lost mid-run, each replaced by a fresh lavapipe device
     double wallSeconds = 0;
     double sourceSeconds = 0; // capture time from the first processed mouth frame to the last
     double cpuSeconds = 0;
@@ -106,12 +122,14 @@ struct RunSummary {
     unsigned cores = 0;
     StreamFigures mouth, eye;
     std::uint64_t imuSamples = 0;
-    LatencySummary wait;      // arrival to inference start
-    LatencySummary inference; // setFrames + step
-    LatencySummary readback;  // the weights to the host
-    LatencySummary render;    // the avatar, with its readback
-    LatencySummary toSinks;   // arrival to the weights offered to the sinks
-    LatencySummary endToEnd;  // arrival to the weights sent (sinks that send), else to the sinks
+    LatencySummary wait;                // arrival to inference start
+    LatencySummary inference;           // the mouth step: its frame's upload, preprocessing, networks, gate
+    LatencySummary eyeStep;             // the eye step likewise
+    LatencySummary readback;            // the weights to the host
+    LatencySummary render;              // the avatar, with its readback (on the render thread)
+    std::uint64_t renderSuperseded = 0; // render jobs replaced by a newer one before the renderer took them
+    LatencySummary toSinks;             // arrival to the weights offered to the sinks
+    LatencySummary endToEnd;            // arrival to the weights sent (sinks that send), else to the sinks
     bool endToEndSent = false;
     std::vector<SinkFigures> sinks;    // the weight sinks, then the video
     std::uint64_t windowFrames = 0;    // frames presented in the window

@@ -26,8 +26,8 @@ std::string stream(const StreamFigures& s, bool paced) {
         text += fmt::format(", dropped {} ({} superseded by a newer frame, {} late)", s.superseded + s.late,
                             s.superseded, s.late);
     }
-    if (s.notRun > 0) {
-        text += fmt::format(", {} not run (the model runs the eye network once per mouth frame)", s.notRun);
+    if (s.restarts > 0) {
+        text += fmt::format(", history restarted {} times (after gaps)", s.restarts);
     }
     if (s.mismatched > 0) {
         text += fmt::format(", {} of another size than the first (skipped)", s.mismatched);
@@ -47,7 +47,7 @@ nlohmann::json streamJson(const StreamFigures& s) {
             {"processed", s.processed},
             {"superseded", s.superseded},
             {"late", s.late},
-            {"not_run", s.notRun},
+            {"restarts", s.restarts},
             {"mismatched", s.mismatched},
             {"fps", s.fps},
             {"source_dropped", s.source.dropped},
@@ -70,9 +70,12 @@ std::string formatSummary(const RunSummary& s) {
     }
     text += "latency per mouth frame:\n";
     text += "  waiting for inference   " + latency(s.wait) + "\n";
-    text += "  inference (upload, preprocessing, networks, gate) " + latency(s.inference) + "\n";
+    text += "  mouth step (upload, preprocessing, networks, gate) " + latency(s.inference) + "\n";
     text += "  weights to the host     " + latency(s.readback) + "\n";
-    text += "  avatar render           " + latency(s.render) + "\n";
+    text += "  avatar render           " + latency(s.render) +
+            (s.renderSuperseded > 0 ? fmt::format(", {} superseded by a newer frame", s.renderSuperseded) : "") + "\n";
+    text += "latency per eye frame:\n";
+    text += "  eye step (upload, preprocessing, network) " + latency(s.eyeStep) + "\n";
     text += fmt::format("  end to end, arrival to {} {}\n", s.endToEndSent ? "weights sent" : "weights at the sinks",
                         latency(s.endToEnd));
     for (const SinkFigures& sink : s.sinks) {
@@ -92,6 +95,7 @@ std::string summaryJson(const RunSummary& s) {
     nlohmann::json j;
     j["device"] = s.device;
     j["notes"] = s.notes;
+    j["device_losses"] = s.deviceLosses;
     j["wall_seconds"] = s.wallSeconds;
     j["source_seconds"] = s.sourceSeconds;
     j["cpu_seconds"] = s.cpuSeconds;
@@ -100,9 +104,10 @@ std::string summaryJson(const RunSummary& s) {
     j["mouth"] = streamJson(s.mouth);
     j["eye"] = streamJson(s.eye);
     j["imu_samples"] = s.imuSamples;
-    j["latency"] = {{"wait", latencyJson(s.wait)},         {"inference", latencyJson(s.inference)},
-                    {"readback", latencyJson(s.readback)}, {"render", latencyJson(s.render)},
-                    {"to_sinks", latencyJson(s.toSinks)},  {"end_to_end", latencyJson(s.endToEnd)},
+    j["latency"] = {{"wait", latencyJson(s.wait)},        {"inference", latencyJson(s.inference)},
+                    {"eye_step", latencyJson(s.eyeStep)}, {"readback", latencyJson(s.readback)},
+                    {"render", latencyJson(s.render)},    {"render_superseded", s.renderSuperseded},
+                    {"to_sinks", latencyJson(s.toSinks)}, {"end_to_end", latencyJson(s.endToEnd)},
                     {"end_to_end_sent", s.endToEndSent}};
     nlohmann::json sinks = nlohmann::json::array();
     for (const SinkFigures& sink : s.sinks) {

@@ -114,15 +114,15 @@ void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
                s.sourceSeconds, o.config, o.precision, o.width, o.height);
     fmt::print("  mouth camera at 30 fps: {:.1f} frames run per second, {} dropped: {}\n", s.mouth.fps, mouthDropped,
                mouthDropped == 0 && s.mouth.fps >= mouthTarget * 0.97 ? "sustained" : "NOT sustained");
-    fmt::print("  eye camera at 60 fps: {:.1f} frames run per second, {} not run: {}\n", s.eye.fps, s.eye.notRun,
-               s.eye.fps >= eyeTarget * 0.97 ? "sustained"
-                                             : "NOT sustained (the face model runs the eye network once per mouth "
-                                               "frame, at the mouth's rate)");
+    const std::uint64_t eyeDropped = s.eye.superseded + s.eye.late + s.eye.source.dropped;
+    fmt::print("  eye camera at 60 fps: {:.1f} frames run per second, {} dropped: {}\n", s.eye.fps, eyeDropped,
+               eyeDropped == 0 && s.eye.fps >= eyeTarget * 0.97 ? "sustained" : "NOT sustained");
     fmt::print("  end to end, frame arrival to weights sent: median {:.2f} ms, p95 {:.2f} ms (target: median within "
                "33 ms: {})\n",
                s.endToEnd.medianMs, s.endToEnd.p95Ms, s.endToEnd.medianMs <= 33.3 ? "met" : "NOT met");
-    fmt::print("  stages (median): inference {:.2f} ms, weights to the host {:.2f} ms, render {:.2f} ms\n",
-               s.inference.medianMs, s.readback.medianMs, s.render.medianMs);
+    fmt::print("  stages (median): mouth step {:.2f} ms, eye step {:.2f} ms, weights to the host {:.2f} ms, render "
+               "{:.2f} ms (its own thread; {} frames superseded)\n",
+               s.inference.medianMs, s.eyeStep.medianMs, s.readback.medianMs, s.render.medianMs, s.renderSuperseded);
     fmt::print("  cpu: {:.0f}% of the machine ({} cores; the machine's other load is not excluded)\n", 100 * s.cpuShare,
                s.cores);
 }

@@ -72,8 +72,8 @@ protected:
 };
 
 // Frames in, weights out: every recorded mouth frame runs once, the CSV has a row per frame processed, the
-// video a frame per frame processed (avatar beside the camera), the eye frames up to each mouth frame go
-// with it, and the IMU drives the head.
+// video a frame per frame processed (avatar beside the camera), every eye frame up to each mouth frame runs
+// before it, and the IMU drives the head.
 TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
     auto sources = replay();
     ASSERT_TRUE(sources) << sources.error().message;
@@ -94,6 +94,10 @@ TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
     EXPECT_EQ(summary->mouth.arrived, std::uint64_t(kMouthFrames));
     EXPECT_EQ(summary->mouth.processed, std::uint64_t(kMouthFrames));
     EXPECT_EQ(summary->eye.arrived, std::uint64_t(2 * kMouthFrames));
+    // Every eye frame up to the last mouth frame ran through the eye step, at the eye's own rate.
+    EXPECT_EQ(summary->eye.processed, std::uint64_t(2 * kMouthFrames - 1));
+    EXPECT_EQ(summary->eyeStep.count, summary->eye.processed);
+    EXPECT_EQ(summary->mouth.restarts + summary->eye.restarts, 0u);
     EXPECT_GE(summary->imuSamples, std::uint64_t(4 * kMouthFrames - 4));
     auto rows = testing::readWeightRows((dir_ / "w.csv"));
     ASSERT_TRUE(rows) << rows.error().message;
