@@ -138,6 +138,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
                   Tensor::create(device, {{1, outputCount(NetworkKind::MouthExpression), 1, 1}}, "mouth expression"));
     VKFACE_ASSIGN(logit_, Tensor::create(device, {{1, 1, 1, 1}}, "neutral logit"));
     VKFACE_ASSIGN(weights_, Tensor::create(device, {{1, 57, 1, 1}}, "face weights"));
+    VKFACE_ASSIGN(mouthOutput_, Buffer::create(device, 58 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                               MemoryUse::Readback, "mouth step output"));
     return {};
 }
 
@@ -292,6 +294,15 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
               VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT |
                   VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
               VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT);
+    if (mouthFrame) {
+        const TensorView w = weights_.view(), l = logit_.view();
+        const VkBufferCopy weights{VkDeviceSize(w.offset) * 4, 0, 57 * sizeof(float)};
+        const VkBufferCopy logit{VkDeviceSize(l.offset) * 4, 57 * sizeof(float), sizeof(float)};
+        vkCmdCopyBuffer(r.commandBuffer(), weights_.buffer().handle(), mouthOutput_.handle(), 1, &weights);
+        vkCmdCopyBuffer(r.commandBuffer(), logit_.buffer().handle(), mouthOutput_.handle(), 1, &logit);
+        r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+                  VK_ACCESS_HOST_READ_BIT);
+    }
     return {};
 }
 
@@ -353,6 +364,11 @@ void FaceModel::resetHistory(Camera camera) {
     (camera == Camera::Mouth ? mouthFrame_ : eyeFrame_) = 0;
 }
 
+FaceModel::MouthOutput FaceModel::mouthOutput() const {
+    const float* values = static_cast<const float*>(mouthOutput_.mapped());
+    return {std::vector<float>(values, values + 57), values[57]};
+}
+
 Result<float> FaceModel::readLogit() const {
     VKFACE_ASSIGN(std::vector<float> v, logit_.download());
     return v[0];
@@ -400,7 +416,7 @@ FaceModelMemory FaceModel::memory() const {
             m.frames += c->largeInput.buffer().size() + c->smallInput.buffer().size();
         }
     }
-    m.frames += expression_.buffer().size() + logit_.buffer().size() + weights_.buffer().size();
+    m.frames += expression_.buffer().size() + logit_.buffer().size() + weights_.buffer().size() + mouthOutput_.size();
     return m;
 }
 

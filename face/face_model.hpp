@@ -95,6 +95,14 @@ public:
     // The 57 weights of the latest frame, in rig order; the renderer binds this view.
     TensorView weights() const { return weights_.view(); }
     Result<std::vector<float>> readWeights() const { return weights_.download(); }
+    // The 57 weights and the neutral logit as the latest mouth step left them (the eye's part as of then),
+    // copied to host memory inside that step's own submission: no submission to wait for behind the other
+    // camera's or the renderer's. For the mouth's thread, after its step.
+    struct MouthOutput {
+        std::vector<float> weights;
+        float logit = 0;
+    };
+    MouthOutput mouthOutput() const;
     // The ungated mouth expression weights and the neutral logit of the latest frame.
     Result<std::vector<float>> readExpression() const { return expression_.download(); }
     Result<float> readLogit() const;
@@ -139,6 +147,7 @@ private:
     Tensor expression_;
     Tensor logit_;
     Tensor weights_;
+    Buffer mouthOutput_; // host-readable: the weights, then the logit, copied at the end of each mouth step
     // Frames into each camera's history (since its first frame or its last reset), and steps run.
     std::uint64_t mouthFrame_ = 0, eyeFrame_ = 0;
     std::uint64_t mouthRun_ = 0, eyeRun_ = 0;

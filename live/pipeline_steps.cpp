@@ -111,8 +111,9 @@ Result<bool> PipelineRun::mouthFrame(const ArrivedFrame& mouth, bool renderNow) 
                       VKFACE_TRY(model.setMouthFrame(frame.pixels));
                       VKFACE_TRY(model.stepMouth());
                       t1 = clock_.nowNs();
-                      VKFACE_ASSIGN(weights, model.readWeights());
-                      VKFACE_ASSIGN(logit, model.readLogit());
+                      face::FaceModel::MouthOutput out = model.mouthOutput();
+                      weights = std::move(out.weights);
+                      logit = out.logit;
                       t2 = clock_.nowNs();
                       return {};
                   }));

@@ -154,6 +154,17 @@ TEST_F(FaceModelSteps, SeparateStepsAndHistoryReset) {
         ASSERT_TRUE(b.stepEye());
         const auto wa = a.readWeights().value();
         const auto wb = b.readWeights().value();
+        // The mouth step's own copy: its weights and logit, the eye's part as of before this eye step.
+        const FaceModel::MouthOutput out = b.mouthOutput();
+        ASSERT_EQ(out.weights.size(), 57u);
+        EXPECT_EQ(out.logit, b.readLogit().value());
+        EXPECT_EQ(a.mouthOutput().logit, a.readLogit().value());
+        for (std::size_t i = 0; i < 50; ++i) {
+            ASSERT_EQ(out.weights[i], wb[i]) << "frame " << t << " weight " << i;
+        }
+        for (std::size_t i = 0; i < 57; ++i) {
+            ASSERT_EQ(a.mouthOutput().weights[i], wa[i]) << "frame " << t << " weight " << i;
+        }
         ASSERT_EQ(wa.size(), wb.size());
         for (std::size_t i = 0; i < wa.size(); ++i) {
             ASSERT_NEAR(wa[i], wb[i], 1e-6 * (1 + std::abs(wa[i]))) << "frame " << t << " weight " << i;
