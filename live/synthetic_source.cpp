@@ -77,6 +77,7 @@ public:
         moment.weights = p.weightsAt(t);
         moment.neutral = p.neutralAt(t);
         moment.head = p.headAt(t);
+        moment.gaze = p.gazeAt(t);
         moment.progress = p.duration > 0 ? t / p.duration : 0.0;
         Result<renderer::Image> image = Error{};
         {
@@ -145,6 +146,7 @@ Result<LiveSources> openSyntheticSources(const SyntheticOptions& o) {
             synth::Moment moment;
             moment.weights = u->performance.weightsAt(0);
             moment.head = u->performance.headAt(0);
+            moment.gaze = u->performance.gazeAt(0);
             VKFACE_ASSIGN(renderer::Image image, u->headset->frame(camera, moment, 0));
             frame->reshape(image.width, image.height,
                            image.channels == 1 ? capture::PixelFormat::Gray8 : capture::PixelFormat::Rgb8);
@@ -155,7 +157,7 @@ Result<LiveSources> openSyntheticSources(const SyntheticOptions& o) {
     s.paced = o.paced;
     s.description =
         fmt::format("the synthetic user (held-out subject {}, seed {}): {:.1f} s of a {:.1f} s "
-                    "performance of {} sentences, expressions, blinks and head motion{}",
+                    "performance of {} sentences, expressions, blinks, gaze and head motion{}",
                     o.subject, seed, std::min(user->seconds, user->performance.duration), user->performance.duration,
                     builtInSentences().size(), o.paced ? ", in real time" : ", as fast as it is read");
     s.owner = user;
