@@ -13,6 +13,77 @@ namespace vkface::kernels {
 using uint = std::uint32_t;
 #endif
 
+// Data augmentation (augment.comp, engine/ops/augment.hpp). One item's record, written by the host per batch:
+// output pixel coordinates (pixel centres at +0.5) map to stored-frame coordinates by the matrix m; the filter
+// is a triangle of half-width 1 / invSupport along each output axis (the rect's axes, turned by cosR, sinR),
+// its taps within a box of half-extent extent about the sample centre, kept inside the clip rect (inclusive
+// pixel indices) where the centre is clamped too.
+struct AugmentItem {
+    uint frame; // the frame's index in the frame buffer
+    uint seed;  // augmentNoise's key (already hashed from the item's seed)
+    float m00;
+    float m01;
+    float m02;
+    float m10;
+    float m11;
+    float m12;
+    float cosR;
+    float sinR;
+    float invSupportX;
+    float invSupportY;
+    float extentX;
+    float extentY;
+    float clipX0;
+    float clipY0;
+    float clipX1;
+    float clipY1;
+    float brightness;
+    float contrast;
+    float noise;
+};
+
+struct AugmentPush {
+    uint batch; // items per output
+    uint outOffset0;
+    uint outBatchStride0;
+    uint outOffset1; // the second output (items batch .. 2 batch - 1), where there is one
+    uint outBatchStride1;
+};
+
+#define VKFACE_AUGMENT_CONSTANTS(X)                                                                                    \
+    X(0, uint, OUT_W, 1)                                                                                               \
+    X(1, uint, OUT_H, 1)                                                                                               \
+    X(2, uint, CHANNELS, 3) /* 3: RGB frames and outputs; 1: gray */                                                   \
+    X(3, uint, FRAME_W, 96)                                                                                            \
+    X(4, uint, FRAME_H, 72)
+VKFACE_KERNEL_CONSTANTS(AugmentConstants, VKFACE_AUGMENT_CONSTANTS)
+
+// The augmentation's noise, one definition for the kernel and C++ (the CPU reference computes the same): a
+// 32-bit integer mix (xor-shift and odd multiplies, a bijection), and a unit-variance variate from four hashed
+// counters (the sum of four uniforms, centred: an Irwin-Hall approximation of a Gaussian, within +-2 sqrt 3).
+#ifdef __cplusplus
+#define VKFACE_SHARED inline
+#else
+#define VKFACE_SHARED
+#endif
+VKFACE_SHARED uint augmentHash(uint x) {
+    x ^= x >> 16;
+    x *= 0x21f0aaadu;
+    x ^= x >> 15;
+    x *= 0x735a2d97u;
+    x ^= x >> 15;
+    return x;
+}
+// Element `element` (c * OUT_H * OUT_W + y * OUT_W + x) of the item whose key is `key` (augmentHash(seed)).
+VKFACE_SHARED float augmentNoise(uint key, uint element) {
+    float sum = 0.0f;
+    for (uint k = 0u; k < 4u; ++k) {
+        sum += float(augmentHash(key + element * 4u + k) >> 8u) * (1.0f / 16777216.0f);
+    }
+    return (sum - 2.0f) * 1.7320508f;
+}
+#undef VKFACE_SHARED
+
 // The matrix product's tile: a workgroup of GEMM_LANES_X x GEMM_LANES_Y invocations, each computing
 // GEMM_BLOCK x GEMM_BLOCK outputs (register blocking: 2 * GEMM_BLOCK shared loads feed GEMM_BLOCK^2 FMAs),
 // over steps of GEMM_TILE_K along the reduction held in shared memory.
