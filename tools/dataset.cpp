@@ -1,9 +1,12 @@
 // vkface dataset: what a training dataset holds (info), a contact sheet of its frames with their labels
-// (sheet), and a dataset made from a recorded session and its aligned labels (from-session), so real
-// recordings take the same path as synthetic ones: session -> vkface align -> dataset.
+// (sheet), one frame's network input under random training augmentations (augment-sheet), and a dataset made from a
+// recorded session and its aligned labels (from-session), so real recordings take the same path as synthetic ones:
+// session -> vkface align -> dataset.
 #include "tools/commands.hpp"
 
 #include "core/files.hpp"
+#include "engine/ops/augment.hpp"
+#include "face/networks.hpp"
 #include "rig/rig.hpp"
 #include "synth/dataset.hpp"
 #include "synth/session.hpp"
@@ -16,6 +19,7 @@
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <random>
 
 namespace vkface::tools {
 
@@ -75,6 +79,16 @@ Result<void> info(const InfoOptions& o) {
         }
     }
     return {};
+}
+
+// Encodes a sheet as the smallest PNG zlib makes (sheets get committed and mailed) and writes it atomically.
+Result<void> writeSheet(const cv::Mat& canvas, const std::string& output) {
+    std::vector<std::uint8_t> png;
+    if (fs::path(output).extension() != ".png" ||
+        !cv::imencode(".png", canvas, png, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+        return makeError(fmt::format("cannot write the sheet '{}': give a .png file", output));
+    }
+    return replaceFile(output, std::as_bytes(std::span(png)));
 }
 
 struct SheetOptions {
@@ -145,14 +159,106 @@ Result<void> sheet(const SheetOptions& o) {
                         cv::FONT_HERSHEY_PLAIN, 0.75, cv::Scalar(220, 220, 220), 1, cv::LINE_AA);
         }
     }
-    // The smallest PNG zlib makes: sheets get committed and mailed.
-    std::vector<std::uint8_t> png;
-    if (fs::path(o.output).extension() != ".png" ||
-        !cv::imencode(".png", canvas, png, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
-        return makeError(fmt::format("cannot write the sheet '{}': give a .png file", o.output));
-    }
-    VKFACE_TRY(replaceFile(o.output, std::as_bytes(std::span(png))));
+    VKFACE_TRY(writeSheet(canvas, o.output));
     fmt::print("wrote {} ({} {} frames of {})\n", o.output, tiles, o.camera, o.folder);
+    return {};
+}
+
+struct AugmentSheetOptions {
+    std::string folder;
+    std::string output;
+    std::string camera = "mouth";
+    std::int64_t frame = -1; // -1: the dataset's middle frame
+    int count = 11;
+    int columns = 4;
+    int scale = 3;
+    std::uint64_t seed = 1;
+};
+
+// One frame's large network input as training sees it (ops::Augment, the default ranges): unaugmented first
+// (what inference sees), then under `count` random augmentations.
+Result<void> augmentSheet(const AugmentSheetOptions& o, const GlobalOptions& global) {
+    if (o.camera != "mouth" && o.camera != "eye") {
+        return makeError(fmt::format("--camera must be mouth or eye, not '{}'", o.camera));
+    }
+    if (o.count < 1 || o.count > 127 || o.columns < 1 || o.scale < 1 || o.scale > 8) {
+        return makeError("--count must be in 1..127, --columns positive and --scale in 1..8");
+    }
+    const Camera camera = o.camera == "mouth" ? Camera::Mouth : Camera::Eye;
+    VKFACE_ASSIGN(const synth::Dataset d, synth::Dataset::open(o.folder));
+    if (!d.has(camera) || d.frames(camera) == 0) {
+        return makeError(fmt::format("{} has no {} frames", o.folder, o.camera));
+    }
+    const std::uint64_t index = o.frame < 0 ? d.frames(camera) / 2 : static_cast<std::uint64_t>(o.frame);
+    if (index >= d.frames(camera)) {
+        return makeError(
+            fmt::format("--frame {} is past the dataset's {} {} frames", index, d.frames(camera), o.camera));
+    }
+    VKFACE_ASSIGN(const renderer::Image image, d.image(camera, index));
+    std::unique_ptr<DeviceContext> device = openDevice(global);
+    if (!device) {
+        return makeError("no Vulkan device");
+    }
+    const synth::StoredLayout l = d.layout(camera);
+    const face::NetworkConfig network;
+    const ops::AugmentConfig config{.format = image.channels == 3 ? ops::PixelFormat::Rgb8 : ops::PixelFormat::Gray8,
+                                    .frameWidth = l.width,
+                                    .frameHeight = l.height,
+                                    .field = {l.fieldX, l.fieldY, l.fieldWidth, l.fieldHeight},
+                                    .outWidth = network.largeWidth,
+                                    .outHeight = network.largeHeight,
+                                    .maxItems = static_cast<std::uint32_t>(o.count + 1)};
+    VKFACE_ASSIGN(ops::Augment op, ops::Augment::create(*device, config, "augment sheet"));
+    std::mt19937_64 rng(o.seed);
+    std::vector<ops::AugmentParams> params{ops::AugmentParams{}};
+    const std::vector<ops::AugmentParams> drawn = ops::drawAugment(rng, static_cast<std::uint32_t>(o.count), 1);
+    params.insert(params.end(), drawn.begin(), drawn.end());
+    const std::vector<std::uint32_t> frames(params.size(), 0);
+    VKFACE_TRY(op.setItems(frames, params));
+    std::vector<std::uint8_t> bytes = image.pixels;
+    bytes.resize((bytes.size() + 15) / 16 * 16, 0);
+    VKFACE_ASSIGN(const Buffer frameBuffer,
+                  Buffer::create(*device, bytes.size(), kStorageUsage, MemoryUse::Device, "augment sheet frame"));
+    VKFACE_TRY(uploadBytes(*device, frameBuffer, 0, std::as_bytes(std::span(bytes))));
+    const auto items = static_cast<std::uint32_t>(params.size());
+    VKFACE_ASSIGN(const Tensor out, Tensor::create(*device, {op.outputShape(items)}, "augment sheet"));
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device, "augment sheet"));
+    Result<void> recorded;
+    VKFACE_TRY(device->submitAndWait(
+        [&](VkCommandBuffer cmd) {
+            Recorder recorder(*device, cmd, arena);
+            const TensorView view = out.view();
+            op.record(recorder, frameBuffer.handle(), frameBuffer.size(), std::span(&view, 1));
+            recorded = recorder.finish();
+        },
+        "the augment sheet"));
+    VKFACE_TRY(recorded);
+    VKFACE_ASSIGN(const std::vector<float> values, out.download());
+
+    const int w = static_cast<int>(config.outWidth), h = static_cast<int>(config.outHeight);
+    const int tileW = w * o.scale, tileH = h * o.scale, pad = 4, channels = static_cast<int>(op.channels());
+    const int columns = std::min<int>(o.columns, static_cast<int>(items));
+    const int rows = (static_cast<int>(items) + columns - 1) / columns;
+    cv::Mat canvas(rows * (tileH + pad) + pad, columns * (tileW + pad) + pad, CV_8UC3, cv::Scalar(24, 24, 24));
+    for (int i = 0; i < static_cast<int>(items); ++i) {
+        cv::Mat tile(h, w, CV_8UC3);
+        for (int y = 0; y < h; ++y) {
+            for (int x = 0; x < w; ++x) {
+                for (int c = 0; c < 3; ++c) {
+                    const std::size_t at = ((std::size_t(i) * channels + std::min(c, channels - 1)) * h + y) * w + x;
+                    // NCHW RGB planes to OpenCV's BGR pixels.
+                    tile.at<cv::Vec3b>(y, x)[2 - c] = cv::saturate_cast<std::uint8_t>(values[at] * 255.0f);
+                }
+            }
+        }
+        cv::Mat big;
+        cv::resize(tile, big, cv::Size(tileW, tileH), 0, 0, cv::INTER_NEAREST);
+        big.copyTo(
+            canvas(cv::Rect(pad + (i % columns) * (tileW + pad), pad + (i / columns) * (tileH + pad), tileW, tileH)));
+    }
+    VKFACE_TRY(writeSheet(canvas, o.output));
+    fmt::print("wrote {}: {} frame {}, unaugmented then {} augmentations (seed {})\n", o.output, o.camera, index,
+               o.count, o.seed);
     return {};
 }
 
@@ -179,7 +285,7 @@ Result<void> fromSession(const FromSessionCommandOptions& o) {
     return {};
 }
 
-void setupDataset(CLI::App& cmd, GlobalOptions&) {
+void setupDataset(CLI::App& cmd, GlobalOptions& global) {
     cmd.description("Inspect training datasets, draw contact sheets, and make datasets of recorded sessions");
     cmd.require_subcommand(1);
 
@@ -204,6 +310,23 @@ void setupDataset(CLI::App& cmd, GlobalOptions&) {
     sheetCmd->add_option("--scale", so->scale, "Pixels per stored pixel")->capture_default_str();
     sheetCmd->callback([so] {
         if (Result<void> r = sheet(*so); !r) {
+            fail(r.error().message);
+        }
+    });
+
+    auto ao = std::make_shared<AugmentSheetOptions>();
+    CLI::App* augmentCmd =
+        cmd.add_subcommand("augment-sheet", "One frame's network input under random training augmentations");
+    augmentCmd->add_option("folder", ao->folder, "A dataset folder")->required();
+    augmentCmd->add_option("--output,-o", ao->output, "The image to write (.png)")->required();
+    augmentCmd->add_option("--camera", ao->camera, "mouth or eye")->capture_default_str();
+    augmentCmd->add_option("--frame", ao->frame, "The frame's index (-1: the middle one)")->capture_default_str();
+    augmentCmd->add_option("--count", ao->count, "Augmentations to show")->capture_default_str();
+    augmentCmd->add_option("--columns", ao->columns, "Tiles per row")->capture_default_str();
+    augmentCmd->add_option("--scale", ao->scale, "Pixels per network input pixel")->capture_default_str();
+    augmentCmd->add_option("--seed", ao->seed, "Seed of the augmentations' draws")->capture_default_str();
+    augmentCmd->callback([ao, &global] {
+        if (Result<void> r = augmentSheet(*ao, global); !r) {
             fail(r.error().message);
         }
     });
