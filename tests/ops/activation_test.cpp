@@ -22,23 +22,38 @@ testing::Reference activationReference(ActivationKind kind, std::span<const floa
     return ref;
 }
 
-class ActivationTest : public testing::DeviceTest, public ::testing::WithParamInterface<ActivationKind> {};
+struct ActivationConfig {
+    ActivationKind kind = ActivationKind::Relu;
+    Shape shape{3, 5, 13, 17};
+};
 
-TEST_P(ActivationTest, MatchesReferenceOnOddShape) {
-    const ActivationKind kind = GetParam();
-    const Shape shape{3, 5, 13, 17};
-    const std::vector<float> x = testing::randomUniform(shape.elements(), -9.0f, 9.0f, 11);
-    auto op = Activation::create(device(), kind, static_cast<std::uint32_t>(shape.perItem()), "act");
-    ASSERT_TRUE(op) << op.error().message;
-
-    auto in = testing::makeTensor(device(), shape, x);
-    auto out = testing::makePoisoned(device(), shape);
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, in.view(), out.view()); }));
-    const std::vector<float> y = testing::download(out);
-    EXPECT_MATCHES_REFERENCE(y, activationReference(kind, x), 1e-5);
+testing::OpOutcome runActivation(DeviceContext& device, const ActivationConfig& c, const std::string& name) {
+    const std::vector<float> x = testing::randomUniform(c.shape.elements(), -9.0f, 9.0f, 11);
+    auto op = Activation::create(device, c.kind, static_cast<std::uint32_t>(c.shape.perItem()), name);
+    if (!op) {
+        return testing::failedSetup(op.error().message);
+    }
+    const testing::OpInput inputs[] = {{c.shape, x}};
+    const Shape outputs[] = {c.shape};
+    auto got = testing::runOp(device, inputs, outputs, [&](Recorder& r, auto i, auto o) { op->record(r, i[0], o[0]); });
+    return {std::move(got[0]), activationReference(c.kind, x), 1e-5};
 }
 
-TEST_P(ActivationTest, InPlaceOnASliceLeavesTheRestAlone) {
+using ActivationTest = testing::OpTest<ActivationConfig>;
+
+TEST_P(ActivationTest, MatchesReferenceOnOddShape) {
+    expectMatches(runActivation(device(), config(), caseName()));
+}
+
+VKFACE_OP_CASES(ActivationTest,
+                (std::vector<testing::OpCase<ActivationConfig>>{{"relu", {.kind = ActivationKind::Relu}},
+                                                                {"sigmoid", {.kind = ActivationKind::Sigmoid}}}),
+                Precision::Fp32);
+
+// Properties of each kind beyond the reference: in place on a slice, NaN through.
+class ActivationKinds : public testing::DeviceTest, public ::testing::WithParamInterface<ActivationKind> {};
+
+TEST_P(ActivationKinds, InPlaceOnASliceLeavesTheRestAlone) {
     // A 7-feature slice of a 19-feature tensor, the way a concatenation's input is laid out.
     const ActivationKind kind = GetParam();
     const Shape whole{4, 19, 1, 1};
@@ -71,7 +86,7 @@ TEST_P(ActivationTest, InPlaceOnASliceLeavesTheRestAlone) {
     EXPECT_MATCHES_REFERENCE(got, activationReference(kind, inside), 1e-5);
 }
 
-TEST_P(ActivationTest, NaNInputStaysNaN) {
+TEST_P(ActivationKinds, NaNInputStaysNaN) {
     const ActivationKind kind = GetParam();
     const Shape shape{1, 3, 1, 1};
     const std::vector<float> x = {std::nanf(""), -1.0f, 2.0f};
@@ -86,7 +101,7 @@ TEST_P(ActivationTest, NaNInputStaysNaN) {
     EXPECT_FALSE(std::isnan(y[2]));
 }
 
-INSTANTIATE_TEST_SUITE_P(Kinds, ActivationTest, ::testing::Values(ActivationKind::Relu, ActivationKind::Sigmoid),
+INSTANTIATE_TEST_SUITE_P(Kinds, ActivationKinds, ::testing::Values(ActivationKind::Relu, ActivationKind::Sigmoid),
                          [](const auto& p) { return std::string(ops::activationName(p.param)); });
 
 } // namespace

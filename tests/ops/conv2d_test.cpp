@@ -13,7 +13,6 @@ using ops::Conv2dConfig;
 using ops::Conv2dTiling;
 
 struct ConvCase {
-    std::string name;
     Conv2dConfig config;
     std::uint32_t batch;
     Conv2dTiling tiling{.outputsPerRow = 0,
@@ -24,38 +23,36 @@ struct ConvCase {
                         .unrollRows = false}; // 0: the op's own choice
 };
 
-// Every case runs with fp32 and with fp16 weight storage, against the double reference of the fp32 weights
-// within the precision's tolerance.
-class Conv2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<std::tuple<ConvCase, Precision>> {};
-
-std::string caseName(const std::string& name, Precision precision) {
-    return name + "_" + precisionInfo(precision).name;
-}
-
-TEST_P(Conv2dTest, MatchesReference) {
-    const ConvCase& tc = std::get<0>(GetParam());
+// The reference uses the fp32 weights, so the precision's tolerance covers the rounding of the stored weights.
+testing::OpOutcome runConv(DeviceContext& device, const ConvCase& tc, Precision precision, const std::string& name) {
     Conv2dConfig c = tc.config;
-    c.precision = std::get<1>(GetParam());
+    c.precision = precision;
     const Shape in = c.inputShape(tc.batch);
-    const Shape out = c.outputShape(tc.batch);
     const auto x = testing::randomUniform(in.elements(), -1.0f, 1.0f, 21);
     const auto w =
         testing::randomUniform(std::size_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW, -0.5f, 0.5f, 22);
     const auto b = testing::randomUniform(c.outChannels, -0.5f, 0.5f, 23);
-    auto op = tc.tiling.outputsPerRow ? Conv2d::create(device(), c, tc.tiling, tc.name)
-                                      : Conv2d::create(device(), c, tc.name);
-    ASSERT_TRUE(op) << op.error().message;
+    auto op = tc.tiling.outputsPerRow ? Conv2d::create(device, c, tc.tiling, name) : Conv2d::create(device, c, name);
+    if (!op) {
+        return testing::failedSetup(op.error().message);
+    }
     if (tc.tiling.outputsPerRow) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
         EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
         EXPECT_EQ(op->tiling().unrollRows, tc.tiling.unrollRows);
     }
-    ASSERT_TRUE(op->upload(w, b));
-    auto input = testing::makeTensor(device(), in, x);
-    auto output = testing::makePoisoned(device(), out);
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
-    EXPECT_MATCHES_REFERENCE(testing::download(output), testing::conv2dReference(c, tc.batch, x, w, b),
-                             precisionInfo(c.precision).relTolerance);
+    EXPECT_TRUE(op->upload(w, b));
+    const testing::OpInput inputs[] = {{in, x}};
+    const Shape outputs[] = {c.outputShape(tc.batch)};
+    auto got = testing::runOp(device, inputs, outputs, [&](Recorder& r, auto i, auto o) { op->record(r, i[0], o[0]); });
+    return {std::move(got[0]), testing::conv2dReference(c, tc.batch, x, w, b), std::nullopt};
+}
+
+// Every case runs with fp32 and with fp16 weight storage.
+using Conv2dTest = testing::OpTest<ConvCase>;
+
+TEST_P(Conv2dTest, MatchesReference) {
+    expectMatches(runConv(device(), config(), precision(), caseName()));
 }
 
 Conv2dConfig conv(std::uint32_t ci, std::uint32_t h, std::uint32_t w, std::uint32_t co, std::uint32_t k,
@@ -66,40 +63,40 @@ Conv2dConfig conv(std::uint32_t ci, std::uint32_t h, std::uint32_t w, std::uint3
     return c;
 }
 
-std::vector<ConvCase> cases() {
-    std::vector<ConvCase> v;
+std::vector<testing::OpCase<ConvCase>> cases() {
+    std::vector<testing::OpCase<ConvCase>> v;
     // The paper's two convolutions at both scales (65x58 and 33x29 inputs, 6x6 kernels).
-    v.push_back({"paper_first_65x58", conv(3, 58, 65, 32, 6, true), 1});
-    v.push_back({"paper_second_30x26", conv(32, 26, 30, 32, 6, true), 1});
-    v.push_back({"paper_small_scale", conv(3, 29, 33, 32, 6, true), 2});
+    v.push_back({"paper_first_65x58", {conv(3, 58, 65, 32, 6, true), 1}});
+    v.push_back({"paper_second_30x26", {conv(32, 26, 30, 32, 6, true), 1}});
+    v.push_back({"paper_small_scale", {conv(3, 29, 33, 32, 6, true), 2}});
     // Odd shapes: channels not a multiple of 4 or 8, kernels that are not square, a 127-channel input.
-    v.push_back({"odd_13x17", conv(5, 13, 17, 7, 3), 3});
-    v.push_back({"wide_127_channels", conv(127, 9, 11, 13, 3, true), 1});
+    v.push_back({"odd_13x17", {conv(5, 13, 17, 7, 3), 3}});
+    v.push_back({"wide_127_channels", {conv(127, 9, 11, 13, 3, true), 1}});
     Conv2dConfig rect = conv(3, 17, 13, 9, 1);
     rect.kernelH = 5, rect.kernelW = 2;
-    v.push_back({"rect_kernel", rect, 2});
+    v.push_back({"rect_kernel", {rect, 2}});
     Conv2dConfig strided = conv(4, 19, 23, 6, 3);
     strided.strideH = 2, strided.strideW = 3, strided.padTop = 1, strided.padLeft = 2, strided.padBottom = 2,
     strided.padRight = 0;
-    v.push_back({"stride_pad", strided, 2});
+    v.push_back({"stride_pad", {strided, 2}});
     Conv2dConfig dilated = conv(3, 15, 16, 5, 3, true);
     dilated.dilationH = 2, dilated.dilationW = 3, dilated.padTop = dilated.padBottom = 2;
     dilated.padLeft = dilated.padRight = 3;
-    v.push_back({"dilated_same", dilated, 1});
-    v.push_back({"one_by_one", conv(1, 1, 1, 1, 1), 5});
+    v.push_back({"dilated_same", {dilated, 1}});
+    v.push_back({"one_by_one", {conv(1, 1, 1, 1, 1), 5}});
     // A fused max pool (the paper's conv -> ReLU -> 2x2 pool), on the paper's first layer, on odd sizes that
     // leave a row and a column out, a rectangular window, and a pool without a ReLU (negative maxima).
     auto pooled = [&](Conv2dConfig c, std::uint32_t ph, std::uint32_t pw) {
         c.poolH = ph, c.poolW = pw;
         return c;
     };
-    v.push_back({"paper_first_pooled", pooled(conv(3, 58, 65, 32, 6, true), 2, 2), 1});
-    v.push_back({"paper_small_pooled", pooled(conv(3, 29, 33, 32, 6, true), 2, 2), 2});
-    v.push_back({"pooled_odd_13x17", pooled(conv(5, 13, 17, 7, 3, true), 2, 2), 3});
-    v.push_back({"pooled_3x2_no_relu", pooled(conv(3, 16, 19, 9, 2), 3, 2), 2});
+    v.push_back({"paper_first_pooled", {pooled(conv(3, 58, 65, 32, 6, true), 2, 2), 1}});
+    v.push_back({"paper_small_pooled", {pooled(conv(3, 29, 33, 32, 6, true), 2, 2), 2}});
+    v.push_back({"pooled_odd_13x17", {pooled(conv(5, 13, 17, 7, 3, true), 2, 2), 3}});
+    v.push_back({"pooled_3x2_no_relu", {pooled(conv(3, 16, 19, 9, 2), 3, 2), 2}});
     Conv2dConfig padPool = pooled(conv(4, 11, 12, 5, 3, true), 2, 2);
     padPool.padTop = padPool.padLeft = padPool.padBottom = padPool.padRight = 1;
-    v.push_back({"pooled_padded", padPool, 1});
+    v.push_back({"pooled_padded", {padPool, 1}});
     // Explicit tilings, so every blocking the tuner may pick is checked on an awkward shape.
     for (std::uint32_t ox : {1u, 3u, 8u}) {
         for (std::uint32_t ocv : {1u, 2u, 3u}) {
@@ -108,41 +105,36 @@ std::vector<ConvCase> cases() {
             const bool texel = ocv != 2, unrolled = ox != 1;
             v.push_back(
                 {fmt::format("tiling_{}x{}_{}{}", ox, ocv, texel ? "texel" : "storage", unrolled ? "_unrolled" : ""),
-                 conv(6, 11, 21, 13, 4, true),
-                 2,
-                 {ox, ocv, 0, texel, texel, unrolled}});
+                 {conv(6, 11, 21, 13, 4, true), 2, {ox, ocv, 0, texel, texel, unrolled}}});
         }
     }
     for (std::uint32_t ox : {2u, 6u}) {
         for (bool texel : {true, false}) {
             v.push_back({fmt::format("tiling_pooled_{}_{}", ox, texel ? "texel" : "storage"),
-                         pooled(conv(6, 12, 21, 13, 4, true), 2, 2),
-                         2,
-                         {ox, 2, 0, texel, texel, ox == 6}});
+                         {pooled(conv(6, 12, 21, 13, 4, true), 2, 2), 2, {ox, 2, 0, texel, texel, ox == 6}}});
         }
     }
     // Unrolled rows with stride, padding and dilation (which their few input channels would not choose).
-    v.push_back({"stride_pad_unrolled", strided, 2,
-                 Conv2dTiling{.outputsPerRow = 4,
-                              .channelVec4s = 1,
-                              .workgroupSize = 0,
-                              .texelWeights = true,
-                              .texelInput = true,
-                              .unrollRows = true}});
-    v.push_back({"dilated_same_unrolled", dilated, 1,
-                 Conv2dTiling{.outputsPerRow = 4,
-                              .channelVec4s = 2,
-                              .workgroupSize = 0,
-                              .texelWeights = true,
-                              .texelInput = true,
-                              .unrollRows = true}});
+    v.push_back({"stride_pad_unrolled",
+                 {strided, 2,
+                  Conv2dTiling{.outputsPerRow = 4,
+                               .channelVec4s = 1,
+                               .workgroupSize = 0,
+                               .texelWeights = true,
+                               .texelInput = true,
+                               .unrollRows = true}}});
+    v.push_back({"dilated_same_unrolled",
+                 {dilated, 1,
+                  Conv2dTiling{.outputsPerRow = 4,
+                               .channelVec4s = 2,
+                               .workgroupSize = 0,
+                               .texelWeights = true,
+                               .texelInput = true,
+                               .unrollRows = true}}});
     return v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, Conv2dTest,
-                         ::testing::Combine(::testing::ValuesIn(cases()),
-                                            ::testing::Values(Precision::Fp32, Precision::Fp16)),
-                         [](const auto& p) { return caseName(std::get<0>(p.param).name, std::get<1>(p.param)); });
+VKFACE_OP_CASES(Conv2dTest, cases(), Precision::Fp32, Precision::Fp16);
 
 class Conv2dErrors : public testing::DeviceTest {};
 
@@ -240,19 +232,17 @@ TEST_F(Conv2dErrors, PoolLargerThanTheOutputIsAnError) {
 // the weight set it names, in one dispatch when their tensors share buffers: inputs and outputs at odd offsets
 // of two wide buffers, batch 2, with every way of reading the input and with rows unrolled and a fused pool.
 struct InstanceCase {
-    std::string name;
     Conv2dConfig config;
     Conv2dTiling tiling;
 };
 
-class Conv2dInstances : public testing::DeviceTest,
-                        public ::testing::WithParamInterface<std::tuple<InstanceCase, Precision>> {};
+using Conv2dInstances = testing::OpTest<InstanceCase>;
 
 TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
-    const InstanceCase& tc = std::get<0>(GetParam());
+    const InstanceCase& tc = config();
     Conv2dConfig c = tc.config;
     c.weightSets = 2;
-    c.precision = std::get<1>(GetParam());
+    c.precision = precision();
     const std::uint32_t batch = 2, instances = 3;
     const std::uint32_t inItems = c.inputShape(batch).elements(), outItems = c.outputShape(batch).elements();
     const std::size_t perSet = std::size_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW;
@@ -276,7 +266,7 @@ TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
         ov.offset = 7 + i * outStride, ov.shape = c.outputShape(batch), ov.batchStride = outItems / batch;
         views.push_back({iv, ov, sets[i]});
     }
-    auto op = Conv2d::create(device(), c, tc.tiling, tc.name);
+    auto op = Conv2d::create(device(), c, tc.tiling, caseName());
     ASSERT_TRUE(op) << op.error().message;
     ASSERT_TRUE(op->upload(w, b));
     std::size_t dispatches = 0;
@@ -294,52 +284,48 @@ TEST_P(Conv2dInstances, ShareOneDispatchAndMatchTheReference) {
         const std::span<const float> ws(w.data() + sets[i] * perSet, perSet);
         const std::span<const float> bs(b.data() + sets[i] * c.outChannels, c.outChannels);
         SCOPED_TRACE(fmt::format("instance {} (weight set {})", i, sets[i]));
-        EXPECT_MATCHES_REFERENCE(got, testing::conv2dReference(one, batch, x[i], ws, bs),
-                                 precisionInfo(c.precision).relTolerance);
+        expectMatches({got, testing::conv2dReference(one, batch, x[i], ws, bs), std::nullopt});
     }
 }
 
-std::vector<InstanceCase> instanceCases() {
+std::vector<testing::OpCase<InstanceCase>> instanceCases() {
     Conv2dConfig pooled = conv(3, 13, 17, 7, 3, true);
     pooled.poolH = pooled.poolW = 2;
     Conv2dConfig padded = conv(6, 9, 11, 5, 3, true);
     padded.padTop = padded.padLeft = padded.padBottom = padded.padRight = 1;
     padded.strideW = 2;
     return {
-        {"texel_rows_pooled", pooled,
-         Conv2dTiling{.outputsPerRow = 4,
-                      .channelVec4s = 2,
-                      .workgroupSize = 0,
-                      .texelWeights = true,
-                      .texelInput = true,
-                      .unrollRows = false}},
-        {"storage_pooled", pooled,
-         Conv2dTiling{.outputsPerRow = 4,
-                      .channelVec4s = 1,
-                      .workgroupSize = 0,
-                      .texelWeights = false,
-                      .texelInput = false,
-                      .unrollRows = false}},
-        {"texel_unrolled_padded_strided", padded,
-         Conv2dTiling{.outputsPerRow = 4,
-                      .channelVec4s = 2,
-                      .workgroupSize = 0,
-                      .texelWeights = true,
-                      .texelInput = true,
-                      .unrollRows = true}},
-        {"storage_unrolled_padded_strided", padded,
-         Conv2dTiling{.outputsPerRow = 2,
-                      .channelVec4s = 1,
-                      .workgroupSize = 0,
-                      .texelWeights = true,
-                      .texelInput = false,
-                      .unrollRows = true}},
+        {"texel_rows_pooled",
+         {pooled, Conv2dTiling{.outputsPerRow = 4,
+                               .channelVec4s = 2,
+                               .workgroupSize = 0,
+                               .texelWeights = true,
+                               .texelInput = true,
+                               .unrollRows = false}}},
+        {"storage_pooled",
+         {pooled, Conv2dTiling{.outputsPerRow = 4,
+                               .channelVec4s = 1,
+                               .workgroupSize = 0,
+                               .texelWeights = false,
+                               .texelInput = false,
+                               .unrollRows = false}}},
+        {"texel_unrolled_padded_strided",
+         {padded, Conv2dTiling{.outputsPerRow = 4,
+                               .channelVec4s = 2,
+                               .workgroupSize = 0,
+                               .texelWeights = true,
+                               .texelInput = true,
+                               .unrollRows = true}}},
+        {"storage_unrolled_padded_strided",
+         {padded, Conv2dTiling{.outputsPerRow = 2,
+                               .channelVec4s = 1,
+                               .workgroupSize = 0,
+                               .texelWeights = true,
+                               .texelInput = false,
+                               .unrollRows = true}}},
     };
 }
-INSTANTIATE_TEST_SUITE_P(Sets, Conv2dInstances,
-                         ::testing::Combine(::testing::ValuesIn(instanceCases()),
-                                            ::testing::Values(Precision::Fp32, Precision::Fp16)),
-                         [](const auto& p) { return caseName(std::get<0>(p.param).name, std::get<1>(p.param)); });
+VKFACE_OP_CASES(Conv2dInstances, instanceCases(), Precision::Fp32, Precision::Fp16);
 
 // Instances whose inputs live in different buffers cannot share bindings: each gets its own dispatch.
 TEST_F(Conv2dErrors, InstancesInSeparateBuffersGetTheirOwnDispatches) {

@@ -7,7 +7,6 @@
 #include "kernels/config.h"
 
 #include <fmt/format.h>
-#include <tuple>
 
 namespace vkface {
 namespace {
@@ -31,22 +30,21 @@ struct FcCase {
     int onePass = -1; // 0 or 1: the case is meant to take two dispatches or one; -1: either
 };
 
-class FullyConnectedTest : public testing::DeviceTest,
-                           public ::testing::WithParamInterface<std::tuple<FcCase, Precision>> {};
-
-TEST_P(FullyConnectedTest, MatchesReference) {
-    const auto& [tc, precision] = GetParam();
+// The reference uses the fp32 weights, so the precision's tolerance covers the rounding of the stored weights.
+testing::OpOutcome runFullyConnected(DeviceContext& device, const FcCase& tc, Precision precision) {
     FullyConnectedConfig c;
     c.inFeatures = tc.in, c.outFeatures = tc.out, c.relu = tc.relu, c.precision = precision, c.maxBatch = tc.batch;
     if (tc.chunkGroups) {
-        c.maxChunkBytes = tc.chunkGroups * ops::fullyConnectedGroupBytes(c, tc.tiling, device());
+        c.maxChunkBytes = tc.chunkGroups * ops::fullyConnectedGroupBytes(c, tc.tiling, device);
     }
     const auto x = testing::randomUniform(std::size_t(tc.batch) * tc.in, -1.0f, 1.0f, 41);
     const auto w = testing::randomUniform(std::size_t(tc.in) * tc.out, -0.1f, 0.1f, 42);
     const auto b = tc.bias ? testing::randomUniform(tc.out, -0.5f, 0.5f, 43) : std::vector<float>{};
-    auto op = tc.tiling.kSteps ? FullyConnected::create(device(), c, tc.tiling, tc.name)
-                               : FullyConnected::create(device(), c, tc.name);
-    ASSERT_TRUE(op) << op.error().message;
+    auto op = tc.tiling.kSteps ? FullyConnected::create(device, c, tc.tiling, tc.name)
+                               : FullyConnected::create(device, c, tc.name);
+    if (!op) {
+        return testing::failedSetup(op.error().message);
+    }
     if (tc.tiling.kSteps) {
         EXPECT_EQ(op->tiling().texelWeights, tc.tiling.texelWeights) << "the case is meant to test that weight path";
         EXPECT_EQ(op->tiling().texelInput, tc.tiling.texelInput) << "the case is meant to test that input path";
@@ -57,17 +55,21 @@ TEST_P(FullyConnectedTest, MatchesReference) {
     if (tc.onePass >= 0) {
         EXPECT_EQ(op->onePass(), tc.onePass == 1) << "the case is meant to test one pass or two";
     }
-    ASSERT_TRUE(op->upload(w, b));
+    EXPECT_TRUE(op->upload(w, b));
     if (tc.chunkGroups) {
         EXPECT_GT(op->chunkCount(), 1u) << "the case is meant to split the weights";
     }
-    auto input = testing::makeTensor(device(), {tc.batch, tc.in, 1, 1}, x);
-    auto output = testing::makePoisoned(device(), {tc.batch, tc.out, 1, 1});
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
-    // The reference uses the fp32 weights, so the fp16 tolerance covers the rounding of the stored weights.
-    EXPECT_MATCHES_REFERENCE(testing::download(output),
-                             testing::fullyConnectedReference(tc.in, tc.out, tc.relu, tc.batch, x, w, b),
-                             precisionInfo(precision).relTolerance);
+    const testing::OpInput inputs[] = {{{tc.batch, tc.in, 1, 1}, x}};
+    const Shape outputs[] = {{tc.batch, tc.out, 1, 1}};
+    auto got = testing::runOp(device, inputs, outputs, [&](Recorder& r, auto i, auto o) { op->record(r, i[0], o[0]); });
+    return {std::move(got[0]), testing::fullyConnectedReference(tc.in, tc.out, tc.relu, tc.batch, x, w, b),
+            std::nullopt};
+}
+
+using FullyConnectedTest = testing::OpTest<FcCase>;
+
+TEST_P(FullyConnectedTest, MatchesReference) {
+    expectMatches(runFullyConnected(device(), config(), precision()));
 }
 
 std::vector<FcCase> cases() {
@@ -265,12 +267,15 @@ std::vector<FcCase> cases() {
     return v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, FullyConnectedTest,
-                         ::testing::Combine(::testing::ValuesIn(cases()),
-                                            ::testing::Values(Precision::Fp32, Precision::Fp16, Precision::Int8)),
-                         [](const auto& p) {
-                             return std::get<0>(p.param).name + "_" + precisionInfo(std::get<1>(p.param)).name;
-                         });
+std::vector<testing::OpCase<FcCase>> opCases() {
+    std::vector<testing::OpCase<FcCase>> v;
+    for (const FcCase& c : cases()) {
+        v.push_back({c.name, c});
+    }
+    return v;
+}
+
+VKFACE_OP_CASES(FullyConnectedTest, opCases(), Precision::Fp32, Precision::Fp16, Precision::Int8);
 
 class FullyConnectedLarge : public testing::DeviceTest {};
 

@@ -10,23 +10,28 @@ using ops::MaxPool2d;
 using ops::MaxPool2dConfig;
 
 struct PoolCase {
-    std::string name;
     MaxPool2dConfig config;
     std::uint32_t batch;
 };
 
-class MaxPool2dTest : public testing::DeviceTest, public ::testing::WithParamInterface<PoolCase> {};
+testing::OpOutcome runMaxPool(DeviceContext& device, const PoolCase& c, const std::string& name) {
+    const Shape in = c.config.inputShape(c.batch);
+    const auto x = testing::randomUniform(in.elements(), -3.0f, 3.0f, 31);
+    auto op = MaxPool2d::create(device, c.config, name);
+    if (!op) {
+        return testing::failedSetup(op.error().message);
+    }
+    const testing::OpInput inputs[] = {{in, x}};
+    const Shape outputs[] = {c.config.outputShape(c.batch)};
+    auto got = testing::runOp(device, inputs, outputs, [&](Recorder& r, auto i, auto o) { op->record(r, i[0], o[0]); });
+    // A maximum is one of its inputs: exact.
+    return {std::move(got[0]), testing::maxPool2dReference(c.config, c.batch, x), 0.0};
+}
+
+using MaxPool2dTest = testing::OpTest<PoolCase>;
 
 TEST_P(MaxPool2dTest, MatchesReference) {
-    const PoolCase& tc = GetParam();
-    const Shape in = tc.config.inputShape(tc.batch);
-    const auto x = testing::randomUniform(in.elements(), -3.0f, 3.0f, 31);
-    auto op = MaxPool2d::create(device(), tc.config, tc.name);
-    ASSERT_TRUE(op) << op.error().message;
-    auto input = testing::makeTensor(device(), in, x);
-    auto output = testing::makePoisoned(device(), tc.config.outputShape(tc.batch));
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, input.view(), output.view()); }));
-    EXPECT_MATCHES_REFERENCE(testing::download(output), testing::maxPool2dReference(tc.config, tc.batch, x), 0.0);
+    expectMatches(runMaxPool(device(), config(), caseName()));
 }
 
 MaxPool2dConfig pool(std::uint32_t c, std::uint32_t h, std::uint32_t w, std::uint32_t k, std::uint32_t s) {
@@ -35,27 +40,26 @@ MaxPool2dConfig pool(std::uint32_t c, std::uint32_t h, std::uint32_t w, std::uin
     return p;
 }
 
-std::vector<PoolCase> cases() {
-    std::vector<PoolCase> v;
-    v.push_back({"paper_2x2_53x60", pool(32, 53, 60, 2, 2), 1}); // odd height: floor mode drops the last row
-    v.push_back({"paper_2x2_small", pool(32, 24, 28, 2, 2), 3});
+std::vector<testing::OpCase<PoolCase>> cases() {
+    std::vector<testing::OpCase<PoolCase>> v;
+    v.push_back({"paper_2x2_53x60", {pool(32, 53, 60, 2, 2), 1}}); // odd height: floor mode drops the last row
+    v.push_back({"paper_2x2_small", {pool(32, 24, 28, 2, 2), 3}});
     MaxPool2dConfig ceil = pool(7, 13, 17, 2, 2);
     ceil.ceilMode = true;
-    v.push_back({"ceil_mode_13x17", ceil, 2});
+    v.push_back({"ceil_mode_13x17", {ceil, 2}});
     MaxPool2dConfig general = pool(5, 19, 23, 3, 2);
     general.padTop = 1, general.padLeft = 1, general.padBottom = 1, general.padRight = 1;
-    v.push_back({"3x3_stride2_pad1", general, 2});
+    v.push_back({"3x3_stride2_pad1", {general, 2}});
     MaxPool2dConfig dilated = pool(3, 15, 14, 2, 1);
     dilated.dilationH = 2, dilated.dilationW = 3;
-    v.push_back({"dilated", dilated, 1});
+    v.push_back({"dilated", {dilated, 1}});
     MaxPool2dConfig rect = pool(127, 9, 11, 1, 1);
     rect.kernelH = 3, rect.kernelW = 2, rect.strideH = 3, rect.strideW = 1;
-    v.push_back({"rect_127_channels", rect, 1});
+    v.push_back({"rect_127_channels", {rect, 1}});
     return v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, MaxPool2dTest, ::testing::ValuesIn(cases()),
-                         [](const auto& p) { return p.param.name; });
+VKFACE_OP_CASES(MaxPool2dTest, cases(), Precision::Fp32);
 
 class MaxPool2dErrors : public testing::DeviceTest {};
 

@@ -80,10 +80,10 @@ struct PreCase {
     bool exactBufferSize = false;
 };
 
-class PreprocessTest : public testing::DeviceTest, public ::testing::WithParamInterface<PreCase> {};
+using PreprocessTest = testing::OpTest<PreCase>;
 
 TEST_P(PreprocessTest, MatchesReference) {
-    const PreCase& tc = GetParam();
+    const PreCase& tc = config();
     const Frame f = makeFrame(tc.format, tc.width, tc.height, tc.padding, tc.offset, 101);
     const PreprocessConfig c{tc.format,     tc.outW,    tc.outH,        tc.outC,    tc.antialias,
                              tc.texelFrame, tc.twoPass, tc.maxCropRows, tc.rowTaps, tc.columnTaps};
@@ -110,7 +110,7 @@ TEST_P(PreprocessTest, MatchesReference) {
               op->unrolledRows(f.layout, tc.crop) && tc.texelFrame && (exact + 15) / 16 * 16 <= told)
         << "the case is meant to test that path";
     const auto y = runPreprocess(device(), c, f, tc.crop, norm, told);
-    EXPECT_MATCHES_REFERENCE(y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5);
+    expectMatches({y, testing::preprocessReference(c, f.layout, tc.crop, norm, f.bytes), 1e-5});
 }
 
 std::vector<PreCase> cases() {
@@ -189,8 +189,15 @@ std::vector<PreCase> cases() {
     return v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Frames, PreprocessTest, ::testing::ValuesIn(cases()),
-                         [](const auto& p) { return p.param.name; });
+std::vector<testing::OpCase<PreCase>> opCases() {
+    std::vector<testing::OpCase<PreCase>> v;
+    for (const PreCase& c : cases()) {
+        v.push_back({c.name, c});
+    }
+    return v;
+}
+
+VKFACE_OP_CASES(PreprocessTest, opCases(), Precision::Fp32);
 
 class PreprocessChecks : public testing::DeviceTest {};
 

@@ -66,4 +66,37 @@ bool runRecorded(DeviceContext& device, const std::function<void(Recorder&)>& re
     return true;
 }
 
+OpOutcome failedSetup(const std::string& why) {
+    ADD_FAILURE() << why;
+    return {};
+}
+
+void expectOutcome(const OpOutcome& outcome, Precision precision) {
+    const double tolerance = outcome.tolerance.value_or(precisionInfo(precision).relTolerance);
+    const Comparison cmp = compare(outcome.output, outcome.reference);
+    EXPECT_TRUE(cmp.passed(tolerance)) << precisionInfo(precision).name << ", tolerance " << tolerance << ": "
+                                       << cmp.describe(outcome.output, outcome.reference);
+}
+
+std::vector<std::vector<float>> runOp(DeviceContext& device, std::span<const OpInput> inputs,
+                                      std::span<const Shape> outputs, const OpRecording& record) {
+    std::vector<Tensor> in, out;
+    std::vector<TensorView> inViews, outViews;
+    for (const OpInput& t : inputs) {
+        in.push_back(makeTensor(device, t.shape, t.values));
+        inViews.push_back(in.back().view());
+    }
+    for (const Shape& s : outputs) {
+        out.push_back(makePoisoned(device, s));
+        outViews.push_back(out.back().view());
+    }
+    std::vector<std::vector<float>> values(outputs.size());
+    if (runRecorded(device, [&](Recorder& r) { record(r, inViews, outViews); })) {
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            values[i] = download(out[i]);
+        }
+    }
+    return values;
+}
+
 } // namespace vkface::testing
