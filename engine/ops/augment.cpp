@@ -143,6 +143,13 @@ Result<void> Augment::setItems(std::span<const std::uint32_t> frames, std::span<
         items.push_back(augmentItem(config_, frames[i], p));
         maxFrame = std::max(maxFrame, frames[i]);
     }
+    // The kernel reads every frame through one storage binding.
+    const std::uint64_t frameEnd = (std::uint64_t(maxFrame) + 1) * frameBytes();
+    if (!items.empty() && frameEnd > device_->limits().maxStorageBufferRange) {
+        return makeError(fmt::format("'{}': frame {} ends {} bytes into the frame buffer, past the {} one binding of "
+                                     "this device addresses: give each batch its frames in a buffer of their own",
+                                     name_, maxFrame, frameEnd, device_->limits().maxStorageBufferRange));
+    }
     VKFACE_TRY(uploadBytes(*device_, itemBuffer_, 0, std::as_bytes(std::span(items))));
     items_ = static_cast<std::uint32_t>(items.size());
     maxFrame_ = maxFrame;

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -356,6 +357,10 @@ TEST_F(AugmentTest, BadConfigurationsAndItemsAreErrors) {
     bad = {};
     bad.rotation = std::numeric_limits<float>::quiet_NaN();
     EXPECT_FALSE(op->setItems(std::span(frames).first(1), std::span(&bad, 1)));
+    const std::uint32_t far = static_cast<std::uint32_t>(device().limits().maxStorageBufferRange / op->frameBytes());
+    auto past = op->setItems(std::span(&far, 1), std::span(three).first(1));
+    ASSERT_FALSE(past);
+    EXPECT_NE(past.error().message.find("one binding"), std::string::npos) << past.error().message;
 }
 
 } // namespace
