@@ -5,7 +5,9 @@
 // (turned by the item's rotation) over the frame pixels of the clip rect in its bounding box, normalised by the
 // weights' sum; then (value / 255 - 0.5) * contrast + 0.5 + brightness + noise * augmentNoise, clamped to [0, 1].
 // Bindings: 0 the frames as 32-bit words (FRAME_W x FRAME_H x CHANNELS bytes each, back to back), 1 the items
-// (AugmentItem), 2 and 3 the outputs: items [0, batch) write output 0, [batch, 2 batch) output 1.
+// (AugmentItem), 2 and 3 the outputs: items [0, batch) write output 0, [batch, 2 batch) output 1, 4 the frames
+// as R32_UINT texels, read instead of binding 0 with TEXEL_FRAMES (CPU drivers fetch texels with vector gathers
+// but load storage buffers lane by lane: a colour tap takes two fetches instead of three loads).
 // Dispatch: x (folded into y) over OUT_W * OUT_H pixels, z over the items; one invocation writes every channel
 // of its pixel.
 #include "training.h"
@@ -19,6 +21,7 @@ layout(std430, binding = 0) readonly buffer Frames { uint words[]; };
 layout(std430, binding = 1) readonly buffer Items { AugmentItem items[]; };
 layout(std430, binding = 2) writeonly buffer Output0 { float dst0[]; };
 layout(std430, binding = 3) writeonly buffer Output1 { float dst1[]; };
+layout(binding = 4) uniform usamplerBuffer frameWords;
 layout(push_constant) uniform Push { AugmentPush p; };
 
 const uint FRAME_BYTES = FRAME_W * FRAME_H * CHANNELS;
@@ -29,6 +32,17 @@ uint byteAt(uint address) {
 
 vec3 pixel(uint base, int x, int y) {
     const uint a = base + (uint(y) * FRAME_W + uint(x)) * CHANNELS;
+    if (TEXEL_FRAMES) {
+        // The pixel's bytes from the word holding its first and, for colour, the next one.
+        const uint shift = (a & 3u) * 8u;
+        const uint lo = texelFetch(frameWords, int(a >> 2)).x;
+        if (CHANNELS == 1) {
+            return vec3(float((lo >> shift) & 0xffu));
+        }
+        const uint hi = texelFetch(frameWords, min(int(a >> 2) + 1, textureSize(frameWords) - 1)).x;
+        const uint v = shift == 0u ? lo : ((lo >> shift) | (hi << (32u - shift)));
+        return vec3(float(v & 0xffu), float((v >> 8) & 0xffu), float((v >> 16) & 0xffu));
+    }
     if (CHANNELS == 1) {
         return vec3(float(byteAt(a)));
     }

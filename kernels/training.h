@@ -55,7 +55,8 @@ struct AugmentPush {
     X(1, uint, OUT_H, 1)                                                                                               \
     X(2, uint, CHANNELS, 3) /* 3: RGB frames and outputs; 1: gray */                                                   \
     X(3, uint, FRAME_W, 96)                                                                                            \
-    X(4, uint, FRAME_H, 72)
+    X(4, uint, FRAME_H, 72)                                                                                            \
+    X(5, bool, TEXEL_FRAMES, false) /* the frames through binding 4's texel view, not binding 0 */
 VKFACE_KERNEL_CONSTANTS(AugmentConstants, VKFACE_AUGMENT_CONSTANTS)
 
 // The augmentation's noise, one definition for the kernel and C++ (the CPU reference computes the same): a

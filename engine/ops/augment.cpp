@@ -97,17 +97,27 @@ Result<Augment> Augment::create(DeviceContext& device, const AugmentConfig& conf
     Augment op;
     op.config_ = config;
     op.name_ = name;
-    const kernels::AugmentConstants constants{.OUT_W = config.outWidth,
-                                              .OUT_H = config.outHeight,
-                                              .CHANNELS = op.channels(),
-                                              .FRAME_W = config.frameWidth,
-                                              .FRAME_H = config.frameHeight};
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {.kernel = "augment",
-                                                                 .constants = constants.values(),
-                                                                 // frames, items, output 0, output 1
-                                                                 .bindings = storageBindings(4),
-                                                                 .pushBytes = sizeof(kernels::AugmentPush),
-                                                                 .name = fmt::format("{} (augment)", name)}));
+    for (const bool texel : {false, true}) {
+        if (texel && !config.texelFrames) {
+            continue;
+        }
+        const kernels::AugmentConstants constants{.OUT_W = config.outWidth,
+                                                  .OUT_H = config.outHeight,
+                                                  .CHANNELS = op.channels(),
+                                                  .FRAME_W = config.frameWidth,
+                                                  .FRAME_H = config.frameHeight,
+                                                  .TEXEL_FRAMES = texel};
+        using enum BindingKind;
+        VKFACE_ASSIGN(
+            op.pipelines_[texel],
+            ComputePipeline::create(
+                device, {.kernel = "augment",
+                         .constants = constants.values(),
+                         // frames, items, output 0, output 1, frames as texels
+                         .bindings = {StorageBuffer, StorageBuffer, StorageBuffer, StorageBuffer, UniformTexelBuffer},
+                         .pushBytes = sizeof(kernels::AugmentPush),
+                         .name = fmt::format("{} (augment{})", name, texel ? "" : ", storage frames")}));
+    }
     VKFACE_ASSIGN(op.itemBuffer_, Buffer::create(device, std::uint64_t(config.maxItems) * sizeof(kernels::AugmentItem),
                                                  kStorageUsage, MemoryUse::Device, fmt::format("{} items", name)));
     VKFACE_ASSIGN(op.placeholder_,
@@ -175,16 +185,20 @@ void Augment::record(Recorder& recorder, VkBuffer frameBuffer, VkDeviceSize fram
                                     .outBatchStride0 = out0.view.batchStride,
                                     .outOffset1 = out1.view.offset,
                                     .outBatchStride1 = out1.view.batchStride};
-    const BufferBinding buffers[] = {{frameBuffer, 0, frameRange},
+    // The reading not taken still binds a word of the frames: the kernel declares both bindings.
+    const bool texel = config_.texelFrames && byteViewFits(recorder.device(), frameRange);
+    const Recorder::ByteView words = recorder.byteView(frameBuffer, 0, texel ? frameRange : 4, 4);
+    const BufferBinding buffers[] = {{frameBuffer, 0, texel ? 4 : frameRange},
                                      {itemBuffer_.handle(), 0, std::uint64_t(items) * sizeof(kernels::AugmentItem)},
                                      out0.binding,
-                                     outputs.size() > 1 ? out1.binding : bind(placeholder_)};
+                                     outputs.size() > 1 ? out1.binding : bind(placeholder_),
+                                     words.binding};
     const std::uint64_t pixels = std::uint64_t(config_.outWidth) * config_.outHeight;
     // About (2 extent)^2 taps per output pixel, each a weight (about 12 operations) and a multiply-add per channel.
     const kernels::AugmentItem typical = augmentItem(config_, 0, AugmentParams{});
     const std::uint64_t taps =
         std::uint64_t(std::ceil(2 * typical.extentX)) * std::uint64_t(std::ceil(2 * typical.extentY));
-    recorder.dispatch(pipeline_, buffers, push, groupsFor(pixels, VKFACE_WG_TRAIN, items),
+    recorder.dispatch(pipelines_[texel], buffers, push, groupsFor(pixels, VKFACE_WG_TRAIN, items),
                       {name_, "augment",
                        fmt::format("{} x {}x{} frames -> {} x {}", items, config_.frameWidth, config_.frameHeight,
                                    outputs.size(), toString(outputs[0].shape)),

@@ -63,6 +63,8 @@ struct AugmentConfig {
     Crop field{.x = 8, .y = 6, .width = 80, .height = 60}; // the camera's field within the stored frame
     std::uint32_t outWidth = 65, outHeight = 58;
     std::uint32_t maxItems = 128; // items one setItems may hold (all outputs of one dispatch together)
+    // Read the frames through a texel view where they fit one (faster on CPU drivers), else as storage words.
+    bool texelFrames = true;
 };
 
 // The device's record of one item (kernels/training.h), computed on the host; exposed for the CPU reference.
@@ -95,11 +97,11 @@ private:
     DeviceContext* device_ = nullptr;
     AugmentConfig config_;
     std::string name_;
-    std::uint32_t items_ = 0;    // items set
-    std::uint32_t maxFrame_ = 0; // the largest frame index they read
-    ComputePipeline pipeline_;
-    Buffer itemBuffer_;  // maxItems kernels::AugmentItem
-    Buffer placeholder_; // bound as the second output where there is one output
+    std::uint32_t items_ = 0;      // items set
+    std::uint32_t maxFrame_ = 0;   // the largest frame index they read
+    ComputePipeline pipelines_[2]; // [reads the frames through a texel view]
+    Buffer itemBuffer_;            // maxItems kernels::AugmentItem
+    Buffer placeholder_;           // bound as the second output where there is one output
 };
 
 } // namespace vkface::ops

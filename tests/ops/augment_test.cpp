@@ -141,6 +141,7 @@ TEST_F(AugmentTest, MatchesReferenceOnRandomShapesAndParameters) {
     for (int round = 0; round < 6; ++round) {
         AugmentConfig c;
         c.format = round % 2 ? PixelFormat::Gray8 : PixelFormat::Rgb8;
+        c.texelFrames = round % 3 != 1; // both readings of the frames, gray and colour
         c.frameWidth = size(rng) + 6, c.frameHeight = size(rng) + 4;
         c.field = {.x = 3, .y = 2, .width = c.frameWidth - 5, .height = c.frameHeight - 3};
         // Downscales and, every third round, an enlargement along one axis.
@@ -165,8 +166,9 @@ TEST_F(AugmentTest, MatchesReferenceOnRandomShapesAndParameters) {
                 const auto one = augmentReference(c, frames, index[k * batch + n], items[k * batch + n]);
                 want.insert(want.end(), one.begin(), one.end());
             }
-            SCOPED_TRACE(fmt::format("round {}: {}x{} frames, field {}x{}, output {} of {}x{}", round, c.frameWidth,
-                                     c.frameHeight, c.field.width, c.field.height, k, c.outWidth, c.outHeight));
+            SCOPED_TRACE(fmt::format("round {}: {}x{} frames ({}), field {}x{}, output {} of {}x{}", round,
+                                     c.frameWidth, c.frameHeight, c.texelFrames ? "texels" : "storage", c.field.width,
+                                     c.field.height, k, c.outWidth, c.outHeight));
             const testing::Reference ref = asReference(std::move(want));
             EXPECT_MATCHES_REFERENCE(got[k], ref, 1e-5);
         }
