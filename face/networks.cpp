@@ -43,12 +43,16 @@ std::uint32_t convOut(std::uint32_t in, std::uint32_t kernel) {
     return in >= kernel ? in - kernel + 1 : 0;
 }
 
-// Elements of one tower's flattened output.
+// Elements of one tower's flattened output: conv1 -> pool, then conv2 and conv3 where the tower has them.
 std::uint64_t towerFeaturesCount(const NetworkConfig& c, bool large) {
-    const std::uint32_t w = large ? c.largeWidth : c.smallWidth, h = large ? c.largeHeight : c.smallHeight;
-    const std::uint32_t w2 = convOut(convOut(w, c.kernel) / c.pool, c.kernel);
-    const std::uint32_t h2 = convOut(convOut(h, c.kernel) / c.pool, c.kernel);
-    return std::uint64_t(c.conv2Filters) * w2 * h2;
+    std::uint32_t w = large ? c.largeWidth : c.smallWidth, h = large ? c.largeHeight : c.smallHeight;
+    w = convOut(w, c.kernel) / c.pool;
+    h = convOut(h, c.kernel) / c.pool;
+    for (std::uint32_t layer = 2; layer <= c.convLayers; ++layer) {
+        w = convOut(w, c.kernel);
+        h = convOut(h, c.kernel);
+    }
+    return std::uint64_t(c.convLayers == 1 ? c.conv1Filters : c.conv2Filters) * w * h;
 }
 
 Result<void> check(const NetworkConfig& c) {
@@ -57,9 +61,12 @@ Result<void> check(const NetworkConfig& c) {
         return makeError("a network configuration needs positive filter counts, hidden size, kernel and pool, and a "
                          "frame offset k from 1 to 64");
     }
+    if (c.convLayers < 1 || c.convLayers > 3) {
+        return makeError(fmt::format("a tower has 1, 2 or 3 convolutions, not {}", c.convLayers));
+    }
     if (towerFeaturesCount(c, true) == 0 || towerFeaturesCount(c, false) == 0) {
-        return makeError(fmt::format("a {}x{} kernel with {}x{} pooling leaves nothing of a {}x{} input", c.kernel,
-                                     c.kernel, c.pool, c.pool, c.smallWidth, c.smallHeight));
+        return makeError(fmt::format("{} convolutions of {}x{} with {}x{} pooling leave nothing of a {}x{} input",
+                                     c.convLayers, c.kernel, c.kernel, c.pool, c.pool, c.smallWidth, c.smallHeight));
     }
     return {};
 }
@@ -79,6 +86,15 @@ NetworkConfig smallConfig() {
     return c;
 }
 
+NetworkConfig shippedConfig() {
+    NetworkConfig c;
+    c.preset = "shipped";
+    c.conv1Filters = 8;
+    c.conv2Filters = 8;
+    c.hidden = 128;
+    return c;
+}
+
 Result<NetworkConfig> configByName(std::string_view name) {
     if (name == "paper") {
         return paperConfig();
@@ -86,7 +102,10 @@ Result<NetworkConfig> configByName(std::string_view name) {
     if (name == "small") {
         return smallConfig();
     }
-    return makeError(fmt::format("unknown network configuration '{}'; use paper or small", name));
+    if (name == "shipped") {
+        return shippedConfig();
+    }
+    return makeError(fmt::format("unknown network configuration '{}'; use paper, small or shipped", name));
 }
 
 std::string toJson(const NetworkConfig& c) {
@@ -99,7 +118,9 @@ std::string toJson(const NetworkConfig& c) {
                         {"frame_offset", c.frameOffset},
                         {"large", {c.largeWidth, c.largeHeight}},
                         {"small", {c.smallWidth, c.smallHeight}},
-                        {"shared_towers", c.sharedTowers}};
+                        {"shared_towers", c.sharedTowers},
+                        {"conv_layers", c.convLayers},
+                        {"temporal", c.temporal}};
     return j.dump();
 }
 
@@ -119,6 +140,9 @@ Result<NetworkConfig> configFromJson(const std::string& text) {
         c.smallWidth = j.at("small").at(0).get<std::uint32_t>();
         c.smallHeight = j.at("small").at(1).get<std::uint32_t>();
         c.sharedTowers = j.at("shared_towers").get<bool>();
+        // Models written before the ablations were configurations have the paper's towers.
+        c.convLayers = j.value("conv_layers", 2u);
+        c.temporal = j.value("temporal", true);
         VKFACE_TRY(check(c));
         return c;
     } catch (const nlohmann::json::exception& e) {
@@ -167,6 +191,10 @@ bool usesTwoFrames(NetworkKind kind) {
     return kind != NetworkKind::Neutral;
 }
 
+bool usesTwoFrames(NetworkKind kind, const NetworkConfig& config) {
+    return usesTwoFrames(kind) && config.temporal;
+}
+
 std::string frameInput(bool previous, bool large) {
     return fmt::format("{}.{}", previous ? "frame_tk" : "frame_t", large ? "large" : "small");
 }
@@ -186,38 +214,41 @@ Result<graph::Graph> buildNetwork(NetworkKind kind, const NetworkConfig& c, std:
     g.name = fmt::format("vkface {} network", kindName(kind));
     const std::uint32_t channels = inputChannels(kind);
     const std::int64_t k = c.kernel;
-    const std::map<std::string, Attribute> conv = {
+    const std::map<std::string, Attribute> convAttributes = {
         {"kernel_shape", Ints{k, k}}, {"strides", Ints{1, 1}}, {"pads", Ints{0, 0, 0, 0}}};
     const std::map<std::string, Attribute> pool = {{"kernel_shape", Ints{c.pool, c.pool}},
                                                    {"strides", Ints{c.pool, c.pool}}};
     std::vector<std::string> features;
     std::uint64_t featureCount = 0;
-    const std::vector<bool> frames = usesTwoFrames(kind) ? std::vector<bool>{false, true} : std::vector<bool>{false};
+    const std::vector<bool> frames = usesTwoFrames(kind, c) ? std::vector<bool>{false, true} : std::vector<bool>{false};
     for (bool previous : frames) {
         for (bool large : {true, false}) {
             const std::string in = frameInput(previous, large);
             g.inputs.push_back(
                 {in, {1, channels, large ? c.largeHeight : c.smallHeight, large ? c.largeWidth : c.smallWidth}});
             const std::string tower = c.sharedTowers ? std::string(large ? "large" : "small") : in;
-            const std::string w1 = tower + ".conv1.weight", b1 = tower + ".conv1.bias";
-            const std::string w2 = tower + ".conv2.weight", b2 = tower + ".conv2.bias";
-            if (!g.initializers.count(w1)) {
-                g.initializers[w1] = rng.weight({c.conv1Filters, channels, k, k}, std::uint64_t(channels) * k * k);
-                g.initializers[b1] = rng.bias(c.conv1Filters, std::uint64_t(channels) * k * k);
-                g.initializers[w2] =
-                    rng.weight({c.conv2Filters, c.conv1Filters, k, k}, std::uint64_t(c.conv1Filters) * k * k);
-                g.initializers[b2] = rng.bias(c.conv2Filters, std::uint64_t(c.conv1Filters) * k * k);
+            std::string x = in;
+            std::uint32_t inChannels = channels;
+            for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
+                const std::uint32_t filters = layer == 1 ? c.conv1Filters : c.conv2Filters;
+                const std::string conv = fmt::format(".conv{}", layer), relu = fmt::format(".relu{}", layer);
+                const std::string w = tower + conv + ".weight", b = tower + conv + ".bias";
+                const std::uint64_t fanIn = std::uint64_t(inChannels) * k * k;
+                if (!g.initializers.count(w)) {
+                    g.initializers[w] = rng.weight({filters, inChannels, k, k}, fanIn);
+                    g.initializers[b] = rng.bias(filters, fanIn);
+                }
+                g.nodes.push_back({in + conv, "Conv", {x, w, b}, {in + conv}, convAttributes});
+                g.nodes.push_back({in + relu, "Relu", {in + conv}, {in + relu}, {}});
+                x = in + relu;
+                if (layer == 1) {
+                    g.nodes.push_back({in + ".pool", "MaxPool", {x}, {in + ".pool"}, pool});
+                    x = in + ".pool";
+                }
+                inChannels = filters;
             }
-            g.nodes.push_back({in + ".conv1", "Conv", {in, w1, b1}, {in + ".conv1"}, conv});
-            g.nodes.push_back({in + ".relu1", "Relu", {in + ".conv1"}, {in + ".relu1"}, {}});
-            g.nodes.push_back({in + ".pool", "MaxPool", {in + ".relu1"}, {in + ".pool"}, pool});
-            g.nodes.push_back({in + ".conv2", "Conv", {in + ".pool", w2, b2}, {in + ".conv2"}, conv});
-            g.nodes.push_back({in + ".relu2", "Relu", {in + ".conv2"}, {in + ".relu2"}, {}});
-            g.nodes.push_back({in + ".flatten",
-                               "Flatten",
-                               {in + ".relu2"},
-                               {towerFeatures(previous, large)},
-                               {{"axis", std::int64_t(1)}}});
+            g.nodes.push_back(
+                {in + ".flatten", "Flatten", {x}, {towerFeatures(previous, large)}, {{"axis", std::int64_t(1)}}});
             features.push_back(towerFeatures(previous, large));
             featureCount += towerFeaturesCount(c, large);
         }

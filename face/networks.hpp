@@ -7,7 +7,10 @@
 // eye-region weights. The neutral network psi_N has the same shape on I^t alone and gives one logit: that
 // the mouth is expressive (not neutral), as the gate (engine/ops/gate.hpp) expects.
 //
-// Channel counts are parameters; the "paper" configuration uses 32 filters in both convolutions. With
+// Channel counts are parameters; the "paper" configuration uses 32 filters in both convolutions. The paper's
+// ablations are configurations too: 1, 2 or 3 convolutions per tower (Figure 15; the pool follows the first,
+// a third convolution has conv2Filters), and expression networks on the current frame only (Figure 13:
+// temporal false, inputs frame_t.* alone). With
 // sharedTowers, frame t and frame t-k go through the same tower weights, so a frame's tower output can be
 // computed once and reused k frames later (face_model.hpp).
 //
@@ -33,12 +36,16 @@ struct NetworkConfig {
     std::uint32_t largeWidth = 65, largeHeight = 58;
     std::uint32_t smallWidth = 33, smallHeight = 29;
     bool sharedTowers = false;
+    std::uint32_t convLayers = 2; // per tower: 1, 2 or 3
+    bool temporal = true;         // expression networks also take I^(t-k); neutral networks never do
 };
 
 NetworkConfig paperConfig();
 // A configuration of the same shape, small enough for fast tests.
 NetworkConfig smallConfig();
-Result<NetworkConfig> configByName(std::string_view name); // "paper" or "small"
+// The configuration of the models in the repository's models/: real-time on a CPU driver (models/README.md).
+NetworkConfig shippedConfig();
+Result<NetworkConfig> configByName(std::string_view name); // "paper", "small" or "shipped"
 std::string toJson(const NetworkConfig& config);
 Result<NetworkConfig> configFromJson(const std::string& json);
 
@@ -47,6 +54,8 @@ Result<NetworkKind> kindByName(std::string_view name);
 std::uint32_t inputChannels(NetworkKind kind);
 std::uint32_t outputCount(NetworkKind kind);
 bool usesTwoFrames(NetworkKind kind);
+// Whether the network of this kind and configuration takes frame t-k (config.temporal for expressions).
+bool usesTwoFrames(NetworkKind kind, const NetworkConfig& config);
 
 // Input and output tensor names.
 std::string frameInput(bool previous, bool large);    // "frame_t.large", "frame_tk.small", ...

@@ -1,0 +1,173 @@
+// vkface train: trains a face network on a dataset with the engine (train/trainer.hpp), with a progress line
+// on a terminal, a held-out validation figure after every epoch, a checkpoint after every epoch, --resume from
+// one, and Ctrl-C stopping cleanly with the last checkpoint kept.
+#include "core/files.hpp"
+#include "engine/onnx.hpp"
+#include "tools/commands.hpp"
+#include "tools/lib/progress.hpp"
+#include "train/trainer.hpp"
+
+#include <fmt/format.h>
+
+#include <csignal>
+
+namespace vkface::tools {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainCommandOptions {
+    fs::path dataset, validation, output, checkpoint, resume;
+    std::string network, config = "shipped";
+    std::uint32_t epochs = 20, seed = 1;
+    std::uint32_t convLayers = 0; // 0: the configuration's
+    bool currentFrameOnly = false;
+};
+
+std::atomic<bool> gStop{false};
+void onInterrupt(int) {
+    gStop = true;
+}
+
+Result<train::SampleSet> load(const fs::path& folder, face::NetworkKind kind, const face::NetworkConfig& config,
+                              train::SequenceFilter filter, const char* what) {
+    VKFACE_ASSIGN(const synth::Dataset dataset, synth::Dataset::open(folder));
+    Progress progress(fmt::format("decoding {}", what), 0, "frames");
+    VKFACE_ASSIGN(train::SampleSet set,
+                  train::loadSamples(dataset, kind, config, filter,
+                                     [&](std::uint64_t done, std::uint64_t) { progress.update(done); }));
+    progress.finish();
+    fmt::print("{}: {} samples from {} ({} frames decoded, {:.0f} MB)\n", what, set.size(), folder.string(),
+               set.pixels.size() / set.frameBytes(), set.pixels.size() / 1e6);
+    return set;
+}
+
+Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o) {
+    train::TrainOptions options;
+    VKFACE_ASSIGN(options.kind, face::kindByName(o.network));
+    VKFACE_ASSIGN(options.config, face::configByName(o.config));
+    if (o.convLayers) {
+        options.config.convLayers = o.convLayers;
+    }
+    options.config.temporal = !o.currentFrameOnly;
+    options.epochs = o.epochs;
+    options.seed = o.seed;
+    options.checkpoint = o.checkpoint.empty()
+                             ? (o.resume.empty() ? fs::path(o.output.string() + ".checkpoint") : o.resume)
+                             : o.checkpoint;
+    if (!o.resume.empty()) {
+        VKFACE_ASSIGN(options.resume, train::readCheckpoint(o.resume));
+        // The network trained so far decides the configuration.
+        VKFACE_ASSIGN(options.config, face::networkConfig(options.resume->model));
+        if (options.resume->state.epochsDone >= o.epochs) {
+            return makeError(fmt::format("{} has {} epochs done already; give --epochs more than that to go on",
+                                         o.resume.string(), options.resume->state.epochsDone));
+        }
+    }
+    const bool heldOutOfTraining = o.validation.empty();
+    VKFACE_ASSIGN(const train::SampleSet training,
+                  load(o.dataset, options.kind, options.config,
+                       heldOutOfTraining ? train::SequenceFilter::Training : train::SequenceFilter::All, "training"));
+    VKFACE_ASSIGN(const train::SampleSet validation,
+                  load(heldOutOfTraining ? o.dataset : o.validation, options.kind, options.config,
+                       heldOutOfTraining ? train::SequenceFilter::HeldOut : train::SequenceFilter::All, "validation"));
+
+    std::unique_ptr<DeviceContext> device = openDevice(global);
+    if (!device) {
+        return makeError("no Vulkan device");
+    }
+    VKFACE_ASSIGN(std::unique_ptr<train::Trainer> trainer,
+                  train::Trainer::create(*device, options, training, &validation));
+    const train::TrainableNetwork& net = trainer->network();
+    fmt::print("{} network, configuration {} ({}), {:.2f} M parameters, batch {}, {} batches an epoch, epochs {} to "
+               "{}, device {}\n",
+               face::kindName(options.kind), options.config.preset, face::toJson(options.config),
+               net.parameterCount() / 1e6, net.batch(), trainer->state().stepsPerEpoch, trainer->state().epochsDone + 1,
+               options.epochs, device->describe());
+    fmt::print("checkpoints: {}\n", options.checkpoint.string());
+    std::fflush(stdout);
+
+    std::unique_ptr<Progress> progress;
+    std::uint32_t shownEpoch = ~0u;
+    float shownLoss = 0;
+    gStop = false;
+    std::signal(SIGINT, onInterrupt);
+    std::signal(SIGTERM, onInterrupt);
+    Result<bool> finished = trainer->run(
+        [&](const train::StepReport& s) {
+            if (s.epoch != shownEpoch) {
+                progress = std::make_unique<Progress>(fmt::format("epoch {}/{}", s.epoch + 1, options.epochs),
+                                                      s.batches * net.batch(), "samples");
+                shownEpoch = s.epoch;
+                shownLoss = s.loss;
+            }
+            shownLoss = 0.9f * shownLoss + 0.1f * s.loss;
+            progress->update(s.batch * net.batch(), fmt::format("loss {:.5f}, rate {:.5f}", shownLoss, s.rate));
+        },
+        [&](const train::EpochReport& e) {
+            if (progress) {
+                progress->finish();
+            }
+            fmt::print("epoch {}/{}: training loss {:.5f}, {:.1f} s, {:.1f} samples/s; validation {}\n", e.epoch,
+                       options.epochs, e.trainLoss, e.seconds, e.samplesPerSecond,
+                       e.validation ? e.validation->summary() : "(none)");
+            std::fflush(stdout);
+        },
+        &gStop);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    progress.reset();
+    VKFACE_TRY(finished);
+    if (!*finished) {
+        const std::uint32_t done = trainer->state().epochsDone;
+        fmt::print("stopped in epoch {}; {}\n", done + 1,
+                   done == 0 ? std::string("no epoch was finished, so there is no checkpoint to resume from")
+                             : fmt::format("the checkpoint after epoch {} is in {}; go on with the same command and "
+                                           "--resume {}",
+                                           done, options.checkpoint.string(), options.checkpoint.string()));
+        setExitCode(130);
+        return {};
+    }
+    VKFACE_ASSIGN(const graph::Graph model, trainer->network().exportGraph());
+    VKFACE_TRY(saveOnnx(model, o.output));
+    fmt::print("wrote {}\n", o.output.string());
+    return {};
+}
+
+void setupTrain(CLI::App& cmd, GlobalOptions& global) {
+    auto o = std::make_shared<TrainCommandOptions>();
+    cmd.description("Train a face network (mouth, neutral or eye) on a dataset with the engine");
+    cmd.add_option("--dataset", o->dataset, "The training dataset (vkface synth)")->required();
+    cmd.add_option("--network", o->network, "mouth, neutral or eye")
+        ->required()
+        ->check(CLI::IsMember({"mouth", "neutral", "eye"}));
+    cmd.add_option("--output,-o", o->output, "The trained model (ONNX)")->required();
+    cmd.add_option("--config", o->config, "Network configuration: paper, small or shipped")->capture_default_str();
+    cmd.add_option("--epochs", o->epochs, "Epochs in all")->capture_default_str()->check(CLI::Range(1, 10000));
+    cmd.add_option("--seed", o->seed, "Seed of the initial weights and the shuffling")->capture_default_str();
+    cmd.add_option("--validation", o->validation,
+                   "Held-out dataset validated on after every epoch (default: the training dataset's held-out "
+                   "sequences, the rest being trained on)");
+    cmd.add_option("--checkpoint", o->checkpoint,
+                   "Folder of the checkpoint written after every epoch (default: MODEL.onnx.checkpoint, or the "
+                   "--resume folder)");
+    cmd.add_option("--resume", o->resume, "Continue from this checkpoint folder");
+    cmd.add_option("--conv-layers", o->convLayers,
+                   "Convolutions per tower, 1 to 3 (the paper's Figure 15; default: "
+                   "the configuration's)")
+        ->check(CLI::Range(1, 3));
+    cmd.add_flag("--current-frame-only", o->currentFrameOnly,
+                 "Expression networks on frame t alone, without t-k (the paper's Figure 13)");
+    cmd.callback([o, &global] {
+        if (Result<void> r = runTrain(global, *o); !r) {
+            fail(r.error().message);
+        }
+    });
+}
+
+} // namespace
+
+VKFACE_COMMAND(train, setupTrain);
+
+} // namespace vkface::tools

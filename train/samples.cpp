@@ -1,0 +1,200 @@
+#include "train/samples.hpp"
+
+#include "rig/rig.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstring>
+#include <unordered_map>
+
+namespace vkface::train {
+
+namespace {
+
+bool passes(const synth::Sequence& s, SequenceFilter filter) {
+    switch (filter) {
+    case SequenceFilter::All:
+        return true;
+    case SequenceFilter::Training:
+        return s.split == synth::Split::Training;
+    case SequenceFilter::HeldOut:
+        return s.split == synth::Split::HeldOut;
+    }
+    return false;
+}
+
+// The label column of each network output (the neutral network's is the neutral column: none here).
+Result<std::vector<std::size_t>> targetColumns(const rig::LabelTable& labels, face::NetworkKind kind) {
+    std::vector<std::size_t> columns;
+    if (kind == face::NetworkKind::Neutral) {
+        return columns;
+    }
+    for (const rig::Blendshape& s : kind == face::NetworkKind::MouthExpression ? rig::lowerFace() : rig::eyeRegion()) {
+        const std::size_t shape = *rig::indexOf(s.name);
+        auto it = std::find(labels.shapes.begin(), labels.shapes.end(), shape);
+        if (it == labels.shapes.end()) {
+            return makeError(fmt::format("the dataset's labels have no column for '{}', which the {} network predicts",
+                                         s.name, face::kindName(kind)));
+        }
+        columns.push_back(static_cast<std::size_t>(it - labels.shapes.begin()));
+    }
+    return columns;
+}
+
+} // namespace
+
+Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind kind, const face::NetworkConfig& config,
+                              SequenceFilter filter,
+                              const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+    SampleSet set;
+    set.camera = kind == face::NetworkKind::EyeExpression ? synth::Camera::Eye : synth::Camera::Mouth;
+    set.layout = dataset.layout(set.camera);
+    set.channels = synth::storedChannels(set.camera);
+    set.outputs = face::outputCount(kind);
+    if (!dataset.has(set.camera)) {
+        return makeError(fmt::format("the dataset has no {} camera frames, which the {} network is trained on",
+                                     synth::cameraName(set.camera), face::kindName(kind)));
+    }
+    const rig::LabelTable& labels = dataset.labels(set.camera);
+    if (labels.rows() != dataset.frames(set.camera)) {
+        return makeError(fmt::format("the dataset's {} labels have {} rows for {} frames",
+                                     synth::cameraName(set.camera), labels.rows(), dataset.frames(set.camera)));
+    }
+    VKFACE_ASSIGN(const std::vector<std::size_t> columns, targetColumns(labels, kind));
+    const bool twoFrames = face::usesTwoFrames(kind, config);
+    std::vector<std::uint64_t> frames; // dataset frame of each sample
+    for (const synth::Sequence& s : dataset.sequences()) {
+        if (!passes(s, filter)) {
+            continue;
+        }
+        const int c = static_cast<int>(set.camera);
+        for (std::uint64_t i = s.first[c]; i < s.first[c] + s.frames[c]; ++i) {
+            frames.push_back(i);
+        }
+    }
+    if (frames.empty()) {
+        return makeError(fmt::format("the dataset has no {} frames of {} sequences", synth::cameraName(set.camera),
+                                     filter == SequenceFilter::HeldOut ? "held-out" : "training"));
+    }
+    // Each frame decoded once, whether it is a sample's frame t or another's t-k.
+    std::unordered_map<std::uint64_t, std::uint32_t> slots;
+    std::vector<std::uint64_t> order;
+    auto slotOf = [&](std::uint64_t frame) {
+        auto [it, added] = slots.emplace(frame, static_cast<std::uint32_t>(order.size()));
+        if (added) {
+            order.push_back(frame);
+        }
+        return it->second;
+    };
+    for (std::uint64_t frame : frames) {
+        Sample sample;
+        sample.frame = slotOf(frame);
+        sample.previous = twoFrames ? slotOf(dataset.previous(set.camera, frame, config.frameOffset)) : sample.frame;
+        set.samples.push_back(sample);
+        if (kind == face::NetworkKind::Neutral) {
+            set.targets.push_back(1.0f - labels.neutral[frame]);
+        } else {
+            for (std::size_t column : columns) {
+                set.targets.push_back(labels.weight(frame, column));
+            }
+        }
+    }
+    const std::uint64_t bytes = set.frameBytes();
+    set.pixels.resize(order.size() * bytes);
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        VKFACE_ASSIGN(const renderer::Image image, dataset.image(set.camera, order[i]));
+        if (image.pixels.size() != bytes || image.channels != set.channels) {
+            return makeError(fmt::format("{}: {}x{}x{} where the dataset stores {}x{}x{}",
+                                         dataset.imagePath(set.camera, order[i]).string(), image.width, image.height,
+                                         image.channels, set.layout.width, set.layout.height, set.channels));
+        }
+        std::memcpy(set.pixels.data() + i * bytes, image.pixels.data(), bytes);
+        if (progress) {
+            progress(i + 1, order.size());
+        }
+    }
+    return set;
+}
+
+Result<BatchSource> BatchSource::create(DeviceContext& device, TrainableNetwork& network, const SampleSet& set) {
+    BatchSource b;
+    b.device_ = &device;
+    b.network_ = &network;
+    b.set_ = &set;
+    const face::NetworkConfig& c = network.config();
+    const std::uint32_t channels = face::inputChannels(network.kind());
+    if (channels != set.channels) {
+        return makeError(fmt::format("the {} network takes {} channels; the samples have {}",
+                                     face::kindName(network.kind()), channels, set.channels));
+    }
+    for (bool large : {true, false}) {
+        const ops::PreprocessConfig config{.format = channels == 3 ? ops::PixelFormat::Rgb8 : ops::PixelFormat::Gray8,
+                                           .outWidth = large ? c.largeWidth : c.smallWidth,
+                                           .outHeight = large ? c.largeHeight : c.smallHeight,
+                                           .outChannels = channels,
+                                           .antialias = true,
+                                           // One pass: the batch's items then need no barriers between them.
+                                           .twoPass = false};
+        VKFACE_ASSIGN(ops::Preprocess op, ops::Preprocess::create(device, config, large ? "large" : "small"));
+        b.scales_.push_back(std::move(op));
+    }
+    const std::uint64_t bytes = 2 * std::uint64_t(network.batch()) * set.frameBytes();
+    VKFACE_ASSIGN(b.frames_, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "training frames"));
+    b.staging_.resize(bytes);
+    const synth::StoredLayout& l = set.layout;
+    for (const ops::Preprocess& op : b.scales_) {
+        VKFACE_TRY(op.check({.format = op.config().format,
+                             .width = l.width,
+                             .height = l.height,
+                             .byteOffset = static_cast<std::uint32_t>(bytes - set.frameBytes())},
+                            {.x = l.fieldX, .y = l.fieldY, .width = l.fieldWidth, .height = l.fieldHeight},
+                            b.frames_.allocatedSize()));
+    }
+    return b;
+}
+
+Result<void> BatchSource::stage(std::span<const std::uint32_t> batch) {
+    VKFACE_CHECK(!batch.empty() && batch.size() <= network_->batch());
+    const std::uint64_t bytes = set_->frameBytes();
+    targets_.clear();
+    for (std::uint32_t item = 0; item < network_->batch(); ++item) {
+        const Sample& s = set_->samples[batch[std::min<std::size_t>(item, batch.size() - 1)]];
+        const std::uint32_t slots[] = {s.frame, s.previous};
+        for (int f = 0; f < 2; ++f) {
+            std::memcpy(staging_.data() + (2 * item + f) * bytes, set_->pixels.data() + slots[f] * bytes, bytes);
+        }
+        const std::span<const float> target = set_->target(batch[std::min<std::size_t>(item, batch.size() - 1)]);
+        targets_.insert(targets_.end(), target.begin(), target.end());
+    }
+    VKFACE_TRY(uploadBytes(*device_, frames_, 0, std::as_bytes(std::span(staging_))));
+    return network_->target().upload(targets_);
+}
+
+void BatchSource::record(Recorder& recorder) const {
+    const synth::StoredLayout& l = set_->layout;
+    const ops::Crop field{.x = l.fieldX, .y = l.fieldY, .width = l.fieldWidth, .height = l.fieldHeight};
+    const std::uint64_t bytes = set_->frameBytes();
+    // Each op's dispatches are separated by barriers: the op binds its row buffer (a placeholder in one pass)
+    // for writing. The two scales of one frame share each round.
+    const std::size_t frames = network_->inputCount() / 2;
+    for (std::uint32_t item = 0; item < network_->batch(); ++item) {
+        for (std::size_t frame = 0; frame < frames; ++frame) {
+            if (item + frame > 0) {
+                recorder.computeBarrier();
+            }
+            for (std::size_t scale = 0; scale < 2; ++scale) {
+                const ops::Preprocess& op = scales_[scale];
+                const ops::FrameLayout layout{.format = op.config().format,
+                                              .width = l.width,
+                                              .height = l.height,
+                                              .byteOffset = static_cast<std::uint32_t>((2 * item + frame) * bytes)};
+                op.record(recorder, frames_.handle(), layout, field, ops::Normalization{},
+                          network_->input(2 * frame + scale).view().items(item, 1), frames_.allocatedSize());
+            }
+        }
+    }
+    recorder.computeBarrier();
+}
+
+} // namespace vkface::train

@@ -1,0 +1,67 @@
+// Training samples of one network from a dataset (synth/dataset.hpp), held in memory: every frame a sample
+// needs decoded once, as the stored 8-bit image, and each sample's target (CONTRACT: the rig's mouth shapes
+// in rig order for the mouth network, the eye-region shapes for the eye network, 1 - neutral for the neutral
+// network, whose output is the logit that the mouth is expressive).
+//
+// BatchSource turns a batch of samples into the network's inputs on the device: the frames (t, and t-k for
+// expression networks) copied into one upload buffer, then ops::Preprocess resamples each camera field
+// (storedLayout's field rect) to both scales, one batch item each, as face::FaceModel does with a live frame.
+#pragma once
+
+#include "engine/ops/preprocess.hpp"
+#include "synth/dataset.hpp"
+#include "train/trainable_network.hpp"
+
+#include <functional>
+
+namespace vkface::train {
+
+struct Sample {
+    std::uint32_t frame = 0;    // slot of frame t in SampleSet::pixels
+    std::uint32_t previous = 0; // slot of frame t-k (frame t's own for networks on one frame)
+};
+
+struct SampleSet {
+    synth::Camera camera = synth::Camera::Mouth;
+    synth::StoredLayout layout;
+    std::uint32_t channels = 3;
+    std::uint32_t outputs = 0;
+    std::vector<std::uint8_t> pixels; // decoded frames, end to end
+    std::vector<Sample> samples;
+    std::vector<float> targets; // samples x outputs
+    std::uint64_t frameBytes() const { return std::uint64_t(layout.width) * layout.height * channels; }
+    std::size_t size() const { return samples.size(); }
+    std::span<const float> target(std::size_t i) const { return std::span(targets).subspan(i * outputs, outputs); }
+};
+
+// Which sequences of a dataset become samples.
+enum class SequenceFilter { All, Training, HeldOut };
+
+// Reads the samples of `kind`'s network (frame offset from `config`) from the dataset's sequences that pass
+// the filter. `progress(done, total)` is called as frames are decoded. An error names a damaged frame, or says
+// that the dataset lacks the network's camera or has no such sequences.
+Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind kind, const face::NetworkConfig& config,
+                              SequenceFilter filter,
+                              const std::function<void(std::uint64_t, std::uint64_t)>& progress = {});
+
+class BatchSource {
+public:
+    static Result<BatchSource> create(DeviceContext& device, TrainableNetwork& network, const SampleSet& set);
+
+    // Uploads the frames and targets of `batch` (at most network.batch() sample indices; the rest of the batch
+    // repeats the last one) for the next record().
+    Result<void> stage(std::span<const std::uint32_t> batch);
+    // Records the preprocessing of the staged frames into the network's inputs (ending with a barrier).
+    void record(Recorder& recorder) const;
+
+private:
+    DeviceContext* device_ = nullptr;
+    TrainableNetwork* network_ = nullptr;
+    const SampleSet* set_ = nullptr;
+    std::vector<ops::Preprocess> scales_; // large, small
+    Buffer frames_;
+    std::vector<std::uint8_t> staging_;
+    std::vector<float> targets_;
+};
+
+} // namespace vkface::train

@@ -1,0 +1,391 @@
+#include "train/trainable_network.hpp"
+
+#include "engine/ops/concat_backward.hpp"
+
+#include <fmt/format.h>
+
+namespace vkface::train {
+
+Result<ParamBuffer> ParamBuffer::create(DeviceContext& device, Shape shape, std::string_view name) {
+    ParamBuffer p;
+    p.shape_ = shape;
+    VKFACE_ASSIGN(p.buffer_, Buffer::create(device, shape.elements() * 4, kStorageUsage, MemoryUse::Device, name));
+    return p;
+}
+
+Result<void> ParamBuffer::upload(DeviceContext& device, std::span<const float> values) const {
+    VKFACE_CHECK(values.size() == shape_.elements());
+    return uploadBytes(device, buffer_, 0, std::as_bytes(values));
+}
+
+Result<std::vector<float>> ParamBuffer::download(DeviceContext& device) const {
+    std::vector<float> values(shape_.elements());
+    VKFACE_TRY(downloadBytes(device, buffer_, 0, std::as_writable_bytes(std::span(values))));
+    return values;
+}
+
+TensorView ParamBuffer::view() const {
+    return TensorView{.buffer = buffer_.handle(),
+                      .bufferBytes = buffer_.allocatedSize(),
+                      .batchStride = static_cast<std::uint32_t>(shape_.perItem()),
+                      .shape = shape_};
+}
+
+namespace {
+
+// The layers of one scale: both frames' towers at that scale share the ops, not the weights.
+struct ScaleOps {
+    std::vector<ops::Conv2dConfig> convs; // conv1, conv2, conv3 (as many as the tower has)
+    ops::MaxPool2dConfig pool;
+    std::vector<ops::Conv2dBackward> conv;
+    std::vector<ops::ActivationBackward> relu;
+    std::optional<ops::MaxPool2d> poolOp;
+    std::optional<ops::MaxPool2dBackward> poolBack;
+};
+
+struct Tower {
+    const ScaleOps* scale = nullptr;
+    Tensor x;
+    // Per convolution: its (ReLU'd) output and that output's gradient; the last convolution's are the tower's
+    // slices of the concatenation, unless the tower is one convolution (then the pool's are).
+    std::vector<Tensor> own;
+    std::vector<TensorView> a, ga;
+    TensorView p, gp; // the pool's output and its gradient
+    std::vector<const Parameter*> w, b;
+};
+
+} // namespace
+
+struct TrainableNetwork::Impl {
+    std::vector<std::unique_ptr<ScaleOps>> scales;
+    std::vector<Tower> towers;
+    Tensor concat, gConcat, h1, h2, gh1, gh2, gy;
+    const Parameter* fcw[3] = {};
+    const Parameter* fcb[3] = {};
+    std::optional<ops::FullyConnectedBatched> fc[3];
+    std::optional<ops::FullyConnectedBackward> fcBack[3];
+    std::optional<ops::ActivationBackward> reluHidden;
+    std::optional<ops::Loss> loss;
+    std::optional<ops::Adagrad> adagrad;
+};
+
+TrainableNetwork::~TrainableNetwork() = default;
+
+ops::LossKind TrainableNetwork::lossKind() const {
+    return kind_ == face::NetworkKind::Neutral ? ops::LossKind::Logistic : ops::LossKind::L2;
+}
+
+std::size_t TrainableNetwork::inputCount() const {
+    return impl_->towers.size();
+}
+
+const Tensor& TrainableNetwork::input(std::size_t i) const {
+    return impl_->towers[i].x;
+}
+
+Tensor& TrainableNetwork::input(std::size_t i) {
+    return impl_->towers[i].x;
+}
+
+namespace {
+
+Result<const graph::TensorData*> initializer(const graph::Graph& g, const std::string& name, std::uint64_t elements) {
+    auto it = g.initializers.find(name);
+    if (it == g.initializers.end() || it->second.isInteger || it->second.values.size() != elements) {
+        return makeError(
+            fmt::format("the model '{}' has no initializer '{}' of {} values, as its configuration says it "
+                        "should: is it a vkface network (face::buildNetwork)?",
+                        g.name, name, elements));
+    }
+    return &it->second;
+}
+
+ops::Conv2dConfig convConfig(const face::NetworkConfig& c, std::uint32_t in, std::uint32_t out, std::uint32_t h,
+                             std::uint32_t w) {
+    return ops::Conv2dConfig{.inChannels = in,
+                             .inHeight = h,
+                             .inWidth = w,
+                             .outChannels = out,
+                             .kernelH = c.kernel,
+                             .kernelW = c.kernel,
+                             .relu = true};
+}
+
+} // namespace
+
+Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext& device, const graph::Graph& graph,
+                                                                   std::uint32_t batch) {
+    std::unique_ptr<TrainableNetwork> net(new TrainableNetwork());
+    net->device_ = &device;
+    net->graph_ = graph;
+    net->batch_ = batch;
+    VKFACE_ASSIGN(net->kind_, face::networkKind(graph));
+    VKFACE_ASSIGN(net->config_, face::networkConfig(graph));
+    const face::NetworkConfig& c = net->config_;
+    if (c.sharedTowers) {
+        return makeError("training a network whose towers share weights (shared_towers) is not supported: train it "
+                         "with separate towers");
+    }
+    net->outputs_ = face::outputCount(net->kind_);
+    net->impl_ = std::make_unique<Impl>();
+    Impl& m = *net->impl_;
+    const std::uint32_t n = batch, channels = face::inputChannels(net->kind_);
+
+    auto param = [&](const std::string& name, Shape shape) -> Result<const Parameter*> {
+        VKFACE_ASSIGN(const graph::TensorData* init, initializer(graph, name, shape.elements()));
+        Parameter p;
+        p.name = name;
+        VKFACE_ASSIGN(p.value, ParamBuffer::create(device, shape, name));
+        VKFACE_ASSIGN(p.grad, ParamBuffer::create(device, shape, name + " gradient"));
+        VKFACE_ASSIGN(p.accum, ParamBuffer::create(device, shape, name + " accumulator"));
+        VKFACE_TRY(p.value.upload(device, init->values));
+        VKFACE_TRY(p.accum.upload(device, std::vector<float>(shape.elements(), 0.0f)));
+        return &(net->params_[name] = std::move(p));
+    };
+
+    for (bool large : {true, false}) {
+        auto s = std::make_unique<ScaleOps>();
+        std::uint32_t h = large ? c.largeHeight : c.smallHeight, w = large ? c.largeWidth : c.smallWidth;
+        std::uint32_t in = channels;
+        for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
+            const std::uint32_t filters = layer == 1 ? c.conv1Filters : c.conv2Filters;
+            const ops::Conv2dConfig conv = convConfig(c, in, filters, h, w);
+            const std::string name = fmt::format("conv{}", layer);
+            VKFACE_ASSIGN(ops::Conv2dBackward op, ops::Conv2dBackward::create(device, conv, name));
+            VKFACE_ASSIGN(ops::ActivationBackward relu,
+                          ops::ActivationBackward::create(device, ops::ActivationKind::Relu,
+                                                          static_cast<std::uint32_t>(conv.outputShape(1).perItem()),
+                                                          name + " relu"));
+            s->convs.push_back(conv);
+            s->conv.push_back(std::move(op));
+            s->relu.push_back(std::move(relu));
+            h = conv.outHeight();
+            w = conv.outWidth();
+            if (layer == 1) {
+                s->pool = ops::MaxPool2dConfig{.channels = filters,
+                                               .inHeight = h,
+                                               .inWidth = w,
+                                               .kernelH = c.pool,
+                                               .kernelW = c.pool,
+                                               .strideH = c.pool,
+                                               .strideW = c.pool};
+                VKFACE_ASSIGN(s->poolOp, ops::MaxPool2d::create(device, s->pool, "pool"));
+                VKFACE_ASSIGN(s->poolBack, ops::MaxPool2dBackward::create(device, s->pool, "pool"));
+                h = s->pool.outHeight();
+                w = s->pool.outWidth();
+            }
+            in = filters;
+        }
+        m.scales.push_back(std::move(s));
+    }
+    const std::size_t frames = face::usesTwoFrames(net->kind_, c) ? 2 : 1;
+    if (graph.inputs.size() != 2 * frames) {
+        return makeError(fmt::format("the model '{}' has {} inputs where its configuration gives {}", graph.name,
+                                     graph.inputs.size(), 2 * frames));
+    }
+    auto towerOutput = [&](const ScaleOps& s) {
+        return c.convLayers == 1 ? s.pool.outputShape(n) : s.convs.back().outputShape(n);
+    };
+    std::vector<Shape> towerShapes;
+    std::uint32_t features = 0;
+    for (std::size_t t = 0; t < 2 * frames; ++t) {
+        towerShapes.push_back(towerOutput(*m.scales[t % 2]));
+        features += static_cast<std::uint32_t>(towerShapes.back().perItem());
+    }
+    VKFACE_ASSIGN(m.concat, Tensor::create(device, {{n, features, 1, 1}}, "features"));
+    VKFACE_ASSIGN(m.gConcat, Tensor::create(device, {{n, features, 1, 1}}, "features gradient"));
+    const std::vector<TensorView> outs = ops::concatGradients(m.concat.view(), towerShapes);
+    const std::vector<TensorView> gOuts = ops::concatGradients(m.gConcat.view(), towerShapes);
+    for (std::size_t t = 0; t < 2 * frames; ++t) {
+        const ScaleOps& s = *m.scales[t % 2];
+        const bool large = t % 2 == 0;
+        const std::string in = face::frameInput(t >= 2, large);
+        if (graph.inputs[t].name != in) {
+            return makeError(fmt::format("the model '{}' has input '{}' where a vkface network has '{}'", graph.name,
+                                         graph.inputs[t].name, in));
+        }
+        Tower tw;
+        tw.scale = &s;
+        VKFACE_ASSIGN(tw.x, Tensor::create(device, {s.convs[0].inputShape(n)}, in));
+        for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
+            const ops::Conv2dConfig& conv = s.convs[layer - 1];
+            const std::string prefix = fmt::format("{}.conv{}", in, layer);
+            VKFACE_ASSIGN(const Parameter* w,
+                          param(prefix + ".weight", {conv.outChannels, conv.inChannels, conv.kernelH, conv.kernelW}));
+            VKFACE_ASSIGN(const Parameter* b, param(prefix + ".bias", {1, conv.outChannels, 1, 1}));
+            tw.w.push_back(w);
+            tw.b.push_back(b);
+            if (layer == c.convLayers && layer > 1) {
+                tw.a.push_back(outs[t]);
+                tw.ga.push_back(gOuts[t]);
+                continue;
+            }
+            for (int grad = 0; grad < 2; ++grad) {
+                VKFACE_ASSIGN(Tensor own, Tensor::create(device, {conv.outputShape(n)}, prefix));
+                (grad ? tw.ga : tw.a).push_back(own.view());
+                tw.own.push_back(std::move(own));
+            }
+        }
+        if (c.convLayers == 1) {
+            tw.p = outs[t];
+            tw.gp = gOuts[t];
+        } else {
+            for (int grad = 0; grad < 2; ++grad) {
+                VKFACE_ASSIGN(Tensor own, Tensor::create(device, {s.pool.outputShape(n)}, in + ".pool"));
+                (grad ? tw.gp : tw.p) = own.view();
+                tw.own.push_back(std::move(own));
+            }
+        }
+        m.towers.push_back(std::move(tw));
+    }
+
+    const std::uint32_t widths[] = {features, c.hidden, c.hidden};
+    const std::uint32_t outsOf[] = {c.hidden, c.hidden, net->outputs_};
+    for (int i = 0; i < 3; ++i) {
+        const std::string name = fmt::format("fc{}", i + 1);
+        VKFACE_ASSIGN(m.fcw[i], param(name + ".weight", {outsOf[i], widths[i], 1, 1}));
+        VKFACE_ASSIGN(m.fcb[i], param(name + ".bias", {1, outsOf[i], 1, 1}));
+        VKFACE_ASSIGN(m.fc[i], ops::FullyConnectedBatched::create(
+                                   device, {.inFeatures = widths[i], .outFeatures = outsOf[i], .relu = i < 2}, name));
+        VKFACE_ASSIGN(m.fcBack[i], ops::FullyConnectedBackward::create(
+                                       device, {.inFeatures = widths[i], .outFeatures = outsOf[i]}, name));
+    }
+    if (net->params_.size() != graph.initializers.size()) {
+        return makeError(fmt::format("the model '{}' has {} initializers where its configuration gives {}", graph.name,
+                                     graph.initializers.size(), net->params_.size()));
+    }
+    VKFACE_ASSIGN(m.reluHidden,
+                  ops::ActivationBackward::create(device, ops::ActivationKind::Relu, c.hidden, "fc relu"));
+    VKFACE_ASSIGN(m.loss, ops::Loss::create(device, net->lossKind(), net->outputs_, "loss"));
+    VKFACE_ASSIGN(m.adagrad, ops::Adagrad::create(device, ops::kAdagradEpsilon, "adagrad"));
+    const Shape hidden{n, c.hidden, 1, 1}, out{n, net->outputs_, 1, 1};
+    for (auto [t, sh, name] :
+         {std::tuple{&m.h1, hidden, "fc1"}, std::tuple{&m.h2, hidden, "fc2"},
+          std::tuple{&m.gh1, hidden, "fc1 gradient"}, std::tuple{&m.gh2, hidden, "fc2 gradient"},
+          std::tuple{&m.gy, out, "output gradient"}, std::tuple{&net->y_, out, "output"},
+          std::tuple{&net->target_, out, "target"}, std::tuple{&net->loss_, Shape{1, 1, 1, 1}, "loss"}}) {
+        VKFACE_ASSIGN(*t, Tensor::create(device, {sh}, name));
+    }
+    return net;
+}
+
+void TrainableNetwork::recordForward(Recorder& r) const {
+    const Impl& m = *impl_;
+    for (const Tower& t : m.towers) {
+        t.scale->conv[0].recordForward(r, t.x.view(), t.w[0]->value.view(), t.b[0]->value.view(), t.a[0]);
+    }
+    r.computeBarrier();
+    for (const Tower& t : m.towers) {
+        t.scale->poolOp->record(r, t.a[0], t.p);
+    }
+    r.computeBarrier();
+    for (std::size_t l = 1; l < config_.convLayers; ++l) {
+        for (const Tower& t : m.towers) {
+            t.scale->conv[l].recordForward(r, l == 1 ? t.p : t.a[l - 1], t.w[l]->value.view(), t.b[l]->value.view(),
+                                           t.a[l]);
+        }
+        r.computeBarrier();
+    }
+    const TensorView in[] = {m.concat.view(), m.h1.view(), m.h2.view()};
+    const TensorView out[] = {m.h1.view(), m.h2.view(), y_.view()};
+    for (int i = 0; i < 3; ++i) {
+        m.fc[i]->record(r, in[i], m.fcw[i]->value.view(), m.fcb[i]->value.view(), out[i]);
+        r.computeBarrier();
+    }
+}
+
+void TrainableNetwork::recordBackward(Recorder& r) const {
+    const Impl& m = *impl_;
+    m.loss->record(r, y_.view(), target_.view(), m.gy.view(), loss_.view());
+    r.computeBarrier();
+    const TensorView in[] = {m.concat.view(), m.h1.view(), m.h2.view()};
+    const TensorView gOut[] = {m.gh1.view(), m.gh2.view(), m.gy.view()};
+    const TensorView gIn[] = {m.gConcat.view(), m.gh1.view(), m.gh2.view()};
+    for (int i = 2; i >= 0; --i) {
+        m.fcBack[i]->record(r, in[i], gOut[i], m.fcw[i]->value.view(), m.fcw[i]->grad.view(), m.fcb[i]->grad.view(),
+                            gIn[i]);
+        r.computeBarrier();
+        if (i > 0) {
+            m.reluHidden->record(r, in[i], gIn[i], gIn[i]);
+            r.computeBarrier();
+        }
+    }
+    for (std::size_t l = config_.convLayers; l-- > 1;) {
+        // The last convolution's gradients are slices of one buffer, which the op binds whole: one tower at a time.
+        for (const Tower& t : m.towers) {
+            t.scale->relu[l].record(r, t.a[l], t.ga[l], t.ga[l]);
+            if (l + 1 == config_.convLayers) {
+                r.computeBarrier();
+            }
+        }
+        r.computeBarrier();
+        for (const Tower& t : m.towers) {
+            const TensorView& x = l == 1 ? t.p : t.a[l - 1];
+            const TensorView& gx = l == 1 ? t.gp : t.ga[l - 1];
+            t.scale->conv[l].recordWeightGrad(r, x, t.ga[l], t.w[l]->grad.view(), t.b[l]->grad.view());
+            t.scale->conv[l].recordInputGrad(r, t.ga[l], t.w[l]->value.view(), gx);
+        }
+        r.computeBarrier();
+    }
+    for (const Tower& t : m.towers) {
+        t.scale->poolBack->record(r, t.a[0], t.gp, t.ga[0]);
+    }
+    r.computeBarrier();
+    for (const Tower& t : m.towers) {
+        t.scale->relu[0].record(r, t.a[0], t.ga[0], t.ga[0]);
+    }
+    r.computeBarrier();
+    for (const Tower& t : m.towers) {
+        t.scale->conv[0].recordWeightGrad(r, t.x.view(), t.ga[0], t.w[0]->grad.view(), t.b[0]->grad.view());
+    }
+    r.computeBarrier();
+}
+
+void TrainableNetwork::recordUpdate(Recorder& r, float rate) const {
+    for (const auto& [name, p] : params_) {
+        impl_->adagrad->record(r, p.value.view(), p.grad.view(), p.accum.view(), rate);
+    }
+    r.computeBarrier();
+}
+
+std::uint64_t TrainableNetwork::parameterCount() const {
+    std::uint64_t count = 0;
+    for (const auto& [name, p] : params_) {
+        count += p.value.shape().elements();
+    }
+    return count;
+}
+
+Result<graph::Graph> TrainableNetwork::exportGraph() const {
+    graph::Graph g = graph_;
+    for (const auto& [name, p] : params_) {
+        VKFACE_ASSIGN(g.initializers.at(name).values, p.value.download(*device_));
+    }
+    return g;
+}
+
+Result<std::vector<float>> TrainableNetwork::accumulators() const {
+    std::vector<float> all;
+    all.reserve(parameterCount());
+    for (const auto& [name, p] : params_) {
+        VKFACE_ASSIGN(const std::vector<float> values, p.accum.download(*device_));
+        all.insert(all.end(), values.begin(), values.end());
+    }
+    return all;
+}
+
+Result<void> TrainableNetwork::setAccumulators(std::span<const float> values) const {
+    if (values.size() != parameterCount()) {
+        return makeError(fmt::format("optimizer state of {} values for a network of {} parameters", values.size(),
+                                     parameterCount()));
+    }
+    std::size_t at = 0;
+    for (const auto& [name, p] : params_) {
+        const std::size_t count = p.accum.shape().elements();
+        VKFACE_TRY(p.accum.upload(*device_, values.subspan(at, count)));
+        at += count;
+    }
+    return {};
+}
+
+} // namespace vkface::train

@@ -1,0 +1,238 @@
+#include "train/trainer.hpp"
+
+#include "engine/recorder.hpp"
+#include "rig/rig.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+namespace vkface::train {
+
+namespace {
+
+std::string rngText(const std::mt19937_64& rng) {
+    std::ostringstream s;
+    s << rng;
+    return s.str();
+}
+
+Result<std::mt19937_64> rngFromText(const std::string& text) {
+    std::mt19937_64 rng;
+    std::istringstream s(text);
+    s >> rng;
+    if (!s) {
+        return makeError("the checkpoint's shuffling state is not valid");
+    }
+    return rng;
+}
+
+// Records `work` into one command buffer and runs it.
+Result<void> submit(DeviceContext& device, DescriptorArena& arena, const std::function<void(Recorder&)>& work,
+                    std::string_view what) {
+    arena.reset();
+    Result<void> recorded;
+    VKFACE_TRY(device.submitAndWait(
+        [&](VkCommandBuffer cmd) {
+            Recorder r(device, cmd, arena);
+            work(r);
+            recorded = r.finish();
+        },
+        what));
+    return recorded;
+}
+
+} // namespace
+
+std::string Evaluation::summary() const {
+    if (kind == face::NetworkKind::Neutral) {
+        return fmt::format("accuracy {:.2f}% (MAE of the sigmoid {:.4f}) on {} samples", 100 * accuracy,
+                           meanAbsoluteError, samples);
+    }
+    std::string s = fmt::format("MAE {:.4f} (", meanAbsoluteError);
+    for (std::size_t i = 0; i < groups.size(); ++i) {
+        s += fmt::format("{}{} {:.4f}", i ? ", " : "", groups[i].first, groups[i].second);
+    }
+    return s + fmt::format(") on {} samples", samples);
+}
+
+Result<Evaluation> evaluate(DeviceContext& device, TrainableNetwork& network, const SampleSet& set) {
+    VKFACE_ASSIGN(BatchSource source, BatchSource::create(device, network, set));
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, "evaluation"));
+    Evaluation e;
+    e.kind = network.kind();
+    e.samples = set.size();
+    const std::uint32_t outputs = network.outputs();
+    e.absoluteError.assign(outputs, 0.0);
+    std::uint64_t correct = 0;
+    double loss = 0;
+    std::vector<std::uint32_t> batch;
+    for (std::size_t first = 0; first < set.size(); first += network.batch()) {
+        batch.resize(std::min<std::size_t>(network.batch(), set.size() - first));
+        std::iota(batch.begin(), batch.end(), static_cast<std::uint32_t>(first));
+        VKFACE_TRY(source.stage(batch));
+        VKFACE_TRY(submit(
+            device, arena,
+            [&](Recorder& r) {
+                source.record(r);
+                network.recordForward(r);
+            },
+            "an evaluation batch"));
+        VKFACE_ASSIGN(const std::vector<float> y, network.output().download());
+        for (std::size_t i = 0; i < batch.size(); ++i) {
+            const std::span<const float> target = set.target(batch[i]);
+            for (std::uint32_t o = 0; o < outputs; ++o) {
+                const double v = y[i * outputs + o];
+                if (e.kind == face::NetworkKind::Neutral) {
+                    const double p = 1.0 / (1.0 + std::exp(-v));
+                    correct += (v > 0) == (target[o] > 0.5f);
+                    e.absoluteError[o] += std::abs(p - target[o]);
+                    loss += std::max(v, 0.0) - v * target[o] + std::log1p(std::exp(-std::abs(v)));
+                } else {
+                    e.absoluteError[o] += std::abs(std::clamp(v, 0.0, 1.0) - target[o]);
+                    loss += (v - target[o]) * (v - target[o]);
+                }
+            }
+        }
+    }
+    const double n = static_cast<double>(std::max<std::size_t>(set.size(), 1));
+    for (double& a : e.absoluteError) {
+        a /= n;
+    }
+    e.meanAbsoluteError = std::accumulate(e.absoluteError.begin(), e.absoluteError.end(), 0.0) / outputs;
+    e.meanLoss = loss / (n * outputs);
+    e.accuracy = static_cast<double>(correct) / n;
+    if (e.kind != face::NetworkKind::Neutral) {
+        const auto shapes = e.kind == face::NetworkKind::MouthExpression ? rig::lowerFace() : rig::eyeRegion();
+        for (rig::Group g : {rig::Group::Speech, rig::Group::Tongue, rig::Group::FacsMouth, rig::Group::Eye}) {
+            double sum = 0;
+            int count = 0;
+            for (std::size_t o = 0; o < shapes.size(); ++o) {
+                if (shapes[o].group == g) {
+                    sum += e.absoluteError[o];
+                    ++count;
+                }
+            }
+            if (count) {
+                e.groups.emplace_back(rig::groupName(g), sum / count);
+            }
+        }
+    }
+    return e;
+}
+
+Result<std::unique_ptr<Trainer>> Trainer::create(DeviceContext& device, const TrainOptions& options,
+                                                 const SampleSet& training, const SampleSet* validation) {
+    std::unique_ptr<Trainer> t(new Trainer());
+    t->device_ = &device;
+    t->options_ = options;
+    t->training_ = &training;
+    t->validation_ = validation;
+    if (training.size() == 0) {
+        return makeError("no training samples");
+    }
+    graph::Graph graph;
+    if (options.resume) {
+        const Checkpoint& c = *options.resume;
+        if (c.state.kind != options.kind) {
+            return makeError(fmt::format("{} holds a {} network, not the {} network asked for", c.modelFile.string(),
+                                         face::kindName(c.state.kind), face::kindName(options.kind)));
+        }
+        graph = c.model;
+        t->state_ = c.state;
+    } else {
+        VKFACE_ASSIGN(graph, face::buildNetwork(options.kind, options.config, options.seed));
+        t->state_.kind = options.kind;
+        t->state_.seed = options.seed;
+        t->state_.rng = rngText(std::mt19937_64(options.seed));
+    }
+    t->state_.epochs = options.epochs;
+    VKFACE_ASSIGN(t->network_, TrainableNetwork::create(device, graph, options.batch));
+    if (options.resume) {
+        VKFACE_TRY(t->network_->setAccumulators(t->state_.accumulators));
+    }
+    const std::uint64_t steps = std::max<std::uint64_t>(training.size() / options.batch, 1);
+    if (options.resume && t->state_.stepsPerEpoch != steps) {
+        return makeError(fmt::format("{} was trained with {} batches an epoch; this dataset gives {}: resume on the "
+                                     "dataset it was trained on",
+                                     options.resume->modelFile.string(), t->state_.stepsPerEpoch, steps));
+    }
+    t->state_.stepsPerEpoch = steps;
+    VKFACE_ASSIGN(t->source_, BatchSource::create(device, *t->network_, training));
+    return t;
+}
+
+Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
+                          const std::function<void(const EpochReport&)>& onEpoch, const std::atomic<bool>* stop) {
+    VKFACE_ASSIGN(std::mt19937_64 rng, rngFromText(state_.rng));
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, "training"));
+    const std::uint32_t batch = network_->batch();
+    const std::uint64_t totalSteps = std::uint64_t(options_.epochs) * state_.stepsPerEpoch;
+    std::vector<std::uint32_t> order(training_->size());
+    while (state_.epochsDone < options_.epochs) {
+        const auto start = std::chrono::steady_clock::now();
+        std::iota(order.begin(), order.end(), 0u);
+        std::shuffle(order.begin(), order.end(), rng);
+        double lossSum = 0;
+        for (std::uint64_t b = 0; b < state_.stepsPerEpoch; ++b) {
+            if (stop && stop->load()) {
+                return false;
+            }
+            const std::size_t first = b * batch;
+            VKFACE_TRY(
+                source_->stage(std::span(order).subspan(first, std::min<std::size_t>(batch, order.size() - first))));
+            const double rate = ops::learningRateAt(state_.step, totalSteps, options_.firstRate, options_.lastRate);
+            VKFACE_TRY(submit(
+                *device_, arena,
+                [&](Recorder& r) {
+                    source_->record(r);
+                    network_->recordForward(r);
+                    network_->recordBackward(r);
+                    network_->recordUpdate(r, static_cast<float>(rate));
+                },
+                "a training step"));
+            VKFACE_ASSIGN(const std::vector<float> loss, network_->loss().download());
+            if (!std::isfinite(loss[0])) {
+                return makeError(fmt::format("the loss became {} at step {} (epoch {}): lower the learning rate or "
+                                             "check the data",
+                                             loss[0], state_.step, state_.epochsDone + 1));
+            }
+            lossSum += loss[0];
+            ++state_.step;
+            if (onStep) {
+                onStep({.epoch = state_.epochsDone,
+                        .batch = b + 1,
+                        .batches = state_.stepsPerEpoch,
+                        .loss = loss[0],
+                        .rate = rate});
+            }
+        }
+        EpochReport report;
+        report.epoch = ++state_.epochsDone;
+        report.trainLoss = lossSum / static_cast<double>(state_.stepsPerEpoch);
+        report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        report.samplesPerSecond = static_cast<double>(state_.stepsPerEpoch * batch) / report.seconds;
+        if (validation_) {
+            VKFACE_ASSIGN(report.validation, evaluate(*device_, *network_, *validation_));
+        }
+        state_.rng = rngText(rng);
+        if (!options_.checkpoint.empty()) {
+            VKFACE_ASSIGN(state_.accumulators, network_->accumulators());
+            VKFACE_ASSIGN(const graph::Graph model, network_->exportGraph());
+            VKFACE_TRY(writeCheckpoint(options_.checkpoint, model, state_));
+            state_.accumulators.clear();
+        }
+        history_.push_back(report);
+        if (onEpoch) {
+            onEpoch(report);
+        }
+    }
+    return true;
+}
+
+} // namespace vkface::train
