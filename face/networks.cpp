@@ -89,9 +89,14 @@ NetworkConfig smallConfig() {
 NetworkConfig shippedConfig() {
     NetworkConfig c;
     c.preset = "shipped";
-    c.conv1Filters = 8;
-    c.conv2Filters = 8;
-    c.hidden = 128;
+    c.conv1Filters = 16;
+    c.conv2Filters = 16;
+    c.kernel = 5;
+    c.hidden = 192;
+    c.largeWidth = 40;
+    c.largeHeight = 35;
+    c.smallWidth = 20;
+    c.smallHeight = 18;
     return c;
 }
 

@@ -21,6 +21,7 @@ struct TrainCommandOptions {
     fs::path dataset, validation, output, checkpoint, resume;
     std::string network, config = "shipped";
     std::uint32_t epochs = 20, seed = 1;
+    std::uint32_t stride = 1, validationStride = 1;
     std::uint32_t convLayers = 0; // 0: the configuration's
     bool currentFrameOnly = false;
 };
@@ -31,12 +32,12 @@ void onInterrupt(int) {
 }
 
 Result<train::SampleSet> load(const fs::path& folder, face::NetworkKind kind, const face::NetworkConfig& config,
-                              train::SequenceFilter filter, const char* what) {
+                              train::SequenceFilter filter, std::uint32_t stride, const char* what) {
     VKFACE_ASSIGN(const synth::Dataset dataset, synth::Dataset::open(folder));
     Progress progress(fmt::format("decoding {}", what), 0, "frames");
-    VKFACE_ASSIGN(train::SampleSet set,
-                  train::loadSamples(dataset, kind, config, filter,
-                                     [&](std::uint64_t done, std::uint64_t) { progress.update(done); }));
+    VKFACE_ASSIGN(train::SampleSet set, train::loadSamples(
+                                            dataset, kind, config, filter,
+                                            [&](std::uint64_t done, std::uint64_t) { progress.update(done); }, stride));
     progress.finish();
     fmt::print("{}: {} samples from {} ({} frames decoded, {:.0f} MB)\n", what, set.size(), folder.string(),
                set.pixels.size() / set.frameBytes(), set.pixels.size() / 1e6);
@@ -68,10 +69,12 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
     const bool heldOutOfTraining = o.validation.empty();
     VKFACE_ASSIGN(const train::SampleSet training,
                   load(o.dataset, options.kind, options.config,
-                       heldOutOfTraining ? train::SequenceFilter::Training : train::SequenceFilter::All, "training"));
+                       heldOutOfTraining ? train::SequenceFilter::Training : train::SequenceFilter::All, o.stride,
+                       "training"));
     VKFACE_ASSIGN(const train::SampleSet validation,
                   load(heldOutOfTraining ? o.dataset : o.validation, options.kind, options.config,
-                       heldOutOfTraining ? train::SequenceFilter::HeldOut : train::SequenceFilter::All, "validation"));
+                       heldOutOfTraining ? train::SequenceFilter::HeldOut : train::SequenceFilter::All,
+                       o.validationStride, "validation"));
 
     std::unique_ptr<DeviceContext> device = openDevice(global);
     if (!device) {
@@ -153,6 +156,12 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "Folder of the checkpoint written after every epoch (default: MODEL.onnx.checkpoint, or the "
                    "--resume folder)");
     cmd.add_option("--resume", o->resume, "Continue from this checkpoint folder");
+    cmd.add_option("--stride", o->stride, "Train on every n-th frame of each sequence")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
+    cmd.add_option("--validation-stride", o->validationStride, "Validate on every n-th frame of each sequence")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
     cmd.add_option("--conv-layers", o->convLayers,
                    "Convolutions per tower, 1 to 3 (the paper's Figure 15; default: "
                    "the configuration's)")

@@ -12,6 +12,8 @@ namespace vkface::train {
 
 namespace {
 
+constexpr std::uint32_t kOpCopies = 16;
+
 bool passes(const synth::Sequence& s, SequenceFilter filter) {
     switch (filter) {
     case SequenceFilter::All:
@@ -45,8 +47,9 @@ Result<std::vector<std::size_t>> targetColumns(const rig::LabelTable& labels, fa
 } // namespace
 
 Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind kind, const face::NetworkConfig& config,
-                              SequenceFilter filter,
-                              const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+                              SequenceFilter filter, const std::function<void(std::uint64_t, std::uint64_t)>& progress,
+                              std::uint32_t stride) {
+    VKFACE_CHECK(stride >= 1);
     SampleSet set;
     set.camera = kind == face::NetworkKind::EyeExpression ? synth::Camera::Eye : synth::Camera::Mouth;
     set.layout = dataset.layout(set.camera);
@@ -69,7 +72,7 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
             continue;
         }
         const int c = static_cast<int>(set.camera);
-        for (std::uint64_t i = s.first[c]; i < s.first[c] + s.frames[c]; ++i) {
+        for (std::uint64_t i = s.first[c]; i < s.first[c] + s.frames[c]; i += stride) {
             frames.push_back(i);
         }
     }
@@ -136,8 +139,10 @@ Result<BatchSource> BatchSource::create(DeviceContext& device, TrainableNetwork&
                                            .antialias = true,
                                            // One pass: the batch's items then need no barriers between them.
                                            .twoPass = false};
-        VKFACE_ASSIGN(ops::Preprocess op, ops::Preprocess::create(device, config, large ? "large" : "small"));
-        b.scales_.push_back(std::move(op));
+        for (std::uint32_t copy = 0; copy < kOpCopies; ++copy) {
+            VKFACE_ASSIGN(ops::Preprocess op, ops::Preprocess::create(device, config, large ? "large" : "small"));
+            b.scales_.push_back(std::move(op));
+        }
     }
     const std::uint64_t bytes = 2 * std::uint64_t(network.batch()) * set.frameBytes();
     VKFACE_ASSIGN(b.frames_, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "training frames"));
@@ -175,23 +180,24 @@ void BatchSource::record(Recorder& recorder) const {
     const synth::StoredLayout& l = set_->layout;
     const ops::Crop field{.x = l.fieldX, .y = l.fieldY, .width = l.fieldWidth, .height = l.fieldHeight};
     const std::uint64_t bytes = set_->frameBytes();
-    // Each op's dispatches are separated by barriers: the op binds its row buffer (a placeholder in one pass)
-    // for writing. The two scales of one frame share each round.
-    const std::size_t frames = network_->inputCount() / 2;
-    for (std::uint32_t item = 0; item < network_->batch(); ++item) {
-        for (std::size_t frame = 0; frame < frames; ++frame) {
-            if (item + frame > 0) {
-                recorder.computeBarrier();
-            }
-            for (std::size_t scale = 0; scale < 2; ++scale) {
-                const ops::Preprocess& op = scales_[scale];
-                const ops::FrameLayout layout{.format = op.config().format,
-                                              .width = l.width,
-                                              .height = l.height,
-                                              .byteOffset = static_cast<std::uint32_t>((2 * item + frame) * bytes)};
-                op.record(recorder, frames_.handle(), layout, field, ops::Normalization{},
-                          network_->input(2 * frame + scale).view().items(item, 1), frames_.allocatedSize());
-            }
+    // An op's dispatches are separated by barriers (it binds its row buffer, a placeholder in one pass, for
+    // writing): kOpCopies of each scale's op make a round of that many frames between two barriers, where one op
+    // would take a barrier per frame (each a wake-up of every driver thread on a CPU).
+    const std::uint32_t frames = static_cast<std::uint32_t>(network_->inputCount() / 2);
+    const std::uint32_t jobs = network_->batch() * frames;
+    for (std::uint32_t job = 0; job < jobs; ++job) {
+        const std::uint32_t item = job / frames, frame = job % frames, copy = job % kOpCopies;
+        if (job > 0 && copy == 0) {
+            recorder.computeBarrier();
+        }
+        for (std::uint32_t scale = 0; scale < 2; ++scale) {
+            const ops::Preprocess& op = scales_[scale * kOpCopies + copy];
+            const ops::FrameLayout layout{.format = op.config().format,
+                                          .width = l.width,
+                                          .height = l.height,
+                                          .byteOffset = static_cast<std::uint32_t>((2 * item + frame) * bytes)};
+            op.record(recorder, frames_.handle(), layout, field, ops::Normalization{},
+                      network_->input(2 * frame + scale).view().items(item, 1), frames_.allocatedSize());
         }
     }
     recorder.computeBarrier();

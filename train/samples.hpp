@@ -40,9 +40,12 @@ enum class SequenceFilter { All, Training, HeldOut };
 // Reads the samples of `kind`'s network (frame offset from `config`) from the dataset's sequences that pass
 // the filter. `progress(done, total)` is called as frames are decoded. An error names a damaged frame, or says
 // that the dataset lacks the network's camera or has no such sequences.
+// With `stride` n, every n-th frame of each sequence is a sample (neighbouring frames are nearly alike; their
+// t-k frames are still the dataset's own).
 Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind kind, const face::NetworkConfig& config,
                               SequenceFilter filter,
-                              const std::function<void(std::uint64_t, std::uint64_t)>& progress = {});
+                              const std::function<void(std::uint64_t, std::uint64_t)>& progress = {},
+                              std::uint32_t stride = 1);
 
 class BatchSource {
 public:
@@ -58,7 +61,7 @@ private:
     DeviceContext* device_ = nullptr;
     TrainableNetwork* network_ = nullptr;
     const SampleSet* set_ = nullptr;
-    std::vector<ops::Preprocess> scales_; // large, small
+    std::vector<ops::Preprocess> scales_; // copies of the large scale's op, then of the small's
     Buffer frames_;
     std::vector<std::uint8_t> staging_;
     std::vector<float> targets_;
