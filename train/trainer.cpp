@@ -47,6 +47,28 @@ Result<void> submit(DeviceContext& device, DescriptorArena& arena, const std::fu
     return recorded;
 }
 
+// buildNetwork's He-initialised output layer starts with outputs of several units for inputs in [0, 1]: the
+// first steps' gradients would then fill AdaGrad's accumulators, leaving every later step small. The output
+// layer starts instead near zero weights and with the training targets' mean as its bias (the logit of the mean
+// for the neutral network), where the loss is already that of the best constant.
+void startOutputsAtTheMean(graph::Graph& g, const SampleSet& training) {
+    std::vector<double> mean(training.outputs, 0.0);
+    for (std::size_t i = 0; i < training.size(); ++i) {
+        for (std::uint32_t o = 0; o < training.outputs; ++o) {
+            mean[o] += training.target(i)[o] / static_cast<double>(training.size());
+        }
+    }
+    const bool logit = g.outputs.at(0).name == face::networkOutput(face::NetworkKind::Neutral);
+    for (float& w : g.initializers.at("fc3.weight").values) {
+        w *= 0.01f;
+    }
+    std::vector<float>& bias = g.initializers.at("fc3.bias").values;
+    for (std::size_t o = 0; o < bias.size() && o < mean.size(); ++o) {
+        const double m = std::clamp(mean[o], 0.01, 0.99);
+        bias[o] = static_cast<float>(logit ? std::log(m / (1 - m)) : mean[o]);
+    }
+}
+
 } // namespace
 
 std::string Evaluation::summary() const {
@@ -147,6 +169,7 @@ Result<std::unique_ptr<Trainer>> Trainer::create(DeviceContext& device, const Tr
         t->state_ = c.state;
     } else {
         VKFACE_ASSIGN(graph, face::buildNetwork(options.kind, options.config, options.seed));
+        startOutputsAtTheMean(graph, training);
         t->state_.kind = options.kind;
         t->state_.seed = options.seed;
         t->state_.rng = rngText(std::mt19937_64(options.seed));
