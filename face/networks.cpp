@@ -65,8 +65,9 @@ Result<void> check(const NetworkConfig& c) {
         return makeError(fmt::format("a tower has 1, 2 or 3 convolutions, not {}", c.convLayers));
     }
     if (towerFeaturesCount(c, true) == 0 || towerFeaturesCount(c, false) == 0) {
-        return makeError(fmt::format("{} convolutions of {}x{} with {}x{} pooling leave nothing of a {}x{} input",
-                                     c.convLayers, c.kernel, c.kernel, c.pool, c.pool, c.smallWidth, c.smallHeight));
+        return makeError(
+            fmt::format("a tower of {} convolutions of {}x{} with {}x{} pooling leaves nothing of a {}x{} input",
+                        c.convLayers, c.kernel, c.kernel, c.pool, c.pool, c.smallWidth, c.smallHeight));
     }
     return {};
 }

@@ -2,6 +2,7 @@
 #include "rig/rig.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace vkface::face {
 namespace {
@@ -74,6 +75,39 @@ TEST(FaceNetworks, ImpossibleConfigurationIsAnError) {
     ASSERT_FALSE(g);
     EXPECT_NE(g.error().message.find("leaves nothing"), std::string::npos) << g.error().message;
     EXPECT_FALSE(configFromJson("{\"preset\": 3}"));
+}
+
+// The paper's ablations: 1 to 3 convolutions per tower (Figure 15), expression networks on frame t alone
+// (Figure 13); the metadata says which, and models written before these fields read as the paper's towers.
+TEST(FaceNetworks, AblationsAreConfigurations) {
+    NetworkConfig c = smallConfig();
+    c.convLayers = 3;
+    c.temporal = false;
+    auto g = buildNetwork(NetworkKind::MouthExpression, c, 1);
+    ASSERT_TRUE(g) << g.error().message;
+    EXPECT_EQ(g->inputs.size(), 2u);
+    EXPECT_TRUE(g->initializers.count("frame_t.small.conv3.weight"));
+    EXPECT_FALSE(g->initializers.count("frame_tk.large.conv1.weight"));
+    auto back = networkConfig(*g);
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->convLayers, 3u);
+    EXPECT_FALSE(back->temporal);
+    c.convLayers = 1;
+    c.temporal = true;
+    g = buildNetwork(NetworkKind::EyeExpression, c, 1);
+    ASSERT_TRUE(g) << g.error().message;
+    EXPECT_EQ(g->inputs.size(), 4u);
+    EXPECT_FALSE(g->initializers.count("frame_t.large.conv2.weight"));
+    c.convLayers = 4;
+    EXPECT_FALSE(buildNetwork(NetworkKind::EyeExpression, c, 1));
+    nlohmann::json old = nlohmann::json::parse(toJson(smallConfig()));
+    old.erase("conv_layers");
+    old.erase("temporal");
+    auto read = configFromJson(old.dump());
+    ASSERT_TRUE(read) << read.error().message;
+    EXPECT_EQ(read->convLayers, 2u);
+    EXPECT_TRUE(read->temporal);
+    EXPECT_TRUE(configByName("shipped"));
 }
 
 } // namespace
