@@ -24,6 +24,7 @@ struct TrainCommandOptions {
     std::uint32_t stride = 1, validationStride = 1;
     std::uint32_t convLayers = 0; // 0: the configuration's
     bool currentFrameOnly = false;
+    std::string augment = "on";
 };
 
 std::atomic<bool> gStop{false};
@@ -53,6 +54,7 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
     }
     options.config.temporal = !o.currentFrameOnly;
     options.epochs = o.epochs;
+    options.augment = o.augment == "on";
     options.seed = o.seed;
     options.checkpoint = o.checkpoint.empty()
                              ? (o.resume.empty() ? fs::path(o.output.string() + ".checkpoint") : o.resume)
@@ -84,10 +86,10 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
                   train::Trainer::create(*device, options, training, &validation));
     const train::TrainableNetwork& net = trainer->network();
     fmt::print("{} network, configuration {} ({}), {:.2f} M parameters, batch {}, {} batches an epoch, epochs {} to "
-               "{}, device {}\n",
+               "{}, augmentation {}, device {}\n",
                face::kindName(options.kind), options.config.preset, face::toJson(options.config),
                net.parameterCount() / 1e6, net.batch(), trainer->state().stepsPerEpoch, trainer->state().epochsDone + 1,
-               options.epochs, device->describe());
+               options.epochs, options.augment ? "on" : "off", device->describe());
     fmt::print("checkpoints: {}\n", options.checkpoint.string());
     std::fflush(stdout);
 
@@ -156,6 +158,11 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "Folder of the checkpoint written after every epoch (default: MODEL.onnx.checkpoint, or the "
                    "--resume folder)");
     cmd.add_option("--resume", o->resume, "Continue from this checkpoint folder");
+    cmd.add_option("--augment", o->augment,
+                   "The paper's data augmentation on the device (shifts, rotations, rescaling, brightness, contrast, "
+                   "noise)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"on", "off"}));
     cmd.add_option("--stride", o->stride, "Train on every n-th frame of each sequence")
         ->capture_default_str()
         ->check(CLI::Range(1, 1000));

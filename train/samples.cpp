@@ -120,7 +120,8 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
     return set;
 }
 
-Result<BatchSource> BatchSource::create(DeviceContext& device, TrainableNetwork& network, const SampleSet& set) {
+Result<BatchSource> BatchSource::create(DeviceContext& device, TrainableNetwork& network, const SampleSet& set,
+                                        bool augment) {
     BatchSource b;
     b.device_ = &device;
     b.network_ = &network;
@@ -144,6 +145,22 @@ Result<BatchSource> BatchSource::create(DeviceContext& device, TrainableNetwork&
             b.scales_.push_back(std::move(op));
         }
     }
+    const synth::StoredLayout& stored = set.layout;
+    for (bool large : {true, false}) {
+        if (!augment) {
+            break;
+        }
+        const ops::AugmentConfig config{
+            .format = channels == 3 ? ops::PixelFormat::Rgb8 : ops::PixelFormat::Gray8,
+            .frameWidth = stored.width,
+            .frameHeight = stored.height,
+            .field = {.x = stored.fieldX, .y = stored.fieldY, .width = stored.fieldWidth, .height = stored.fieldHeight},
+            .outWidth = large ? c.largeWidth : c.smallWidth,
+            .outHeight = large ? c.largeHeight : c.smallHeight,
+            .maxItems = 2 * network.batch()};
+        VKFACE_ASSIGN(ops::Augment op, ops::Augment::create(device, config, large ? "augment large" : "augment small"));
+        b.augment_.push_back(std::move(op));
+    }
     const std::uint64_t bytes = 2 * std::uint64_t(network.batch()) * set.frameBytes();
     VKFACE_ASSIGN(b.frames_, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, "training frames"));
     b.staging_.resize(bytes);
@@ -159,7 +176,7 @@ Result<BatchSource> BatchSource::create(DeviceContext& device, TrainableNetwork&
     return b;
 }
 
-Result<void> BatchSource::stage(std::span<const std::uint32_t> batch) {
+Result<void> BatchSource::stage(std::span<const std::uint32_t> batch, std::mt19937_64* rng) {
     VKFACE_CHECK(!batch.empty() && batch.size() <= network_->batch());
     const std::uint64_t bytes = set_->frameBytes();
     targets_.clear();
@@ -173,10 +190,37 @@ Result<void> BatchSource::stage(std::span<const std::uint32_t> batch) {
         targets_.insert(targets_.end(), target.begin(), target.end());
     }
     VKFACE_TRY(uploadBytes(*device_, frames_, 0, std::as_bytes(std::span(staging_))));
+    if (!augment_.empty()) {
+        VKFACE_CHECK(rng != nullptr);
+        // Frame-major items, as Augment's outputs take them: item f * n + s is frame f of sample s.
+        const std::uint32_t n = network_->batch(), frames = static_cast<std::uint32_t>(network_->inputCount() / 2);
+        std::vector<std::uint32_t> items;
+        for (std::uint32_t f = 0; f < frames; ++f) {
+            for (std::uint32_t s = 0; s < n; ++s) {
+                items.push_back(2 * s + f);
+            }
+        }
+        const std::vector<ops::AugmentParams> params = ops::drawAugment(*rng, n, frames);
+        for (ops::Augment& op : augment_) {
+            VKFACE_TRY(op.setItems(items, params));
+        }
+    }
     return network_->target().upload(targets_);
 }
 
 void BatchSource::record(Recorder& recorder) const {
+    if (!augment_.empty()) {
+        const std::size_t frames = network_->inputCount() / 2;
+        for (std::size_t scale = 0; scale < 2; ++scale) {
+            std::vector<TensorView> outputs;
+            for (std::size_t f = 0; f < frames; ++f) {
+                outputs.push_back(network_->input(2 * f + scale).view());
+            }
+            augment_[scale].record(recorder, frames_.handle(), frames_.allocatedSize(), outputs);
+        }
+        recorder.computeBarrier();
+        return;
+    }
     const synth::StoredLayout& l = set_->layout;
     const ops::Crop field{.x = l.fieldX, .y = l.fieldY, .width = l.fieldWidth, .height = l.fieldHeight};
     const std::uint64_t bytes = set_->frameBytes();

@@ -8,11 +8,13 @@
 // (storedLayout's field rect) to both scales, one batch item each, as face::FaceModel does with a live frame.
 #pragma once
 
+#include "engine/ops/augment.hpp"
 #include "engine/ops/preprocess.hpp"
 #include "synth/dataset.hpp"
 #include "train/trainable_network.hpp"
 
 #include <functional>
+#include <random>
 
 namespace vkface::train {
 
@@ -47,13 +49,17 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
                               const std::function<void(std::uint64_t, std::uint64_t)>& progress = {},
                               std::uint32_t stride = 1);
 
+// With augmentation (training), the mapping is ops::Augment's instead, with parameters drawn per batch
+// (ops::drawAugment: the paper's small shifts, rotations and rescaling, never a mirror, and brightness, contrast
+// and noise); the two frames of a sample share its geometry. Its identity is Preprocess's mapping.
 class BatchSource {
 public:
-    static Result<BatchSource> create(DeviceContext& device, TrainableNetwork& network, const SampleSet& set);
+    static Result<BatchSource> create(DeviceContext& device, TrainableNetwork& network, const SampleSet& set,
+                                      bool augment = false);
 
     // Uploads the frames and targets of `batch` (at most network.batch() sample indices; the rest of the batch
-    // repeats the last one) for the next record().
-    Result<void> stage(std::span<const std::uint32_t> batch);
+    // repeats the last one) for the next record(); with augmentation, draws the batch's from `rng`.
+    Result<void> stage(std::span<const std::uint32_t> batch, std::mt19937_64* rng = nullptr);
     // Records the preprocessing of the staged frames into the network's inputs (ending with a barrier).
     void record(Recorder& recorder) const;
 
@@ -62,6 +68,7 @@ private:
     TrainableNetwork* network_ = nullptr;
     const SampleSet* set_ = nullptr;
     std::vector<ops::Preprocess> scales_; // copies of the large scale's op, then of the small's
+    std::vector<ops::Augment> augment_;   // large, small (with augmentation)
     Buffer frames_;
     std::vector<std::uint8_t> staging_;
     std::vector<float> targets_;

@@ -186,7 +186,7 @@ Result<std::unique_ptr<Trainer>> Trainer::create(DeviceContext& device, const Tr
                                      options.resume->modelFile.string(), t->state_.stepsPerEpoch, steps));
     }
     t->state_.stepsPerEpoch = steps;
-    VKFACE_ASSIGN(t->source_, BatchSource::create(device, *t->network_, training));
+    VKFACE_ASSIGN(t->source_, BatchSource::create(device, *t->network_, training, options.augment));
     return t;
 }
 
@@ -207,8 +207,8 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                 return false;
             }
             const std::size_t first = b * batch;
-            VKFACE_TRY(
-                source_->stage(std::span(order).subspan(first, std::min<std::size_t>(batch, order.size() - first))));
+            VKFACE_TRY(source_->stage(
+                std::span(order).subspan(first, std::min<std::size_t>(batch, order.size() - first)), &rng));
             const double rate = ops::learningRateAt(state_.step, totalSteps, options_.firstRate, options_.lastRate);
             VKFACE_TRY(submit(
                 *device_, arena,

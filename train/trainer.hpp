@@ -21,6 +21,7 @@ struct TrainOptions {
     std::uint32_t seed = 1; // initial weights (face::buildNetwork) and shuffling
     std::uint32_t batch = 64;
     double firstRate = 0.01, lastRate = 0.0001;
+    bool augment = true;              // the paper's data augmentation (samples.hpp), drawn from the shuffling RNG
     std::filesystem::path checkpoint; // folder written after each epoch; empty: none
     std::optional<Checkpoint> resume; // continue from this
 };
