@@ -25,6 +25,7 @@ struct TrainCommandOptions {
     std::uint32_t convLayers = 0; // 0: the configuration's
     bool currentFrameOnly = false;
     std::string augment = "on";
+    std::vector<double> rates{0.01, 0.0001};
 };
 
 std::atomic<bool> gStop{false};
@@ -55,6 +56,8 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
     options.config.temporal = !o.currentFrameOnly;
     options.epochs = o.epochs;
     options.augment = o.augment == "on";
+    options.firstRate = o.rates.at(0);
+    options.lastRate = o.rates.at(1);
     options.seed = o.seed;
     options.checkpoint = o.checkpoint.empty()
                              ? (o.resume.empty() ? fs::path(o.output.string() + ".checkpoint") : o.resume)
@@ -163,6 +166,13 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "noise)")
         ->capture_default_str()
         ->check(CLI::IsMember({"on", "off"}));
+    cmd.add_option("--learning-rate", o->rates,
+                   "AdaGrad's learning rate at the first and the last step (geometric between; the paper's 0.01 "
+                   "0.0001)")
+        ->expected(2)
+        ->delimiter(',')
+        ->capture_default_str()
+        ->check(CLI::Range(1e-8, 1.0));
     cmd.add_option("--stride", o->stride, "Train on every n-th frame of each sequence")
         ->capture_default_str()
         ->check(CLI::Range(1, 1000));
