@@ -239,7 +239,7 @@ void setupSynth(CLI::App& cmd, GlobalOptions& global) {
     static SynthOptions o;
     cmd.description("Write a synthetic training dataset (-o DIR), or one synthetic subject's session (--session "
                     "DIR) in the recording format with its true labels and voice");
-    cmd.add_option("--output,-o", o.output, "The dataset folder to write");
+    cmd.add_option("-o,--out,--output", o.output, "The dataset folder to write");
     cmd.add_option("--session", o.session, "Write a session folder of identity --first instead of a dataset");
     cmd.add_option("--identities", o.identities, "Identities in the dataset")->capture_default_str();
     cmd.add_option("--first", o.first, "Index of the first identity within its split")->capture_default_str();

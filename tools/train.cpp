@@ -5,6 +5,7 @@
 #include "engine/onnx.hpp"
 #include "tools/commands.hpp"
 #include "tools/lib/progress.hpp"
+#include "tools/options.hpp"
 #include "train/trainer.hpp"
 
 #include <fmt/format.h>
@@ -150,7 +151,7 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--network", o->network, "mouth, neutral or eye")
         ->required()
         ->check(CLI::IsMember({"mouth", "neutral", "eye"}));
-    cmd.add_option("--output,-o", o->output, "The trained model (ONNX)")->required();
+    cmd.add_option("-o,--out,--output", o->output, "The trained model (ONNX)")->required()->check(outputPath());
     cmd.add_option("--config", o->config, "Network configuration: paper, small or shipped")->capture_default_str();
     cmd.add_option("--epochs", o->epochs, "Epochs in all")->capture_default_str()->check(CLI::Range(1, 10000));
     cmd.add_option("--seed", o->seed, "Seed of the initial weights and the shuffling")->capture_default_str();
