@@ -16,7 +16,8 @@ foreach(target IN ITEMS gltf:vkface_renderer weight_csv:vkface_rig audio:vkface_
 endforeach()
 
 vkface_test_binary(fuzz_corpus_tests SOURCES corpus_test.cpp
-    LIBS vkface_fuzz_gltf vkface_fuzz_weight_csv vkface_fuzz_audio vkface_fuzz_session vkface_fuzz_dataset)
+    LIBS vkface_fuzz_gltf vkface_fuzz_weight_csv vkface_fuzz_audio vkface_fuzz_session vkface_fuzz_dataset
+         vkface_face vkface_stream)
 
 if(NOT VKFACE_FUZZ)
     return()

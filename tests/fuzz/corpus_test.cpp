@@ -6,8 +6,14 @@
 // repeated, as libFuzzer's simplest mutators do), every mutant fed to the entry point, which must return.
 #include "tests/fuzz/targets.hpp"
 
+#include "engine/network_plan.hpp"
+#include "engine/onnx.hpp"
+#include "face/networks.hpp"
+#include "stream/raw_packet.hpp"
+
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <random>
@@ -63,26 +69,37 @@ std::vector<std::uint8_t> mutate(std::vector<std::uint8_t> input, std::mt19937& 
     return input;
 }
 
-// `mutants` mutants of the target's seed inputs, the same ones every run (the generator's seed is fixed).
-void shortFuzzRun(const std::string& target, bool (*entry)(Bytes), int mutants) {
-    const std::filesystem::path corpus = std::filesystem::path("tests/fuzz/corpus") / target;
-    std::vector<std::vector<std::uint8_t>> seeds;
-    for (const auto& item : std::filesystem::directory_iterator(corpus)) {
-        if (item.path().filename().string().starts_with("seed_")) {
-            seeds.push_back(readBytes(item.path()));
-        }
-    }
-    ASSERT_FALSE(seeds.empty()) << corpus;
+// `mutants` mutants of `seeds`, the same ones every run (the generator's seed is fixed), each fed to `entry`,
+// which says whether it loaded.
+template <typename Entry>
+void shortFuzzRun(const std::string& target, const std::vector<std::vector<std::uint8_t>>& seeds, Entry entry,
+                  int mutants) {
+    ASSERT_FALSE(seeds.empty()) << target;
     std::mt19937 rng(20261224);
     int loaded = 0;
     for (int i = 0; i < mutants; ++i) {
         const std::vector<std::uint8_t> mutant = mutate(seeds[static_cast<std::size_t>(i) % seeds.size()], rng);
-        loaded += entry(mutant) ? 1 : 0;
+        loaded += entry(Bytes(mutant)) ? 1 : 0;
     }
     // Some mutants must still load (a mutation in a value, not in the structure), or the run only tested the
-    // readers' first check.
+    // readers' first check; and some must not, or the mutations changed nothing.
     EXPECT_GT(loaded, 0) << "no mutant of " << target << "'s seeds loaded";
-    EXPECT_LT(loaded, mutants) << "every mutant of " << target << "'s seeds loaded: the mutations changed nothing";
+    EXPECT_LT(loaded, mutants) << "every mutant of " << target << "'s seeds loaded";
+}
+
+// The seed inputs of a corpus folder.
+std::vector<std::vector<std::uint8_t>> corpusSeeds(const std::string& target) {
+    std::vector<std::vector<std::uint8_t>> seeds;
+    for (const auto& item : std::filesystem::directory_iterator(std::filesystem::path("tests/fuzz/corpus") / target)) {
+        if (item.path().filename().string().starts_with("seed_")) {
+            seeds.push_back(readBytes(item.path()));
+        }
+    }
+    return seeds;
+}
+
+void shortFuzzRun(const std::string& target, bool (*entry)(Bytes), int mutants) {
+    shortFuzzRun(target, corpusSeeds(target), entry, mutants);
 }
 
 void replayCorpus(const std::string& target, bool (*entry)(Bytes)) {
@@ -139,6 +156,62 @@ TEST(FuzzShortRun, Sessions) {
 }
 TEST(FuzzShortRun, Datasets) {
     shortFuzzRun("dataset", &loadDataset, 200);
+}
+// The ONNX importer (what onnx_fuzz runs, without the device): a small network's model, mutated; whatever
+// imports must validate or fail with a message, and plan or fail with one.
+TEST(FuzzShortRun, OnnxModels) {
+    std::vector<std::vector<std::uint8_t>> seeds;
+    for (face::NetworkKind kind : {face::NetworkKind::MouthExpression, face::NetworkKind::Neutral}) {
+        const Result<graph::Graph> g = face::buildNetwork(kind, face::smallConfig(), 3);
+        ASSERT_TRUE(g.ok());
+        const Result<std::vector<std::byte>> bytes = exportOnnx(*g);
+        ASSERT_TRUE(bytes.ok());
+        const auto* data = reinterpret_cast<const std::uint8_t*>(bytes->data());
+        seeds.emplace_back(data, data + bytes->size());
+    }
+    shortFuzzRun(
+        "onnx", seeds,
+        [](Bytes data) {
+            Result<graph::Graph> imported = importOnnx(std::as_bytes(data));
+            if (!imported) {
+                EXPECT_FALSE(imported.error().message.empty());
+                return false;
+            }
+            if (Result<void> valid = imported->validate(); !valid) {
+                EXPECT_FALSE(valid.error().message.empty());
+                return false;
+            }
+            const Result<plan::Plan> planned = plan::planNetwork(*imported, 1);
+            EXPECT_TRUE(planned.ok() || !planned.error().message.empty());
+            return planned.ok();
+        },
+        300);
+}
+// The raw weights packet's decoder (what raw_packet_fuzz runs): a valid packet, mutated; an accepted packet
+// must hold a finite time and weights in [0, 1].
+TEST(FuzzShortRun, RawPackets) {
+    stream::RawFrame frame;
+    frame.senderId = 7;
+    frame.sequence = 42;
+    frame.time = 1.25;
+    for (std::size_t i = 0; i < frame.weights.size(); ++i) {
+        frame.weights[i] = static_cast<float>(i % 5) / 4.0f;
+    }
+    const stream::RawPacket packet = stream::encodeRawPacket(frame);
+    shortFuzzRun(
+        "raw packet", {std::vector<std::uint8_t>(packet.begin(), packet.end())},
+        [](Bytes data) {
+            const auto decoded = stream::decodeRawPacket(data);
+            const stream::RawFrame* f = std::get_if<stream::RawFrame>(&decoded);
+            if (f) {
+                EXPECT_TRUE(std::isfinite(f->time));
+                for (float w : f->weights) {
+                    EXPECT_TRUE(w >= 0.0f && w <= 1.0f);
+                }
+            }
+            return f != nullptr;
+        },
+        300);
 }
 
 } // namespace
