@@ -71,7 +71,7 @@ void startOutputsAtTheMean(graph::Graph& g, const SampleSet& training) {
 
 } // namespace
 
-std::string Evaluation::summary() const {
+std::string Validation::summary() const {
     if (kind == face::NetworkKind::Neutral) {
         return fmt::format("accuracy {:.2f}% (MAE of the sigmoid {:.4f}) on {} samples", 100 * accuracy,
                            meanAbsoluteError, samples);
@@ -83,10 +83,10 @@ std::string Evaluation::summary() const {
     return s + fmt::format(") on {} samples", samples);
 }
 
-Result<Evaluation> evaluate(DeviceContext& device, TrainableNetwork& network, const SampleSet& set) {
+Result<Validation> validate(DeviceContext& device, TrainableNetwork& network, const SampleSet& set) {
     VKFACE_ASSIGN(BatchSource source, BatchSource::create(device, network, set));
     VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(device, "evaluation"));
-    Evaluation e;
+    Validation e;
     e.kind = network.kind();
     e.samples = set.size();
     const std::uint32_t outputs = network.outputs();
@@ -241,7 +241,7 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
         report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         report.samplesPerSecond = static_cast<double>(state_.stepsPerEpoch * batch) / report.seconds;
         if (validation_) {
-            VKFACE_ASSIGN(report.validation, evaluate(*device_, *network_, *validation_));
+            VKFACE_ASSIGN(report.validation, validate(*device_, *network_, *validation_));
         }
         state_.rng = rngText(rng);
         if (!options_.checkpoint.empty()) {

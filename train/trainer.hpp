@@ -28,7 +28,7 @@ struct TrainOptions {
 
 // A network's error on a sample set: mean absolute error of the weights (clamped to [0, 1], as the rig
 // takes them) per output, or for the neutral network the accuracy of the expressive/neutral decision.
-struct Evaluation {
+struct Validation {
     face::NetworkKind kind = face::NetworkKind::MouthExpression;
     std::size_t samples = 0;
     double meanLoss = 0;                                // the training loss on these samples
@@ -40,7 +40,7 @@ struct Evaluation {
 };
 
 // Runs the network over every sample of `set` (forward only).
-Result<Evaluation> evaluate(DeviceContext& device, TrainableNetwork& network, const SampleSet& set);
+Result<Validation> validate(DeviceContext& device, TrainableNetwork& network, const SampleSet& set);
 
 struct StepReport {
     std::uint32_t epoch = 0; // 0-based
@@ -54,7 +54,7 @@ struct EpochReport {
     double trainLoss = 0;    // mean over the epoch's batches
     double seconds = 0;
     double samplesPerSecond = 0;
-    std::optional<Evaluation> validation;
+    std::optional<Validation> validation;
 };
 
 class Trainer {

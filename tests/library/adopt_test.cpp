@@ -13,6 +13,28 @@
 namespace vkface {
 namespace {
 
+// The loader unloads the driver when its last instance is destroyed, and the driver's process-lifetime
+// allocations then belong to no module that LeakSanitizer's suppressions (tests/lsan.supp) can name. So one
+// instance lives as long as this test program (never destroyed: still reachable at exit), keeping the driver
+// loaded, as DeviceTest's device does in the other test programs.
+class DriverKeptLoaded : public ::testing::Environment {
+public:
+    void SetUp() override {
+        ASSERT_EQ(volkInitialize(), VK_SUCCESS);
+        VkApplicationInfo app{.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO, .apiVersion = VK_API_VERSION_1_2};
+        const VkInstanceCreateInfo info{.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO, .pApplicationInfo = &app};
+        ASSERT_EQ(vkCreateInstance(&info, nullptr, &instance_), VK_SUCCESS);
+        volkLoadInstanceOnly(instance_);
+        std::uint32_t count = 0;
+        vkEnumeratePhysicalDevices(instance_, &count, nullptr); // the driver is loaded once it is asked
+    }
+
+private:
+    VkInstance instance_ = VK_NULL_HANDLE;
+};
+[[maybe_unused]] ::testing::Environment* const kDriverKeptLoaded =
+    ::testing::AddGlobalTestEnvironment(new DriverKeptLoaded);
+
 std::unique_ptr<application::Device> makeApplication(const application::DeviceOptions& options) {
     EXPECT_EQ(volkInitialize(), VK_SUCCESS);
     std::string error;
