@@ -22,8 +22,16 @@ public:
     void SetUp() override {
         ASSERT_EQ(volkInitialize(), VK_SUCCESS);
         VkApplicationInfo app{.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO, .apiVersion = VK_API_VERSION_1_2};
-        const VkInstanceCreateInfo info{.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO, .pApplicationInfo = &app};
-        ASSERT_EQ(vkCreateInstance(&info, nullptr, &instance_), VK_SUCCESS);
+        // With the validation layer too, which the applications enable: it is unloaded with its last instance.
+        const char* layer = "VK_LAYER_KHRONOS_validation";
+        VkInstanceCreateInfo info{.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO,
+                                  .pApplicationInfo = &app,
+                                  .enabledLayerCount = 1,
+                                  .ppEnabledLayerNames = &layer};
+        if (vkCreateInstance(&info, nullptr, &instance_) != VK_SUCCESS) {
+            info.enabledLayerCount = 0; // no layer installed: then no application enables it either
+            ASSERT_EQ(vkCreateInstance(&info, nullptr, &instance_), VK_SUCCESS);
+        }
         volkLoadInstanceOnly(instance_);
         std::uint32_t count = 0;
         vkEnumeratePhysicalDevices(instance_, &count, nullptr); // the driver is loaded once it is asked
