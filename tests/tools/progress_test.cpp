@@ -16,6 +16,17 @@ TEST(ProgressLine, CountsRateAndTimeLeft) {
     EXPECT_EQ(progressLine("align", "files", 300, 300, 10.0), "align: 300/300 files, 30 files/s");
 }
 
+// What was written to `f`, which is closed.
+std::string readAndClose(std::FILE* f) {
+    std::rewind(f);
+    std::string text;
+    for (int c = std::fgetc(f); c != EOF; c = std::fgetc(f)) {
+        text += static_cast<char>(c);
+    }
+    std::fclose(f);
+    return text;
+}
+
 std::string written(bool enabled) {
     std::FILE* f = std::tmpfile();
     {
@@ -24,13 +35,7 @@ std::string written(bool enabled) {
         p.update(2); // within 100 ms of the last line: not drawn
         p.update(3); // the last item: drawn
     }
-    std::rewind(f);
-    std::string text;
-    for (int c = std::fgetc(f); c != EOF; c = std::fgetc(f)) {
-        text += static_cast<char>(c);
-    }
-    std::fclose(f);
-    return text;
+    return readAndClose(f);
 }
 
 TEST(Progress, DrawsInPlaceAndClearsTheLine) {
@@ -52,13 +57,7 @@ std::string stages(bool enabled) {
         p.stage("reading the audio");
         p.stage("searching the alignment");
     }
-    std::rewind(f);
-    std::string text;
-    for (int c = std::fgetc(f); c != EOF; c = std::fgetc(f)) {
-        text += static_cast<char>(c);
-    }
-    std::fclose(f);
-    return text;
+    return readAndClose(f);
 }
 
 TEST(Progress, StagesNameTheStageAndTheTimeSoFar) {
