@@ -162,6 +162,10 @@ public:
     const Sequence& sequenceOf(Camera camera, std::uint64_t index) const;
     std::uint32_t identityOf(Camera camera, std::uint64_t index) const { return sequenceOf(camera, index).identity; }
     Split splitOf(Camera camera, std::uint64_t index) const { return sequenceOf(camera, index).split; }
+    // What the subject was doing at the frame, from its sequence's script segments (segmentKindName's names:
+    // "neutral", "sentence", "expression", "eye-expression"); empty where the description does not say (a
+    // recording, a dataset written before segments were kept).
+    std::string segmentOf(Camera camera, std::uint64_t index) const;
     // Decodes every frame: finds damage inside files (a PNG's checksums) that open() does not read.
     Result<void> verify() const;
 

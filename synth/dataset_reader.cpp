@@ -390,6 +390,30 @@ const Sequence& Dataset::sequenceOf(Camera camera, std::uint64_t index) const {
     return *(it - 1);
 }
 
+std::string Dataset::segmentOf(Camera camera, std::uint64_t index) const {
+    const Sequence& s = sequenceOf(camera, index);
+    const rig::LabelTable& l = labels_[slot(camera)];
+    const auto segments = s.about.find("segments");
+    if (index >= l.times.size() || segments == s.about.end() || !segments->is_array()) {
+        return {};
+    }
+    const double t = l.times[index] - s.start; // the performance's own clock
+    for (const json& segment : *segments) {
+        if (!segment.is_object()) {
+            continue;
+        }
+        const auto start = segment.find("start"), end = segment.find("end"), kind = segment.find("kind");
+        if (start == segment.end() || end == segment.end() || kind == segment.end() || !start->is_number() ||
+            !end->is_number() || !kind->is_string()) {
+            continue;
+        }
+        if (t >= start->get<double>() && t < end->get<double>()) {
+            return kind->get<std::string>();
+        }
+    }
+    return {};
+}
+
 std::uint64_t Dataset::previous(Camera camera, std::uint64_t index, std::uint64_t k) const {
     const std::uint64_t first = sequenceOf(camera, index).first[slot(camera)];
     return index - std::min(k, index - first);

@@ -27,6 +27,7 @@ struct TrainCommandOptions {
     bool currentFrameOnly = false;
     std::string augment = "on";
     std::vector<double> rates{0.01, 0.0001};
+    std::vector<std::string> segments; // empty: every frame
 };
 
 std::atomic<bool> gStop{false};
@@ -35,12 +36,14 @@ void onInterrupt(int) {
 }
 
 Result<train::SampleSet> load(const fs::path& folder, face::NetworkKind kind, const face::NetworkConfig& config,
-                              train::SequenceFilter filter, std::uint32_t stride, const char* what) {
+                              train::SequenceFilter filter, std::uint32_t stride, const char* what,
+                              const std::vector<std::string>& segments = {}) {
     VKFACE_ASSIGN(const synth::Dataset dataset, synth::Dataset::open(folder));
     Progress progress(fmt::format("decoding {}", what), 0, "frames");
-    VKFACE_ASSIGN(train::SampleSet set, train::loadSamples(
-                                            dataset, kind, config, filter,
-                                            [&](std::uint64_t done, std::uint64_t) { progress.update(done); }, stride));
+    VKFACE_ASSIGN(train::SampleSet set,
+                  train::loadSamples(
+                      dataset, kind, config, filter, [&](std::uint64_t done, std::uint64_t) { progress.update(done); },
+                      stride, segments));
     progress.finish();
     fmt::print("{}: {} samples from {} ({} frames decoded, {:.0f} MB)\n", what, set.size(), folder.string(),
                set.pixels.size() / set.frameBytes(), set.pixels.size() / 1e6);
@@ -76,7 +79,7 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
     VKFACE_ASSIGN(const train::SampleSet training,
                   load(o.dataset, options.kind, options.config,
                        heldOutOfTraining ? train::SequenceFilter::Training : train::SequenceFilter::All, o.stride,
-                       "training"));
+                       "training", o.segments));
     VKFACE_ASSIGN(const train::SampleSet validation,
                   load(heldOutOfTraining ? o.dataset : o.validation, options.kind, options.config,
                        heldOutOfTraining ? train::SequenceFilter::HeldOut : train::SequenceFilter::All,
@@ -184,6 +187,11 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "Convolutions per tower, 1 to 3 (the paper's Figure 15; default: "
                    "the configuration's)")
         ->check(CLI::Range(1, 3));
+    cmd.add_option("--segments", o->segments,
+                   "Train only on frames in script segments of these kinds, e.g. expression,neutral or "
+                   "sentence,neutral (the paper's Table 1; default: every frame)")
+        ->delimiter(',')
+        ->check(CLI::IsMember(train::segmentKinds()));
     cmd.add_flag("--current-frame-only", o->currentFrameOnly,
                  "Expression networks on frame t alone, without t-k (the paper's Figure 13)");
     cmd.callback([o, &global] {

@@ -192,19 +192,25 @@ std::vector<float> truths(const synth::Dataset& d, Camera camera, const std::vec
 }
 
 ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredictions& p,
-                                  const std::vector<float>& truth) {
+                                  const std::vector<float>& truth, const synth::Dataset& dataset, Camera camera) {
     ExpressionReport r;
     r.kind = model.kind;
     r.file = model.file;
     r.frames = p.frames.size();
     const bool gated = !p.gated.empty();
-    std::vector<double> sum(p.outputs), clampedSum(p.outputs), gatedSum(p.outputs), worst(p.outputs);
+    std::vector<double> sum(p.outputs), clampedSum(p.outputs), gatedSum(p.outputs), worst(p.outputs), rest(p.outputs);
     for (std::size_t f = 0; f < p.frames.size(); ++f) {
+        std::string kind = dataset.segmentOf(camera, p.frames[f]);
+        SegmentError& segment = r.segments[kind.empty() ? "unlabelled" : kind];
+        ++segment.frames;
         for (std::uint32_t s = 0; s < p.outputs; ++s) {
             const double t = truth[f * rig::kShapeCount + p.firstShape + s];
+            segment.maeClamped += std::abs(std::clamp(p.expression[f * p.outputs + s], 0.0f, 1.0f) - t);
+            segment.atRest += std::abs(t);
             const float v = p.expression[f * p.outputs + s];
             const double e = std::abs(v - t);
             sum[s] += e;
+            rest[s] += std::abs(t);
             clampedSum[s] += std::abs(std::clamp(v, 0.0f, 1.0f) - t);
             worst[s] = std::max(worst[s], e);
             if (gated) {
@@ -217,10 +223,12 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
     for (std::uint32_t s = 0; s < p.outputs; ++s) {
         const rig::Blendshape& b = rig::shapes()[p.firstShape + s];
         ShapeError e{std::string(b.name), b.group, sum[s] / n, worst[s], std::nullopt};
-        GroupError& g = groups.try_emplace(b.group, GroupError{b.group, 0, 0, 0, std::nullopt}).first->second;
+        GroupError& g = groups.try_emplace(b.group, GroupError{b.group, 0, 0, 0, 0, std::nullopt}).first->second;
         g.mae += e.mae;
         g.maeClamped += clampedSum[s] / n;
+        g.atRest += rest[s] / n;
         r.maeClamped += clampedSum[s] / n;
+        r.atRest += rest[s] / n;
         if (gated) {
             e.gatedMae = gatedSum[s] / n;
             g.gatedMae = g.gatedMae.value_or(0) + *e.gatedMae;
@@ -232,6 +240,7 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
     for (auto& [group, g] : groups) {
         g.mae /= static_cast<double>(g.shapes);
         g.maeClamped /= static_cast<double>(g.shapes);
+        g.atRest /= static_cast<double>(g.shapes);
         if (g.gatedMae) {
             *g.gatedMae /= static_cast<double>(g.shapes);
         }
@@ -239,6 +248,12 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
     }
     r.mae /= static_cast<double>(std::max<std::uint32_t>(p.outputs, 1));
     r.maeClamped /= static_cast<double>(std::max<std::uint32_t>(p.outputs, 1));
+    r.atRest /= static_cast<double>(std::max<std::uint32_t>(p.outputs, 1));
+    for (auto& [kind, segment] : r.segments) {
+        const double values = static_cast<double>(segment.frames) * std::max<std::uint32_t>(p.outputs, 1);
+        segment.maeClamped /= values;
+        segment.atRest /= values;
+    }
     countRange(r.range, p.expression);
     return r;
 }
@@ -362,10 +377,10 @@ Result<Evaluation> evaluate(DeviceContext& device, const ModelSet& models, const
         }));
         const std::vector<float> truth = truths(dataset, camera, p.frames);
         if (const CameraRun::Net* n = run->find(NetworkKind::MouthExpression)) {
-            ev.mouth = expressionReport(*n->model, p, truth);
+            ev.mouth = expressionReport(*n->model, p, truth, dataset, camera);
         }
         if (const CameraRun::Net* n = run->find(NetworkKind::EyeExpression)) {
-            ev.eye = expressionReport(*n->model, p, truth);
+            ev.eye = expressionReport(*n->model, p, truth, dataset, camera);
         }
         if (const CameraRun::Net* n = run->find(NetworkKind::Neutral)) {
             ev.neutral = neutralReport(*n->model, dataset, p);

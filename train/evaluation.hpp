@@ -23,6 +23,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -77,6 +78,7 @@ struct GroupError {
     std::size_t shapes = 0;
     double mae = 0;        // over the group's shapes and the frames
     double maeClamped = 0; // of the outputs clamped to [0, 1], as the rig takes them (vkface train's figure)
+    double atRest = 0;     // of answering 0 for every weight (the labels' mean): the floor a model must beat
     std::optional<double> gatedMae;
 };
 
@@ -89,14 +91,24 @@ struct RangeCount {
     double share() const { return values ? static_cast<double>(outside) / static_cast<double>(values) : 0; }
 };
 
+// The error on the frames of one kind of script segment (synth::Dataset::segmentOf: "sentence",
+// "expression", ...): Table 1 compares networks on speech and on expressions.
+struct SegmentError {
+    std::uint64_t frames = 0;
+    double maeClamped = 0;
+    double atRest = 0;
+};
+
 struct ExpressionReport {
     face::NetworkKind kind;
     std::string file;
     std::uint64_t frames = 0;
-    std::vector<ShapeError> shapes; // the network's outputs, in rig order
-    std::vector<GroupError> groups; // the groups that have shapes here, in rig order
-    double mae = 0;                 // over all shapes and frames
-    double maeClamped = 0;          // the same with the outputs clamped to [0, 1]
+    std::vector<ShapeError> shapes;               // the network's outputs, in rig order
+    std::vector<GroupError> groups;               // the groups that have shapes here, in rig order
+    double mae = 0;                               // over all shapes and frames
+    double maeClamped = 0;                        // the same with the outputs clamped to [0, 1]
+    double atRest = 0;                            // the error of answering 0 for every weight, on the same frames
+    std::map<std::string, SegmentError> segments; // by the kind of segment the frames lie in
     RangeCount range;
 };
 

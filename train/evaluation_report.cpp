@@ -32,11 +32,23 @@ json expressionJson(const ExpressionReport& r) {
         groups[rig::groupName(g.group)] = {{"shapes", g.shapes},
                                            {"mae", g.mae},
                                            {"mae_clamped", g.maeClamped},
+                                           {"at_rest_mae", g.atRest},
                                            {"gated_mae", optionalNumber(g.gatedMae)}};
     }
-    return {
-        {"network", face::kindName(r.kind)}, {"file", r.file},   {"frames", r.frames}, {"mae", r.mae},
-        {"mae_clamped", r.maeClamped},       {"groups", groups}, {"shapes", shapes},   {"range", rangeJson(r.range)}};
+    json segments = json::object();
+    for (const auto& [kind, s] : r.segments) {
+        segments[kind] = {{"frames", s.frames}, {"mae_clamped", s.maeClamped}, {"at_rest_mae", s.atRest}};
+    }
+    return {{"network", face::kindName(r.kind)},
+            {"file", r.file},
+            {"frames", r.frames},
+            {"mae", r.mae},
+            {"mae_clamped", r.maeClamped},
+            {"at_rest_mae", r.atRest},
+            {"segments", segments},
+            {"groups", groups},
+            {"shapes", shapes},
+            {"range", rangeJson(r.range)}};
 }
 
 json gatedJson(const GatedError& e) {
@@ -50,13 +62,19 @@ std::string optionalText(const std::optional<double>& v) {
 void appendExpression(std::string& out, const ExpressionReport& r) {
     const bool gated = !r.groups.empty() && r.groups.front().gatedMae.has_value();
     out += fmt::format("\n{} network ({}), {} frames: mean absolute error {:.4f} (outputs clamped to [0, 1]: "
-                       "{:.4f})\n",
-                       face::kindName(r.kind), r.file, r.frames, r.mae, r.maeClamped);
-    out += fmt::format("  {:<12} {:>6} {:>8} {:>8}{}\n", "group", "shapes", "MAE", "clamped", gated ? "    gated" : "");
+                       "{:.4f}; answering 0 everywhere: {:.4f})\n",
+                       face::kindName(r.kind), r.file, r.frames, r.mae, r.maeClamped, r.atRest);
+    out += fmt::format("  {:<12} {:>6} {:>8} {:>8} {:>8}{}\n", "group", "shapes", "MAE", "clamped", "at rest",
+                       gated ? "    gated" : "");
     for (const GroupError& g : r.groups) {
-        out += fmt::format("  {:<12} {:>6} {:8.4f} {:8.4f} {}\n", rig::groupName(g.group), g.shapes, g.mae,
-                           g.maeClamped, gated ? optionalText(g.gatedMae) : "");
+        out += fmt::format("  {:<12} {:>6} {:8.4f} {:8.4f} {:8.4f} {}\n", rig::groupName(g.group), g.shapes, g.mae,
+                           g.maeClamped, g.atRest, gated ? optionalText(g.gatedMae) : "");
     }
+    out += "  by segment (clamped MAE, at rest):";
+    for (const auto& [kind, s] : r.segments) {
+        out += fmt::format(" {} {:.4f} ({:.4f}, {} frames);", kind, s.maeClamped, s.atRest, s.frames);
+    }
+    out += "\n";
     out += fmt::format("  {:<24} {:<11} {:>8} {:>8}{}\n", "shape", "group", "MAE", "max", gated ? "    gated" : "");
     for (const ShapeError& s : r.shapes) {
         out += fmt::format("  {:<24} {:<11} {:8.4f} {:8.4f} {}\n", s.name, rig::groupName(s.group), s.mae, s.maxError,

@@ -3,6 +3,7 @@
 #include "rig/rig.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cstring>
@@ -46,9 +47,14 @@ Result<std::vector<std::size_t>> targetColumns(const rig::LabelTable& labels, fa
 
 } // namespace
 
+const std::vector<std::string>& segmentKinds() {
+    static const std::vector<std::string> kinds{"neutral", "sentence", "expression", "eye-expression"};
+    return kinds;
+}
+
 Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind kind, const face::NetworkConfig& config,
                               SequenceFilter filter, const std::function<void(std::uint64_t, std::uint64_t)>& progress,
-                              std::uint32_t stride) {
+                              std::uint32_t stride, const std::vector<std::string>& segments) {
     VKFACE_CHECK(stride >= 1);
     SampleSet set;
     set.camera = kind == face::NetworkKind::EyeExpression ? synth::Camera::Eye : synth::Camera::Mouth;
@@ -73,8 +79,16 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
         }
         const int c = static_cast<int>(set.camera);
         for (std::uint64_t i = s.first[c]; i < s.first[c] + s.frames[c]; i += stride) {
-            frames.push_back(i);
+            if (segments.empty() ||
+                std::find(segments.begin(), segments.end(), dataset.segmentOf(set.camera, i)) != segments.end()) {
+                frames.push_back(i);
+            }
         }
+    }
+    if (frames.empty() && !segments.empty()) {
+        return makeError(fmt::format("the dataset has no {} frames in segments of the kinds asked for ({}): its "
+                                     "description may not list its script segments",
+                                     synth::cameraName(set.camera), fmt::join(segments, ", ")));
     }
     if (frames.empty()) {
         return makeError(fmt::format("the dataset has no {} frames of {} sequences", synth::cameraName(set.camera),

@@ -43,11 +43,16 @@ enum class SequenceFilter { All, Training, HeldOut };
 // the filter. `progress(done, total)` is called as frames are decoded. An error names a damaged frame, or says
 // that the dataset lacks the network's camera or has no such sequences.
 // With `stride` n, every n-th frame of each sequence is a sample (neighbouring frames are nearly alike; their
-// t-k frames are still the dataset's own).
+// t-k frames are still the dataset's own). With `segments` (synth::Dataset::segmentOf's names), only frames
+// inside script segments of those kinds are samples (the paper's Table 1: trained on expressions, on sentences,
+// on both); empty takes every frame.
 Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind kind, const face::NetworkConfig& config,
                               SequenceFilter filter,
                               const std::function<void(std::uint64_t, std::uint64_t)>& progress = {},
-                              std::uint32_t stride = 1);
+                              std::uint32_t stride = 1, const std::vector<std::string>& segments = {});
+
+// The segment kinds a dataset's frames can lie in, for checking a --segments list.
+const std::vector<std::string>& segmentKinds();
 
 // With augmentation (training), the mapping is ops::Augment's instead, with parameters drawn per batch
 // (ops::drawAugment: the paper's small shifts, rotations and rescaling, never a mirror, and brightness, contrast

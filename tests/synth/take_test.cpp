@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 namespace vkface::synth {
 namespace {
 
@@ -44,6 +46,29 @@ TEST_F(TakeTest, APerformanceBecomesASequenceLabelledWithItsOwnWeights) {
     EXPECT_EQ(about.at("identity").at("seed").get<std::uint32_t>(), identity.seed);
     EXPECT_FLOAT_EQ(about.at("conditions").at("room").get<float>(), conditions.lighting.room);
     EXPECT_EQ(about.at("segments").size(), performance->segments.size());
+
+    // Each frame knows the segment it lies in (what Table 1's training on a part of the script selects by).
+    std::map<std::string, int> kinds;
+    for (std::uint64_t i = 0; i < d->frames(Camera::Mouth); ++i) {
+        const double t = static_cast<double>(i) / kMouthFps;
+        std::string expected;
+        for (const Segment& s : performance->segments) {
+            if (t >= s.start && t < s.end) {
+                expected = segmentKindName(s.kind);
+                break;
+            }
+        }
+        EXPECT_EQ(d->segmentOf(Camera::Mouth, i), expected) << "frame " << i;
+        ++kinds[d->segmentOf(Camera::Mouth, i)];
+    }
+    EXPECT_GT(kinds["expression"], 0);
+    EXPECT_GT(kinds["neutral"], 0);
+    // A description without segments (a recording's) says nothing rather than guessing.
+    ASSERT_TRUE(
+        testing::writeTestDataset(device(), dir / "plain", {testing::testTake(5, Split::Training, 0.1)}, options));
+    const Result<Dataset> plain = Dataset::open(dir / "plain");
+    ASSERT_TRUE(plain) << plain.error().message;
+    EXPECT_EQ(plain->segmentOf(Camera::Mouth, 0), "");
 }
 
 } // namespace
