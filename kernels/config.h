@@ -220,9 +220,9 @@ VKFACE_KERNEL_CONSTANTS(GateConstants, VKFACE_GATE_CONSTANTS)
     X(12, uint, DIL_W, 1)
 VKFACE_KERNEL_CONSTANTS(MaxPool2dConstants, VKFACE_MAXPOOL2D_CONSTANTS)
 
-// WG_SIZE is the workgroup (local_size_x_id 17). With TEXEL_INPUT, stride and dilation 1 across and no left
-// padding, ROW_VEC4 reads binding 5 as an RGBA32F view, each input row segment four floats a fetch, shifted into
-// place by its offset within a vec4. POOL_H x POOL_W: a fused max pool (1 x 1: none; OX_BLOCK is a multiple of
+// WG_SIZE is the workgroup (local_size_x_id 17). With TEXEL_INPUT and stride and dilation 1 across, ROW_VEC4
+// reads binding 5 as an RGBA32F view, each input row segment four floats a fetch, shifted into place by its
+// offset within a vec4. POOL_H x POOL_W: a fused max pool (1 x 1: none; OX_BLOCK is a multiple of
 // POOL_W). UNROLL_ROWS: the kernel's rows straight-line inside the channel loop (the host chooses: conv2dTiling).
 // WEIGHT_FORMAT: the weight storage (VKFACE_WEIGHTS_FP32 or _FP16), arithmetic fp32 either way; a texel fetch
 // costs the same whatever it holds on a CPU driver, so fp16 halves the fetches.

@@ -73,18 +73,22 @@ vec4 unpackWeights(uvec4 word, uint slot) {
     const uint rowBase = inBase + (ci * H_IN + uint(clamp(iy, 0, int(H_IN) - 1))) * W_IN;           \
     float row[IN_SPAN];                                                                             \
     if (ROW_VEC4) {                                                                                 \
-        const uint start = rowBase + uint(ix0);                                                     \
-        const uint shift = start & 3u;                                                              \
+        /* Left padding can start the segment before the view's first element: floor division, */  \
+        /* and the texels before it (clamped) feed only masked columns. */                          \
+        const int start = int(rowBase) + ix0;                                                       \
+        const uint shift = uint(start) & 3u;                                                        \
         const int last = textureSize(inputTexels) - 1;                                              \
         vec4 t[ROW_TEXELS];                                                                         \
         for (uint i = 0; i < ROW_TEXELS; ++i) {                                                     \
-            t[i] = texelFetch(inputTexels, min(int(start >> 2) + int(i), last));                    \
+            const int at = (start >> 2) + int(i);                                                   \
+            t[i] = texelFetch(inputTexels, min(PAD_LEFT > 0 ? max(at, 0) : at, last));              \
         }                                                                                           \
         for (uint j = 0; j < IN_SPAN; ++j) {                                                        \
             const float a = t[j / 4][j % 4], b = t[(j + 1) / 4][(j + 1) % 4];                       \
             const float c = t[(j + 2) / 4][(j + 2) % 4], d = t[(j + 3) / 4][(j + 3) % 4];           \
             const float v = shift == 0u ? a : (shift == 1u ? b : (shift == 2u ? c : d));            \
-            row[j] = (unpadded || (rowInside && ix0 + int(j) < int(W_IN))) ? v : 0.0;               \
+            const bool inside = (PAD_LEFT == 0 || ix0 + int(j) >= 0) && ix0 + int(j) < int(W_IN);   \
+            row[j] = (unpadded || (rowInside && inside)) ? v : 0.0;                                 \
         }                                                                                           \
     } else {                                                                                        \
         for (uint j = 0; j < IN_SPAN; ++j) {                                                        \

@@ -220,6 +220,28 @@ VKFACE_KERNEL_CONSTANTS(ActivationBackwardConstants, VKFACE_ACTIVATION_BACKWARD_
 
 // maxpool2d_backward reads the forward pass's geometry: VKFACE_MAXPOOL2D_CONSTANTS (config.h).
 
+// A convolution's weight set packed on the device for conv2d.comp (conv2d_pack.comp): offsets of the source
+// weights and bias, and of the set's packed weights and bias, in floats from their bindings' starts.
+struct Conv2dPackParams {
+    uint weightsIn;
+    uint biasIn;
+    uint weightsOut;
+    uint biasOut;
+};
+#define VKFACE_CONV2D_PACK_OIHW 0    // conv2d.comp's layout, from OIHW weights
+#define VKFACE_CONV2D_PACK_FLIPPED 1 // the same, from the weights of the convolution whose input gradient it is
+#define VKFACE_CONV2D_PACK_PLAIN 2   // OIHW copied as it is
+#define VKFACE_CONV2D_PACK_CONSTANTS(X)                                                                                \
+    X(0, uint, C_IN, 1)                                                                                                \
+    X(1, uint, C_OUT, 1)                                                                                               \
+    X(2, uint, K_H, 1)                                                                                                 \
+    X(3, uint, K_W, 1)                                                                                                 \
+    X(4, uint, OC_VEC4, 1)                                                                                             \
+    X(5, uint, PADDED_OUT, 4) /* output channels rounded up to whole channel groups; 0 for PLAIN */                    \
+    X(6, uint, LAYOUT, VKFACE_CONV2D_PACK_OIHW)                                                                        \
+    X(7, bool, HAS_BIAS, false)
+VKFACE_KERNEL_CONSTANTS(Conv2dPackConstants, VKFACE_CONV2D_PACK_CONSTANTS)
+
 #define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
     X(0, uint, CHANNELS, 1)                                                                                            \
     X(1, uint, PLANE, 1)

@@ -91,9 +91,16 @@ std::vector<float> uniform(std::size_t count, std::uint32_t seed) {
     return v;
 }
 
+// Two weight sets: the towers of both frames.
 ops::Conv2dConfig towerConv(std::uint32_t in, std::uint32_t out, std::uint32_t h, std::uint32_t w) {
-    return ops::Conv2dConfig{
-        .inChannels = in, .inHeight = h, .inWidth = w, .outChannels = out, .kernelH = 6, .kernelW = 6, .relu = true};
+    return ops::Conv2dConfig{.inChannels = in,
+                             .inHeight = h,
+                             .inWidth = w,
+                             .outChannels = out,
+                             .kernelH = 6,
+                             .kernelW = 6,
+                             .relu = true,
+                             .weightSets = 2};
 }
 
 // The layers of one scale (both frames' towers at that scale share the ops, not the weights).
@@ -110,7 +117,8 @@ struct Tower {
     const Scale* scale = nullptr;
     Tensor x, a1, p1, gp1, ga1;
     Param w1, b1, w2, b2;
-    TensorView out, gOut; // the tower's slice of the concatenation and of its gradient
+    TensorView out, gOut;  // the tower's slice of the concatenation and of its gradient
+    std::uint32_t set = 0; // its weights' set in the scale's convolution ops (its frame)
 };
 
 class MouthStep {
@@ -140,7 +148,8 @@ Result<MouthStep> MouthStep::create(DeviceContext& device, const TrainBenchOptio
         const ops::Conv2dConfig c1 = towerConv(3, f, h, w);
         const ops::MaxPool2dConfig pool{.channels = f, .inHeight = c1.outHeight(), .inWidth = c1.outWidth()};
         const ops::Conv2dConfig c2 = towerConv(f, f, pool.outHeight(), pool.outWidth());
-        VKFACE_ASSIGN(ops::Conv2dBackward op1, ops::Conv2dBackward::create(device, c1, "conv1"));
+        VKFACE_ASSIGN(ops::Conv2dBackward op1,
+                      ops::Conv2dBackward::create(device, c1, "conv1", /*inputGradient=*/false));
         VKFACE_ASSIGN(ops::Conv2dBackward op2, ops::Conv2dBackward::create(device, c2, "conv2"));
         VKFACE_ASSIGN(ops::MaxPool2d poolOp, ops::MaxPool2d::create(device, pool, "pool"));
         VKFACE_ASSIGN(ops::MaxPool2dBackward poolBack, ops::MaxPool2dBackward::create(device, pool, "pool"));
@@ -172,6 +181,7 @@ Result<MouthStep> MouthStep::create(DeviceContext& device, const TrainBenchOptio
         const Scale& sc = *s.scales_[t % 2];
         Tower tw;
         tw.scale = &sc;
+        tw.set = static_cast<std::uint32_t>(t / 2);
         VKFACE_ASSIGN(tw.x, Tensor::create(device, {sc.conv1.inputShape(n)}, "frame"));
         VKFACE_TRY(tw.x.upload(uniform(sc.conv1.inputShape(n).elements(), 10 + static_cast<std::uint32_t>(t))));
         VKFACE_ASSIGN(tw.a1, Tensor::create(device, {sc.conv1.outputShape(n)}, "conv1"));
@@ -224,8 +234,20 @@ Result<MouthStep> MouthStep::create(DeviceContext& device, const TrainBenchOptio
 }
 
 void MouthStep::record(Recorder& r, float rate) const {
+    for (const auto& sc : scales_) {
+        ops::ConvWeights sets1[2], sets2[2];
+        for (const Tower& t : towers_) {
+            if (t.scale == sc.get()) {
+                sets1[t.set] = {t.w1.value.view(), t.b1.value.view()};
+                sets2[t.set] = {t.w2.value.view(), t.b2.value.view()};
+            }
+        }
+        sc->op1.recordPack(r, sets1);
+        sc->op2.recordPack(r, sets2);
+    }
+    r.computeBarrier();
     for (const Tower& t : towers_) {
-        t.scale->op1.recordForward(r, t.x.view(), t.w1.value.view(), t.b1.value.view(), t.a1.view());
+        t.scale->op1.recordForward(r, t.x.view(), t.set, t.a1.view());
     }
     r.computeBarrier();
     for (const Tower& t : towers_) {
@@ -233,7 +255,7 @@ void MouthStep::record(Recorder& r, float rate) const {
     }
     r.computeBarrier();
     for (const Tower& t : towers_) {
-        t.scale->op2.recordForward(r, t.p1.view(), t.w2.value.view(), t.b2.value.view(), t.out);
+        t.scale->op2.recordForward(r, t.p1.view(), t.set, t.out);
     }
     r.computeBarrier();
     fc1_->record(r, concat_.view(), f1w_.value.view(), f1b_.value.view(), h1_.view());
@@ -261,7 +283,7 @@ void MouthStep::record(Recorder& r, float rate) const {
     r.computeBarrier();
     for (const Tower& t : towers_) {
         t.scale->op2.recordWeightGrad(r, t.p1.view(), t.gOut, t.w2.grad.view(), t.b2.grad.view());
-        t.scale->op2.recordInputGrad(r, t.gOut, t.w2.value.view(), t.gp1.view());
+        t.scale->op2.recordInputGrad(r, t.gOut, t.set, t.gp1.view());
     }
     r.computeBarrier();
     for (const Tower& t : towers_) {

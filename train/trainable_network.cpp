@@ -52,6 +52,7 @@ struct Tower {
     std::vector<TensorView> a, ga;
     TensorView p, gp; // the pool's output and its gradient
     std::vector<const Parameter*> w, b;
+    std::uint32_t set = 0; // its weights' set in its scale's convolution ops
 };
 
 } // namespace
@@ -100,15 +101,17 @@ Result<const graph::TensorData*> initializer(const graph::Graph& g, const std::s
     return &it->second;
 }
 
+// `sets`: the towers of these shapes (one per frame), each with its own weights.
 ops::Conv2dConfig convConfig(const face::NetworkConfig& c, std::uint32_t in, std::uint32_t out, std::uint32_t h,
-                             std::uint32_t w) {
+                             std::uint32_t w, std::uint32_t sets) {
     return ops::Conv2dConfig{.inChannels = in,
                              .inHeight = h,
                              .inWidth = w,
                              .outChannels = out,
                              .kernelH = c.kernel,
                              .kernelW = c.kernel,
-                             .relu = true};
+                             .relu = true,
+                             .weightSets = sets};
 }
 
 } // namespace
@@ -143,15 +146,17 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         return &(net->params_[name] = std::move(p));
     };
 
+    const std::uint32_t frames = face::usesTwoFrames(net->kind_, c) ? 2 : 1;
     for (bool large : {true, false}) {
         auto s = std::make_unique<ScaleOps>();
         std::uint32_t h = large ? c.largeHeight : c.smallHeight, w = large ? c.largeWidth : c.smallWidth;
         std::uint32_t in = channels;
         for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
             const std::uint32_t filters = layer == 1 ? c.conv1Filters : c.conv2Filters;
-            const ops::Conv2dConfig conv = convConfig(c, in, filters, h, w);
+            const ops::Conv2dConfig conv = convConfig(c, in, filters, h, w, frames);
             const std::string name = fmt::format("conv{}", layer);
-            VKFACE_ASSIGN(ops::Conv2dBackward op, ops::Conv2dBackward::create(device, conv, name));
+            VKFACE_ASSIGN(ops::Conv2dBackward op,
+                          ops::Conv2dBackward::create(device, conv, name, /*inputGradient=*/layer > 1));
             VKFACE_ASSIGN(ops::ActivationBackward relu,
                           ops::ActivationBackward::create(device, ops::ActivationKind::Relu,
                                                           static_cast<std::uint32_t>(conv.outputShape(1).perItem()),
@@ -178,7 +183,6 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         }
         m.scales.push_back(std::move(s));
     }
-    const std::size_t frames = face::usesTwoFrames(net->kind_, c) ? 2 : 1;
     if (graph.inputs.size() != 2 * frames) {
         return makeError(fmt::format("the model '{}' has {} inputs where its configuration gives {}", graph.name,
                                      graph.inputs.size(), 2 * frames));
@@ -188,7 +192,7 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
     };
     std::vector<Shape> towerShapes;
     std::uint32_t features = 0;
-    for (std::size_t t = 0; t < 2 * frames; ++t) {
+    for (std::uint32_t t = 0; t < 2 * frames; ++t) {
         towerShapes.push_back(towerOutput(*m.scales[t % 2]));
         features += static_cast<std::uint32_t>(towerShapes.back().perItem());
     }
@@ -196,7 +200,7 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
     VKFACE_ASSIGN(m.gConcat, Tensor::create(device, {{n, features, 1, 1}}, "features gradient"));
     const std::vector<TensorView> outs = ops::concatGradients(m.concat.view(), towerShapes);
     const std::vector<TensorView> gOuts = ops::concatGradients(m.gConcat.view(), towerShapes);
-    for (std::size_t t = 0; t < 2 * frames; ++t) {
+    for (std::uint32_t t = 0; t < 2 * frames; ++t) {
         const ScaleOps& s = *m.scales[t % 2];
         const bool large = t % 2 == 0;
         const std::string in = face::frameInput(t >= 2, large);
@@ -206,6 +210,7 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         }
         Tower tw;
         tw.scale = &s;
+        tw.set = t / 2;
         VKFACE_ASSIGN(tw.x, Tensor::create(device, {s.convs[0].inputShape(n)}, in));
         for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
             const ops::Conv2dConfig& conv = s.convs[layer - 1];
@@ -271,8 +276,22 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
 
 void TrainableNetwork::recordForward(Recorder& r) const {
     const Impl& m = *impl_;
+    // The convolutions read their weights packed: refreshed from the parameters at every forward, so that
+    // whatever changed them (the optimizer, an upload) is what the step sees.
+    for (const auto& s : m.scales) {
+        for (std::size_t l = 0; l < s->conv.size(); ++l) {
+            std::vector<ops::ConvWeights> sets(s->convs[l].weightSets);
+            for (const Tower& t : m.towers) {
+                if (t.scale == s.get()) {
+                    sets[t.set] = {t.w[l]->value.view(), t.b[l]->value.view()};
+                }
+            }
+            s->conv[l].recordPack(r, sets);
+        }
+    }
+    r.computeBarrier();
     for (const Tower& t : m.towers) {
-        t.scale->conv[0].recordForward(r, t.x.view(), t.w[0]->value.view(), t.b[0]->value.view(), t.a[0]);
+        t.scale->conv[0].recordForward(r, t.x.view(), t.set, t.a[0]);
     }
     r.computeBarrier();
     for (const Tower& t : m.towers) {
@@ -281,8 +300,7 @@ void TrainableNetwork::recordForward(Recorder& r) const {
     r.computeBarrier();
     for (std::size_t l = 1; l < config_.convLayers; ++l) {
         for (const Tower& t : m.towers) {
-            t.scale->conv[l].recordForward(r, l == 1 ? t.p : t.a[l - 1], t.w[l]->value.view(), t.b[l]->value.view(),
-                                           t.a[l]);
+            t.scale->conv[l].recordForward(r, l == 1 ? t.p : t.a[l - 1], t.set, t.a[l]);
         }
         r.computeBarrier();
     }
@@ -323,7 +341,7 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
             const TensorView& x = l == 1 ? t.p : t.a[l - 1];
             const TensorView& gx = l == 1 ? t.gp : t.ga[l - 1];
             t.scale->conv[l].recordWeightGrad(r, x, t.ga[l], t.w[l]->grad.view(), t.b[l]->grad.view());
-            t.scale->conv[l].recordInputGrad(r, t.ga[l], t.w[l]->value.view(), gx);
+            t.scale->conv[l].recordInputGrad(r, t.ga[l], t.set, gx);
         }
         r.computeBarrier();
     }

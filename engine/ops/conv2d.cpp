@@ -1,6 +1,7 @@
 #include "engine/ops/conv2d.hpp"
 
 #include "kernels/config.h"
+#include "kernels/training.h"
 
 #include <algorithm>
 #include <bit>
@@ -217,9 +218,57 @@ Result<void> Conv2d::upload(std::span<const float> weights, std::span<const floa
     return uploadBytes(*device_, bias_, 0, std::as_bytes(std::span(paddedBias)));
 }
 
+Result<void> Conv2d::allocateDeviceWeights(WeightSource source) {
+    const Conv2dConfig& c = config_;
+    if (c.precision != Precision::Fp32) {
+        return makeError(fmt::format("'{}': weights packed on the device are fp32", name_));
+    }
+    const std::size_t taps = std::size_t(c.inChannels) * c.kernelH * c.kernelW;
+    VKFACE_TRY(upload(std::vector<float>(std::size_t(c.outChannels) * taps * c.weightSets, 0.0f),
+                      std::vector<float>(std::size_t(c.outChannels) * c.weightSets, 0.0f)));
+    const bool flipped = source == WeightSource::InputGradient;
+    const kernels::Conv2dPackConstants constants{
+        .C_IN = c.inChannels,
+        .C_OUT = c.outChannels,
+        .K_H = c.kernelH,
+        .K_W = c.kernelW,
+        .OC_VEC4 = tiling_.channelVec4s,
+        .PADDED_OUT = paddedOutChannels(),
+        .LAYOUT = flipped ? std::uint32_t(VKFACE_CONV2D_PACK_FLIPPED) : std::uint32_t(VKFACE_CONV2D_PACK_OIHW),
+        .HAS_BIAS = !flipped,
+    };
+    VKFACE_ASSIGN(pack_, ComputePipeline::create(*device_, {.kernel = "conv2d_pack",
+                                                            .constants = constants.values(),
+                                                            .bindings = storageBindings(4),
+                                                            .pushBytes = sizeof(kernels::Conv2dPackParams),
+                                                            .name = fmt::format("{} (conv2d_pack)", name_)}));
+    return {};
+}
+
+void Conv2d::recordUpload(Recorder& recorder, std::uint32_t set, const TensorView& weights,
+                          const std::optional<TensorView>& bias) const {
+    VKFACE_CHECK_MSG(pack_.pipeline() != VK_NULL_HANDLE, "Conv2d::recordUpload without allocateDeviceWeights");
+    const Conv2dConfig& c = config_;
+    VKFACE_CHECK(set < c.weightSets);
+    VKFACE_CHECK(weights.shape.elements() == std::uint64_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW);
+    VKFACE_CHECK(!bias || bias->shape.elements() == c.outChannels);
+    DeviceContext& device = recorder.device();
+    const BoundView w = bindView(device, weights);
+    const BoundView b = bias ? bindView(device, *bias) : w;
+    const std::uint32_t setFloats = static_cast<std::uint32_t>(packedWordCount() / c.weightSets * 4);
+    const kernels::Conv2dPackParams params{.weightsIn = w.view.offset,
+                                           .biasIn = b.view.offset,
+                                           .weightsOut = set * setFloats,
+                                           .biasOut = set * paddedOutChannels()};
+    const BufferBinding buffers[] = {w.binding, b.binding, bind(weights_), bind(bias_)};
+    const std::uint32_t words = setFloats + paddedOutChannels();
+    recorder.dispatch(pack_, buffers, params, groupsFor(words, VKFACE_WG_TRAIN),
+                      {name_, "conv2d_pack", toString(weights.shape), 0, (weights.shape.elements() + words) * 4});
+}
+
 bool Conv2d::rowVec4() const {
     const Conv2dConfig& c = config_;
-    return tiling_.texelInput && c.strideW == 1 && c.dilationW == 1 && c.padLeft == 0;
+    return tiling_.texelInput && c.strideW == 1 && c.dilationW == 1;
 }
 
 std::uint32_t Conv2d::paddedOutChannels() const {

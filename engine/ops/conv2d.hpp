@@ -5,6 +5,7 @@
 
 #include "engine/recorder.hpp"
 
+#include <optional>
 #include <span>
 
 namespace vkface::ops {
@@ -62,6 +63,21 @@ public:
     // weights: OIHW (outChannels x inChannels x kernelH x kernelW) for each weight set in turn; bias:
     // outChannels values per set, or empty for none.
     Result<void> upload(std::span<const float> weights, std::span<const float> bias);
+
+    // Weights that live on the device and change there (training) are packed by a kernel instead: where they
+    // come from.
+    enum class WeightSource {
+        Oihw,          // this convolution's OIHW weights and its bias
+        InputGradient, // the OIHW weights of the convolution whose input gradient this one is (no bias)
+    };
+    // Instead of upload: the op's weight storage (zeros) and the packing kernel, fp32 only.
+    Result<void> allocateDeviceWeights(WeightSource source);
+    // Packs set `set` from device tensors into the op's storage: weights as the source says (outChannels x
+    // inChannels x kernel for Oihw, inChannels x outChannels x kernel for InputGradient) and the bias
+    // (outChannels floats; nullopt: zero). Every set lies in one buffer: the packs of two sets need a compute
+    // barrier between them, as do a pack and the dispatches that read what it writes.
+    void recordUpload(Recorder& recorder, std::uint32_t set, const TensorView& weights,
+                      const std::optional<TensorView>& bias) const;
     void record(Recorder& recorder, const TensorView& input, const TensorView& output) const;
 
     // One convolution of the op's shapes: its input, its output and the weight set it uses.
@@ -92,6 +108,7 @@ private:
     Conv2dTiling tiling_;
     std::string name_;
     ComputePipeline pipeline_;
+    ComputePipeline pack_; // with allocateDeviceWeights
     Buffer weights_;
     Buffer bias_;
     TexelView weightTexels_; // over weights_, or over bias_ as a placeholder when !texelWeights

@@ -1,23 +1,51 @@
 #include "engine/ops/conv2d_backward.hpp"
 
+#include "kernels/training.h"
+
 #include <fmt/format.h>
 
 namespace vkface::ops {
 
-Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2dConfig& config,
-                                              std::string_view name) {
+namespace {
+// The input gradient at unit stride as a convolution of dy: dy's channels in, x's out, padded so that every
+// output reads each tap that reads it in the forward (kernel - 1 - pad a side), the same size as x.
+Conv2dConfig inputGradConfig(const Conv2dConfig& c) {
+    return Conv2dConfig{.inChannels = c.outChannels,
+                        .inHeight = c.outHeight(),
+                        .inWidth = c.outWidth(),
+                        .outChannels = c.inChannels,
+                        .kernelH = c.kernelH,
+                        .kernelW = c.kernelW,
+                        .padTop = c.kernelH - 1 - c.padTop,
+                        .padLeft = c.kernelW - 1 - c.padLeft,
+                        .padBottom = c.kernelH - 1 - c.padBottom,
+                        .padRight = c.kernelW - 1 - c.padRight,
+                        .weightSets = c.weightSets};
+}
+
+bool directInputGrad(const Conv2dConfig& c) {
+    return c.strideH == 1 && c.strideW == 1 && c.padTop < c.kernelH && c.padBottom < c.kernelH &&
+           c.padLeft < c.kernelW && c.padRight < c.kernelW;
+}
+} // namespace
+
+Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2dConfig& config, std::string_view name,
+                                              bool inputGradient) {
     if (Result<void> valid = validate(config); !valid) {
         return std::move(valid).error().context(name);
     }
-    if (config.pooled() || config.dilationH != 1 || config.dilationW != 1 || config.weightSets != 1 ||
-        config.precision != Precision::Fp32) {
-        return makeError(fmt::format("{}: training takes convolutions without a fused pool or dilation, with one "
-                                     "set of fp32 weights (record the pool as its own MaxPool2d)",
+    if (config.pooled() || config.dilationH != 1 || config.dilationW != 1 || config.precision != Precision::Fp32) {
+        return makeError(fmt::format("{}: training takes convolutions without a fused pool or dilation, with fp32 "
+                                     "weights (record the pool as its own MaxPool2d)",
                                      name));
     }
     Conv2dBackward op;
     op.config_ = config;
+    op.name_ = name;
+    op.hasInputGrad_ = inputGradient;
     const Conv2dConfig& c = config;
+    VKFACE_ASSIGN(op.forward_, Conv2d::create(device, c, fmt::format("{} batched forward", name)));
+    VKFACE_TRY(op.forward_.allocateDeviceWeights(Conv2d::WeightSource::Oihw));
     const ConvGeometry geometry{.inChannels = c.inChannels,
                                 .inHeight = c.inHeight,
                                 .inWidth = c.inWidth,
@@ -32,6 +60,35 @@ Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2
     const std::uint32_t outPlane = c.outHeight() * c.outWidth(), inPlane = c.inHeight * c.inWidth;
     // The products' rows are channels: few, so the smaller tile wastes less where there are at most 32.
     auto rowsFor = [](std::uint32_t channels) { return channels <= 32 ? 4u : 8u; };
+    if (inputGradient && directInputGrad(c)) {
+        VKFACE_ASSIGN(op.inputGrad_,
+                      Conv2d::create(device, inputGradConfig(c), fmt::format("{} input gradient", name)));
+        VKFACE_TRY(op.inputGrad_->allocateDeviceWeights(Conv2d::WeightSource::InputGradient));
+    } else if (inputGradient) {
+        VKFACE_ASSIGN(op.inputGradProduct_, Gemm::create(device,
+                                                         {.a = GemmLayout::WeightsT,
+                                                          .b = GemmLayout::GradPatches,
+                                                          .c = GemmLayout::Channels,
+                                                          .conv = geometry,
+                                                          .cPlane = inPlane,
+                                                          .blockRows = rowsFor(c.inChannels)},
+                                                         fmt::format("{} input gradient", name)));
+        const std::uint32_t perSet = c.outChannels * c.inChannels * c.kernelH * c.kernelW;
+        VKFACE_ASSIGN(op.weightsCopy_,
+                      Tensor::create(device, {{c.weightSets, perSet, 1, 1}}, fmt::format("{} weights", name)));
+        const kernels::Conv2dPackConstants copy{.C_IN = c.inChannels,
+                                                .C_OUT = c.outChannels,
+                                                .K_H = c.kernelH,
+                                                .K_W = c.kernelW,
+                                                .PADDED_OUT = 0,
+                                                .LAYOUT = VKFACE_CONV2D_PACK_PLAIN};
+        VKFACE_ASSIGN(op.copy_,
+                      ComputePipeline::create(device, {.kernel = "conv2d_pack",
+                                                       .constants = copy.values(),
+                                                       .bindings = storageBindings(4),
+                                                       .pushBytes = sizeof(kernels::Conv2dPackParams),
+                                                       .name = fmt::format("{} weights (conv2d_pack)", name)}));
+    }
     VKFACE_ASSIGN(op.weightGrad_, Gemm::create(device,
                                                {.a = GemmLayout::Channels,
                                                 .b = GemmLayout::PatchesT,
@@ -39,26 +96,64 @@ Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2
                                                 .aPlane = outPlane,
                                                 .blockRows = rowsFor(c.outChannels)},
                                                fmt::format("{} weight gradient", name)));
-    VKFACE_ASSIGN(op.inputGrad_, Gemm::create(device,
-                                              {.a = GemmLayout::WeightsT,
-                                               .b = GemmLayout::GradPatches,
-                                               .c = GemmLayout::Channels,
-                                               .conv = geometry,
-                                               .cPlane = inPlane,
-                                               .blockRows = rowsFor(c.inChannels)},
-                                              fmt::format("{} input gradient", name)));
-    VKFACE_ASSIGN(op.forward_, Gemm::create(device,
-                                            {.b = GemmLayout::Patches,
-                                             .c = GemmLayout::Channels,
-                                             .bias = GemmBias::PerRow,
-                                             .relu = c.relu,
-                                             .conv = geometry,
-                                             .cPlane = outPlane,
-                                             .blockRows = rowsFor(c.outChannels)},
-                                            fmt::format("{} batched forward", name)));
     VKFACE_ASSIGN(op.biasGrad_,
                   BiasGrad::create(device, c.outChannels, outPlane, fmt::format("{} bias gradient", name)));
     return op;
+}
+
+void Conv2dBackward::recordPack(Recorder& recorder, std::span<const ConvWeights> sets) const {
+    const Conv2dConfig& c = config_;
+    VKFACE_CHECK(sets.size() == c.weightSets);
+    for (std::uint32_t set = 0; set < c.weightSets; ++set) {
+        if (set > 0) {
+            recorder.computeBarrier(); // the sets' packed copies share their buffers
+        }
+        const ConvWeights& s = sets[set];
+        forward_.recordUpload(recorder, set, s.weights, s.bias);
+        if (inputGrad_) {
+            inputGrad_->recordUpload(recorder, set, s.weights, std::nullopt);
+        }
+        if (!inputGradProduct_) {
+            continue;
+        }
+        const TensorView to = weightsCopy_.view().items(set, 1);
+        VKFACE_CHECK(s.weights.shape.elements() == to.shape.elements());
+        DeviceContext& device = recorder.device();
+        const BoundView from = bindView(device, s.weights), dst = bindView(device, to);
+        const kernels::Conv2dPackParams params{.weightsIn = from.view.offset, .weightsOut = dst.view.offset};
+        // Binding 3 (the bias, none here) is the copy again: the kernel writes nothing to it.
+        const BufferBinding buffers[] = {from.binding, from.binding, dst.binding, dst.binding};
+        recorder.dispatch(copy_, buffers, params, groupsFor(to.shape.elements(), VKFACE_WG_TRAIN),
+                          {name_ + " weights", "conv2d_pack", toString(s.weights.shape), 0, to.shape.elements() * 8});
+    }
+}
+
+void Conv2dBackward::recordForward(Recorder& recorder, std::span<const Conv2d::Instance> instances) const {
+    forward_.record(recorder, instances);
+}
+
+void Conv2dBackward::recordForward(Recorder& recorder, const TensorView& x, std::uint32_t set,
+                                   const TensorView& y) const {
+    const Conv2d::Instance one{x, y, set};
+    forward_.record(recorder, {&one, 1});
+}
+
+void Conv2dBackward::recordInputGrad(Recorder& recorder, const TensorView& dy, std::uint32_t set,
+                                     const TensorView& dx) const {
+    const Conv2dConfig& c = config_;
+    const std::uint32_t batch = dy.shape.n;
+    VKFACE_CHECK(dx.shape == c.inputShape(batch) && dy.shape == c.outputShape(batch));
+    VKFACE_CHECK(set < c.weightSets);
+    VKFACE_CHECK_MSG(hasInputGrad_, "Conv2dBackward::recordInputGrad on an op made without the input gradient");
+    if (inputGrad_) {
+        const Conv2d::Instance one{dy, dx, set};
+        inputGrad_->record(recorder, {&one, 1});
+        return;
+    }
+    inputGradProduct_->record(
+        recorder, {.m = c.inChannels, .n = batch * c.inHeight * c.inWidth, .k = c.outChannels * c.kernelH * c.kernelW},
+        {.span = weightsCopy_.view().items(set, 1)}, {.span = dy, .rowStride = dy.batchStride}, std::nullopt,
+        {.span = dx, .rowStride = dx.batchStride});
 }
 
 void Conv2dBackward::recordWeightGrad(Recorder& recorder, const TensorView& x, const TensorView& dy,
@@ -72,31 +167,6 @@ void Conv2dBackward::recordWeightGrad(Recorder& recorder, const TensorView& x, c
                        {.span = dy, .rowStride = dy.batchStride}, {.span = x, .rowStride = x.batchStride}, std::nullopt,
                        {.span = dWeights, .rowStride = taps});
     biasGrad_.record(recorder, dy, dBias);
-}
-
-void Conv2dBackward::recordInputGrad(Recorder& recorder, const TensorView& dy, const TensorView& weights,
-                                     const TensorView& dx) const {
-    const Conv2dConfig& c = config_;
-    const std::uint32_t batch = dy.shape.n;
-    VKFACE_CHECK(dx.shape == c.inputShape(batch) && dy.shape == c.outputShape(batch));
-    VKFACE_CHECK(weights.shape.elements() == std::uint64_t(c.outChannels) * c.inChannels * c.kernelH * c.kernelW);
-    inputGrad_.record(
-        recorder, {.m = c.inChannels, .n = batch * c.inHeight * c.inWidth, .k = c.outChannels * c.kernelH * c.kernelW},
-        {.span = weights}, {.span = dy, .rowStride = dy.batchStride}, std::nullopt,
-        {.span = dx, .rowStride = dx.batchStride});
-}
-
-void Conv2dBackward::recordForward(Recorder& recorder, const TensorView& x, const TensorView& weights,
-                                   const TensorView& bias, const TensorView& y) const {
-    const Conv2dConfig& c = config_;
-    const std::uint32_t batch = x.shape.n;
-    VKFACE_CHECK(x.shape == c.inputShape(batch) && y.shape == c.outputShape(batch));
-    const std::uint32_t taps = c.inChannels * c.kernelH * c.kernelW;
-    VKFACE_CHECK(weights.shape.elements() == std::uint64_t(c.outChannels) * taps);
-    VKFACE_CHECK(bias.shape.elements() == c.outChannels);
-    forward_.record(recorder, {.m = c.outChannels, .n = batch * c.outHeight() * c.outWidth(), .k = taps},
-                    {.span = weights, .rowStride = taps, .colStride = 1}, {.span = x, .rowStride = x.batchStride}, bias,
-                    {.span = y, .rowStride = y.batchStride});
 }
 
 } // namespace vkface::ops

@@ -62,30 +62,42 @@ TEST(Conv2dBackwardReference, MatchesFiniteDifferences) {
 
 class Conv2dBackwardTest : public testing::DeviceTest, public ::testing::WithParamInterface<ConvCase> {};
 
+// The op serves two weight sets: set 1's forward and input gradient must use set 1's weights, packed from
+// tensors in other buffers than set 0's.
 TEST_P(Conv2dBackwardTest, GradientsAndBatchedForwardMatchReference) {
     const ConvCase& t = GetParam();
-    const Conv2dConfig& c = t.config;
+    Conv2dConfig c = t.config;
+    c.weightSets = 2;
     const Shape inShape = c.inputShape(t.batch), outShape = c.outputShape(t.batch);
     const Shape wShape{c.outChannels, c.inChannels, c.kernelH, c.kernelW};
     const std::vector<float> x = testing::randomUniform(inShape.elements(), -1, 1, 31);
+    const std::vector<float> w0 = testing::randomUniform(wShape.elements(), -0.5f, 0.5f, 35);
     const std::vector<float> w = testing::randomUniform(wShape.elements(), -0.5f, 0.5f, 32);
+    const std::vector<float> b0 = testing::randomUniform(c.outChannels, -1, 1, 36);
     const std::vector<float> b = testing::randomUniform(c.outChannels, -1, 1, 33);
     const std::vector<float> dy = testing::randomUniform(outShape.elements(), -1, 1, 34);
 
     auto op = Conv2dBackward::create(device(), c, t.name);
     ASSERT_TRUE(op) << op.error().message;
     auto tx = testing::makeTensor(device(), inShape, x);
+    auto tw0 = testing::makeTensor(device(), wShape, w0);
     auto tw = testing::makeTensor(device(), wShape, w);
+    auto tb0 = testing::makeTensor(device(), {1, c.outChannels, 1, 1}, b0);
     auto tb = testing::makeTensor(device(), {1, c.outChannels, 1, 1}, b);
     auto tdy = testing::makeTensor(device(), outShape, dy);
     auto tdx = testing::makePoisoned(device(), inShape);
     auto tdw = testing::makePoisoned(device(), wShape);
     auto tdb = testing::makePoisoned(device(), {1, c.outChannels, 1, 1});
     auto ty = testing::makePoisoned(device(), outShape);
+    auto ty0 = testing::makePoisoned(device(), outShape);
     ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        const ops::ConvWeights sets[] = {{tw0.view(), tb0.view()}, {tw.view(), tb.view()}};
+        op->recordPack(r, sets);
+        r.computeBarrier();
         op->recordWeightGrad(r, tx.view(), tdy.view(), tdw.view(), tdb.view());
-        op->recordInputGrad(r, tdy.view(), tw.view(), tdx.view());
-        op->recordForward(r, tx.view(), tw.view(), tb.view(), ty.view());
+        op->recordInputGrad(r, tdy.view(), 1, tdx.view());
+        op->recordForward(r, tx.view(), 1, ty.view());
+        op->recordForward(r, tx.view(), 0, ty0.view());
     }));
 
     const std::vector<double> xd = testing::toDouble(x), wd = testing::toDouble(w), bd = testing::toDouble(b);
@@ -95,21 +107,26 @@ TEST_P(Conv2dBackwardTest, GradientsAndBatchedForwardMatchReference) {
     EXPECT_MATCHES_REFERENCE(testing::download(tdx), g.dx, 1e-5);
 
     // The forward's magnitudes: sum |w x| + |b| per output, from the same taps.
-    testing::Reference fwd;
-    fwd.value = testing::convForward(c, t.batch, xd, wd, bd);
-    fwd.magnitude.assign(fwd.value.size(), 0.0);
-    const std::size_t plane = std::size_t(c.outHeight()) * c.outWidth();
-    for (std::size_t o = 0; o < fwd.value.size(); ++o) {
-        fwd.magnitude[o] = std::abs(bd[(o / plane) % c.outChannels]);
-    }
-    testing::ConvTaps{c}.each(
-        t.batch, [&](std::size_t o, std::size_t i, std::size_t k) { fwd.magnitude[o] += std::abs(wd[k] * xd[i]); });
-    if (c.relu) {
-        for (double& v : fwd.value) {
-            v = std::max(v, 0.0);
+    auto forward = [&](const std::vector<double>& weights, const std::vector<double>& bias) {
+        testing::Reference fwd;
+        fwd.value = testing::convForward(c, t.batch, xd, weights, bias);
+        fwd.magnitude.assign(fwd.value.size(), 0.0);
+        const std::size_t plane = std::size_t(c.outHeight()) * c.outWidth();
+        for (std::size_t o = 0; o < fwd.value.size(); ++o) {
+            fwd.magnitude[o] = std::abs(bias[(o / plane) % c.outChannels]);
         }
-    }
-    EXPECT_MATCHES_REFERENCE(testing::download(ty), fwd, 1e-5);
+        testing::ConvTaps{c}.each(t.batch, [&](std::size_t o, std::size_t i, std::size_t k) {
+            fwd.magnitude[o] += std::abs(weights[k] * xd[i]);
+        });
+        if (c.relu) {
+            for (double& v : fwd.value) {
+                v = std::max(v, 0.0);
+            }
+        }
+        return fwd;
+    };
+    EXPECT_MATCHES_REFERENCE(testing::download(ty), forward(wd, bd), 1e-5);
+    EXPECT_MATCHES_REFERENCE(testing::download(ty0), forward(testing::toDouble(w0), testing::toDouble(b0)), 1e-5);
 }
 
 ConvCase withRelu(ConvCase t) {
@@ -117,13 +134,16 @@ ConvCase withRelu(ConvCase t) {
     return t;
 }
 
-INSTANTIATE_TEST_SUITE_P(Shapes, Conv2dBackwardTest,
-                         ::testing::Values(ConvCase{"paper_kernel", 3, conv(3, 17, 19, 5, 6, 6, 1, 1, 0, 0, 0, 0)},
-                                           withRelu(ConvCase{"strided_padded_relu", 2,
-                                                             conv(4, 13, 11, 7, 3, 5, 2, 3, 1, 2, 2, 1)}),
-                                           ConvCase{"one_by_one", 5, conv(9, 5, 7, 3, 1, 1, 1, 1, 0, 0, 0, 0)},
-                                           ConvCase{"wide_channels", 2, conv(33, 9, 8, 37, 3, 3, 1, 1, 1, 1, 1, 1)}),
-                         [](const auto& p) { return std::string(p.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    Shapes, Conv2dBackwardTest,
+    ::testing::Values(ConvCase{"paper_kernel", 3, conv(3, 17, 19, 5, 6, 6, 1, 1, 0, 0, 0, 0)},
+                      withRelu(ConvCase{"strided_padded_relu", 2, conv(4, 13, 11, 7, 3, 5, 2, 3, 1, 2, 2, 1)}),
+                      ConvCase{"one_by_one", 5, conv(9, 5, 7, 3, 1, 1, 1, 1, 0, 0, 0, 0)},
+                      ConvCase{"wide_channels", 2, conv(33, 9, 8, 37, 3, 3, 1, 1, 1, 1, 1, 1)},
+                      // Unit stride, uneven padding: the direct input gradient's padding
+                      // differs on every side.
+                      withRelu(ConvCase{"padded_uneven", 3, conv(5, 10, 13, 6, 4, 3, 1, 1, 2, 1, 0, 2)})),
+    [](const auto& p) { return std::string(p.param.name); });
 
 class Conv2dBackwardConfigTest : public testing::DeviceTest {};
 

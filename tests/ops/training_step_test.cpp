@@ -38,7 +38,7 @@ T orFail(Result<T> r) {
 struct SmallNetwork {
     explicit SmallNetwork(DeviceContext& device)
         : features(static_cast<std::uint32_t>(kPool.outputShape(1).perItem()))
-        , conv(orFail(ops::Conv2dBackward::create(device, kConv, "conv")))
+        , conv(orFail(ops::Conv2dBackward::create(device, kConv, "conv", /*inputGradient=*/false)))
         , pool(orFail(ops::MaxPool2d::create(device, kPool, "pool")))
         , poolBack(orFail(ops::MaxPool2dBackward::create(device, kPool, "pool")))
         , reluBack(orFail(ops::ActivationBackward::create(
@@ -79,7 +79,10 @@ struct SmallNetwork {
     }
 
     void record(Recorder& r, float rate) const {
-        conv.recordForward(r, x.view(), cw.value.view(), cb.value.view(), y1.view());
+        const ops::ConvWeights weights{cw.value.view(), cb.value.view()};
+        conv.recordPack(r, {&weights, 1});
+        r.computeBarrier();
+        conv.recordForward(r, x.view(), 0, y1.view());
         r.computeBarrier();
         pool.record(r, y1.view(), y2.view());
         r.computeBarrier();
