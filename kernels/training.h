@@ -242,6 +242,46 @@ struct Conv2dPackParams {
     X(7, bool, HAS_BIAS, false)
 VKFACE_KERNEL_CONSTANTS(Conv2dPackConstants, VKFACE_CONV2D_PACK_CONSTANTS)
 
+// A convolution's weight and bias gradients (conv2d_weight_grad.comp): offsets in floats from the bindings'
+// starts (x and dy: of item 0, in their texel views when TEXEL_INPUT); items [0, batch) of the dispatch, split
+// into SPLITS runs of itemsPerSplit; with accumulate, PHASE 0 adds to the partial sums instead of writing them
+// (a batch recorded as several dispatches, on devices whose texel views hold fewer items).
+struct Conv2dWeightGradParams {
+    uint batch;
+    uint itemsPerSplit;
+    uint accumulate;
+    uint xOffset;
+    uint xBatchStride;
+    uint dyOffset;
+    uint dyBatchStride;
+    uint partialOffset;
+    uint dwOffset;
+    uint dbOffset;
+};
+// CO_VEC4 * 4 output channels, KH_BLOCK kernel rows and OX_BLOCK output columns a step per invocation
+// (engine/ops/conv2d_weight_grad.hpp, Conv2dWeightGradTiling); WG_SIZE the workgroup (local_size_x_id 17).
+#define VKFACE_CONV2D_WEIGHT_GRAD_CONSTANTS(X)                                                                         \
+    X(0, uint, C_IN, 1)                                                                                                \
+    X(1, uint, H_IN, 1)                                                                                                \
+    X(2, uint, W_IN, 1)                                                                                                \
+    X(3, uint, C_OUT, 1)                                                                                               \
+    X(4, uint, H_OUT, 1)                                                                                               \
+    X(5, uint, W_OUT, 1)                                                                                               \
+    X(6, uint, K_H, 1)                                                                                                 \
+    X(7, uint, K_W, 1)                                                                                                 \
+    X(8, uint, STRIDE_H, 1)                                                                                            \
+    X(9, uint, STRIDE_W, 1)                                                                                            \
+    X(10, int, PAD_TOP, 0)                                                                                             \
+    X(11, int, PAD_LEFT, 0)                                                                                            \
+    X(12, uint, CO_VEC4, 1)                                                                                            \
+    X(13, uint, KH_BLOCK, 1)                                                                                           \
+    X(14, uint, OX_BLOCK, 4)                                                                                           \
+    X(15, uint, SPLITS, 1)                                                                                             \
+    X(16, uint, PHASE, 0) /* 0: partial sums; 1: their sum */                                                          \
+    X(17, uint, WG_SIZE, 32)                                                                                           \
+    X(18, bool, TEXEL_INPUT, false)
+VKFACE_KERNEL_CONSTANTS(Conv2dWeightGradConstants, VKFACE_CONV2D_WEIGHT_GRAD_CONSTANTS)
+
 #define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
     X(0, uint, CHANNELS, 1)                                                                                            \
     X(1, uint, PLANE, 1)

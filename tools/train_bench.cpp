@@ -282,7 +282,7 @@ void MouthStep::record(Recorder& r, float rate) const {
     }
     r.computeBarrier();
     for (const Tower& t : towers_) {
-        t.scale->op2.recordWeightGrad(r, t.p1.view(), t.gOut, t.w2.grad.view(), t.b2.grad.view());
+        t.scale->op2.recordWeightGrad(r, t.p1.view(), t.gOut, t.set, t.w2.grad.view(), t.b2.grad.view());
         t.scale->op2.recordInputGrad(r, t.gOut, t.set, t.gp1.view());
     }
     r.computeBarrier();
@@ -295,7 +295,7 @@ void MouthStep::record(Recorder& r, float rate) const {
     }
     r.computeBarrier();
     for (const Tower& t : towers_) {
-        t.scale->op1.recordWeightGrad(r, t.x.view(), t.ga1.view(), t.w1.grad.view(), t.b1.grad.view());
+        t.scale->op1.recordWeightGrad(r, t.x.view(), t.ga1.view(), t.set, t.w1.grad.view(), t.b1.grad.view());
     }
     r.computeBarrier();
     auto update = [&](const Param& p) { adagrad_->record(r, p.value.view(), p.grad.view(), p.accum.view(), rate); };

@@ -340,7 +340,7 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
         for (const Tower& t : m.towers) {
             const TensorView& x = l == 1 ? t.p : t.a[l - 1];
             const TensorView& gx = l == 1 ? t.gp : t.ga[l - 1];
-            t.scale->conv[l].recordWeightGrad(r, x, t.ga[l], t.w[l]->grad.view(), t.b[l]->grad.view());
+            t.scale->conv[l].recordWeightGrad(r, x, t.ga[l], t.set, t.w[l]->grad.view(), t.b[l]->grad.view());
             t.scale->conv[l].recordInputGrad(r, t.ga[l], t.set, gx);
         }
         r.computeBarrier();
@@ -354,7 +354,7 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
     }
     r.computeBarrier();
     for (const Tower& t : m.towers) {
-        t.scale->conv[0].recordWeightGrad(r, t.x.view(), t.ga[0], t.w[0]->grad.view(), t.b[0]->grad.view());
+        t.scale->conv[0].recordWeightGrad(r, t.x.view(), t.ga[0], t.set, t.w[0]->grad.view(), t.b[0]->grad.view());
     }
     r.computeBarrier();
 }

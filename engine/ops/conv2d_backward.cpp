@@ -46,25 +46,25 @@ Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2
     const Conv2dConfig& c = config;
     VKFACE_ASSIGN(op.forward_, Conv2d::create(device, c, fmt::format("{} batched forward", name)));
     VKFACE_TRY(op.forward_.allocateDeviceWeights(Conv2d::WeightSource::Oihw));
-    const ConvGeometry geometry{.inChannels = c.inChannels,
-                                .inHeight = c.inHeight,
-                                .inWidth = c.inWidth,
-                                .outHeight = c.outHeight(),
-                                .outWidth = c.outWidth(),
-                                .kernelH = c.kernelH,
-                                .kernelW = c.kernelW,
-                                .strideH = c.strideH,
-                                .strideW = c.strideW,
-                                .padTop = c.padTop,
-                                .padLeft = c.padLeft};
-    const std::uint32_t outPlane = c.outHeight() * c.outWidth(), inPlane = c.inHeight * c.inWidth;
-    // The products' rows are channels: few, so the smaller tile wastes less where there are at most 32.
-    auto rowsFor = [](std::uint32_t channels) { return channels <= 32 ? 4u : 8u; };
     if (inputGradient && directInputGrad(c)) {
         VKFACE_ASSIGN(op.inputGrad_,
                       Conv2d::create(device, inputGradConfig(c), fmt::format("{} input gradient", name)));
         VKFACE_TRY(op.inputGrad_->allocateDeviceWeights(Conv2d::WeightSource::InputGradient));
     } else if (inputGradient) {
+        const ConvGeometry geometry{.inChannels = c.inChannels,
+                                    .inHeight = c.inHeight,
+                                    .inWidth = c.inWidth,
+                                    .outHeight = c.outHeight(),
+                                    .outWidth = c.outWidth(),
+                                    .kernelH = c.kernelH,
+                                    .kernelW = c.kernelW,
+                                    .strideH = c.strideH,
+                                    .strideW = c.strideW,
+                                    .padTop = c.padTop,
+                                    .padLeft = c.padLeft};
+        const std::uint32_t inPlane = c.inHeight * c.inWidth;
+        // The product's rows are channels: few, so the smaller tile wastes less where there are at most 32.
+        auto rowsFor = [](std::uint32_t channels) { return channels <= 32 ? 4u : 8u; };
         VKFACE_ASSIGN(op.inputGradProduct_, Gemm::create(device,
                                                          {.a = GemmLayout::WeightsT,
                                                           .b = GemmLayout::GradPatches,
@@ -89,15 +89,7 @@ Result<Conv2dBackward> Conv2dBackward::create(DeviceContext& device, const Conv2
                                                        .pushBytes = sizeof(kernels::Conv2dPackParams),
                                                        .name = fmt::format("{} weights (conv2d_pack)", name)}));
     }
-    VKFACE_ASSIGN(op.weightGrad_, Gemm::create(device,
-                                               {.a = GemmLayout::Channels,
-                                                .b = GemmLayout::PatchesT,
-                                                .conv = geometry,
-                                                .aPlane = outPlane,
-                                                .blockRows = rowsFor(c.outChannels)},
-                                               fmt::format("{} weight gradient", name)));
-    VKFACE_ASSIGN(op.biasGrad_,
-                  BiasGrad::create(device, c.outChannels, outPlane, fmt::format("{} bias gradient", name)));
+    VKFACE_ASSIGN(op.weightGrad_, Conv2dWeightGrad::create(device, c, fmt::format("{} weight gradient", name)));
     return op;
 }
 
@@ -156,17 +148,9 @@ void Conv2dBackward::recordInputGrad(Recorder& recorder, const TensorView& dy, s
         {.span = dx, .rowStride = dx.batchStride});
 }
 
-void Conv2dBackward::recordWeightGrad(Recorder& recorder, const TensorView& x, const TensorView& dy,
+void Conv2dBackward::recordWeightGrad(Recorder& recorder, const TensorView& x, const TensorView& dy, std::uint32_t set,
                                       const TensorView& dWeights, const TensorView& dBias) const {
-    const Conv2dConfig& c = config_;
-    const std::uint32_t batch = x.shape.n;
-    VKFACE_CHECK(x.shape == c.inputShape(batch) && dy.shape == c.outputShape(batch));
-    const std::uint32_t taps = c.inChannels * c.kernelH * c.kernelW;
-    VKFACE_CHECK(dWeights.shape.elements() == std::uint64_t(c.outChannels) * taps);
-    weightGrad_.record(recorder, {.m = c.outChannels, .n = taps, .k = batch * c.outHeight() * c.outWidth()},
-                       {.span = dy, .rowStride = dy.batchStride}, {.span = x, .rowStride = x.batchStride}, std::nullopt,
-                       {.span = dWeights, .rowStride = taps});
-    biasGrad_.record(recorder, dy, dBias);
+    weightGrad_.record(recorder, set, x, dy, dWeights, dBias);
 }
 
 } // namespace vkface::ops

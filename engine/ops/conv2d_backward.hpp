@@ -7,14 +7,15 @@
 //                        output (oy, ox) through tap (kh, kw)
 // The forward is the inference kernel (Conv2d) over the batch, and so is the input gradient at unit stride (a
 // convolution of dy, padded by kernel - 1 - pad, with the weights transposed and turned by 180 degrees); a
-// strided input gradient is an im2col matrix product whose patches are gathered on the fly (gemm.hpp).
+// strided input gradient is an im2col matrix product whose patches are gathered on the fly (gemm.hpp). The
+// weight and bias gradients are Conv2dWeightGrad's.
 // Weights and their gradient are OIHW tensors. The op serves config.weightSets weight sets of the same shapes
 // (the towers of frame t and frame t-k): it keeps each set packed for its kernels, and recordPack refreshes the
 // packed copies from the OIHW tensors.
 #pragma once
 
-#include "engine/ops/bias_grad.hpp"
 #include "engine/ops/conv2d.hpp"
+#include "engine/ops/conv2d_weight_grad.hpp"
 #include "engine/ops/gemm.hpp"
 
 #include <optional>
@@ -44,10 +45,11 @@ public:
     void recordForward(Recorder& recorder, const TensorView& x, std::uint32_t set, const TensorView& y) const;
     // Writes dx (the input's shape) from dy (config.outputShape) and set `set`'s packed weights.
     void recordInputGrad(Recorder& recorder, const TensorView& dy, std::uint32_t set, const TensorView& dx) const;
-    // x: the forward's input; dy: the gradient of the convolution's output; writes dWeights (OIHW) and dBias
-    // (outChannels floats).
-    void recordWeightGrad(Recorder& recorder, const TensorView& x, const TensorView& dy, const TensorView& dWeights,
-                          const TensorView& dBias) const;
+    // x: the forward's input; dy: the gradient of the convolution's output; writes set `set`'s dWeights (OIHW)
+    // and dBias (outChannels floats). Two dispatches with a barrier between them (Conv2dWeightGrad): calls for
+    // different sets may follow one another without a barrier.
+    void recordWeightGrad(Recorder& recorder, const TensorView& x, const TensorView& dy, std::uint32_t set,
+                          const TensorView& dWeights, const TensorView& dBias) const;
 
     const Conv2dConfig& config() const { return config_; }
 
@@ -61,8 +63,7 @@ private:
     std::optional<Gemm> inputGradProduct_;
     ComputePipeline copy_;
     Tensor weightsCopy_;
-    Gemm weightGrad_;
-    BiasGrad biasGrad_;
+    Conv2dWeightGrad weightGrad_;
 };
 
 } // namespace vkface::ops

@@ -94,7 +94,7 @@ TEST_P(Conv2dBackwardTest, GradientsAndBatchedForwardMatchReference) {
         const ops::ConvWeights sets[] = {{tw0.view(), tb0.view()}, {tw.view(), tb.view()}};
         op->recordPack(r, sets);
         r.computeBarrier();
-        op->recordWeightGrad(r, tx.view(), tdy.view(), tdw.view(), tdb.view());
+        op->recordWeightGrad(r, tx.view(), tdy.view(), 1, tdw.view(), tdb.view());
         op->recordInputGrad(r, tdy.view(), 1, tdx.view());
         op->recordForward(r, tx.view(), 1, ty.view());
         op->recordForward(r, tx.view(), 0, ty0.view());

@@ -96,7 +96,7 @@ struct SmallNetwork {
         r.computeBarrier();
         reluBack.record(r, y1.view(), g1.view(), g1.view());
         r.computeBarrier();
-        conv.recordWeightGrad(r, x.view(), g1.view(), cw.grad.view(), cb.grad.view());
+        conv.recordWeightGrad(r, x.view(), g1.view(), 0, cw.grad.view(), cb.grad.view());
         r.computeBarrier();
         for (const Param* p : {&cw, &cb, &fw, &fb}) {
             adagrad.record(r, p->value.view(), p->grad.view(), p->accum.view(), rate);
