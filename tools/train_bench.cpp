@@ -5,7 +5,8 @@
 // batch must fall at every step.
 //
 // Per frame (now, past) and scale (3x58x65, 3x29x33) a tower conv 6x6 -> ReLU -> max pool 2x2 -> conv 6x6 ->
-// ReLU; the towers concatenated -> FC -> ReLU -> FC -> ReLU -> FC.
+// ReLU; the towers concatenated -> FC -> ReLU -> FC -> ReLU -> FC. `--shapes shipped` takes the input sizes and
+// kernel of the shipped configuration instead (3x35x40, 3x18x20, 5x5; face::shippedConfig).
 #include "engine/ops/activation_backward.hpp"
 #include "engine/ops/adagrad.hpp"
 #include "engine/ops/concat_backward.hpp"
@@ -17,6 +18,7 @@
 #include "engine/ops/maxpool2d_backward.hpp"
 #include "engine/ops/weight_init.hpp"
 #include "engine/profiler.hpp"
+#include "face/networks.hpp"
 #include "tools/commands.hpp"
 
 #include <fmt/format.h>
@@ -38,6 +40,7 @@ struct TrainBenchOptions {
     std::uint32_t batch = 64;
     int steps = 7;
     bool profile = false;
+    std::string shapes = "paper"; // the configuration whose input sizes and kernel the towers take
 };
 
 // A parameter's storage: a plain buffer, since the paper configuration's first fully connected matrix (150 MB)
@@ -92,13 +95,13 @@ std::vector<float> uniform(std::size_t count, std::uint32_t seed) {
 }
 
 // Two weight sets: the towers of both frames.
-ops::Conv2dConfig towerConv(std::uint32_t in, std::uint32_t out, std::uint32_t h, std::uint32_t w) {
+ops::Conv2dConfig towerConv(std::uint32_t in, std::uint32_t out, std::uint32_t h, std::uint32_t w, std::uint32_t k) {
     return ops::Conv2dConfig{.inChannels = in,
                              .inHeight = h,
                              .inWidth = w,
                              .outChannels = out,
-                             .kernelH = 6,
-                             .kernelW = 6,
+                             .kernelH = k,
+                             .kernelW = k,
                              .relu = true,
                              .weightSets = 2};
 }
@@ -144,10 +147,13 @@ Result<MouthStep> MouthStep::create(DeviceContext& device, const TrainBenchOptio
     MouthStep s;
     const std::uint32_t f = o.filters, n = o.batch;
     std::uint64_t seed = 1;
-    for (auto [h, w] : {std::pair{58u, 65u}, std::pair{29u, 33u}}) {
-        const ops::Conv2dConfig c1 = towerConv(3, f, h, w);
+    VKFACE_ASSIGN(const face::NetworkConfig shapes, face::configByName(o.shapes));
+    const std::uint32_t k = shapes.kernel;
+    for (auto [h, w] :
+         {std::pair{shapes.largeHeight, shapes.largeWidth}, std::pair{shapes.smallHeight, shapes.smallWidth}}) {
+        const ops::Conv2dConfig c1 = towerConv(3, f, h, w, k);
         const ops::MaxPool2dConfig pool{.channels = f, .inHeight = c1.outHeight(), .inWidth = c1.outWidth()};
-        const ops::Conv2dConfig c2 = towerConv(f, f, pool.outHeight(), pool.outWidth());
+        const ops::Conv2dConfig c2 = towerConv(f, f, pool.outHeight(), pool.outWidth(), k);
         VKFACE_ASSIGN(ops::Conv2dBackward op1,
                       ops::Conv2dBackward::create(device, c1, "conv1", /*inputGradient=*/false));
         VKFACE_ASSIGN(ops::Conv2dBackward op2, ops::Conv2dBackward::create(device, c2, "conv2"));
@@ -188,12 +194,14 @@ Result<MouthStep> MouthStep::create(DeviceContext& device, const TrainBenchOptio
         VKFACE_ASSIGN(tw.ga1, Tensor::create(device, {sc.conv1.outputShape(n)}, "conv1 gradient"));
         VKFACE_ASSIGN(tw.p1, Tensor::create(device, {sc.pool.outputShape(n)}, "pool"));
         VKFACE_ASSIGN(tw.gp1, Tensor::create(device, {sc.pool.outputShape(n)}, "pool gradient"));
-        const std::uint32_t fan1 = 3 * 36, fan2 = f * 36;
-        VKFACE_ASSIGN(tw.w1, makeParam(device, {f, 3, 6, 6},
-                                       ops::initialWeights(ops::WeightInit::He, f * fan1, fan1, f * 36, seed++), "w1"));
+        const std::uint32_t taps = k * k, fan1 = 3 * taps, fan2 = f * taps;
+        VKFACE_ASSIGN(tw.w1,
+                      makeParam(device, {f, 3, k, k},
+                                ops::initialWeights(ops::WeightInit::He, f * fan1, fan1, f * taps, seed++), "w1"));
         VKFACE_ASSIGN(tw.b1, makeParam(device, {1, f, 1, 1}, std::vector<float>(f, 0.0f), "b1"));
-        VKFACE_ASSIGN(tw.w2, makeParam(device, {f, f, 6, 6},
-                                       ops::initialWeights(ops::WeightInit::He, f * fan2, fan2, f * 36, seed++), "w2"));
+        VKFACE_ASSIGN(tw.w2,
+                      makeParam(device, {f, f, k, k},
+                                ops::initialWeights(ops::WeightInit::He, f * fan2, fan2, f * taps, seed++), "w2"));
         VKFACE_ASSIGN(tw.b2, makeParam(device, {1, f, 1, 1}, std::vector<float>(f, 0.0f), "b2"));
         tw.out = outs[t];
         tw.gOut = gOuts[t];
@@ -423,8 +431,8 @@ Result<void> runTrainBench(const GlobalOptions& global, const TrainBenchOptions&
     std::vector<double> sorted = ms;
     std::sort(sorted.begin(), sorted.end());
     fmt::print("device: {}\n", device->describe());
-    fmt::print("mouth network, filters {}, hidden {}, outputs {}, batch {}: {:.1f} M parameters\n", o.filters, o.hidden,
-               o.outputs, o.batch, step.parameters() / 1e6);
+    fmt::print("mouth network, {} shapes, filters {}, hidden {}, outputs {}, batch {}: {:.1f} M parameters\n", o.shapes,
+               o.filters, o.hidden, o.outputs, o.batch, step.parameters() / 1e6);
     fmt::print("training step (forward, L2 loss, backward, AdaGrad): median {:.1f} ms (min {:.1f}, max {:.1f}) over {} "
                "steps, process CPU time median {:.1f} ms (checked first: the loss of a repeated batch fell {:.4f} -> "
                "{:.4f})\n",
@@ -445,6 +453,9 @@ void setupTrainBench(CLI::App& cmd, GlobalOptions& global) {
     cmd.add_option("--batch", o->batch, "Mini-batch size")->check(CLI::Range(1, 1024));
     cmd.add_option("--steps", o->steps, "Timed steps (the median is reported)")->check(CLI::Range(1, 1000));
     cmd.add_flag("--profile", o->profile, "Also time each kernel of one step (timestamps)");
+    cmd.add_option("--shapes", o->shapes, "Input sizes and kernel of this configuration's towers")
+        ->check(CLI::IsMember({"paper", "small", "shipped"}))
+        ->capture_default_str();
     cmd.callback([o, &global] {
         if (Result<void> r = runTrainBench(global, *o); !r) {
             fail(r.error().message);
