@@ -219,6 +219,23 @@ ExpressionReport expressionReport(const LoadedNetwork& model, const CameraPredic
         }
     }
     const double n = static_cast<double>(std::max<std::size_t>(p.frames.size(), 1));
+    {
+        double squaredError = 0, squaredDeviation = 0;
+        for (std::uint32_t s = 0; s < p.outputs; ++s) {
+            double mean = 0;
+            for (std::size_t f = 0; f < p.frames.size(); ++f) {
+                mean += truth[f * rig::kShapeCount + p.firstShape + s];
+            }
+            mean /= n;
+            for (std::size_t f = 0; f < p.frames.size(); ++f) {
+                const double t = truth[f * rig::kShapeCount + p.firstShape + s];
+                const double v = std::clamp(p.expression[f * p.outputs + s], 0.0f, 1.0f);
+                squaredError += (v - t) * (v - t);
+                squaredDeviation += (t - mean) * (t - mean);
+            }
+        }
+        r.explained = squaredDeviation > 0 ? 1 - squaredError / squaredDeviation : 0;
+    }
     std::map<rig::Group, GroupError> groups;
     for (std::uint32_t s = 0; s < p.outputs; ++s) {
         const rig::Blendshape& b = rig::shapes()[p.firstShape + s];

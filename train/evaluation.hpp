@@ -78,7 +78,7 @@ struct GroupError {
     std::size_t shapes = 0;
     double mae = 0;        // over the group's shapes and the frames
     double maeClamped = 0; // of the outputs clamped to [0, 1], as the rig takes them (vkface train's figure)
-    double atRest = 0;     // of answering 0 for every weight (the labels' mean): the floor a model must beat
+    double atRest = 0;     // of answering 0 for every weight (their median): what a model must beat on MAE
     std::optional<double> gatedMae;
 };
 
@@ -108,6 +108,10 @@ struct ExpressionReport {
     double mae = 0;                               // over all shapes and frames
     double maeClamped = 0;                        // the same with the outputs clamped to [0, 1]
     double atRest = 0;                            // the error of answering 0 for every weight, on the same frames
+    // 1 - (squared error of the clamped outputs) / (squared deviation of the labels from their mean), pooled
+    // over the shapes: the share of the weights' variance the network explains. 0 is a constant answer (the
+    // labels' mean), 1 perfect tracking; unlike the MAE it is not won by answering 0 to sparse weights.
+    double explained = 0;
     std::map<std::string, SegmentError> segments; // by the kind of segment the frames lie in
     RangeCount range;
 };

@@ -62,8 +62,8 @@ std::string optionalText(const std::optional<double>& v) {
 void appendExpression(std::string& out, const ExpressionReport& r) {
     const bool gated = !r.groups.empty() && r.groups.front().gatedMae.has_value();
     out += fmt::format("\n{} network ({}), {} frames: mean absolute error {:.4f} (outputs clamped to [0, 1]: "
-                       "{:.4f}; answering 0 everywhere: {:.4f})\n",
-                       face::kindName(r.kind), r.file, r.frames, r.mae, r.maeClamped, r.atRest);
+                       "{:.4f}; answering 0 everywhere: {:.4f}), variance explained {:.3f}\n",
+                       face::kindName(r.kind), r.file, r.frames, r.mae, r.maeClamped, r.atRest, r.explained);
     out += fmt::format("  {:<12} {:>6} {:>8} {:>8} {:>8}{}\n", "group", "shapes", "MAE", "clamped", "at rest",
                        gated ? "    gated" : "");
     for (const GroupError& g : r.groups) {
