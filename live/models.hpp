@@ -1,7 +1,8 @@
 // The face networks `vkface run` uses: trained ONNX models (a folder with mouth.onnx, neutral.onnx and
 // eye.onnx, the default being the repository's models/ once training ships them), or, until then, networks
-// of the paper's shape with random weights from a seed, which run at the real cost but whose output means
-// nothing. Which one is in use is always said.
+// with random weights from a seed, of the shape the trained models ship in (face::shippedConfig()) unless
+// another configuration is asked for: they run at the shipped models' cost, but their output means nothing.
+// Which one is in use is always said.
 #pragma once
 
 #include "face/face_model.hpp"
@@ -15,8 +16,8 @@ namespace vkface::live {
 struct ModelSpec {
     // A folder holding mouth.onnx, neutral.onnx and eye.onnx, or "random".
     std::string model = "random";
-    std::string config = "paper"; // for random weights: "paper" or "small"
-    std::uint32_t seed = 1;       // for random weights
+    std::string config = "shipped"; // for random weights: "shipped", "paper" or "small"
+    std::uint32_t seed = 1;         // for random weights
 };
 
 struct LoadedNetworks {

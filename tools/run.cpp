@@ -33,9 +33,9 @@ struct RunOptions {
     bool bench = false;
     std::string mouthCamera, eyeCamera, imu;
     int subject = 0;
-    double seconds = -1; // -1: 25 for the synthetic user, else until the source ends
-    std::string model;   // empty: models/ when it holds the three networks, else random weights
-    std::string config = "paper";
+    double seconds = -1;            // -1: 25 for the synthetic user, else until the source ends
+    std::string model;              // empty: models/ when it holds the three networks, else random weights
+    std::string config = "shipped"; // what models/ ships; paper and small for comparison
     std::uint32_t seed = 1;
     std::string precision = "int8";
     std::string out; // a folder for the default outputs
@@ -298,7 +298,8 @@ void setupRun(CLI::App& cmd, GlobalOptions& global) {
     model->add_option("--model", o.model,
                       "a folder with mouth.onnx, neutral.onnx and eye.onnx, or 'random' "
                       "(default: models/ when it has them, else random)");
-    model->add_option("--config", o.config, "random weights: paper or small")->capture_default_str();
+    model->add_option("--config", o.config, "random weights: shipped (the trained models' shape), paper or small")
+        ->capture_default_str();
     model->add_option("--seed", o.seed, "random weights: the seed")->capture_default_str();
     model->add_option("--precision", o.precision, "fp32, fp16 or int8 weights on the device")->capture_default_str();
     auto* out = cmd.add_option_group("outputs", "where the weights go");
