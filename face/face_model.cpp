@@ -140,6 +140,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     VKFACE_ASSIGN(weights_, Tensor::create(device, {{1, 57, 1, 1}}, "face weights"));
     VKFACE_ASSIGN(mouthOutput_, Buffer::create(device, 58 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                                MemoryUse::Readback, "mouth step output"));
+    VKFACE_ASSIGN(eyeOutput_, Buffer::create(device, 7 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                             MemoryUse::Readback, "eye step output"));
     return {};
 }
 
@@ -300,9 +302,14 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
         const VkBufferCopy logit{VkDeviceSize(l.offset) * 4, 57 * sizeof(float), sizeof(float)};
         vkCmdCopyBuffer(r.commandBuffer(), weights_.buffer().handle(), mouthOutput_.handle(), 1, &weights);
         vkCmdCopyBuffer(r.commandBuffer(), logit_.buffer().handle(), mouthOutput_.handle(), 1, &logit);
-        r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
-                  VK_ACCESS_HOST_READ_BIT);
     }
+    if (eyeFrame) {
+        const TensorView w = weights_.view();
+        const VkBufferCopy eye{VkDeviceSize(w.offset + 50) * 4, 0, 7 * sizeof(float)};
+        vkCmdCopyBuffer(r.commandBuffer(), weights_.buffer().handle(), eyeOutput_.handle(), 1, &eye);
+    }
+    r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+              VK_ACCESS_HOST_READ_BIT);
     return {};
 }
 
@@ -369,6 +376,12 @@ FaceModel::MouthOutput FaceModel::mouthOutput() const {
     return {std::vector<float>(values, values + 57), values[57]};
 }
 
+std::array<float, 7> FaceModel::eyeOutput() const {
+    std::array<float, 7> out{};
+    std::memcpy(out.data(), eyeOutput_.mapped(), sizeof(out));
+    return out;
+}
+
 Result<float> FaceModel::readLogit() const {
     VKFACE_ASSIGN(std::vector<float> v, logit_.download());
     return v[0];
@@ -416,7 +429,8 @@ FaceModelMemory FaceModel::memory() const {
             m.frames += c->largeInput.buffer().size() + c->smallInput.buffer().size();
         }
     }
-    m.frames += expression_.buffer().size() + logit_.buffer().size() + weights_.buffer().size() + mouthOutput_.size();
+    m.frames += expression_.buffer().size() + logit_.buffer().size() + weights_.buffer().size() + mouthOutput_.size() +
+                eyeOutput_.size();
     return m;
 }
 

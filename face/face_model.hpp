@@ -29,6 +29,7 @@
 #include "face/networks.hpp"
 #include "face/tensor_ring.hpp"
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -103,6 +104,9 @@ public:
         float logit = 0;
     };
     MouthOutput mouthOutput() const;
+    // The eye network's 7 weights (rig shapes 50..56) as the latest eye step left them, copied to host memory
+    // inside that step's submission likewise. For the eye's thread, after its step.
+    std::array<float, 7> eyeOutput() const;
     // The ungated mouth expression weights and the neutral logit of the latest frame.
     Result<std::vector<float>> readExpression() const { return expression_.download(); }
     Result<float> readLogit() const;
@@ -148,6 +152,7 @@ private:
     Tensor logit_;
     Tensor weights_;
     Buffer mouthOutput_; // host-readable: the weights, then the logit, copied at the end of each mouth step
+    Buffer eyeOutput_;   // host-readable: weights 50..56, copied at the end of each eye step
     // Frames into each camera's history (since its first frame or its last reset), and steps run.
     std::uint64_t mouthFrame_ = 0, eyeFrame_ = 0;
     std::uint64_t mouthRun_ = 0, eyeRun_ = 0;

@@ -77,13 +77,18 @@ Result<void> PipelineRun::start(std::vector<std::unique_ptr<WeightSink>> sinks) 
             [this, raw](WeightRecord& r) -> Result<void> {
                 VKFACE_TRY(raw->write(r));
                 if (raw->sends()) {
-                    endToEnd_.add(clock_.nowNs() - r.arrivalNs);
+                    (r.part == WeightPart::Eye ? eyeEndToEnd_ : endToEnd_).add(clock_.nowNs() - r.arrivalNs);
                 }
                 return {};
             },
             [raw] { return raw->finish(); });
         sinks_.push_back({std::move(s), std::move(queue)});
     }
+    output_ = std::make_unique<WeightOutput>(options_.filter, [this](const WeightRecord& r) {
+        for (Sink& s : sinks_) {
+            s.queue->offer(r);
+        }
+    });
     if (rendering) {
         video_ = std::make_unique<VideoOutput>(options_.video.path, options_.video.fps);
         VideoOutput* v = video_.get();

@@ -9,11 +9,12 @@
 // 50..56) per eye frame, both writing the one weight buffer on the device (submissions serialised by the
 // device's queue lock). The IMU thread feeds the orientation filter.
 //
-// Per mouth frame, the weights are read back for the sinks (CSV, OSC, UDP: each on its own thread, with a
-// bounded queue that drops), and a render job (the head's rotation, the host's copy of the weights when
-// smoothing or a remap changed them, the camera image for the video) goes to the render thread (the calling
-// thread, which also runs the window and the status line) through a mailbox where the newest job wins: the
-// avatar is drawn from the model's weight buffer in place, and inference never waits for it. The rendered
+// Per frame of either camera, its step's part of the weights (copied to the host inside the step) makes a
+// record of all 57 for the sinks (weight_output.hpp; CSV, OSC, UDP: each on its own thread, with a bounded
+// queue that drops), so the eye's weights leave at the eye's rate. Per mouth frame, a render job (the head's rotation,
+// the host's copy of the weights when smoothing or a remap changed them, the camera image for the video) goes to the
+// render thread (the calling thread, which also runs the window and the status line) through a mailbox where the newest
+// job wins: the avatar is drawn from the model's weight buffer in place, and inference never waits for it. The rendered
 // frame goes to the video sink's queue.
 //
 // With unpaced sources (--fast) every frame is read in turn on the calling thread: the eye frames captured up
@@ -48,8 +49,10 @@
 namespace vkface::live {
 
 // Smoothing and range remap of the weights, applied before the sinks and the renderer see them; `smoothing`
-// says whether the user has smoothing on. `timeSeconds` is the frame's capture time.
-using OutputFilter = std::function<void(RigWeights& weights, double timeSeconds, bool smoothing)>;
+// says whether the user has smoothing on. Called for each frame run with the part it brought (the rest of
+// `weights` is unused) and that frame's capture time, in seconds; each part's calls come in its frames' order,
+// so a filter with state keeps it per part.
+using OutputFilter = std::function<void(RigWeights& weights, double timeSeconds, bool smoothing, WeightPart part)>;
 
 struct RenderSpec {
     std::string avatar = "reference"; // or a .gltf/.glb file, retargeted from the rig
@@ -129,8 +132,10 @@ struct RunSummary {
     LatencySummary render;              // the avatar, with its readback (on the render thread)
     std::uint64_t renderSuperseded = 0; // render jobs replaced by a newer one before the renderer took them
     LatencySummary toSinks;             // arrival to the weights offered to the sinks
-    LatencySummary endToEnd;            // arrival to the weights sent (sinks that send), else to the sinks
+    LatencySummary endToEnd;    // a mouth frame's arrival to its weights sent (sinks that send), else to the sinks
+    LatencySummary eyeEndToEnd; // an eye frame's likewise
     bool endToEndSent = false;
+    std::uint64_t records = 0;         // weight records made (one per frame run of either camera)
     std::vector<SinkFigures> sinks;    // the weight sinks, then the video
     std::uint64_t windowFrames = 0;    // frames presented in the window
     std::optional<ErrorSummary> error; // against the source's truth

@@ -36,9 +36,10 @@ void PipelineRun::maybeStatus(bool force) {
     const LatencySummary eye = eyeStep_.recent();
     const LatencySummary render = render_.recent();
     const LatencySummary e2e = endToEnd_.recent();
-    line +=
-        fmt::format(" | mouth step {:.1f} ms, eye step {:.1f} ms, render {:.1f} ms, {} {:.1f} ms", infer.medianMs,
-                    eye.medianMs, render.medianMs, anySends_ ? "arrival to sent" : "arrival to sinks", e2e.medianMs);
+    const LatencySummary eyeE2e = eyeEndToEnd_.recent();
+    line += fmt::format(" | mouth step {:.1f} ms, eye step {:.1f} ms, render {:.1f} ms, {} {:.1f} ms (eye {:.1f} ms)",
+                        infer.medianMs, eye.medianMs, render.medianMs,
+                        anySends_ ? "arrival to sent" : "arrival to sinks", e2e.medianMs, eyeE2e.medianMs);
     std::uint64_t sinkDrops = 0;
     for (const Sink& s : sinks_) {
         sinkDrops += s.queue->counts().dropped;
@@ -115,6 +116,8 @@ RunSummary PipelineRun::summarize() {
                            finished ? std::nullopt : std::optional<std::string>(finished.error().message)});
     }
     s.endToEnd = endToEnd_.summary();
+    s.eyeEndToEnd = eyeEndToEnd_.summary();
+    s.records = output_ ? output_->records() : 0;
     s.endToEndSent = anySends_;
     if (videoQueue_) {
         const Result<void> finished = videoQueue_->finish();

@@ -13,6 +13,7 @@
 #include "live/sink_queue.hpp"
 #include "live/stage_guard.hpp"
 #include "live/video_output.hpp"
+#include "live/weight_output.hpp"
 
 #include <atomic>
 #include <memory>
@@ -102,11 +103,12 @@ private:
         std::unique_ptr<SinkQueue<WeightRecord>> queue;
     };
     std::vector<Sink> sinks_;
+    std::unique_ptr<WeightOutput> output_; // the records of both cameras' steps, to sinks_
     std::unique_ptr<VideoOutput> video_;
     std::unique_ptr<SinkQueue<VideoFrame>> videoQueue_;
     bool anySends_ = false;
 
-    LatencySamples wait_, inference_, eyeStep_, readback_, render_, toSinks_, endToEnd_;
+    LatencySamples wait_, inference_, eyeStep_, readback_, render_, toSinks_, endToEnd_, eyeEndToEnd_;
     mutable std::mutex truthMutex_; // the mouth thread adds, the status line reads
     ErrorAccumulator truthError_;
     bool haveTruth_ = false;

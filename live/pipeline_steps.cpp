@@ -126,35 +126,21 @@ Result<bool> PipelineRun::mouthFrame(const ArrivedFrame& mouth, bool renderNow) 
     }
     lastTimeNs_ = frame.timeNs;
 
-    WeightRecord record;
-    record.frame = processed_;
-    record.time = t;
-    record.arrivalNs = mouth.arrivalNs;
-    VKFACE_CHECK(weights.size() == rig::kShapeCount);
-    // The rig's weights are in [0, 1] (the labels format, the senders); an untrained network's are not.
-    std::transform(weights.begin(), weights.end(), record.weights.begin(),
-                   [](float w) { return std::clamp(w, 0.0f, 1.0f); });
     const ops::GateControls gate = controls_.gate();
-    record.neutral = gate.alpha * (logit + gate.beta) < 0.0f; // sigmoid(alpha (psi_N + beta)) < 1/2
-    bool changed = false;
-    if (options_.filter) {
-        const RigWeights before = record.weights;
-        options_.filter(record.weights, t, controls_.smoothing());
-        changed = before != record.weights;
+    const bool neutral = gate.alpha * (logit + gate.beta) < 0.0f; // sigmoid(alpha (psi_N + beta)) < 1/2
+    VKFACE_CHECK(weights.size() == rig::kShapeCount);
+    const std::int64_t t3 = clock_.nowNs();
+    const WeightOutput::Sent sent =
+        output_->mouth(weights, neutral, frame.timeNs, mouth.arrivalNs, controls_.smoothing());
+    if (!anySends_) {
+        endToEnd_.add(clock_.nowNs() - mouth.arrivalNs);
     }
     if (sources_.truth) {
         if (std::optional<RigWeights> truth = sources_.truth(frame.timeNs)) {
             std::lock_guard lock(truthMutex_);
-            truthError_.add(record.weights, *truth);
+            truthError_.add(sent.record.weights, *truth);
             haveTruth_ = true;
         }
-    }
-    const std::int64_t t3 = clock_.nowNs();
-    for (Sink& s : sinks_) {
-        s.queue->offer(record);
-    }
-    if (!anySends_) {
-        endToEnd_.add(t3 - mouth.arrivalNs);
     }
     toSinks_.add(t3 - mouth.arrivalNs);
     wait_.add(t0 - mouth.arrivalNs);
@@ -164,8 +150,8 @@ Result<bool> PipelineRun::mouthFrame(const ArrivedFrame& mouth, bool renderNow) 
         RenderJob job;
         job.frame = processed_;
         job.head = head_.at(sources_, frame.timeNs, controls_.takeRecenter());
-        if (changed) {
-            job.hostWeights = record.weights;
+        if (sent.shaped) {
+            job.hostWeights = sent.record.weights;
         }
         if (renders_ && options_.video.besideCamera) {
             job.camera = frame; // a copy: the camera's buffer goes back to its thread
@@ -183,6 +169,7 @@ Result<bool> PipelineRun::mouthFrame(const ArrivedFrame& mouth, bool renderNow) 
 Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
     bool fits = false;
     std::int64_t t0 = 0, t1 = 0;
+    std::array<float, 7> weights{};
     VKFACE_ASSIGN(const bool ran, onDevice(PipelineStage::Eye, eyeProcessed_, [&]() -> Result<void> {
                       if (!stage_->fitsEye(eye.frame)) {
                           return {};
@@ -195,6 +182,7 @@ Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
                       t0 = clock_.nowNs();
                       VKFACE_TRY(model.setEyeFrame(eye.frame.pixels));
                       VKFACE_TRY(model.stepEye());
+                      weights = model.eyeOutput();
                       t1 = clock_.nowNs();
                       return {};
                   }));
@@ -206,6 +194,10 @@ Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
         return {};
     }
     eyeStep_.add(t1 - t0);
+    output_->eye(weights, eye.frame.timeNs, eye.arrivalNs, controls_.smoothing());
+    if (!anySends_) {
+        eyeEndToEnd_.add(clock_.nowNs() - eye.arrivalNs);
+    }
     ++eyeProcessed_;
     return {};
 }

@@ -1,7 +1,7 @@
 // Where the weights go: sinks, each run on its own thread behind a bounded queue that drops (sink_queue.hpp),
 // so inference never waits on the disk or the network. A sink that sends the weights off the machine says so
-// (sends()), and its writes are where the end-to-end latency is measured: from the mouth frame's arrival to
-// its weights being sent.
+// (sends()), and its writes are where the end-to-end latency is measured: from the arrival of the frame that
+// made a record (weight_output.hpp) to its weights being sent.
 #pragma once
 
 #include "live/weights.hpp"
@@ -22,7 +22,7 @@ public:
     virtual bool sends() const { return false; }
 };
 
-// The weights CSV in the labels format (weights.hpp).
+// The weights CSV in the labels format (weights.hpp): a row per instant, the last record of each time.
 Result<std::unique_ptr<WeightSink>> csvSink(const std::filesystem::path& path);
 
 } // namespace vkface::live

@@ -69,16 +69,21 @@ Result<void> addStreamSinks(const StreamOutputs& o, std::vector<std::unique_ptr<
 Result<OutputFilter> outputFilter(const ShapingSpec& spec) {
     stream::OneEuroParams params{.minCutoff = spec.minCutoff, .beta = spec.beta, .dCutoff = 1.0};
     VKFACE_TRY(stream::checkOneEuroParams(params));
-    VKFACE_ASSIGN(stream::OutputShaper remapOnly,
-                  stream::OutputShaper::create({.smoothing = {}, .remapFile = spec.remapFile}));
-    VKFACE_ASSIGN(stream::OutputShaper smoothed,
-                  stream::OutputShaper::create({.smoothing = params, .remapFile = spec.remapFile}));
+    // Per part of the weights (each on its own camera's clock), one shaper with smoothing and one without.
+    std::vector<stream::OutputShaper> shapers;
+    for (int i = 0; i < 4; ++i) {
+        const bool smoothed = i % 2 == 1;
+        VKFACE_ASSIGN(stream::OutputShaper s,
+                      stream::OutputShaper::create(
+                          {.smoothing = smoothed ? std::optional(params) : std::nullopt, .remapFile = spec.remapFile}));
+        shapers.push_back(std::move(s));
+    }
     // Smoothing turned on after a pause resumes from old state, which the filter's long first interval
     // lets through almost unfiltered: no jump to undo.
-    auto shapers = std::make_shared<std::pair<stream::OutputShaper, stream::OutputShaper>>(std::move(remapOnly),
-                                                                                           std::move(smoothed));
-    return OutputFilter([shapers](RigWeights& w, double t, bool smoothing) {
-        (smoothing ? shapers->second : shapers->first).apply(std::span<float, rig::kShapeCount>(w), t);
+    auto shared = std::make_shared<std::vector<stream::OutputShaper>>(std::move(shapers));
+    return OutputFilter([shared](RigWeights& w, double t, bool smoothing, WeightPart part) {
+        const std::size_t i = (part == WeightPart::Eye ? 2 : 0) + (smoothing ? 1 : 0);
+        (*shared)[i].apply(std::span<float, rig::kShapeCount>(w), t);
     });
 }
 

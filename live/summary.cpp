@@ -74,10 +74,13 @@ std::string formatSummary(const RunSummary& s) {
     text += "  weights to the host     " + latency(s.readback) + "\n";
     text += "  avatar render           " + latency(s.render) +
             (s.renderSuperseded > 0 ? fmt::format(", {} superseded by a newer frame", s.renderSuperseded) : "") + "\n";
+    text += fmt::format("  end to end, arrival to {} {}\n", s.endToEndSent ? "weights sent" : "weights at the sinks",
+                        latency(s.endToEnd));
     text += "latency per eye frame:\n";
     text += "  eye step (upload, preprocessing, network) " + latency(s.eyeStep) + "\n";
     text += fmt::format("  end to end, arrival to {} {}\n", s.endToEndSent ? "weights sent" : "weights at the sinks",
-                        latency(s.endToEnd));
+                        latency(s.eyeEndToEnd));
+    text += fmt::format("weights: {} records (one per frame run, mouth or eye)\n", s.records);
     for (const SinkFigures& sink : s.sinks) {
         text += fmt::format("  {}: {} written, {} dropped{}\n", sink.name, sink.written, sink.dropped,
                             sink.error ? "; FAILED: " + *sink.error : std::string());
@@ -104,11 +107,17 @@ std::string summaryJson(const RunSummary& s) {
     j["mouth"] = streamJson(s.mouth);
     j["eye"] = streamJson(s.eye);
     j["imu_samples"] = s.imuSamples;
-    j["latency"] = {{"wait", latencyJson(s.wait)},        {"inference", latencyJson(s.inference)},
-                    {"eye_step", latencyJson(s.eyeStep)}, {"readback", latencyJson(s.readback)},
-                    {"render", latencyJson(s.render)},    {"render_superseded", s.renderSuperseded},
-                    {"to_sinks", latencyJson(s.toSinks)}, {"end_to_end", latencyJson(s.endToEnd)},
+    j["latency"] = {{"wait", latencyJson(s.wait)},
+                    {"inference", latencyJson(s.inference)},
+                    {"eye_step", latencyJson(s.eyeStep)},
+                    {"readback", latencyJson(s.readback)},
+                    {"render", latencyJson(s.render)},
+                    {"render_superseded", s.renderSuperseded},
+                    {"to_sinks", latencyJson(s.toSinks)},
+                    {"end_to_end", latencyJson(s.endToEnd)},
+                    {"eye_end_to_end", latencyJson(s.eyeEndToEnd)},
                     {"end_to_end_sent", s.endToEndSent}};
+    j["records"] = s.records;
     nlohmann::json sinks = nlohmann::json::array();
     for (const SinkFigures& sink : s.sinks) {
         sinks.push_back({{"name", sink.name},

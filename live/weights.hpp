@@ -1,6 +1,6 @@
-// One processed mouth frame's output, as every sink receives it: the rig's 57 weights (after the output
-// controls: smoothing and range remap), the neutral flag from the gate, and the times the latency figures
-// are measured from.
+// One record of the weights as every sink receives it, made for each frame either camera's step ran
+// (weight_output.hpp): the rig's 57 weights (after the output controls: smoothing and range remap), the
+// neutral flag from the gate, and the times the latency figures are measured from.
 #pragma once
 
 #include "core/result.hpp"
@@ -16,10 +16,15 @@ namespace vkface::live {
 
 using RigWeights = std::array<float, rig::kShapeCount>;
 
+// Which camera's step made a record: the part of the weights it brought (mouth: shapes 0..49 and the flag; eye:
+// 50..56).
+enum class WeightPart { Mouth, Eye };
+
 struct WeightRecord {
-    std::uint64_t frame = 0;    // processed mouth frames before this one
-    double time = 0;            // seconds from the first processed mouth frame (its capture time)
-    std::int64_t arrivalNs = 0; // when the mouth frame reached the pipeline
+    std::uint64_t frame = 0; // records before this one
+    WeightPart part = WeightPart::Mouth;
+    double time = 0;            // seconds from the first frame run to the newest capture time the record carries
+    std::int64_t arrivalNs = 0; // when the frame that made it reached the pipeline
     RigWeights weights{};
     bool neutral = false; // the gate says the mouth is neutral: sigmoid(alpha (psi_N + beta)) < 0.5
 };

@@ -117,9 +117,12 @@ void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
     const std::uint64_t eyeDropped = s.eye.superseded + s.eye.late + s.eye.source.dropped;
     fmt::print("  eye camera at 60 fps: {:.1f} frames run per second, {} dropped: {}\n", s.eye.fps, eyeDropped,
                eyeDropped == 0 && s.eye.fps >= eyeTarget * 0.97 ? "sustained" : "NOT sustained");
-    fmt::print("  end to end, frame arrival to weights sent: median {:.2f} ms, p95 {:.2f} ms (target: median within "
-               "33 ms: {})\n",
-               s.endToEnd.medianMs, s.endToEnd.p95Ms, s.endToEnd.medianMs <= 33.3 ? "met" : "NOT met");
+    fmt::print("  end to end, frame arrival to weights sent: mouth median {:.2f} ms, p95 {:.2f} ms (target: median "
+               "within 33 ms: {}); eye median {:.2f} ms, p95 {:.2f} ms\n",
+               s.endToEnd.medianMs, s.endToEnd.p95Ms, s.endToEnd.medianMs <= 33.3 ? "met" : "NOT met",
+               s.eyeEndToEnd.medianMs, s.eyeEndToEnd.p95Ms);
+    fmt::print("  weights sent: {} records, {:.1f} per second (one per mouth or eye frame run)\n", s.records,
+               s.wallSeconds > 0 ? double(s.records) / s.wallSeconds : 0.0);
     fmt::print("  stages (median): mouth step {:.2f} ms, eye step {:.2f} ms, weights to the host {:.2f} ms, render "
                "{:.2f} ms (its own thread; {} frames superseded)\n",
                s.inference.medianMs, s.eyeStep.medianMs, s.readback.medianMs, s.render.medianMs, s.renderSuperseded);
@@ -127,16 +130,24 @@ void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
                s.cores);
 }
 
-// --bench checks what it timed: every processed frame reached the CSV with finite weights.
+// --bench checks what it timed: every frame run of either camera made a record, which reached the CSV (a row per
+// instant: records of one time share a row) or was dropped by its queue, with weights in [0, 1].
 Result<void> verifyBenchmark(const live::RunSummary& s, const std::string& csv) {
     // The labels reader checks that every weight is a number in [0, 1] and that frames and times increase.
     VKFACE_ASSIGN(rig::LabelTable rows, rig::readLabels(csv));
     const std::uint64_t written = s.sinks.empty() ? 0 : s.sinks.front().written;
-    if (rows.rows() != written || rows.rows() == 0) {
-        return makeError(
-            fmt::format("benchmark check failed: {} has {} rows, the sink wrote {}", csv, rows.rows(), written));
+    const std::uint64_t dropped = s.sinks.empty() ? 0 : s.sinks.front().dropped;
+    if (s.records != s.mouth.processed + s.eye.processed || written + dropped != s.records) {
+        return makeError(fmt::format("benchmark check failed: {} mouth and {} eye frames ran, {} weight records were "
+                                     "made, the CSV sink wrote {} and dropped {}",
+                                     s.mouth.processed, s.eye.processed, s.records, written, dropped));
     }
-    fmt::print("checked: {} rows of weights in [0, 1] in {}\n", rows.rows(), csv);
+    if (rows.rows() == 0 || rows.rows() > written) {
+        return makeError(fmt::format("benchmark check failed: {} has {} rows, the sink wrote {} records", csv,
+                                     rows.rows(), written));
+    }
+    fmt::print("checked: {} records ({} mouth, {} eye frames), {} rows of weights in [0, 1] in {}\n", s.records,
+               s.mouth.processed, s.eye.processed, rows.rows(), csv);
     return {};
 }
 

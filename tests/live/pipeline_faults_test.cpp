@@ -94,7 +94,7 @@ TEST_F(LivePipelineFaults, DeviceLostInMouthStepAndRenderGoesOnOnFreshLavapipe) 
     EXPECT_EQ(summary->eye.processed, std::uint64_t(2 * kMouthFrames - 1)); // all up to the last mouth frame
     auto rows = testing::readWeightRows(dir_ / "w.csv");
     ASSERT_TRUE(rows) << rows.error().message;
-    ASSERT_EQ(rows->size(), summary->mouth.processed);
+    ASSERT_EQ(rows->size(), summary->eye.processed); // a row per instant: every eye frame's time
     for (const testing::WeightRow& row : *rows) {
         for (float w : row.weights) {
             EXPECT_TRUE(std::isfinite(w));

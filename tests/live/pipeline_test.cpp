@@ -71,9 +71,10 @@ protected:
     testing::TempDir dir_;
 };
 
-// Frames in, weights out: every recorded mouth frame runs once, the CSV has a row per frame processed, the
-// video a frame per frame processed (avatar beside the camera), every eye frame up to each mouth frame runs
-// before it, and the IMU drives the head.
+// Frames in, weights out: every recorded mouth frame runs once, every eye frame up to each mouth frame runs
+// before it, each frame of either camera makes a record for the sinks (so the eye's weights leave at the eye's
+// rate), the CSV has a row per instant (the eye frames' times: every other one a mouth frame's too), the video a
+// frame per mouth frame (avatar beside the camera), and the IMU drives the head.
 TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
     auto sources = replay();
     ASSERT_TRUE(sources) << sources.error().message;
@@ -99,22 +100,55 @@ TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
     EXPECT_EQ(summary->eyeStep.count, summary->eye.processed);
     EXPECT_EQ(summary->mouth.restarts + summary->eye.restarts, 0u);
     EXPECT_GE(summary->imuSamples, std::uint64_t(4 * kMouthFrames - 4));
+
+    // The records: eye frame 0, mouth frame 0, then per mouth frame j its two eye frames 2j-1, 2j and itself.
+    const std::vector<WeightRecord> records = log->seen();
+    ASSERT_EQ(records.size(), summary->mouth.processed + summary->eye.processed);
+    EXPECT_EQ(summary->records, records.size());
+    std::size_t eyeRecords = 0;
+    for (std::size_t i = 0; i < records.size(); ++i) {
+        const WeightRecord& r = records[i];
+        EXPECT_EQ(r.frame, i);
+        const bool mouthRecord = i % 3 == 1;
+        EXPECT_EQ(r.part, mouthRecord ? WeightPart::Mouth : WeightPart::Eye) << i;
+        eyeRecords += r.part == WeightPart::Eye;
+        // The time of the newest frame carried: eye frame n at n/60.
+        const std::size_t eyeFrame = (i + 1) / 3 * 2 - (i % 3 == 2 ? 1 : 0);
+        EXPECT_NEAR(r.time, double(eyeFrame) / 60, 1e-3) << i;
+        for (float w : r.weights) {
+            EXPECT_TRUE(std::isfinite(w) && w >= 0.0f && w <= 1.0f);
+        }
+        if (i == 0) {
+            continue;
+        }
+        const WeightRecord& before = records[i - 1];
+        // Each record changes its own part only: the eye's weights come from the eye's steps, between mouth frames.
+        const bool eyeSame = std::equal(r.weights.begin() + 50, r.weights.end(), before.weights.begin() + 50);
+        const bool mouthSame = std::equal(r.weights.begin(), r.weights.begin() + 50, before.weights.begin());
+        EXPECT_EQ(eyeSame, mouthRecord) << i;
+        if (i > 1) {
+            EXPECT_EQ(mouthSame, !mouthRecord) << i;
+        }
+    }
+    EXPECT_EQ(eyeRecords, summary->eye.processed);
+
+    // The CSV keeps the last record of each instant.
     auto rows = testing::readWeightRows((dir_ / "w.csv"));
     ASSERT_TRUE(rows) << rows.error().message;
-    ASSERT_EQ(rows->size(), summary->mouth.processed);
-    const std::vector<WeightRecord> records = log->seen();
-    ASSERT_EQ(records.size(), rows->size());
-    for (std::size_t i = 0; i < rows->size(); ++i) {
-        EXPECT_EQ((*rows)[i].frame, std::int64_t(i));
-        EXPECT_NEAR((*rows)[i].time, double(i) / 30, 1e-3);
+    ASSERT_EQ(rows->size(), summary->eye.processed);
+    for (std::size_t n = 0; n < rows->size(); ++n) {
+        // Row 2j: mouth frame j's record (after eye frame 2j's); row 2j-1: eye frame 2j-1's.
+        const WeightRecord& last = records[n % 2 == 0 ? n / 2 * 3 + 1 : (n + 1) / 2 * 3 - 1];
+        EXPECT_EQ((*rows)[n].frame, std::int64_t(last.frame)) << n;
+        EXPECT_NEAR((*rows)[n].time, double(n) / 60, 1e-3);
         for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
-            EXPECT_TRUE(std::isfinite(records[i].weights[k]));
-            EXPECT_NEAR((*rows)[i].weights[k], records[i].weights[k], 1e-4) << "frame " << i << " shape " << k;
+            EXPECT_NEAR((*rows)[n].weights[k], last.weights[k], 1e-4) << "row " << n << " shape " << k;
         }
     }
     // Different frames give different weights: the model really ran on them.
     EXPECT_NE(records.front().weights, records.back().weights);
     ASSERT_EQ(summary->sinks.size(), 3u);
+    EXPECT_EQ(summary->sinks[1].written, records.size());
     EXPECT_EQ(summary->sinks[2].written, std::uint64_t(kMouthFrames)); // the video
     EXPECT_TRUE(std::filesystem::file_size(dir_ / "v.avi") > 0);
     EXPECT_EQ(summary->inference.count, std::uint64_t(kMouthFrames));
@@ -147,8 +181,9 @@ TEST_F(LivePipelineTest, ABlockedSinkDropsAndInferenceGoesOn) {
     EXPECT_EQ(summary->mouth.processed, std::uint64_t(kMouthFrames));
     ASSERT_EQ(summary->sinks.size(), 1u);
     // The first record is in the sink, two wait in the queue, and the rest were dropped.
-    EXPECT_EQ(summary->sinks[0].written + summary->sinks[0].dropped, std::uint64_t(kMouthFrames));
-    EXPECT_GE(summary->sinks[0].dropped, std::uint64_t(kMouthFrames - 3));
+    EXPECT_EQ(summary->records, summary->mouth.processed + summary->eye.processed);
+    EXPECT_EQ(summary->sinks[0].written + summary->sinks[0].dropped, summary->records);
+    EXPECT_GE(summary->sinks[0].dropped, summary->records - 3);
     EXPECT_EQ(log->seen().size(), summary->sinks[0].written);
     EXPECT_TRUE(summary->endToEndSent);
 }
@@ -172,7 +207,9 @@ TEST_F(LivePipelineTest, ErrorAgainstKnownTruth) {
     auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
     ASSERT_TRUE(summary) << summary.error().message;
     ASSERT_TRUE(summary->error);
-    const std::vector<WeightRecord> records = log->seen();
+    // Scored at each mouth frame, with the weights its record carried.
+    std::vector<WeightRecord> records = log->seen();
+    std::erase_if(records, [](const WeightRecord& r) { return r.part != WeightPart::Mouth; });
     ASSERT_EQ(records.size(), 6u);
     EXPECT_EQ(summary->error->frames, records.size());
     double sum = 0;
@@ -191,7 +228,8 @@ TEST_F(LivePipelineTest, ErrorAgainstKnownTruth) {
     }
 }
 
-// The output filter (smoothing, remap) changes what the sinks get; the gate controls reach the model.
+// The output filter (smoothing, remap) changes what the sinks get, each part on its own camera's frame times;
+// the gate controls reach the model.
 TEST_F(LivePipelineTest, FilterAndGateControls) {
     auto sources = replay();
     ASSERT_TRUE(sources);
@@ -201,9 +239,12 @@ TEST_F(LivePipelineTest, FilterAndGateControls) {
     PipelineOptions o = options();
     o.video.path = dir_ / "v.avi"; // the host-weights render path
     bool sawSmoothing = false;
-    o.filter = [&sawSmoothing](RigWeights& w, double, bool smoothing) {
+    std::vector<double> mouthTimes, eyeTimes;
+    o.filter = [&](RigWeights& w, double t, bool smoothing, WeightPart part) {
         sawSmoothing = sawSmoothing || smoothing;
-        w[0] = 0.75f;
+        (part == WeightPart::Mouth ? mouthTimes : eyeTimes).push_back(t);
+        w[0] = 0.75f;  // the mouth's part: kept from mouth records only
+        w[50] = 0.25f; // the eye's
     };
     // beta far below zero: the gate says every mouth is neutral and damps the mouth weights to 0.
     Controls controls({.alpha = 1.0f, .beta = -1e4f}, /*smoothing=*/true);
@@ -211,8 +252,24 @@ TEST_F(LivePipelineTest, FilterAndGateControls) {
     auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_TRUE(sawSmoothing);
-    for (const WeightRecord& r : log->seen()) {
+    ASSERT_EQ(mouthTimes.size(), summary->mouth.processed);
+    ASSERT_EQ(eyeTimes.size(), summary->eye.processed);
+    for (std::size_t i = 0; i < mouthTimes.size(); ++i) {
+        EXPECT_NEAR(mouthTimes[i], double(i) / 30, 1e-6);
+    }
+    for (std::size_t i = 0; i < eyeTimes.size(); ++i) {
+        EXPECT_NEAR(eyeTimes[i], double(i) / 60, 1e-6);
+    }
+    const std::vector<WeightRecord> records = log->seen();
+    ASSERT_GT(records.size(), 2u);
+    // The first record is eye frame 0's, before any mouth frame ran: the mouth's part is the rest face.
+    EXPECT_EQ(records[0].part, WeightPart::Eye);
+    EXPECT_FLOAT_EQ(records[0].weights[0], 0.0f);
+    EXPECT_TRUE(records[0].neutral);
+    for (std::size_t n = 1; n < records.size(); ++n) {
+        const WeightRecord& r = records[n];
         EXPECT_FLOAT_EQ(r.weights[0], 0.75f);
+        EXPECT_FLOAT_EQ(r.weights[50], 0.25f);
         EXPECT_TRUE(r.neutral);
         for (std::size_t i = 1; i < rig::kLowerFaceCount; ++i) {
             EXPECT_NEAR(r.weights[i], 0.0f, 1e-6f) << i;

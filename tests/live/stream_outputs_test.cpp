@@ -50,14 +50,16 @@ TEST_F(LiveStreamTest, RawUdpCarriesTheRemappedWeights) {
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_TRUE(summary->endToEndSent);
     EXPECT_EQ(summary->endToEnd.count, summary->mouth.processed);
+    EXPECT_EQ(summary->eyeEndToEnd.count, summary->eye.processed);
 
     auto rows = testing::readWeightRows((dir / "w.csv"));
     ASSERT_TRUE(rows);
-    ASSERT_EQ(rows->size(), summary->mouth.processed);
-    // The listener keeps the newest packet: the last frame's weights, as the CSV has them.
+    ASSERT_EQ(rows->size(), summary->eye.processed); // a row per instant: every eye frame's time
+    // A packet per frame run of either camera; the listener keeps the newest: the last frame's weights, as the
+    // CSV has them.
     std::optional<stream::RawFrame> last = listener->wait(std::chrono::milliseconds(2000));
     ASSERT_TRUE(last);
-    EXPECT_EQ(listener->stats().accepted, summary->mouth.processed);
+    EXPECT_EQ(listener->stats().accepted, summary->mouth.processed + summary->eye.processed);
     const std::size_t jaw = *rig::indexOf("jawOpen");
     for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
         EXPECT_NEAR(last->weights[k], std::clamp(rows->back().weights[k], 0.0f, 1.0f), 1e-4) << k;

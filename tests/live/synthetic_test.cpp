@@ -45,19 +45,26 @@ TEST_F(LiveSyntheticTest, SyntheticUserToCsvWithErrorAgainstTruth) {
     EXPECT_EQ(summary->eye.arrived, 19u);
     auto rows = testing::readWeightRows((dir / "w.csv"));
     ASSERT_TRUE(rows) << rows.error().message;
-    ASSERT_EQ(rows->size(), summary->mouth.processed);
+    ASSERT_EQ(rows->size(), summary->eye.processed); // a row per instant: every eye frame's time
     ASSERT_TRUE(summary->error);
-    EXPECT_EQ(summary->error->frames, rows->size());
-    // The error is the mean absolute difference between the CSV and the truth at each row's time.
+    EXPECT_EQ(summary->error->frames, summary->mouth.processed);
+    // The error is the mean absolute difference between the CSV and the truth at each mouth frame's time (every
+    // other row's), where the row holds the weights after that mouth frame.
     double sum = 0;
+    std::size_t scored = 0;
     for (const testing::WeightRow& f : *rows) {
+        if (std::llround(f.time * 60) % 2 != 0) {
+            continue;
+        }
+        ++scored;
         const auto truth = sources->truth(std::int64_t(std::llround(f.time * 1e9)));
         ASSERT_TRUE(truth);
         for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
             sum += std::abs(double(f.weights[k]) - double((*truth)[k]));
         }
     }
-    EXPECT_NEAR(summary->error->overall, sum / double(rows->size() * rig::kShapeCount), 1e-3);
+    EXPECT_EQ(scored, summary->mouth.processed);
+    EXPECT_NEAR(summary->error->overall, sum / double(scored * rig::kShapeCount), 1e-3);
     ASSERT_EQ(summary->sinks.size(), 2u);
     EXPECT_EQ(summary->sinks[1].written, summary->mouth.processed); // video frames
 }
