@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 namespace vkface::live {
 
@@ -19,6 +20,8 @@ struct VideoFrame {
 // The avatar (RGB or gray) with the camera frame (any capture format) to its right, scaled to the avatar's
 // height (nearest pixel).
 renderer::Image sideBySide(const renderer::Image& avatar, const capture::Frame& camera);
+// The same into `out`, reusing its storage.
+void sideBySide(const renderer::Image& avatar, const capture::Frame& camera, renderer::Image& out);
 
 class VideoOutput {
 public:
@@ -34,6 +37,7 @@ private:
     std::filesystem::path path_;
     double fps_;
     std::optional<renderer::VideoWriter> writer_;
+    renderer::Image composed_; // the frame beside the camera, its storage kept from frame to frame
 };
 
 } // namespace vkface::live
