@@ -24,6 +24,11 @@ void LatestFrame::put(capture::Frame& frame) {
     ready_.notify_one();
 }
 
+bool LatestFrame::waiting() const {
+    std::lock_guard lock(mutex_);
+    return full_;
+}
+
 void LatestFrame::close() {
     {
         std::lock_guard lock(mutex_);

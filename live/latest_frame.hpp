@@ -50,6 +50,8 @@ public:
     // (the eye frame goes with whatever mouth frame inference runs).
     bool takeIfNew(ArrivedFrame& out);
 
+    // Whether a frame is in the slot, not yet taken.
+    bool waiting() const;
     MailboxCounts counts() const;
     // Starts the counts afresh (after the pipeline's warm-up) and empties the slot.
     void resetCounts();

@@ -1,6 +1,7 @@
 #include "live/pipeline.hpp"
 
 #include "live/pipeline_run.hpp"
+#include "live/thread_priority.hpp"
 
 #include <fmt/format.h>
 
@@ -10,6 +11,15 @@
 namespace vkface::live {
 
 using capture::SourceEvent;
+
+namespace {
+
+constexpr int kVideoNiceSteps = 5; // CFS: about a third of a normal thread's share when the cores are contended
+// The longest the render waits for inference, in mouth frame periods: it still draws when inference alone
+// fills the device.
+constexpr double kRenderMaxWaitPeriods = 2;
+
+} // namespace
 
 PipelineRun::PipelineRun(LiveSources& sources, const PipelineOptions& options, Controls& controls,
                          const std::atomic<bool>& stop)
@@ -92,8 +102,17 @@ Result<void> PipelineRun::start(std::vector<std::unique_ptr<WeightSink>> sinks) 
     if (rendering) {
         video_ = std::make_unique<VideoOutput>(options_.video.path, options_.video.fps);
         VideoOutput* v = video_.get();
+        // Composing and encoding the video is the largest CPU work outside the device's: it yields the cores to
+        // inference and the device's own threads when they are short (a frame it cannot keep up with is dropped).
         videoQueue_ = std::make_unique<SinkQueue<VideoFrame>>(
-            "video " + options_.video.path.string(), options_.sinkQueue, [v](VideoFrame& f) { return v->write(f); },
+            "video " + options_.video.path.string(), options_.sinkQueue,
+            [v, lowered = false](VideoFrame& f) mutable {
+                if (!lowered) {
+                    lowerThreadPriority(kVideoNiceSteps);
+                    lowered = true;
+                }
+                return v->write(f);
+            },
             [v] { return v->close(); });
     }
     blankEye_.reshape(320, 240, capture::PixelFormat::Gray8);
@@ -165,6 +184,14 @@ void PipelineRun::renderLoop() {
     for (;;) {
         std::optional<RenderJob> job = renderJobs_.take(std::chrono::milliseconds(100));
         if (job) {
+            // Inference first (inference_first.hpp); a newer job that came meanwhile replaces this one.
+            const auto maxWait =
+                std::chrono::nanoseconds(std::int64_t(kRenderMaxWaitPeriods * 1e9 / options_.mouthFps));
+            turns_.awaitTurn(maxWait, [this] { return mouthSlot_.waiting() || eyeSlot_.waiting(); });
+            if (std::optional<RenderJob> newer = renderJobs_.take(std::chrono::milliseconds(0))) {
+                job = std::move(newer);
+                ++renderReplaced_;
+            }
             if (Result<void> drawn = render(*job); !drawn) {
                 fail(std::move(drawn).error());
             }

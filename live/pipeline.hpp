@@ -11,11 +11,13 @@
 //
 // Per frame of either camera, its step's part of the weights (copied to the host inside the step) makes a
 // record of all 57 for the sinks (weight_output.hpp; CSV, OSC, UDP: each on its own thread, with a bounded
-// queue that drops), so the eye's weights leave at the eye's rate. Per mouth frame, a render job (the head's rotation,
-// the host's copy of the weights when smoothing or a remap changed them, the camera image for the video) goes to the
-// render thread (the calling thread, which also runs the window and the status line) through a mailbox where the newest
-// job wins: the avatar is drawn from the model's weight buffer in place, and inference never waits for it. The rendered
-// frame goes to the video sink's queue.
+// queue that drops), so the eye's weights leave at the eye's rate. Per mouth frame, a render job (the head's
+// rotation, the host's copy of the weights when smoothing or a remap changed them, the camera image for the
+// video) goes to the render thread (the calling thread, which also runs the window and the status line)
+// through a mailbox where the newest job wins: the avatar is drawn from the model's weight buffer in place,
+// and inference never waits for it: the render takes its turn on the device after inference's steps
+// (inference_first.hpp). The rendered frame goes to the video sink's queue, whose thread runs at a lower CPU
+// priority.
 //
 // With unpaced sources (--fast) every frame is read in turn on the calling thread: the eye frames captured up
 // to each mouth frame, each through the eye step, the IMU samples, then the mouth frame, rendered before the
@@ -125,13 +127,15 @@ struct RunSummary {
     unsigned cores = 0;
     StreamFigures mouth, eye;
     std::uint64_t imuSamples = 0;
-    LatencySummary wait;                // arrival to inference start
-    LatencySummary inference;           // the mouth step: its frame's upload, preprocessing, networks, gate
-    LatencySummary eyeStep;             // the eye step likewise
-    LatencySummary readback;            // the weights to the host
-    LatencySummary render;              // the avatar, with its readback (on the render thread)
-    std::uint64_t renderSuperseded = 0; // render jobs replaced by a newer one before the renderer took them
-    LatencySummary toSinks;             // arrival to the weights offered to the sinks
+    LatencySummary wait;                 // arrival to inference start
+    LatencySummary inference;            // the mouth step: its frame's upload, preprocessing, networks, gate
+    LatencySummary eyeStep;              // the eye step likewise
+    LatencySummary readback;             // the weights to the host
+    LatencySummary render;               // the avatar, with its readback (on the render thread)
+    std::uint64_t renderSuperseded = 0;  // render jobs replaced by a newer one before the renderer took them
+    std::uint64_t renderYields = 0;      // renders that waited for inference's steps first (inference_first.hpp)
+    std::uint64_t renderYieldLimits = 0; // of those, renders that went ahead after the longest wait
+    LatencySummary toSinks;              // arrival to the weights offered to the sinks
     LatencySummary endToEnd;    // a mouth frame's arrival to its weights sent (sinks that send), else to the sinks
     LatencySummary eyeEndToEnd; // an eye frame's likewise
     bool endToEndSent = false;

@@ -106,7 +106,9 @@ RunSummary PipelineRun::summarize() {
     s.eyeStep = eyeStep_.summary();
     s.readback = readback_.summary();
     s.render = render_.summary();
-    s.renderSuperseded = renderJobs_.superseded();
+    s.renderSuperseded = renderJobs_.superseded() + renderReplaced_;
+    s.renderYields = turns_.waits();
+    s.renderYieldLimits = turns_.timeouts();
     s.toSinks = toSinks_.summary();
     // The sinks drain first: the records still queued add their latencies when they are sent.
     for (Sink& sink : sinks_) {

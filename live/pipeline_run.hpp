@@ -7,6 +7,7 @@
 #include "live/camera_threads.hpp"
 #include "live/device_stage.hpp"
 #include "live/head_tracker.hpp"
+#include "live/inference_first.hpp"
 #include "live/latest_frame.hpp"
 #include "live/newest.hpp"
 #include "live/pipeline.hpp"
@@ -97,6 +98,8 @@ private:
     capture::Frame blankEye_;
     CameraHistory mouthHistory_, eyeHistory_; // configured with the model (they need its k)
     Newest<RenderJob> renderJobs_;
+    InferenceFirst turns_;             // the render's turns on the device come after inference's
+    std::uint64_t renderReplaced_ = 0; // jobs replaced by a newer one while the render waited its turn
 
     struct Sink {
         std::unique_ptr<WeightSink> sink;

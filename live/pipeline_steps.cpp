@@ -97,6 +97,7 @@ Result<bool> PipelineRun::mouthFrame(const ArrivedFrame& mouth, bool renderNow) 
     std::vector<float> weights;
     float logit = 0;
     std::int64_t t0 = 0, t1 = 0, t2 = 0;
+    std::optional<InferenceFirst::Step> turn(std::in_place, turns_); // ahead of the render, until the step is done
     VKFACE_ASSIGN(const bool ran, onDevice(PipelineStage::Mouth, processed_, [&]() -> Result<void> {
                       if (!stage_->fitsMouth(frame)) {
                           return {};
@@ -117,6 +118,7 @@ Result<bool> PipelineRun::mouthFrame(const ArrivedFrame& mouth, bool renderNow) 
                       t2 = clock_.nowNs();
                       return {};
                   }));
+    turn.reset();
     if (!ran) {
         return true; // this frame is lost with the device; the next one runs on lavapipe
     }
@@ -170,6 +172,7 @@ Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
     bool fits = false;
     std::int64_t t0 = 0, t1 = 0;
     std::array<float, 7> weights{};
+    std::optional<InferenceFirst::Step> turn(std::in_place, turns_);
     VKFACE_ASSIGN(const bool ran, onDevice(PipelineStage::Eye, eyeProcessed_, [&]() -> Result<void> {
                       if (!stage_->fitsEye(eye.frame)) {
                           return {};
@@ -186,6 +189,7 @@ Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
                       t1 = clock_.nowNs();
                       return {};
                   }));
+    turn.reset();
     if (!ran) {
         return {};
     }

@@ -73,7 +73,11 @@ std::string formatSummary(const RunSummary& s) {
     text += "  mouth step (upload, preprocessing, networks, gate) " + latency(s.inference) + "\n";
     text += "  weights to the host     " + latency(s.readback) + "\n";
     text += "  avatar render           " + latency(s.render) +
-            (s.renderSuperseded > 0 ? fmt::format(", {} superseded by a newer frame", s.renderSuperseded) : "") + "\n";
+            (s.renderSuperseded > 0 ? fmt::format(", {} superseded by a newer frame", s.renderSuperseded) : "") +
+            (s.renderYields > 0
+                 ? fmt::format("; waited for inference {} times ({} at the limit)", s.renderYields, s.renderYieldLimits)
+                 : "") +
+            "\n";
     text += fmt::format("  end to end, arrival to {} {}\n", s.endToEndSent ? "weights sent" : "weights at the sinks",
                         latency(s.endToEnd));
     text += "latency per eye frame:\n";
@@ -113,6 +117,8 @@ std::string summaryJson(const RunSummary& s) {
                     {"readback", latencyJson(s.readback)},
                     {"render", latencyJson(s.render)},
                     {"render_superseded", s.renderSuperseded},
+                    {"render_yields", s.renderYields},
+                    {"render_yield_limits", s.renderYieldLimits},
                     {"to_sinks", latencyJson(s.toSinks)},
                     {"end_to_end", latencyJson(s.endToEnd)},
                     {"eye_end_to_end", latencyJson(s.eyeEndToEnd)},
