@@ -12,7 +12,13 @@ endif()
 if(TARGET vkface_synth)
     list(APPEND libs vkface_synth)
 endif()
-vkface_test_binary(live_tests SOURCES ${sources} session_fixture.cpp LIBS ${libs})
+set(env)
+if(TARGET vkface_stream)
+    # stream_outputs_test runs liblo's oscdump (Debian liblo-tools), as tests/stream does.
+    find_program(VKFACE_OSCDUMP oscdump REQUIRED)
+    set(env ENVIRONMENT VKFACE_OSCDUMP=${VKFACE_OSCDUMP})
+endif()
+vkface_test_binary(live_tests SOURCES ${sources} session_fixture.cpp LIBS ${libs} ${env})
 
 # The window needs a display: ctest runs this binary under xvfb-run, with a virtual X server of its own.
 find_program(XVFB_RUN xvfb-run REQUIRED)

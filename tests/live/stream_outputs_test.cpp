@@ -1,16 +1,19 @@
 // The network outputs through stream/: the raw weights packet reaches a listener with the weights the other
-// sinks got, and the remap reaches both the sinks and the network.
+// sinks got, the remap reaches both the sinks and the network, and liblo's oscdump receives the OSC stream
+// with the eye's weights at the eye camera's rate.
 #include "live/device_fallback.hpp"
 #include "live/pipeline.hpp"
 #include "live/stream_sinks.hpp"
 #include "stream/raw_udp.hpp"
 #include "tests/live/session_fixture.hpp"
+#include "tests/stream/osc_dump.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <mutex>
 
 namespace vkface::live {
 namespace {
@@ -67,6 +70,79 @@ TEST_F(LiveStreamTest, RawUdpCarriesTheRemappedWeights) {
     for (const testing::WeightRow& f : *rows) {
         EXPECT_TRUE(f.weights[jaw] == 0.0f || f.weights[jaw] == 1.0f) << f.weights[jaw];
     }
+}
+
+// Keeps every record, in order, for the test to compare with what oscdump printed.
+class RecordingSink final : public WeightSink {
+public:
+    explicit RecordingSink(std::shared_ptr<std::vector<WeightRecord>> records)
+        : records_(std::move(records)) {}
+    std::string name() const override { return "recording"; }
+    Result<void> write(const WeightRecord& r) override {
+        records_->push_back(r);
+        return {};
+    }
+
+private:
+    std::shared_ptr<std::vector<WeightRecord>> records_;
+};
+
+// The Babble form through the pipeline to oscdump: a message per record for each address, so the eye's lids
+// arrive once per eye frame run (twice per mouth frame) with the eye step's values, and the jaw with each
+// record too, changing only at mouth frames. All other shapes are switched off by the mapping file, so that the
+// burst of a fast replay stays far below what a loopback socket buffers.
+TEST_F(LiveStreamTest, OscdumpReceivesTheEyeAtItsOwnRate) {
+    testing::TempDir dir;
+    testing::recordLiveSession(dir / "session");
+    auto sources = openReplaySources(dir / "session", /*fast=*/true);
+    ASSERT_TRUE(sources) << sources.error().message;
+    {
+        std::ofstream mapping(dir / "mapping.json");
+        mapping << R"({"shapes": {)";
+        bool first = true;
+        for (const rig::Blendshape& shape : rig::shapes()) {
+            if (shape.name != "jawOpen" && shape.name != "eyeBlinkLeft") {
+                mapping << (first ? "" : ", ") << '"' << shape.name << "\": null";
+                first = false;
+            }
+        }
+        mapping << "}}";
+    }
+    testing::OscDump dump(dir / "oscdump.txt");
+    ASSERT_TRUE(dump.running()) << dump.text();
+    std::vector<std::unique_ptr<WeightSink>> sinks;
+    StreamOutputs outputs;
+    outputs.babble = "127.0.0.1:" + std::to_string(dump.port());
+    outputs.oscMapping = (dir / "mapping.json").string();
+    ASSERT_TRUE(addStreamSinks(outputs, sinks));
+    auto records = std::make_shared<std::vector<WeightRecord>>();
+    sinks.push_back(std::make_unique<RecordingSink>(records));
+    Controls controls;
+    std::atomic<bool> stop{false};
+    auto summary = runPipeline(*sources, std::move(sinks), testing::livePipelineOptions(), controls, stop);
+    ASSERT_TRUE(summary) << summary.error().message;
+    ASSERT_TRUE(dump.sync("/vkface/end"));
+
+    ASSERT_EQ(records->size(), summary->mouth.processed + summary->eye.processed);
+    const std::vector<float> lid = dump.series("/LeftEyeLid");
+    const std::vector<float> jaw = dump.series("/jawOpen");
+    ASSERT_EQ(lid.size(), records->size()) << dump.text();
+    ASSERT_EQ(jaw.size(), records->size());
+    std::size_t addresses = 0;
+    for (const auto& [address, value] : dump.values()) {
+        addresses += address.starts_with("/vkface/") ? 0 : 1; // the markers of OscDump's own syncs
+    }
+    EXPECT_EQ(addresses, 2u) << dump.text();
+    const std::size_t blink = *rig::indexOf("eyeBlinkLeft"), jawOpen = *rig::indexOf("jawOpen");
+    std::size_t eyeRecords = 0;
+    for (std::size_t i = 0; i < records->size(); ++i) {
+        const WeightRecord& r = (*records)[i];
+        EXPECT_NEAR(lid[i], 1.0f - r.weights[blink], 1e-6) << i; // oscdump prints 6 decimals
+        EXPECT_NEAR(jaw[i], r.weights[jawOpen], 1e-6) << i;
+        eyeRecords += r.part == WeightPart::Eye;
+    }
+    EXPECT_EQ(eyeRecords, summary->eye.processed);
+    EXPECT_EQ(summary->eye.processed, 2 * summary->mouth.processed - 1);
 }
 
 TEST_F(LiveStreamTest, BadEndpointsAreClearErrors) {
