@@ -254,6 +254,7 @@ Result<void> PipelineRun::runPaced() {
         eyeSlot_.resetCounts();
     }
     if (warm && !sourcesOver) {
+        markRunning();
         std::thread mouthInference([this] { mouthLoop(); });
         std::thread eyeInference;
         if (sources_.eye) {
@@ -350,6 +351,7 @@ Result<void> PipelineRun::runUnpaced() {
         if (!warm) {
             VKFACE_TRY(warmUp(mouth.frame, haveEye ? lastEye : blankEye_));
             warm = true;
+            markRunning();
             mouth.arrivalNs = clock_.nowNs(); // the frame runs again now, as the first one
         }
         for (const ArrivedFrame& eye : eyes) {
@@ -367,6 +369,11 @@ Result<void> PipelineRun::runUnpaced() {
         return *error_;
     }
     return {};
+}
+
+void PipelineRun::markRunning() {
+    runWallNs_ = capture::monotonicNs();
+    runCpu_ = processCpuSeconds();
 }
 
 Result<RunSummary> PipelineRun::run(std::vector<std::unique_ptr<WeightSink>> sinks) {

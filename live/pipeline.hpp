@@ -106,7 +106,7 @@ struct StreamFigures {
     std::uint64_t mismatched = 0; // of another size or format than the model was made for
     std::uint64_t restarts = 0;   // times the ring of past frames started afresh after a gap
     capture::SourceStats source;  // the source's own counts: frames lost by the camera, gaps, reconnects
-    double fps = 0;               // processed per second of the run
+    double fps = 0;               // processed per second after the warm-up (RunSummary::runSeconds)
 };
 
 struct SinkFigures {
@@ -123,7 +123,11 @@ struct RunSummary {
     double wallSeconds = 0;
     double sourceSeconds = 0; // capture time from the first processed mouth frame to the last
     double cpuSeconds = 0;
-    double cpuShare = 0; // of the machine: cpuSeconds / (wallSeconds x cores)
+    // From the end of the warm-up (the networks' pipelines made and their commands recorded, seconds of CPU on
+    // lavapipe) to the end: what the streams' rates and the CPU share are taken over.
+    double runSeconds = 0;
+    double runCpuSeconds = 0;
+    double cpuShare = 0; // of the machine while running: runCpuSeconds / (runSeconds x cores)
     unsigned cores = 0;
     StreamFigures mouth, eye;
     std::uint64_t imuSamples = 0;

@@ -69,7 +69,11 @@ RunSummary PipelineRun::summarize() {
     s.sourceSeconds = firstTimeNs_ ? double(lastTimeNs_ - *firstTimeNs_) * 1e-9 : 0.0;
     s.cpuSeconds = processCpuSeconds() - startCpu_;
     s.cores = std::max(1u, std::thread::hardware_concurrency());
-    s.cpuShare = s.wallSeconds > 0 ? s.cpuSeconds / (s.wallSeconds * s.cores) : 0.0;
+    if (runWallNs_ != 0) {
+        s.runSeconds = double(capture::monotonicNs() - runWallNs_) * 1e-9;
+        s.runCpuSeconds = processCpuSeconds() - runCpu_;
+    }
+    s.cpuShare = s.runSeconds > 0 ? s.runCpuSeconds / (s.runSeconds * s.cores) : 0.0;
 
     s.mouth.name = "mouth";
     s.mouth.present = true;
@@ -98,8 +102,8 @@ RunSummary PipelineRun::summarize() {
     if (sources_.eye) {
         s.eye.source = sources_.eye->stats();
     }
-    s.mouth.fps = s.wallSeconds > 0 ? double(s.mouth.processed) / s.wallSeconds : 0.0;
-    s.eye.fps = s.wallSeconds > 0 ? double(s.eye.processed) / s.wallSeconds : 0.0;
+    s.mouth.fps = s.runSeconds > 0 ? double(s.mouth.processed) / s.runSeconds : 0.0;
+    s.eye.fps = s.runSeconds > 0 ? double(s.eye.processed) / s.runSeconds : 0.0;
     s.imuSamples = head_.samples();
     s.wait = wait_.summary();
     s.inference = inference_.summary();

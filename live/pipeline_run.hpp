@@ -122,6 +122,9 @@ private:
     std::int64_t lastTimeNs_ = 0;
     std::int64_t startWallNs_ = 0;
     double startCpu_ = 0;
+    std::int64_t runWallNs_ = 0; // the end of the warm-up
+    double runCpu_ = 0;
+    void markRunning();
     std::int64_t nextStatusNs_ = 0;
     std::uint64_t statusProcessed_ = 0, statusEye_ = 0;
     std::int64_t statusWallNs_ = 0;

@@ -20,8 +20,8 @@ std::string stream(const StreamFigures& s, bool paced) {
     if (!s.present) {
         return fmt::format("  {:6} none (the eye network saw a blank frame)\n", s.name);
     }
-    std::string text =
-        fmt::format("  {:6} {} arrived, {} run ({:.1f} per second of the run)", s.name, s.arrived, s.processed, s.fps);
+    std::string text = fmt::format("  {:6} {} arrived, {} run ({:.1f} per second after the warm-up)", s.name, s.arrived,
+                                   s.processed, s.fps);
     if (paced) {
         text += fmt::format(", dropped {} ({} superseded by a newer frame, {} late)", s.superseded + s.late,
                             s.superseded, s.late);
@@ -90,7 +90,8 @@ std::string formatSummary(const RunSummary& s) {
                             sink.error ? "; FAILED: " + *sink.error : std::string());
     }
     text +=
-        fmt::format("cpu: {:.1f} s, {:.0f}% of the machine ({} cores)\n", s.cpuSeconds, 100.0 * s.cpuShare, s.cores);
+        fmt::format("cpu: {:.1f} s ({:.1f} s in the {:.1f} s after the warm-up: {:.0f}% of the machine, {} cores)\n",
+                    s.cpuSeconds, s.runCpuSeconds, s.runSeconds, 100.0 * s.cpuShare, s.cores);
     if (s.error) {
         text += fmt::format("mean absolute error against the synthetic truth over {} frames: {}\n", s.error->frames,
                             describeError(*s.error));
@@ -107,6 +108,8 @@ std::string summaryJson(const RunSummary& s) {
     j["source_seconds"] = s.sourceSeconds;
     j["cpu_seconds"] = s.cpuSeconds;
     j["cpu_share"] = s.cpuShare;
+    j["run_seconds"] = s.runSeconds;
+    j["run_cpu_seconds"] = s.runCpuSeconds;
     j["cores"] = s.cores;
     j["mouth"] = streamJson(s.mouth);
     j["eye"] = streamJson(s.eye);

@@ -122,12 +122,13 @@ void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
                s.endToEnd.medianMs, s.endToEnd.p95Ms, s.endToEnd.medianMs <= 33.3 ? "met" : "NOT met",
                s.eyeEndToEnd.medianMs, s.eyeEndToEnd.p95Ms);
     fmt::print("  weights sent: {} records, {:.1f} per second (one per mouth or eye frame run)\n", s.records,
-               s.wallSeconds > 0 ? double(s.records) / s.wallSeconds : 0.0);
+               s.runSeconds > 0 ? double(s.records) / s.runSeconds : 0.0);
     fmt::print("  stages (median): mouth step {:.2f} ms, eye step {:.2f} ms, weights to the host {:.2f} ms, render "
                "{:.2f} ms (its own thread; {} frames superseded)\n",
                s.inference.medianMs, s.eyeStep.medianMs, s.readback.medianMs, s.render.medianMs, s.renderSuperseded);
-    fmt::print("  cpu: {:.0f}% of the machine ({} cores; the machine's other load is not excluded)\n", 100 * s.cpuShare,
-               s.cores);
+    fmt::print("  cpu: {:.0f}% of the machine after the warm-up ({:.1f} s in {:.1f} s, {} cores; the machine's other "
+               "load is not excluded)\n",
+               100 * s.cpuShare, s.runCpuSeconds, s.runSeconds, s.cores);
 }
 
 // --bench checks what it timed: every frame run of either camera made a record, which reached the CSV (a row per
