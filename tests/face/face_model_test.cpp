@@ -165,6 +165,11 @@ TEST_F(FaceModelSteps, SeparateStepsAndHistoryReset) {
         for (std::size_t i = 0; i < 57; ++i) {
             ASSERT_EQ(a.mouthOutput().weights[i], wa[i]) << "frame " << t << " weight " << i;
         }
+        // The eye step's own copy of its part, by either kind of step.
+        for (std::size_t i = 0; i < 7; ++i) {
+            ASSERT_EQ(b.eyeOutput()[i], wb[50 + i]) << "frame " << t << " eye weight " << i;
+            ASSERT_EQ(a.eyeOutput()[i], wa[50 + i]) << "frame " << t << " eye weight " << i;
+        }
         ASSERT_EQ(wa.size(), wb.size());
         for (std::size_t i = 0; i < wa.size(); ++i) {
             ASSERT_NEAR(wa[i], wb[i], 1e-6 * (1 + std::abs(wa[i]))) << "frame " << t << " weight " << i;
@@ -179,6 +184,9 @@ TEST_F(FaceModelSteps, SeparateStepsAndHistoryReset) {
     const auto after = b.readWeights().value();
     for (std::size_t i = 0; i < 50; ++i) {
         ASSERT_EQ(before[i], after[i]) << "mouth weight " << i << " changed by an eye step";
+    }
+    for (std::size_t i = 0; i < 7; ++i) {
+        ASSERT_EQ(b.eyeOutput()[i], after[50 + i]) << "eye weight " << i;
     }
     EXPECT_NE(std::vector<float>(before.begin() + 50, before.end()),
               std::vector<float>(after.begin() + 50, after.end()));
