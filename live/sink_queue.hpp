@@ -3,7 +3,8 @@
 // counted, never waited for. The first error a sink returns stops that sink (its later items are counted
 // as dropped) and is reported by finish().
 //
-// Thread-safe: offer() from one producer; finish() once, from the producer's thread.
+// Thread-safe: offer() from any thread (the pipeline offers from the mouth and eye threads, one at a time, so
+// that each sink gets the records in order: weight_output.hpp); finish() once, after the last offer.
 #pragma once
 
 #include "core/result.hpp"
