@@ -1,6 +1,7 @@
 #include "live/pipeline.hpp"
 
 #include "live/pipeline_run.hpp"
+#include "live/thread_priority.hpp"
 
 #include <fmt/format.h>
 
@@ -10,6 +11,15 @@
 namespace vkface::live {
 
 using capture::SourceEvent;
+
+namespace {
+
+constexpr int kVideoNiceSteps = 5; // CFS: about a third of a normal thread's share when the cores are contended
+// The longest the render waits for inference, in mouth frame periods: it still draws when inference alone
+// fills the device.
+constexpr double kRenderMaxWaitPeriods = 2;
+
+} // namespace
 
 PipelineRun::PipelineRun(LiveSources& sources, const PipelineOptions& options, Controls& controls,
                          const std::atomic<bool>& stop)
@@ -77,18 +87,32 @@ Result<void> PipelineRun::start(std::vector<std::unique_ptr<WeightSink>> sinks) 
             [this, raw](WeightRecord& r) -> Result<void> {
                 VKFACE_TRY(raw->write(r));
                 if (raw->sends()) {
-                    endToEnd_.add(clock_.nowNs() - r.arrivalNs);
+                    (r.part == WeightPart::Eye ? eyeEndToEnd_ : endToEnd_).add(clock_.nowNs() - r.arrivalNs);
                 }
                 return {};
             },
             [raw] { return raw->finish(); });
         sinks_.push_back({std::move(s), std::move(queue)});
     }
+    output_ = std::make_unique<WeightOutput>(options_.filter, [this](const WeightRecord& r) {
+        for (Sink& s : sinks_) {
+            s.queue->offer(r);
+        }
+    });
     if (rendering) {
         video_ = std::make_unique<VideoOutput>(options_.video.path, options_.video.fps);
         VideoOutput* v = video_.get();
+        // Composing and encoding the video is the largest CPU work outside the device's: it yields the cores to
+        // inference and the device's own threads when they are short (a frame it cannot keep up with is dropped).
         videoQueue_ = std::make_unique<SinkQueue<VideoFrame>>(
-            "video " + options_.video.path.string(), options_.sinkQueue, [v](VideoFrame& f) { return v->write(f); },
+            "video " + options_.video.path.string(), options_.sinkQueue,
+            [v, lowered = false](VideoFrame& f) mutable {
+                if (!lowered) {
+                    lowerThreadPriority(kVideoNiceSteps);
+                    lowered = true;
+                }
+                return v->write(f);
+            },
             [v] { return v->close(); });
     }
     blankEye_.reshape(320, 240, capture::PixelFormat::Gray8);
@@ -160,6 +184,14 @@ void PipelineRun::renderLoop() {
     for (;;) {
         std::optional<RenderJob> job = renderJobs_.take(std::chrono::milliseconds(100));
         if (job) {
+            // Inference first (inference_first.hpp); a newer job that came meanwhile replaces this one.
+            const auto maxWait =
+                std::chrono::nanoseconds(std::int64_t(kRenderMaxWaitPeriods * 1e9 / options_.mouthFps));
+            turns_.awaitTurn(maxWait, [this] { return mouthSlot_.waiting() || eyeSlot_.waiting(); });
+            if (std::optional<RenderJob> newer = renderJobs_.take(std::chrono::milliseconds(0))) {
+                job = std::move(newer);
+                ++renderReplaced_;
+            }
             if (Result<void> drawn = render(*job); !drawn) {
                 fail(std::move(drawn).error());
             }
@@ -222,6 +254,7 @@ Result<void> PipelineRun::runPaced() {
         eyeSlot_.resetCounts();
     }
     if (warm && !sourcesOver) {
+        markRunning();
         std::thread mouthInference([this] { mouthLoop(); });
         std::thread eyeInference;
         if (sources_.eye) {
@@ -318,6 +351,7 @@ Result<void> PipelineRun::runUnpaced() {
         if (!warm) {
             VKFACE_TRY(warmUp(mouth.frame, haveEye ? lastEye : blankEye_));
             warm = true;
+            markRunning();
             mouth.arrivalNs = clock_.nowNs(); // the frame runs again now, as the first one
         }
         for (const ArrivedFrame& eye : eyes) {
@@ -335,6 +369,11 @@ Result<void> PipelineRun::runUnpaced() {
         return *error_;
     }
     return {};
+}
+
+void PipelineRun::markRunning() {
+    runWallNs_ = capture::monotonicNs();
+    runCpu_ = processCpuSeconds();
 }
 
 Result<RunSummary> PipelineRun::run(std::vector<std::unique_ptr<WeightSink>> sinks) {

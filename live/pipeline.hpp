@@ -9,12 +9,15 @@
 // 50..56) per eye frame, both writing the one weight buffer on the device (submissions serialised by the
 // device's queue lock). The IMU thread feeds the orientation filter.
 //
-// Per mouth frame, the weights are read back for the sinks (CSV, OSC, UDP: each on its own thread, with a
-// bounded queue that drops), and a render job (the head's rotation, the host's copy of the weights when
-// smoothing or a remap changed them, the camera image for the video) goes to the render thread (the calling
-// thread, which also runs the window and the status line) through a mailbox where the newest job wins: the
-// avatar is drawn from the model's weight buffer in place, and inference never waits for it. The rendered
-// frame goes to the video sink's queue.
+// Per frame of either camera, its step's part of the weights (copied to the host inside the step) makes a
+// record of all 57 for the sinks (weight_output.hpp; CSV, OSC, UDP: each on its own thread, with a bounded
+// queue that drops), so the eye's weights leave at the eye's rate. Per mouth frame, a render job (the head's
+// rotation, the host's copy of the weights when smoothing or a remap changed them, the camera image for the
+// video) goes to the render thread (the calling thread, which also runs the window and the status line)
+// through a mailbox where the newest job wins: the avatar is drawn from the model's weight buffer in place,
+// and inference never waits for it: the render takes its turn on the device after inference's steps
+// (inference_first.hpp). The rendered frame goes to the video sink's queue, whose thread runs at a lower CPU
+// priority.
 //
 // With unpaced sources (--fast) every frame is read in turn on the calling thread: the eye frames captured up
 // to each mouth frame, each through the eye step, the IMU samples, then the mouth frame, rendered before the
@@ -48,8 +51,10 @@
 namespace vkface::live {
 
 // Smoothing and range remap of the weights, applied before the sinks and the renderer see them; `smoothing`
-// says whether the user has smoothing on. `timeSeconds` is the frame's capture time.
-using OutputFilter = std::function<void(RigWeights& weights, double timeSeconds, bool smoothing)>;
+// says whether the user has smoothing on. Called for each frame run with the part it brought (the rest of
+// `weights` is unused) and that frame's capture time, in seconds; each part's calls come in its frames' order,
+// so a filter with state keeps it per part.
+using OutputFilter = std::function<void(RigWeights& weights, double timeSeconds, bool smoothing, WeightPart part)>;
 
 struct RenderSpec {
     std::string avatar = "reference"; // or a .gltf/.glb file, retargeted from the rig
@@ -101,7 +106,7 @@ struct StreamFigures {
     std::uint64_t mismatched = 0; // of another size or format than the model was made for
     std::uint64_t restarts = 0;   // times the ring of past frames started afresh after a gap
     capture::SourceStats source;  // the source's own counts: frames lost by the camera, gaps, reconnects
-    double fps = 0;               // processed per second of the run
+    double fps = 0;               // processed per second after the warm-up (RunSummary::runSeconds)
 };
 
 struct SinkFigures {
@@ -118,19 +123,27 @@ struct RunSummary {
     double wallSeconds = 0;
     double sourceSeconds = 0; // capture time from the first processed mouth frame to the last
     double cpuSeconds = 0;
-    double cpuShare = 0; // of the machine: cpuSeconds / (wallSeconds x cores)
+    // From the end of the warm-up (the networks' pipelines made and their commands recorded, seconds of CPU on
+    // lavapipe) to the end: what the streams' rates and the CPU share are taken over.
+    double runSeconds = 0;
+    double runCpuSeconds = 0;
+    double cpuShare = 0; // of the machine while running: runCpuSeconds / (runSeconds x cores)
     unsigned cores = 0;
     StreamFigures mouth, eye;
     std::uint64_t imuSamples = 0;
-    LatencySummary wait;                // arrival to inference start
-    LatencySummary inference;           // the mouth step: its frame's upload, preprocessing, networks, gate
-    LatencySummary eyeStep;             // the eye step likewise
-    LatencySummary readback;            // the weights to the host
-    LatencySummary render;              // the avatar, with its readback (on the render thread)
-    std::uint64_t renderSuperseded = 0; // render jobs replaced by a newer one before the renderer took them
-    LatencySummary toSinks;             // arrival to the weights offered to the sinks
-    LatencySummary endToEnd;            // arrival to the weights sent (sinks that send), else to the sinks
+    LatencySummary wait;                 // arrival to inference start
+    LatencySummary inference;            // the mouth step: its frame's upload, preprocessing, networks, gate
+    LatencySummary eyeStep;              // the eye step likewise
+    LatencySummary readback;             // the weights to the host
+    LatencySummary render;               // the avatar, with its readback (on the render thread)
+    std::uint64_t renderSuperseded = 0;  // render jobs replaced by a newer one before the renderer took them
+    std::uint64_t renderYields = 0;      // renders that waited for inference's steps first (inference_first.hpp)
+    std::uint64_t renderYieldLimits = 0; // of those, renders that went ahead after the longest wait
+    LatencySummary toSinks;              // arrival to the weights offered to the sinks
+    LatencySummary endToEnd;    // a mouth frame's arrival to its weights sent (sinks that send), else to the sinks
+    LatencySummary eyeEndToEnd; // an eye frame's likewise
     bool endToEndSent = false;
+    std::uint64_t records = 0;         // weight records made (one per frame run of either camera)
     std::vector<SinkFigures> sinks;    // the weight sinks, then the video
     std::uint64_t windowFrames = 0;    // frames presented in the window
     std::optional<ErrorSummary> error; // against the source's truth

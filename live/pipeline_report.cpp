@@ -36,9 +36,10 @@ void PipelineRun::maybeStatus(bool force) {
     const LatencySummary eye = eyeStep_.recent();
     const LatencySummary render = render_.recent();
     const LatencySummary e2e = endToEnd_.recent();
-    line +=
-        fmt::format(" | mouth step {:.1f} ms, eye step {:.1f} ms, render {:.1f} ms, {} {:.1f} ms", infer.medianMs,
-                    eye.medianMs, render.medianMs, anySends_ ? "arrival to sent" : "arrival to sinks", e2e.medianMs);
+    const LatencySummary eyeE2e = eyeEndToEnd_.recent();
+    line += fmt::format(" | mouth step {:.1f} ms, eye step {:.1f} ms, render {:.1f} ms, {} {:.1f} ms (eye {:.1f} ms)",
+                        infer.medianMs, eye.medianMs, render.medianMs,
+                        anySends_ ? "arrival to sent" : "arrival to sinks", e2e.medianMs, eyeE2e.medianMs);
     std::uint64_t sinkDrops = 0;
     for (const Sink& s : sinks_) {
         sinkDrops += s.queue->counts().dropped;
@@ -68,7 +69,11 @@ RunSummary PipelineRun::summarize() {
     s.sourceSeconds = firstTimeNs_ ? double(lastTimeNs_ - *firstTimeNs_) * 1e-9 : 0.0;
     s.cpuSeconds = processCpuSeconds() - startCpu_;
     s.cores = std::max(1u, std::thread::hardware_concurrency());
-    s.cpuShare = s.wallSeconds > 0 ? s.cpuSeconds / (s.wallSeconds * s.cores) : 0.0;
+    if (runWallNs_ != 0) {
+        s.runSeconds = double(capture::monotonicNs() - runWallNs_) * 1e-9;
+        s.runCpuSeconds = processCpuSeconds() - runCpu_;
+    }
+    s.cpuShare = s.runSeconds > 0 ? s.runCpuSeconds / (s.runSeconds * s.cores) : 0.0;
 
     s.mouth.name = "mouth";
     s.mouth.present = true;
@@ -97,15 +102,17 @@ RunSummary PipelineRun::summarize() {
     if (sources_.eye) {
         s.eye.source = sources_.eye->stats();
     }
-    s.mouth.fps = s.wallSeconds > 0 ? double(s.mouth.processed) / s.wallSeconds : 0.0;
-    s.eye.fps = s.wallSeconds > 0 ? double(s.eye.processed) / s.wallSeconds : 0.0;
+    s.mouth.fps = s.runSeconds > 0 ? double(s.mouth.processed) / s.runSeconds : 0.0;
+    s.eye.fps = s.runSeconds > 0 ? double(s.eye.processed) / s.runSeconds : 0.0;
     s.imuSamples = head_.samples();
     s.wait = wait_.summary();
     s.inference = inference_.summary();
     s.eyeStep = eyeStep_.summary();
     s.readback = readback_.summary();
     s.render = render_.summary();
-    s.renderSuperseded = renderJobs_.superseded();
+    s.renderSuperseded = renderJobs_.superseded() + renderReplaced_;
+    s.renderYields = turns_.waits();
+    s.renderYieldLimits = turns_.timeouts();
     s.toSinks = toSinks_.summary();
     // The sinks drain first: the records still queued add their latencies when they are sent.
     for (Sink& sink : sinks_) {
@@ -115,6 +122,8 @@ RunSummary PipelineRun::summarize() {
                            finished ? std::nullopt : std::optional<std::string>(finished.error().message)});
     }
     s.endToEnd = endToEnd_.summary();
+    s.eyeEndToEnd = eyeEndToEnd_.summary();
+    s.records = output_ ? output_->records() : 0;
     s.endToEndSent = anySends_;
     if (videoQueue_) {
         const Result<void> finished = videoQueue_->finish();

@@ -7,12 +7,14 @@
 #include "live/camera_threads.hpp"
 #include "live/device_stage.hpp"
 #include "live/head_tracker.hpp"
+#include "live/inference_first.hpp"
 #include "live/latest_frame.hpp"
 #include "live/newest.hpp"
 #include "live/pipeline.hpp"
 #include "live/sink_queue.hpp"
 #include "live/stage_guard.hpp"
 #include "live/video_output.hpp"
+#include "live/weight_output.hpp"
 
 #include <atomic>
 #include <memory>
@@ -96,17 +98,20 @@ private:
     capture::Frame blankEye_;
     CameraHistory mouthHistory_, eyeHistory_; // configured with the model (they need its k)
     Newest<RenderJob> renderJobs_;
+    InferenceFirst turns_;             // the render's turns on the device come after inference's
+    std::uint64_t renderReplaced_ = 0; // jobs replaced by a newer one while the render waited its turn
 
     struct Sink {
         std::unique_ptr<WeightSink> sink;
         std::unique_ptr<SinkQueue<WeightRecord>> queue;
     };
     std::vector<Sink> sinks_;
+    std::unique_ptr<WeightOutput> output_; // the records of both cameras' steps, to sinks_
     std::unique_ptr<VideoOutput> video_;
     std::unique_ptr<SinkQueue<VideoFrame>> videoQueue_;
     bool anySends_ = false;
 
-    LatencySamples wait_, inference_, eyeStep_, readback_, render_, toSinks_, endToEnd_;
+    LatencySamples wait_, inference_, eyeStep_, readback_, render_, toSinks_, endToEnd_, eyeEndToEnd_;
     mutable std::mutex truthMutex_; // the mouth thread adds, the status line reads
     ErrorAccumulator truthError_;
     bool haveTruth_ = false;
@@ -117,6 +122,9 @@ private:
     std::int64_t lastTimeNs_ = 0;
     std::int64_t startWallNs_ = 0;
     double startCpu_ = 0;
+    std::int64_t runWallNs_ = 0; // the end of the warm-up
+    double runCpu_ = 0;
+    void markRunning();
     std::int64_t nextStatusNs_ = 0;
     std::uint64_t statusProcessed_ = 0, statusEye_ = 0;
     std::int64_t statusWallNs_ = 0;

@@ -20,8 +20,8 @@ std::string stream(const StreamFigures& s, bool paced) {
     if (!s.present) {
         return fmt::format("  {:6} none (the eye network saw a blank frame)\n", s.name);
     }
-    std::string text =
-        fmt::format("  {:6} {} arrived, {} run ({:.1f} per second of the run)", s.name, s.arrived, s.processed, s.fps);
+    std::string text = fmt::format("  {:6} {} arrived, {} run ({:.1f} per second after the warm-up)", s.name, s.arrived,
+                                   s.processed, s.fps);
     if (paced) {
         text += fmt::format(", dropped {} ({} superseded by a newer frame, {} late)", s.superseded + s.late,
                             s.superseded, s.late);
@@ -73,17 +73,25 @@ std::string formatSummary(const RunSummary& s) {
     text += "  mouth step (upload, preprocessing, networks, gate) " + latency(s.inference) + "\n";
     text += "  weights to the host     " + latency(s.readback) + "\n";
     text += "  avatar render           " + latency(s.render) +
-            (s.renderSuperseded > 0 ? fmt::format(", {} superseded by a newer frame", s.renderSuperseded) : "") + "\n";
+            (s.renderSuperseded > 0 ? fmt::format(", {} superseded by a newer frame", s.renderSuperseded) : "") +
+            (s.renderYields > 0
+                 ? fmt::format("; waited for inference {} times ({} at the limit)", s.renderYields, s.renderYieldLimits)
+                 : "") +
+            "\n";
+    text += fmt::format("  end to end, arrival to {} {}\n", s.endToEndSent ? "weights sent" : "weights at the sinks",
+                        latency(s.endToEnd));
     text += "latency per eye frame:\n";
     text += "  eye step (upload, preprocessing, network) " + latency(s.eyeStep) + "\n";
     text += fmt::format("  end to end, arrival to {} {}\n", s.endToEndSent ? "weights sent" : "weights at the sinks",
-                        latency(s.endToEnd));
+                        latency(s.eyeEndToEnd));
+    text += fmt::format("weights: {} records (one per frame run, mouth or eye)\n", s.records);
     for (const SinkFigures& sink : s.sinks) {
         text += fmt::format("  {}: {} written, {} dropped{}\n", sink.name, sink.written, sink.dropped,
                             sink.error ? "; FAILED: " + *sink.error : std::string());
     }
     text +=
-        fmt::format("cpu: {:.1f} s, {:.0f}% of the machine ({} cores)\n", s.cpuSeconds, 100.0 * s.cpuShare, s.cores);
+        fmt::format("cpu: {:.1f} s ({:.1f} s in the {:.1f} s after the warm-up: {:.0f}% of the machine, {} cores)\n",
+                    s.cpuSeconds, s.runCpuSeconds, s.runSeconds, 100.0 * s.cpuShare, s.cores);
     if (s.error) {
         text += fmt::format("mean absolute error against the synthetic truth over {} frames: {}\n", s.error->frames,
                             describeError(*s.error));
@@ -100,15 +108,25 @@ std::string summaryJson(const RunSummary& s) {
     j["source_seconds"] = s.sourceSeconds;
     j["cpu_seconds"] = s.cpuSeconds;
     j["cpu_share"] = s.cpuShare;
+    j["run_seconds"] = s.runSeconds;
+    j["run_cpu_seconds"] = s.runCpuSeconds;
     j["cores"] = s.cores;
     j["mouth"] = streamJson(s.mouth);
     j["eye"] = streamJson(s.eye);
     j["imu_samples"] = s.imuSamples;
-    j["latency"] = {{"wait", latencyJson(s.wait)},        {"inference", latencyJson(s.inference)},
-                    {"eye_step", latencyJson(s.eyeStep)}, {"readback", latencyJson(s.readback)},
-                    {"render", latencyJson(s.render)},    {"render_superseded", s.renderSuperseded},
-                    {"to_sinks", latencyJson(s.toSinks)}, {"end_to_end", latencyJson(s.endToEnd)},
+    j["latency"] = {{"wait", latencyJson(s.wait)},
+                    {"inference", latencyJson(s.inference)},
+                    {"eye_step", latencyJson(s.eyeStep)},
+                    {"readback", latencyJson(s.readback)},
+                    {"render", latencyJson(s.render)},
+                    {"render_superseded", s.renderSuperseded},
+                    {"render_yields", s.renderYields},
+                    {"render_yield_limits", s.renderYieldLimits},
+                    {"to_sinks", latencyJson(s.toSinks)},
+                    {"end_to_end", latencyJson(s.endToEnd)},
+                    {"eye_end_to_end", latencyJson(s.eyeEndToEnd)},
                     {"end_to_end_sent", s.endToEndSent}};
+    j["records"] = s.records;
     nlohmann::json sinks = nlohmann::json::array();
     for (const SinkFigures& sink : s.sinks) {
         sinks.push_back({{"name", sink.name},
