@@ -3,13 +3,20 @@
 // of every window whose maximum it is. The argmax is recomputed from the forward's input with the forward's
 // own rule (the first maximum in row-major window order wins; a NaN wins), so nothing is stored between the
 // passes; with windows no larger than the stride each input is in at most one window.
-// Bindings: 0 x (the forward's input), 1 dy, 2 dx (NCHW). Dispatch: x/y fold over C*H_IN*W_IN, z = batch.
+// TILED (windows that tile the input): one invocation per cell of the input's grid of stride-sized cells, which
+// finds its window's argmax once and writes the cell's gradients (zero past the windows, in floor mode).
+// RELU_INPUT: the gradient is also zero where x <= 0 (the ReLU before the pool, fused).
+// Bindings: 0 x (the forward's input), 1 dy, 2 dx (NCHW). Dispatch: x/y fold over C*H_IN*W_IN (TILED: over
+// C * ceil(H_IN / STRIDE_H) * ceil(W_IN / STRIDE_W) cells), z = batch.
 #include "training.h"
 #include "common.glsl"
 
 layout(local_size_x = VKFACE_WG_TRAIN) in;
 
 VKFACE_MAXPOOL2D_CONSTANTS(VKFACE_SPEC_DECLARE) // the forward pass's geometry (kernels/config.h)
+VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(VKFACE_SPEC_DECLARE) // kernels/training.h
+
+const uint CELLS_H = (H_IN + STRIDE_H - 1) / STRIDE_H, CELLS_W = (W_IN + STRIDE_W - 1) / STRIDE_W;
 
 layout(std430, binding = 0) readonly buffer Input { float x[]; };
 layout(std430, binding = 1) readonly buffer GradOut { float dy[]; };
@@ -41,9 +48,36 @@ uint argmaxOf(uint base, uint oy, uint ox) {
     return arg;
 }
 
+void tiledCell(uint i, uint n) {
+    const uint c = i / (CELLS_H * CELLS_W);
+    const uint cy = (i / CELLS_W) % CELLS_H, cx = i % CELLS_W;
+    const uint base = p.xOffset + n * p.xBatchStride + c * H_IN * W_IN;
+    const bool window = cy < H_OUT && cx < W_OUT;
+    // A cell past the windows (floor mode) reads window (0, 0) and writes zeros.
+    const uint arg = argmaxOf(base, window ? cy : 0, window ? cx : 0);
+    const float g = window ? dy[p.dyOffset + n * p.dyBatchStride + c * H_OUT * W_OUT + cy * W_OUT + cx] : 0.0;
+    const uint outBase = p.dxOffset + n * p.dxBatchStride + c * H_IN * W_IN;
+    for (uint kh = 0; kh < STRIDE_H; ++kh) {
+        for (uint kw = 0; kw < STRIDE_W; ++kw) {
+            const uint iy = cy * STRIDE_H + kh, ix = cx * STRIDE_W + kw;
+            if (iy < H_IN && ix < W_IN) {
+                const uint at = iy * W_IN + ix;
+                const bool passes = window && at == arg && (!RELU_INPUT || x[base + at] > 0.0);
+                dx[outBase + at] = passes ? g : 0.0;
+            }
+        }
+    }
+}
+
 void main() {
     const uint i = linearGroup() * VKFACE_WG_TRAIN + gl_LocalInvocationID.x;
     const uint n = gl_WorkGroupID.z;
+    if (TILED) {
+        if (i < CHANNELS * CELLS_H * CELLS_W && n < p.batch) {
+            tiledCell(i, n);
+        }
+        return;
+    }
     if (i >= CHANNELS * H_IN * W_IN || n >= p.batch) {
         return;
     }
@@ -68,6 +102,9 @@ void main() {
                 g += dy[gradBase + oy * W_OUT + ox];
             }
         }
+    }
+    if (RELU_INPUT && !(x[base + at] > 0.0)) {
+        g = 0.0;
     }
     dx[p.dxOffset + n * p.dxBatchStride + i] = g;
 }

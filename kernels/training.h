@@ -219,6 +219,14 @@ VKFACE_KERNEL_CONSTANTS(LossConstants, VKFACE_LOSS_CONSTANTS)
 VKFACE_KERNEL_CONSTANTS(ActivationBackwardConstants, VKFACE_ACTIVATION_BACKWARD_CONSTANTS)
 
 // maxpool2d_backward reads the forward pass's geometry: VKFACE_MAXPOOL2D_CONSTANTS (config.h).
+// and these (ids after the geometry's). TILED: windows that tile the input (kernel = stride, no padding or
+// dilation), one invocation per window writing its inputs' gradients, instead of one per input recomputing
+// the argmax of every window it lies in. RELU_INPUT: x is a ReLU's output and dx the gradient of that ReLU's
+// input (ActivationBackward's ReLU fused: zero where x <= 0).
+#define VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(X)                                                                         \
+    X(13, bool, TILED, false)                                                                                          \
+    X(14, bool, RELU_INPUT, false)
+VKFACE_KERNEL_CONSTANTS(MaxPool2dBackwardConstants, VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS)
 
 // A convolution's weight set packed on the device for conv2d.comp (conv2d_pack.comp): offsets of the source
 // weights and bias, and of the set's packed weights and bias, in floats from their bindings' starts.

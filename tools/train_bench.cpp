@@ -113,7 +113,7 @@ struct Scale {
     ops::Conv2dBackward op1, op2;
     ops::MaxPool2d poolOp;
     ops::MaxPool2dBackward poolBack;
-    ops::ActivationBackward relu1, relu2;
+    ops::ActivationBackward relu2; // conv1's ReLU's gradient is fused into the pool's
 };
 
 struct Tower {
@@ -158,18 +158,14 @@ Result<MouthStep> MouthStep::create(DeviceContext& device, const TrainBenchOptio
                       ops::Conv2dBackward::create(device, c1, "conv1", /*inputGradient=*/false));
         VKFACE_ASSIGN(ops::Conv2dBackward op2, ops::Conv2dBackward::create(device, c2, "conv2"));
         VKFACE_ASSIGN(ops::MaxPool2d poolOp, ops::MaxPool2d::create(device, pool, "pool"));
-        VKFACE_ASSIGN(ops::MaxPool2dBackward poolBack, ops::MaxPool2dBackward::create(device, pool, "pool"));
-        VKFACE_ASSIGN(ops::ActivationBackward relu1,
-                      ops::ActivationBackward::create(device, ops::ActivationKind::Relu,
-                                                      static_cast<std::uint32_t>(c1.outputShape(1).perItem()),
-                                                      "relu1"));
+        VKFACE_ASSIGN(ops::MaxPool2dBackward poolBack,
+                      ops::MaxPool2dBackward::create(device, pool, "pool", /*reluInput=*/true));
         VKFACE_ASSIGN(ops::ActivationBackward relu2,
                       ops::ActivationBackward::create(device, ops::ActivationKind::Relu,
                                                       static_cast<std::uint32_t>(c2.outputShape(1).perItem()),
                                                       "relu2"));
-        s.scales_.push_back(
-            std::make_unique<Scale>(Scale{c1, c2, pool, std::move(op1), std::move(op2), std::move(poolOp),
-                                          std::move(poolBack), std::move(relu1), std::move(relu2)}));
+        s.scales_.push_back(std::make_unique<Scale>(Scale{c1, c2, pool, std::move(op1), std::move(op2),
+                                                          std::move(poolOp), std::move(poolBack), std::move(relu2)}));
     }
     std::vector<Shape> towerShapes;
     for (std::size_t t = 0; t < 4; ++t) {
@@ -296,10 +292,6 @@ void MouthStep::record(Recorder& r, float rate) const {
     r.computeBarrier();
     for (const Tower& t : towers_) {
         t.scale->poolBack.record(r, t.a1.view(), t.gp1.view(), t.ga1.view());
-    }
-    r.computeBarrier();
-    for (const Tower& t : towers_) {
-        t.scale->relu1.record(r, t.a1.view(), t.ga1.view(), t.ga1.view());
     }
     r.computeBarrier();
     for (const Tower& t : towers_) {

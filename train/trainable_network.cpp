@@ -38,7 +38,7 @@ struct ScaleOps {
     std::vector<ops::Conv2dConfig> convs; // conv1, conv2, conv3 (as many as the tower has)
     ops::MaxPool2dConfig pool;
     std::vector<ops::Conv2dBackward> conv;
-    std::vector<ops::ActivationBackward> relu;
+    std::vector<ops::ActivationBackward> relu; // of conv2 on (conv1's ReLU is fused into the pool's gradient)
     std::optional<ops::MaxPool2d> poolOp;
     std::optional<ops::MaxPool2dBackward> poolBack;
 };
@@ -157,13 +157,15 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
             const std::string name = fmt::format("conv{}", layer);
             VKFACE_ASSIGN(ops::Conv2dBackward op,
                           ops::Conv2dBackward::create(device, conv, name, /*inputGradient=*/layer > 1));
-            VKFACE_ASSIGN(ops::ActivationBackward relu,
-                          ops::ActivationBackward::create(device, ops::ActivationKind::Relu,
-                                                          static_cast<std::uint32_t>(conv.outputShape(1).perItem()),
-                                                          name + " relu"));
+            if (layer > 1) {
+                VKFACE_ASSIGN(ops::ActivationBackward relu,
+                              ops::ActivationBackward::create(device, ops::ActivationKind::Relu,
+                                                              static_cast<std::uint32_t>(conv.outputShape(1).perItem()),
+                                                              name + " relu"));
+                s->relu.push_back(std::move(relu));
+            }
             s->convs.push_back(conv);
             s->conv.push_back(std::move(op));
-            s->relu.push_back(std::move(relu));
             h = conv.outHeight();
             w = conv.outWidth();
             if (layer == 1) {
@@ -175,7 +177,7 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
                                                .strideH = c.pool,
                                                .strideW = c.pool};
                 VKFACE_ASSIGN(s->poolOp, ops::MaxPool2d::create(device, s->pool, "pool"));
-                VKFACE_ASSIGN(s->poolBack, ops::MaxPool2dBackward::create(device, s->pool, "pool"));
+                VKFACE_ASSIGN(s->poolBack, ops::MaxPool2dBackward::create(device, s->pool, "pool", /*reluInput=*/true));
                 h = s->pool.outHeight();
                 w = s->pool.outWidth();
             }
@@ -331,7 +333,7 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
     for (std::size_t l = config_.convLayers; l-- > 1;) {
         // The last convolution's gradients are slices of one buffer, which the op binds whole: one tower at a time.
         for (const Tower& t : m.towers) {
-            t.scale->relu[l].record(r, t.a[l], t.ga[l], t.ga[l]);
+            t.scale->relu[l - 1].record(r, t.a[l], t.ga[l], t.ga[l]);
             if (l + 1 == config_.convLayers) {
                 r.computeBarrier();
             }
@@ -345,12 +347,9 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
         }
         r.computeBarrier();
     }
+    // The pool's gradient, with conv1's ReLU's.
     for (const Tower& t : m.towers) {
         t.scale->poolBack->record(r, t.a[0], t.gp, t.ga[0]);
-    }
-    r.computeBarrier();
-    for (const Tower& t : m.towers) {
-        t.scale->relu[0].record(r, t.a[0], t.ga[0], t.ga[0]);
     }
     r.computeBarrier();
     for (const Tower& t : m.towers) {
