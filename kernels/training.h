@@ -290,6 +290,32 @@ struct Conv2dWeightGradParams {
     X(18, bool, TEXEL_INPUT, false)
 VKFACE_KERNEL_CONSTANTS(Conv2dWeightGradConstants, VKFACE_CONV2D_WEIGHT_GRAD_CONSTANTS)
 
+// The fully connected layer's gradient products (fully_connected_backward.comp): rows x cols of C from a
+// reduction over k; offsets and strides in floats (whole vec4s) from the bindings' starts. A(r, k) is at
+// aOffset + r * aStride + k (A_KCONTIG) or aOffset + k * aStride + r; B[k][c] at bOffset + k * bStride + c;
+// C[r][c] at cOffset + r * cStride + c, added to with accumulate.
+struct FcBackwardParams {
+    uint rows;
+    uint cols;
+    uint k;
+    uint accumulate;
+    uint aOffset;
+    uint aStride;
+    uint bOffset;
+    uint bStride;
+    uint cOffset;
+    uint cStride;
+};
+#define VKFACE_FC_BACKWARD_ROWS 8  // R_BLOCK
+#define VKFACE_FC_BACKWARD_VEC4S 4 // C_VEC4: 16 columns
+#define VKFACE_FC_BACKWARD_WG 32
+#define VKFACE_FC_BACKWARD_CONSTANTS(X)                                                                                \
+    X(0, bool, A_KCONTIG, false)                                                                                       \
+    X(1, uint, R_BLOCK, VKFACE_FC_BACKWARD_ROWS)                                                                       \
+    X(2, uint, C_VEC4, VKFACE_FC_BACKWARD_VEC4S)                                                                       \
+    X(3, uint, WG_SIZE, VKFACE_FC_BACKWARD_WG)
+VKFACE_KERNEL_CONSTANTS(FcBackwardConstants, VKFACE_FC_BACKWARD_CONSTANTS)
+
 #define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
     X(0, uint, CHANNELS, 1)                                                                                            \
     X(1, uint, PLANE, 1)

@@ -66,8 +66,9 @@ TEST_P(FullyConnectedBackwardTest, ForwardAndGradientsMatchReference) {
     auto ty = testing::makePoisoned(device(), {t.batch, t.out, 1, 1});
     auto tdw = testing::makePoisoned(device(), {t.out, t.in, 1, 1});
     auto tdb = testing::makePoisoned(device(), {1, t.out, 1, 1});
-    // dx is the middle slice of a wider gradient, as a concatenation's input gradient is.
-    const std::uint32_t wide = t.in + 9;
+    // dx is the middle slice of a wider gradient, as a concatenation's input gradient is; in whole vec4s where
+    // the layer's width is (the direct kernel's shapes).
+    const std::uint32_t wide = t.in + (t.in % 4 == 0 ? 12 : 9);
     auto tdx = testing::makePoisoned(device(), {t.batch, wide, 1, 1});
     ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
         forward->record(r, tx.view(), tw.view(), tb.view(), ty.view());
@@ -110,7 +111,11 @@ TEST_P(FullyConnectedBackwardTest, ForwardAndGradientsMatchReference) {
 
 INSTANTIATE_TEST_SUITE_P(Shapes, FullyConnectedBackwardTest,
                          ::testing::Values(FcCase{"small", 37, 23, 5, 0}, FcCase{"batch64_chunked", 300, 70, 64, 20},
-                                           FcCase{"one_feature", 1, 3, 2, 0}, FcCase{"one_row_chunks", 45, 3, 7, 1}),
+                                           FcCase{"one_feature", 1, 3, 2, 0}, FcCase{"one_row_chunks", 45, 3, 7, 1},
+                                           // Whole vec4s (fully_connected_backward.comp): rows and columns that
+                                           // are not whole blocks, chunks added to dx.
+                                           FcCase{"vec4s", 52, 20, 12, 0}, FcCase{"vec4s_chunked", 68, 28, 8, 12},
+                                           FcCase{"vec4s_batch64", 304, 36, 64, 0}),
                          [](const auto& p) { return std::string(p.param.name); });
 
 } // namespace
