@@ -219,6 +219,14 @@ VKFACE_KERNEL_CONSTANTS(LossConstants, VKFACE_LOSS_CONSTANTS)
 VKFACE_KERNEL_CONSTANTS(ActivationBackwardConstants, VKFACE_ACTIVATION_BACKWARD_CONSTANTS)
 
 // maxpool2d_backward reads the forward pass's geometry: VKFACE_MAXPOOL2D_CONSTANTS (config.h).
+// and these (ids after the geometry's). TILED: windows that tile the input (kernel = stride, no padding or
+// dilation), one invocation per window writing its inputs' gradients, instead of one per input recomputing
+// the argmax of every window it lies in. RELU_INPUT: x is a ReLU's output and dx the gradient of that ReLU's
+// input (ActivationBackward's ReLU fused: zero where x <= 0).
+#define VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(X)                                                                         \
+    X(13, bool, TILED, false)                                                                                          \
+    X(14, bool, RELU_INPUT, false)
+VKFACE_KERNEL_CONSTANTS(MaxPool2dBackwardConstants, VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS)
 
 // A convolution's weight set packed on the device for conv2d.comp (conv2d_pack.comp): offsets of the source
 // weights and bias, and of the set's packed weights and bias, in floats from their bindings' starts.
@@ -281,6 +289,32 @@ struct Conv2dWeightGradParams {
     X(17, uint, WG_SIZE, 32)                                                                                           \
     X(18, bool, TEXEL_INPUT, false)
 VKFACE_KERNEL_CONSTANTS(Conv2dWeightGradConstants, VKFACE_CONV2D_WEIGHT_GRAD_CONSTANTS)
+
+// The fully connected layer's gradient products (fully_connected_backward.comp): rows x cols of C from a
+// reduction over k; offsets and strides in floats (whole vec4s) from the bindings' starts. A(r, k) is at
+// aOffset + r * aStride + k (A_KCONTIG) or aOffset + k * aStride + r; B[k][c] at bOffset + k * bStride + c;
+// C[r][c] at cOffset + r * cStride + c, added to with accumulate.
+struct FcBackwardParams {
+    uint rows;
+    uint cols;
+    uint k;
+    uint accumulate;
+    uint aOffset;
+    uint aStride;
+    uint bOffset;
+    uint bStride;
+    uint cOffset;
+    uint cStride;
+};
+#define VKFACE_FC_BACKWARD_ROWS 8  // R_BLOCK
+#define VKFACE_FC_BACKWARD_VEC4S 4 // C_VEC4: 16 columns
+#define VKFACE_FC_BACKWARD_WG 32
+#define VKFACE_FC_BACKWARD_CONSTANTS(X)                                                                                \
+    X(0, bool, A_KCONTIG, false)                                                                                       \
+    X(1, uint, R_BLOCK, VKFACE_FC_BACKWARD_ROWS)                                                                       \
+    X(2, uint, C_VEC4, VKFACE_FC_BACKWARD_VEC4S)                                                                       \
+    X(3, uint, WG_SIZE, VKFACE_FC_BACKWARD_WG)
+VKFACE_KERNEL_CONSTANTS(FcBackwardConstants, VKFACE_FC_BACKWARD_CONSTANTS)
 
 #define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
     X(0, uint, CHANNELS, 1)                                                                                            \
