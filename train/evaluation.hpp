@@ -103,11 +103,11 @@ struct ExpressionReport {
     face::NetworkKind kind;
     std::string file;
     std::uint64_t frames = 0;
-    std::vector<ShapeError> shapes;               // the network's outputs, in rig order
-    std::vector<GroupError> groups;               // the groups that have shapes here, in rig order
-    double mae = 0;                               // over all shapes and frames
-    double maeClamped = 0;                        // the same with the outputs clamped to [0, 1]
-    double atRest = 0;                            // the error of answering 0 for every weight, on the same frames
+    std::vector<ShapeError> shapes; // the network's outputs, in rig order
+    std::vector<GroupError> groups; // the groups that have shapes here, in rig order
+    double mae = 0;                 // over all shapes and frames
+    double maeClamped = 0;          // the same with the outputs clamped to [0, 1]
+    double atRest = 0;              // the error of answering 0 for every weight, on the same frames
     // 1 - (squared error of the clamped outputs) / (squared deviation of the labels from their mean), pooled
     // over the shapes: the share of the weights' variance the network explains. 0 is a constant answer (the
     // labels' mean), 1 perfect tracking; unlike the MAE it is not won by answering 0 to sparse weights.

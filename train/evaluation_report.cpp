@@ -45,6 +45,7 @@ json expressionJson(const ExpressionReport& r) {
             {"mae", r.mae},
             {"mae_clamped", r.maeClamped},
             {"at_rest_mae", r.atRest},
+            {"explained_variance", r.explained},
             {"segments", segments},
             {"groups", groups},
             {"shapes", shapes},

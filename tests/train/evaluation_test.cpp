@@ -123,7 +123,8 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
     ASSERT_EQ(e->mouthFrames.frames, mouthFrames);
     ASSERT_GT(mouthFrames.size(), options.batch);
     FrameByFrame mouth(device(), n.mouth, d, Camera::Mouth), neutral(device(), n.neutral, d, Camera::Mouth);
-    std::vector<double> sum(50), clampedSum(50), gatedSum(50);
+    std::vector<double> sum(50), clampedSum(50), gatedSum(50), restSum(50), truthSum(50), truthSquares(50),
+        squaredError(50);
     double neutralUngated = 0, neutralGated = 0;
     std::uint64_t correct = 0, neutralCount = 0;
     for (std::uint64_t f : mouthFrames) {
@@ -137,6 +138,10 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
         for (int s = 0; s < 50; ++s) {
             sum[s] += std::abs(weights[s] - truth[s]);
             clampedSum[s] += std::abs(std::clamp(weights[s], 0.0f, 1.0f) - truth[s]);
+            restSum[s] += std::abs(truth[s]);
+            truthSum[s] += truth[s];
+            truthSquares[s] += double(truth[s]) * truth[s];
+            squaredError[s] += std::pow(std::clamp(weights[s], 0.0f, 1.0f) - truth[s], 2);
             gatedSum[s] += std::abs(gate * weights[s] - truth[s]);
             ungated += std::abs(weights[s] - truth[s]) / 50;
             gated += std::abs(gate * weights[s] - truth[s]) / 50;
@@ -161,6 +166,16 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
         ++groups[rig::shapes()[s].group].second;
     }
     EXPECT_NEAR(e->mouth->maeClamped, clamped, kTolerance);
+    // The floor (answering 0) and the share of the labels' variance explained, from their definitions.
+    double rest = 0, deviation = 0, squares = 0;
+    for (int s = 0; s < 50; ++s) {
+        rest += restSum[s] / frames / 50;
+        deviation += truthSquares[s] - truthSum[s] * truthSum[s] / frames;
+        squares += squaredError[s];
+    }
+    EXPECT_NEAR(e->mouth->atRest, rest, kTolerance);
+    ASSERT_GT(deviation, 0);
+    EXPECT_NEAR(e->mouth->explained, 1 - squares / deviation, 1e-4);
     EXPECT_LT(e->mouth->maeClamped, e->mouth->mae); // random weights: many outputs lie outside [0, 1]
     ASSERT_EQ(e->mouth->groups.size(), 3u);         // speech, tongue, FACS mouth
     for (const GroupError& g : e->mouth->groups) {
@@ -214,6 +229,10 @@ TEST_F(EvaluationTest, TheJsonHoldsEveryFigure) {
     EXPECT_EQ(j.at("eye").at("groups").at("eye").at("shapes"), 7);
     EXPECT_DOUBLE_EQ(j.at("mouth").at("mae").get<double>(), e->mouth->mae);
     EXPECT_DOUBLE_EQ(j.at("mouth").at("mae_clamped").get<double>(), e->mouth->maeClamped);
+    EXPECT_DOUBLE_EQ(j.at("mouth").at("at_rest_mae").get<double>(), e->mouth->atRest);
+    EXPECT_DOUBLE_EQ(j.at("eye").at("explained_variance").get<double>(), e->eye->explained);
+    // The test take's frames lie in no script segment: they count as unlabelled.
+    EXPECT_EQ(j.at("mouth").at("segments").at("unlabelled").at("frames"), e->mouthFrames.frames.size());
     EXPECT_EQ(j.at("mouth").at("shapes").at(0).at("name"), std::string(rig::shapes()[0].name));
     EXPECT_EQ(j.at("eye").at("shapes").at(6).at("name"), std::string(rig::shapes()[56].name));
     EXPECT_EQ(j.at("mouth").at("range").at("values"), 50 * e->mouthFrames.frames.size());

@@ -27,7 +27,7 @@ What it reproduces:
   - recipe (train/trainer.hpp): AdaGrad, mini-batches of 64 shuffled each epoch (the last partial batch left
     out), the learning rate from --lr-start to --lr-end geometrically over all the steps (ops::learningRateAt),
     L2 loss (MSELoss) for expression networks and the logistic loss (BCEWithLogitsLoss) for the neutral
-    network. No augmentation: compare with `vkface train` run without it.
+    network. Augmentation with --augment on (see augment()); off by default.
   - configurations: --preset paper|small, overridden by --conv1 --conv2 --hidden --frame-offset, and the
     ablations' --conv-layers 1|2|3 and --current-frame-only (the metadata's conv_layers and temporal).
 Prints the time of each epoch's training pass (wall clock, and the process's CPU time, which a shared machine
@@ -51,8 +51,9 @@ import torch
 from PIL import Image
 
 PRESETS = {  # face/networks.cpp paperConfig() and smallConfig()
-    "paper": dict(conv1=32, conv2=32, hidden=1000),
-    "small": dict(conv1=4, conv2=6, hidden=48),
+    "paper": dict(conv1=32, conv2=32, hidden=1000, kernel=6, large=[65, 58], small=[33, 29]),
+    "small": dict(conv1=4, conv2=6, hidden=48, kernel=6, large=[65, 58], small=[33, 29]),
+    "shipped": dict(conv1=16, conv2=16, hidden=192, kernel=5, large=[40, 35], small=[20, 18]),
 }
 LOWER_FACE = 50  # rig::kLowerFaceCount
 SHAPES = 57  # rig::kShapeCount
@@ -206,6 +207,34 @@ def network_inputs(frames, kind, config, idx):
     return t + [frames.large[p], frames.small[p]]
 
 
+def augment(inputs, generator):
+    """The paper's augmentation as `vkface train --augment on` draws it (engine/ops/augment.hpp's AugmentRanges):
+    per sample a shift of up to 5% of the field, a rotation of up to 5 degrees, a scale in [1/1.05, 1.05]
+    (uniform in its logarithm), brightness +-0.06, contrast in [0.85, 1.15], Gaussian noise of a standard
+    deviation up to 0.02; never a mirror. The frames of one sample share the geometry and photometry. Applied
+    to the resampled inputs with the edge repeated, where the engine resamples the stored frame with its
+    margin: the same distribution of images, not the same pixels."""
+    n = inputs[0].shape[0]
+
+    def uniform(lo, hi):
+        return torch.rand(n, generator=generator) * (hi - lo) + lo
+    shift = uniform(-0.05, 0.05), uniform(-0.05, 0.05)
+    angle = uniform(-0.0873, 0.0873)
+    scale = torch.exp(uniform(-math.log(1.05), math.log(1.05)))
+    brightness, contrast = uniform(-0.06, 0.06), uniform(0.85, 1.15)
+    noise = uniform(0.0, 0.02)
+    cos, sin = torch.cos(angle) * scale, torch.sin(angle) * scale
+    theta = torch.stack([torch.stack([cos, -sin, 2 * shift[0]], 1), torch.stack([sin, cos, 2 * shift[1]], 1)], 1)
+    out = []
+    for x in inputs:
+        grid = torch.nn.functional.affine_grid(theta, list(x.shape), align_corners=False)
+        y = torch.nn.functional.grid_sample(x, grid, mode="bilinear", padding_mode="border", align_corners=False)
+        y = (y - 0.5) * contrast.view(n, 1, 1, 1) + 0.5 + brightness.view(n, 1, 1, 1)
+        y = y + noise.view(n, 1, 1, 1) * torch.randn(y.shape, generator=generator)
+        out.append(y.clamp(0.0, 1.0))
+    return out
+
+
 def evaluate(model, frames, kind, config, idx):
     """Held-out accuracy (neutral) or the mean absolute error, raw and with outputs clamped to [0, 1]."""
     model.eval()
@@ -270,12 +299,17 @@ def main():
     p.add_argument("--frame-offset", type=int, default=3)
     p.add_argument("--conv-layers", type=int, choices=[1, 2, 3], default=2, help="convolutions per tower")
     p.add_argument("--current-frame-only", action="store_true", help="expression networks without frame t-k")
-    p.add_argument("--kernel", type=int, default=6)
+    p.add_argument("--kernel", type=int, help="default: the preset's")
     p.add_argument("--pool", type=int, default=2)
     p.add_argument("--epochs", type=int, default=5)
     p.add_argument("--batch", type=int, default=64)
     p.add_argument("--lr-start", type=float, default=0.01)
     p.add_argument("--lr-end", type=float, default=0.0001)
+    p.add_argument("--stride", type=int, default=1, help="train on every n-th frame of each sequence")
+    p.add_argument("--augment", choices=["on", "off"], default="off",
+                   help="the paper's augmentation (as vkface train's, on the resampled inputs)")
+    p.add_argument("--optimizer", choices=["adagrad", "adam"], default="adagrad",
+                   help="adagrad is the paper's recipe; adam is a diagnostic (does the data teach anything?)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--max-frames", type=int, default=0, help="use at most this many training frames (0: all)")
@@ -289,8 +323,8 @@ def main():
     torch.manual_seed(a.seed)
     preset = PRESETS[a.preset]
     config = {"preset": a.preset, "conv1_filters": a.conv1 or preset["conv1"], "conv2_filters": a.conv2 or preset["conv2"],
-              "kernel": a.kernel, "pool": a.pool, "hidden": a.hidden or preset["hidden"], "frame_offset": a.frame_offset,
-              "large": [65, 58], "small": [33, 29], "shared_towers": False, "conv_layers": a.conv_layers,
+              "kernel": a.kernel or preset["kernel"], "pool": a.pool, "hidden": a.hidden or preset["hidden"], "frame_offset": a.frame_offset,
+              "large": preset["large"], "small": preset["small"], "shared_towers": False, "conv_layers": a.conv_layers,
               "temporal": not a.current_frame_only}
     camera = "eye" if a.network == "eye" else "mouth"
     if a.max_frames and not a.validation:
@@ -298,6 +332,7 @@ def main():
     train = Frames(a.dataset, camera, a.max_frames)
     val = Frames(a.validation, camera) if a.validation else train
     train_idx = np.nonzero(~train.held_out[:train.count])[0]
+    train_idx = train_idx[(train_idx - train.first[train_idx]) % a.stride == 0]  # as vkface train --stride
     val_idx = np.nonzero(val.held_out[:val.count])[0]
     if len(train_idx) == 0 or len(val_idx) == 0:
         fail("need training frames in --dataset and held-out frames in --validation (or --dataset)")
@@ -307,9 +342,10 @@ def main():
         f.fields = None
     outputs = {"mouth": LOWER_FACE, "eye": SHAPES - LOWER_FACE, "neutral": 1}[a.network]
     model = FaceNetwork(a.network, config, train.channels, outputs)
-    optimizer = torch.optim.Adagrad(model.parameters(), lr=a.lr_start)
+    optimizer = (torch.optim.Adam if a.optimizer == "adam" else torch.optim.Adagrad)(model.parameters(), lr=a.lr_start)
     loss_fn = torch.nn.BCEWithLogitsLoss() if a.network == "neutral" else torch.nn.MSELoss()
     rng = np.random.default_rng(a.seed)
+    generator = torch.Generator().manual_seed(a.seed)
     figure = "accuracy" if a.network == "neutral" else "MAE"
     print(f"{a.network} network, {json.dumps(config)}: {len(train_idx)} training frames, {len(val_idx)} held-out "
           f"frames, batch {a.batch}, {torch.get_num_threads()} threads, torch {torch.__version__}", flush=True)
@@ -329,7 +365,10 @@ def main():
                 g["lr"] = lr
             step += 1
             i = np.sort(order[b:b + a.batch])
-            loss = loss_fn(model(*network_inputs(train, a.network, config, i)), targets(train, a.network, i))
+            x = network_inputs(train, a.network, config, i)
+            if a.augment == "on":
+                x = augment(x, generator)
+            loss = loss_fn(model(*x), targets(train, a.network, i))
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()

@@ -1,0 +1,149 @@
+#!/usr/bin/python3
+"""The paper's evaluations (Figures 13, 14 and 15, Table 1) as one table of measured numbers: each variant of the
+mouth network trained with `vkface train` on the same data, seed and recipe, then evaluated with `vkface eval`
+on the same held-out identities.
+
+    scripts/ablations.py --dataset data/train --validation data/heldout --out ablations/ \\
+        --epochs 8 --stride 4 --learning-rate 0.001,0.00001
+
+Variants (all in the shipped configuration unless --config says otherwise):
+  base             frames t and t-3, two convolutions per tower, every frame of the script
+  current-only     frame t alone (Figure 13: the temporal input should win on fast shapes, the tongue)
+  conv1, conv3     one and three convolutions per tower (Figure 15)
+  expressions      trained on expression and neutral frames only (Table 1)
+  sentences        trained on sentence and neutral frames only (Table 1)
+Figure 14 (with and without the neutral network and the gate) comes from the base mouth network with a
+neutral network trained alongside it (`--neutral`), evaluated together: the error on neutral frames gated and
+not. Every training keeps its log and checkpoint in --out, and a variant whose model exists is not trained again,
+so an interrupted run continues where it stopped (delete a variant's folder to redo it).
+Writes --out/ablations.json and --out/ablations.md (the table), and prints the table.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+VARIANTS = [
+    ("base", "t and t-3, 2 conv, all frames", []),
+    ("current-only", "frame t only (Fig. 13)", ["--current-frame-only"]),
+    ("conv1", "1 conv per tower (Fig. 15)", ["--conv-layers", "1"]),
+    ("conv3", "3 conv per tower (Fig. 15)", ["--conv-layers", "3"]),
+    ("expressions", "expressions only (Table 1)", ["--segments", "expression,eye-expression,neutral"]),
+    ("sentences", "sentences only (Table 1)", ["--segments", "sentence,neutral"]),
+]
+
+
+def fail(message):
+    print(f"ablations.py: error: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def run(command, log):
+    print("$ " + " ".join(command), flush=True)
+    with open(log, "a") as f:
+        f.write("$ " + " ".join(command) + "\n")
+        f.flush()
+        code = subprocess.call(command, stdout=f, stderr=subprocess.STDOUT)
+    if code != 0:
+        fail(f"{command[1]} exited with {code}: see {log}")
+
+
+def train(a, folder, network, extra):
+    model = os.path.join(folder, f"{network}.onnx")
+    if os.path.exists(model):
+        return model
+    command = [a.vkface, "train", "--dataset", a.dataset, "--validation", a.validation, "--network", network,
+               "-o", model, "--config", a.config, "--epochs", str(a.epochs), "--seed", str(a.seed),
+               "--learning-rate", a.learning_rate, "--stride", str(a.stride),
+               "--validation-stride", str(a.validation_stride), "--checkpoint", model + ".checkpoint"] + extra
+    if os.path.isdir(model + ".checkpoint"):  # an interrupted training goes on
+        command += ["--resume", model + ".checkpoint"]
+    run(command, os.path.join(folder, f"train-{network}.log"))
+    return model
+
+
+def evaluate(a, folder, model, networks):
+    out = os.path.join(folder, "eval.json")
+    run([a.vkface, "eval", "--model", model, "--dataset", a.validation, "--networks", networks, "--json", out],
+        os.path.join(folder, "eval.log"))
+    with open(out) as f:
+        return json.load(f)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--dataset", required=True, help="the training dataset (vkface synth)")
+    p.add_argument("--validation", required=True, help="the held-out dataset every variant is evaluated on")
+    p.add_argument("--out", required=True, help="folder for the variants' models, logs and the table")
+    p.add_argument("--vkface", default="build/tools/vkface")
+    p.add_argument("--config", default="shipped")
+    p.add_argument("--epochs", type=int, default=8)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--stride", type=int, default=4)
+    p.add_argument("--validation-stride", type=int, default=8)
+    p.add_argument("--learning-rate", default="0.001,0.00001")
+    p.add_argument("--variants", default=",".join(v[0] for v in VARIANTS), help="which variants, comma separated")
+    p.add_argument("--neutral", action="store_true", help="also train the neutral network for Figure 14")
+    a = p.parse_args()
+    wanted = a.variants.split(",")
+    unknown = [v for v in wanted if v not in [name for name, _, _ in VARIANTS]]
+    if unknown:
+        fail(f"unknown variants {unknown}: choose from {[name for name, _, _ in VARIANTS]}")
+    for path in (a.dataset, a.validation):
+        if not os.path.isfile(os.path.join(path, "dataset.json")):
+            fail(f"{path} is not a dataset folder (no dataset.json): make one with vkface synth")
+    if not os.access(a.vkface, os.X_OK):
+        fail(f"{a.vkface} is not the vkface program: build it, or give --vkface")
+    os.makedirs(a.out, exist_ok=True)
+
+    rows = []
+    for name, what, extra in VARIANTS:
+        if name not in wanted:
+            continue
+        folder = os.path.join(a.out, name)
+        os.makedirs(folder, exist_ok=True)
+        mouth = train(a, folder, "mouth", extra)
+        networks = "mouth"
+        model = mouth
+        if name == "base" and a.neutral:
+            train(a, folder, "neutral", [])
+            networks, model = "mouth,neutral", folder
+        e = evaluate(a, folder, model, networks)
+        m = e["mouth"]
+        row = {"variant": name, "what": what, "frames": m["frames"], "mae_clamped": m["mae_clamped"],
+               "at_rest_mae": m["at_rest_mae"],
+               "groups": {g: v["mae_clamped"] for g, v in m["groups"].items()},
+               "segments": {s: v["mae_clamped"] for s, v in m.get("segments", {}).items()}}
+        if e.get("gate"):
+            row["gate"] = e["gate"]
+        rows.append(row)
+
+    groups = sorted({g for r in rows for g in r["groups"]})
+    segments = [s for s in ("sentence", "expression", "neutral") if any(s in r["segments"] for r in rows)]
+    head = ["variant", "MAE (clamped)", "at rest"] + groups + [f"on {s} frames" for s in segments]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [f"{r['variant']}: {r['what']}", f"{r['mae_clamped']:.4f}", f"{r['at_rest_mae']:.4f}"]
+        cells += [f"{r['groups'][g]:.4f}" if g in r["groups"] else "-" for g in groups]
+        cells += [f"{r['segments'][s]:.4f}" if s in r["segments"] else "-" for s in segments]
+        lines.append("| " + " | ".join(cells) + " |")
+    for r in rows:
+        if "gate" in r:
+            g = r["gate"]
+            lines.append("")
+            lines.append(f"Figure 14 ({r['variant']}): mouth MAE on neutral frames {g['neutral_frames']['mae_ungated']:.4f} "
+                         f"without the gate, {g['neutral_frames']['mae_gated']:.4f} with it; on expressive frames "
+                         f"{g['expressive_frames']['mae_ungated']:.4f} and {g['expressive_frames']['mae_gated']:.4f}.")
+    table = "\n".join(lines) + "\n"
+    with open(os.path.join(a.out, "ablations.json.tmp"), "w") as f:
+        json.dump({"arguments": vars(a), "rows": rows}, f, indent=2)
+    os.replace(os.path.join(a.out, "ablations.json.tmp"), os.path.join(a.out, "ablations.json"))
+    with open(os.path.join(a.out, "ablations.md"), "w") as f:
+        f.write(table)
+    print(table)
+
+
+if __name__ == "__main__":
+    main()
