@@ -4,7 +4,7 @@ mouth network trained with `vkface train` on the same data, seed and recipe, the
 on the same held-out identities.
 
     scripts/ablations.py --dataset data/train --validation data/heldout --out ablations/ \\
-        --epochs 8 --stride 4 --learning-rate 0.001,0.00001
+        --epochs 6 --stride 3 --learning-rate 0.003,0.00003
 
 Variants (all in the shipped configuration unless --config says otherwise):
   base             frames t and t-3, two convolutions per tower, every frame of the script
@@ -66,8 +66,11 @@ def train(a, folder, network, extra):
 
 def evaluate(a, folder, model, networks):
     out = os.path.join(folder, "eval.json")
-    run([a.vkface, "eval", "--model", model, "--dataset", a.validation, "--networks", networks, "--json", out],
-        os.path.join(folder, "eval.log"))
+    command = [a.vkface, "eval", "--model", model, "--dataset", a.validation, "--json", out,
+               "--max-frames", str(a.eval_frames)]
+    if os.path.isdir(model):
+        command += ["--networks", networks]
+    run(command, os.path.join(folder, "eval.log"))
     with open(out) as f:
         return json.load(f)
 
@@ -79,11 +82,13 @@ def main():
     p.add_argument("--out", required=True, help="folder for the variants' models, logs and the table")
     p.add_argument("--vkface", default="build/tools/vkface")
     p.add_argument("--config", default="shipped")
-    p.add_argument("--epochs", type=int, default=8)
+    p.add_argument("--epochs", type=int, default=6)
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--stride", type=int, default=4)
-    p.add_argument("--validation-stride", type=int, default=8)
-    p.add_argument("--learning-rate", default="0.001,0.00001")
+    p.add_argument("--stride", type=int, default=3)
+    p.add_argument("--validation-stride", type=int, default=16)
+    p.add_argument("--learning-rate", default="0.003,0.00003")
+    p.add_argument("--eval-frames", type=int, default=6000,
+                   help="held-out frames per camera evaluated, evenly spaced (0: all)")
     p.add_argument("--variants", default=",".join(v[0] for v in VARIANTS), help="which variants, comma separated")
     p.add_argument("--neutral", action="store_true", help="also train the neutral network for Figure 14")
     a = p.parse_args()
@@ -113,7 +118,7 @@ def main():
         e = evaluate(a, folder, model, networks)
         m = e["mouth"]
         row = {"variant": name, "what": what, "frames": m["frames"], "mae_clamped": m["mae_clamped"],
-               "at_rest_mae": m["at_rest_mae"],
+               "at_rest_mae": m["at_rest_mae"], "explained": m.get("explained_variance"),
                "groups": {g: v["mae_clamped"] for g, v in m["groups"].items()},
                "segments": {s: v["mae_clamped"] for s, v in m.get("segments", {}).items()}}
         if e.get("gate"):
@@ -122,10 +127,11 @@ def main():
 
     groups = sorted({g for r in rows for g in r["groups"]})
     segments = [s for s in ("sentence", "expression", "neutral") if any(s in r["segments"] for r in rows)]
-    head = ["variant", "MAE (clamped)", "at rest"] + groups + [f"on {s} frames" for s in segments]
+    head = ["variant", "MAE (clamped)", "at rest", "variance explained"] + groups + [f"on {s} frames" for s in segments]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        cells = [f"{r['variant']}: {r['what']}", f"{r['mae_clamped']:.4f}", f"{r['at_rest_mae']:.4f}"]
+        cells = [f"{r['variant']}: {r['what']}", f"{r['mae_clamped']:.4f}", f"{r['at_rest_mae']:.4f}",
+                 f"{r['explained']:.3f}" if r["explained"] is not None else "-"]
         cells += [f"{r['groups'][g]:.4f}" if g in r["groups"] else "-" for g in groups]
         cells += [f"{r['segments'][s]:.4f}" if s in r["segments"] else "-" for s in segments]
         lines.append("| " + " | ".join(cells) + " |")

@@ -63,7 +63,14 @@ Result<void> runEval(const EvalOptions& o, GlobalOptions& global) {
     if (o.embedding != "tsne" && o.embedding != "pca") {
         return makeError(fmt::format("--embedding {}: use tsne or pca", o.embedding));
     }
-    VKFACE_ASSIGN(train::ModelSet models, train::loadModels(o.model));
+    std::vector<face::NetworkKind> only; // a folder need not hold the networks left out
+    for (std::size_t begin = 0; !o.networks.empty() && begin <= o.networks.size();) {
+        const std::size_t end = std::min(o.networks.find(',', begin), o.networks.size());
+        VKFACE_ASSIGN(const face::NetworkKind kind, face::kindByName(o.networks.substr(begin, end - begin)));
+        only.push_back(kind);
+        begin = end + 1;
+    }
+    VKFACE_ASSIGN(train::ModelSet models, train::loadModels(o.model, only));
     if (!o.networks.empty()) {
         VKFACE_TRY(keepNetworks(models, o.networks));
     }

@@ -25,6 +25,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -51,7 +52,8 @@ struct ModelSet {
     std::vector<LoadedNetwork> networks;
     const LoadedNetwork* find(face::NetworkKind kind) const;
 };
-Result<ModelSet> loadModels(const std::filesystem::path& path);
+// With `only`, a folder needs (and gives) just those networks' files.
+Result<ModelSet> loadModels(const std::filesystem::path& path, std::span<const face::NetworkKind> only = {});
 // The same checks for a graph in memory (`file` names it in messages).
 Result<LoadedNetwork> checkNetwork(graph::Graph graph, std::string file);
 

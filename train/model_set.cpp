@@ -90,12 +90,15 @@ Result<LoadedNetwork> checkNetwork(graph::Graph graph, std::string file) {
     return LoadedNetwork{*kind, c, twoFrames, std::move(graph), std::move(file)};
 }
 
-Result<ModelSet> loadModels(const fs::path& path) {
+Result<ModelSet> loadModels(const fs::path& path, std::span<const face::NetworkKind> only) {
     ModelSet set;
     set.source = path.string();
     std::error_code ec;
     if (fs::is_directory(path, ec)) {
         for (const auto& [file, kind] : kFolderFiles) {
+            if (!only.empty() && std::find(only.begin(), only.end(), kind) == only.end()) {
+                continue;
+            }
             const fs::path p = path / file;
             if (!fs::is_regular_file(p, ec)) {
                 return makeError(fmt::format("--model {}: the folder has no {}; a model folder holds mouth.onnx, "

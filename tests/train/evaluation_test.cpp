@@ -251,6 +251,22 @@ TEST_F(EvaluationTest, TheJsonHoldsEveryFigure) {
     }
 }
 
+// A folder asked for some of its networks need not hold the others (an ablation's mouth and neutral networks).
+TEST_F(EvaluationTest, AFolderGivesOnlyTheNetworksAskedFor) {
+    const fs::path partial = dir_ / "partial";
+    fs::create_directories(partial);
+    fs::copy_file(dir_ / "models" / "mouth.onnx", partial / "mouth.onnx");
+    fs::copy_file(dir_ / "models" / "neutral.onnx", partial / "neutral.onnx");
+    const std::vector<NetworkKind> wanted{NetworkKind::MouthExpression, NetworkKind::Neutral};
+    const Result<ModelSet> models = loadModels(partial, wanted);
+    ASSERT_TRUE(models) << models.error().message;
+    ASSERT_EQ(models->networks.size(), 2u);
+    EXPECT_TRUE(models->find(NetworkKind::MouthExpression) && models->find(NetworkKind::Neutral));
+    const Result<ModelSet> all = loadModels(partial);
+    ASSERT_FALSE(all);
+    EXPECT_NE(all.error().message.find("eye.onnx"), std::string::npos) << all.error().message;
+}
+
 TEST_F(EvaluationTest, OneNetworkFileIsEvaluatedAlone) {
     EvaluationOptions options;
     options.split = EvalSplit::All;
