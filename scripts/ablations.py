@@ -40,6 +40,10 @@ def fail(message):
     sys.exit(1)
 
 
+class VariantFailed(Exception):
+    pass
+
+
 def run(command, log):
     print("$ " + " ".join(command), flush=True)
     with open(log, "a") as f:
@@ -47,7 +51,10 @@ def run(command, log):
         f.flush()
         code = subprocess.call(command, stdout=f, stderr=subprocess.STDOUT)
     if code != 0:
-        fail(f"{command[1]} exited with {code}: see {log}")
+        with open(log) as f:  # the command's own message: its last error line
+            lines = f.read().strip().splitlines()
+            last = next((line for line in reversed(lines) if "error:" in line), lines[-1] if lines else "")
+        raise VariantFailed(f"{command[1]} exited with {code} ({last}): see {log}")
 
 
 def train(a, folder, network, extra):
@@ -103,19 +110,24 @@ def main():
         fail(f"{a.vkface} is not the vkface program: build it, or give --vkface")
     os.makedirs(a.out, exist_ok=True)
 
-    rows = []
+    rows, failed = [], []
     for name, what, extra in VARIANTS:
         if name not in wanted:
             continue
         folder = os.path.join(a.out, name)
         os.makedirs(folder, exist_ok=True)
-        mouth = train(a, folder, "mouth", extra)
-        networks = "mouth"
-        model = mouth
-        if name == "base" and a.neutral:
-            train(a, folder, "neutral", [])
-            networks, model = "mouth,neutral", folder
-        e = evaluate(a, folder, model, networks)
+        try:  # a variant the configuration cannot hold (three convolutions of a small input) is reported
+            mouth = train(a, folder, "mouth", extra)
+            networks = "mouth"
+            model = mouth
+            if name == "base" and a.neutral:
+                train(a, folder, "neutral", [])
+                networks, model = "mouth,neutral", folder
+            e = evaluate(a, folder, model, networks)
+        except VariantFailed as failure:
+            print(f"ablations.py: {name}: {failure}", file=sys.stderr)
+            failed.append((name, what, str(failure)))
+            continue
         m = e["mouth"]
         row = {"variant": name, "what": what, "frames": m["frames"], "mae_clamped": m["mae_clamped"],
                "at_rest_mae": m["at_rest_mae"], "explained": m.get("explained_variance"),
@@ -142,9 +154,12 @@ def main():
             lines.append(f"Figure 14 ({r['variant']}): mouth MAE on neutral frames {g['neutral_frames']['mae_ungated']:.4f} "
                          f"without the gate, {g['neutral_frames']['mae_gated']:.4f} with it; on expressive frames "
                          f"{g['expressive_frames']['mae_ungated']:.4f} and {g['expressive_frames']['mae_gated']:.4f}.")
+    for name, what, failure in failed:
+        lines.append("")
+        lines.append(f"{name} ({what}): not trained: {failure}")
     table = "\n".join(lines) + "\n"
     with open(os.path.join(a.out, "ablations.json.tmp"), "w") as f:
-        json.dump({"arguments": vars(a), "rows": rows}, f, indent=2)
+        json.dump({"arguments": vars(a), "rows": rows, "failed": failed}, f, indent=2)
     os.replace(os.path.join(a.out, "ablations.json.tmp"), os.path.join(a.out, "ablations.json"))
     with open(os.path.join(a.out, "ablations.md"), "w") as f:
         f.write(table)
