@@ -37,19 +37,27 @@ struct EvalOptions {
     std::string networks; // comma-separated kinds to keep; empty: all the model has
 };
 
-// Keeps the networks named in `list` ("mouth,neutral"), e.g. to evaluate the gate on a dataset without the
-// eye camera.
-Result<void> keepNetworks(train::ModelSet& models, const std::string& list) {
-    std::vector<face::NetworkKind> wanted;
-    for (std::size_t begin = 0; begin <= list.size();) {
+// The kinds named in `list` ("mouth,neutral"); empty for an empty list (every network the model has).
+Result<std::vector<face::NetworkKind>> parseNetworks(const std::string& list) {
+    std::vector<face::NetworkKind> kinds;
+    for (std::size_t begin = 0; !list.empty() && begin <= list.size();) {
         const std::size_t end = std::min(list.find(',', begin), list.size());
         VKFACE_ASSIGN(const face::NetworkKind kind, face::kindByName(list.substr(begin, end - begin)));
+        kinds.push_back(kind);
+        begin = end + 1;
+    }
+    return kinds;
+}
+
+// Keeps the networks of `wanted` (parsed from `list`), e.g. to evaluate the gate on a dataset without the eye
+// camera; each must be in the model.
+Result<void> keepNetworks(train::ModelSet& models, const std::vector<face::NetworkKind>& wanted,
+                          const std::string& list) {
+    for (const face::NetworkKind kind : wanted) {
         if (!models.find(kind)) {
             return makeError(fmt::format("--networks {}: the model {} has no {} network", list, models.source,
                                          face::kindName(kind)));
         }
-        wanted.push_back(kind);
-        begin = end + 1;
     }
     std::erase_if(models.networks, [&](const train::LoadedNetwork& n) {
         return std::find(wanted.begin(), wanted.end(), n.kind) == wanted.end();
@@ -63,16 +71,11 @@ Result<void> runEval(const EvalOptions& o, GlobalOptions& global) {
     if (o.embedding != "tsne" && o.embedding != "pca") {
         return makeError(fmt::format("--embedding {}: use tsne or pca", o.embedding));
     }
-    std::vector<face::NetworkKind> only; // a folder need not hold the networks left out
-    for (std::size_t begin = 0; !o.networks.empty() && begin <= o.networks.size();) {
-        const std::size_t end = std::min(o.networks.find(',', begin), o.networks.size());
-        VKFACE_ASSIGN(const face::NetworkKind kind, face::kindByName(o.networks.substr(begin, end - begin)));
-        only.push_back(kind);
-        begin = end + 1;
-    }
+    // A folder need not hold the networks left out.
+    VKFACE_ASSIGN(const std::vector<face::NetworkKind> only, parseNetworks(o.networks));
     VKFACE_ASSIGN(train::ModelSet models, train::loadModels(o.model, only));
-    if (!o.networks.empty()) {
-        VKFACE_TRY(keepNetworks(models, o.networks));
+    if (!only.empty()) {
+        VKFACE_TRY(keepNetworks(models, only, o.networks));
     }
     VKFACE_ASSIGN(const synth::Dataset dataset, synth::Dataset::open(o.dataset));
     std::unique_ptr<DeviceContext> device = openDevice(global);
