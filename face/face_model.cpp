@@ -134,6 +134,8 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     VKFACE_ASSIGN(neutral_, compile(device, std::move(networks.neutral), options_, "neutral network", "neutral"));
     VKFACE_ASSIGN(gate_, ops::Gate::create(device, outputCount(NetworkKind::MouthExpression), "gate"));
     VKFACE_TRY(gate_.setControls(options_.gate));
+    VKFACE_ASSIGN(eyeRange_, ops::Activation::create(device, ops::ActivationKind::UnitRange,
+                                                     outputCount(NetworkKind::EyeExpression), "eye weights range"));
     VKFACE_ASSIGN(expression_,
                   Tensor::create(device, {{1, outputCount(NetworkKind::MouthExpression), 1, 1}}, "mouth expression"));
     VKFACE_ASSIGN(logit_, Tensor::create(device, {{1, 1, 1, 1}}, "neutral logit"));
@@ -287,9 +289,16 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
     }
     // The networks layer by layer: one barrier for each layer of all of them.
     VKFACE_TRY(Network::recordAll(r, runs));
+    // The weights leave in the rig's range [0, 1]: the gate clamps the mouth's, the eye's are clamped in place.
+    r.computeBarrier();
     if (mouthFrame) {
-        r.computeBarrier();
         gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
+    }
+    if (eyeFrame) {
+        // The two ops' bindings overlap where the slices meet (the storage-buffer offset alignment).
+        r.computeBarrier();
+        const TensorView eye = weights_.view().features(50, 7);
+        eyeRange_.record(r, eye, eye);
     }
     // The weights are read next by the renderer (vertex or compute), a copy or the host.
     r.barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,

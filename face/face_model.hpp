@@ -23,6 +23,7 @@
 #pragma once
 
 #include "engine/network.hpp"
+#include "engine/ops/activation.hpp"
 #include "engine/ops/gate.hpp"
 #include "engine/ops/preprocess.hpp"
 #include "engine/recorded_commands.hpp"
@@ -147,7 +148,8 @@ private:
     std::unique_ptr<CameraState> mouth_;
     std::unique_ptr<CameraState> eye_;
     std::unique_ptr<Network> neutral_;
-    ops::Gate gate_;
+    ops::Gate gate_;           // the mouth's weights, gated and clamped to [0, 1]
+    ops::Activation eyeRange_; // the eye's weights clamped to [0, 1] in place
     Tensor expression_;
     Tensor logit_;
     Tensor weights_;

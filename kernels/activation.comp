@@ -1,5 +1,5 @@
 #version 460
-// Elementwise activation, out = f(in), in place or not.
+// Elementwise activation, out = f(in), in place or not: ReLU, sigmoid, or a clamp to [0, 1] (ActivationKind).
 // Bindings: 0 input, 1 output (float). Views per config.h; ACT_COUNT elements per batch item.
 // Dispatch: one invocation per element, groupsFor(count, WG) in x/y, batch items in z.
 #include "config.h"
@@ -23,8 +23,10 @@ void main() {
     float y;
     if (ACT_KIND == 0) {
         y = relu(x);
-    } else {
+    } else if (ACT_KIND == 1) {
         y = 1.0 / (1.0 + exp(-x));
+    } else {
+        y = unitRange(x);
     }
     dst[p.outOffset + n * p.outBatchStride + i] = y;
 }

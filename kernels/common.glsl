@@ -11,6 +11,10 @@ uint linearGroup() {
 float relu(float x) {
     return x > 0.0 ? x : (isnan(x) ? x : 0.0);
 }
+// Clamp to [0, 1], the range of blendshape weights (the paper's Eq. 1), keeping NaN for the same reason.
+float unitRange(float x) {
+    return isnan(x) ? x : clamp(x, 0.0, 1.0);
+}
 vec4 relu(vec4 x) {
     return mix(max(x, vec4(0.0)), x, bvec4(isnan(x)));
 }

@@ -1,6 +1,7 @@
 #version 460
-// The paper's gate (Eq. 6): out[n][i] = sigmoid(alpha * (z[n] + beta)) * e[n][i], with z the neutral
-// network's logit of "this frame is expressive" and e the expression network's weights. alpha and beta are
+// The paper's gate (Eq. 6): out[n][i] = sigmoid(alpha * (z[n] + beta)) * clamp(e[n][i], 0, 1), with z the neutral
+// network's logit of "this frame is expressive" and e the expression network's weights, clamped to the rig's
+// range [0, 1] (Eq. 1: a regression's raw outputs stray outside it), so the gated weights are in [0, 1] too. alpha and beta are
 // read from a buffer, so they change between runs without re-recording.
 // Bindings: 0 logits (one per batch item), 1 expression weights, 2 output, 3 controls (GateControls).
 // Dispatch: x over COUNT, z = batch.
@@ -25,5 +26,5 @@ void main() {
     }
     const float z = logits[p.logitOffset + n * p.logitBatchStride];
     const float gate = 1.0 / (1.0 + exp(-controls.alpha * (z + controls.beta)));
-    dst[p.outOffset + n * p.outBatchStride + i] = gate * expression[p.inOffset + n * p.inBatchStride + i];
+    dst[p.outOffset + n * p.outBatchStride + i] = gate * unitRange(expression[p.inOffset + n * p.inBatchStride + i]);
 }

@@ -7,7 +7,15 @@
 namespace vkface::ops {
 
 const char* activationName(ActivationKind kind) {
-    return kind == ActivationKind::Relu ? "relu" : "sigmoid";
+    switch (kind) {
+    case ActivationKind::Relu:
+        return "relu";
+    case ActivationKind::Sigmoid:
+        return "sigmoid";
+    case ActivationKind::UnitRange:
+        return "unit-range";
+    }
+    return "?";
 }
 
 Result<Activation> Activation::create(DeviceContext& device, ActivationKind kind, std::uint32_t perItem,
@@ -35,7 +43,9 @@ void Activation::record(Recorder& recorder, const TensorView& input, const Tenso
                                            output.batchStride};
     const BufferBinding buffers[] = {in.binding, out.binding};
     const std::uint64_t elements = input.shape.elements();
-    const std::uint64_t flops = elements * (kind_ == ActivationKind::Relu ? 1 : 4);
+    const std::uint64_t flops = elements * (kind_ == ActivationKind::Sigmoid ? 4
+                                            : kind_ == ActivationKind::Relu  ? 1
+                                                                             : 2);
     recorder.dispatch(pipeline_, buffers, params, groupsFor(perItem_, VKFACE_WG_ELEMENTWISE, input.shape.n),
                       {name_, "activation", toString(input.shape), flops, elements * 8});
 }

@@ -1,11 +1,13 @@
-// ReLU or sigmoid, elementwise over one tensor view (in place when input and output are the same view).
+// ReLU, sigmoid or a clamp to [0, 1], elementwise over one tensor view (in place when input and output are the same
+// view). UnitRange is what the face model applies to the eye network's weights, which a rig takes only in [0, 1]
+// (the mouth's are clamped inside the gate); it has no gradient op: no trained graph contains it.
 #pragma once
 
 #include "engine/recorder.hpp"
 
 namespace vkface::ops {
 
-enum class ActivationKind : std::uint32_t { Relu = 0, Sigmoid = 1 };
+enum class ActivationKind : std::uint32_t { Relu = 0, Sigmoid = 1, UnitRange = 2 };
 
 class Activation {
 public:

@@ -11,6 +11,10 @@ Result<ActivationBackward> ActivationBackward::create(DeviceContext& device, Act
     if (perItem == 0) {
         return makeError(fmt::format("{}: an activation's gradient needs at least one element per item", name));
     }
+    if (kind == ActivationKind::UnitRange) {
+        return makeError(
+            fmt::format("{}: the clamp to [0, 1] has no gradient op (it is applied after inference only)", name));
+    }
     ActivationBackward op;
     op.kind_ = kind;
     op.perItem_ = perItem;

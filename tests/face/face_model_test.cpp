@@ -3,6 +3,7 @@
 #include "tests/support/ops_harness.hpp"
 #include "tests/support/reference.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -115,10 +116,10 @@ TEST_P(FaceModelRing, RingMatchesFreshFrames) {
         ASSERT_NEAR((*model)->readLogit().value(), freshLogit[0], 1e-5 * (1 + std::abs(freshLogit[0])));
         const double gate = 1.0 / (1.0 + std::exp(-1.5 * (double(freshLogit[0]) + 0.25)));
         for (std::size_t i = 0; i < 50; ++i) {
-            ASSERT_NEAR(weights[i], gate * freshMouth[i], 1e-5 * (1 + std::abs(freshMouth[i]))) << "gated " << i;
+            ASSERT_NEAR(weights[i], gate * std::clamp(freshMouth[i], 0.0f, 1.0f), 1e-5) << "gated " << i;
         }
         for (std::size_t i = 0; i < 7; ++i) {
-            ASSERT_NEAR(weights[50 + i], freshEye[i], 1e-5 * (1 + std::abs(freshEye[i]))) << "eye " << i;
+            ASSERT_NEAR(weights[50 + i], std::clamp(freshEye[i], 0.0f, 1.0f), 1e-5) << "eye " << i;
         }
     }
 }

@@ -3,6 +3,7 @@
 #include "tests/support/ops_harness.hpp"
 #include "tests/support/reference.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vkface {
@@ -15,7 +16,9 @@ testing::Reference activationReference(ActivationKind kind, std::span<const floa
     testing::Reference ref;
     for (float v : x) {
         const double d = v;
-        const double y = kind == ActivationKind::Relu ? std::max(d, 0.0) : 1.0 / (1.0 + std::exp(-d));
+        const double y = kind == ActivationKind::Relu      ? std::max(d, 0.0)
+                         : kind == ActivationKind::Sigmoid ? 1.0 / (1.0 + std::exp(-d))
+                                                           : std::clamp(d, 0.0, 1.0);
         ref.value.push_back(y);
         ref.magnitude.push_back(std::abs(y));
     }
@@ -47,7 +50,8 @@ TEST_P(ActivationTest, MatchesReferenceOnOddShape) {
 
 VKFACE_OP_CASES(ActivationTest,
                 (std::vector<testing::OpCase<ActivationConfig>>{{"relu", {.kind = ActivationKind::Relu}},
-                                                                {"sigmoid", {.kind = ActivationKind::Sigmoid}}}),
+                                                                {"sigmoid", {.kind = ActivationKind::Sigmoid}},
+                                                                {"unit_range", {.kind = ActivationKind::UnitRange}}}),
                 Precision::Fp32);
 
 // Properties of each kind beyond the reference: in place on a slice, NaN through.
@@ -101,8 +105,13 @@ TEST_P(ActivationKinds, NaNInputStaysNaN) {
     EXPECT_FALSE(std::isnan(y[2]));
 }
 
-INSTANTIATE_TEST_SUITE_P(Kinds, ActivationKinds, ::testing::Values(ActivationKind::Relu, ActivationKind::Sigmoid),
-                         [](const auto& p) { return std::string(ops::activationName(p.param)); });
+INSTANTIATE_TEST_SUITE_P(Kinds, ActivationKinds,
+                         ::testing::Values(ActivationKind::Relu, ActivationKind::Sigmoid, ActivationKind::UnitRange),
+                         [](const auto& p) {
+                             std::string name = ops::activationName(p.param);
+                             std::replace(name.begin(), name.end(), '-', '_');
+                             return name;
+                         });
 
 } // namespace
 } // namespace vkface

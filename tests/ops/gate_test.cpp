@@ -3,6 +3,7 @@
 #include "tests/support/ops_harness.hpp"
 #include "tests/support/reference.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace vkface {
@@ -14,7 +15,7 @@ testing::Reference gateReference(std::span<const float> z, std::span<const float
     for (std::size_t n = 0; n < z.size(); ++n) {
         const double g = 1.0 / (1.0 + std::exp(-double(alpha) * (double(z[n]) + beta)));
         for (std::uint32_t i = 0; i < count; ++i) {
-            const double v = g * e[n * count + i];
+            const double v = g * std::clamp(double(e[n * count + i]), 0.0, 1.0); // the rig's range
             r.value.push_back(v);
             r.magnitude.push_back(std::abs(v));
         }
@@ -27,7 +28,8 @@ class GateTest : public testing::DeviceTest {};
 TEST_F(GateTest, MatchesEquationSixAndControlsChangeWithoutRecording) {
     constexpr std::uint32_t kBatch = 5, kCount = 50;
     const auto z = testing::randomUniform(kBatch, -6.0f, 6.0f, 71);
-    const auto e = testing::randomUniform(kBatch * kCount, 0.0f, 1.0f, 72);
+    // A regression's raw outputs stray outside [0, 1]: the gate clamps them.
+    const auto e = testing::randomUniform(kBatch * kCount, -0.4f, 1.4f, 72);
     auto gate = ops::Gate::create(device(), kCount, "gate");
     ASSERT_TRUE(gate) << gate.error().message;
     auto logits = testing::makeTensor(device(), {kBatch, 1, 1, 1}, z);

@@ -142,9 +142,10 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
             truthSum[s] += truth[s];
             truthSquares[s] += double(truth[s]) * truth[s];
             squaredError[s] += std::pow(std::clamp(weights[s], 0.0f, 1.0f) - truth[s], 2);
-            gatedSum[s] += std::abs(gate * weights[s] - truth[s]);
+            const double delivered = gate * std::clamp(double(weights[s]), 0.0, 1.0); // the gate clamps
+            gatedSum[s] += std::abs(delivered - truth[s]);
             ungated += std::abs(weights[s] - truth[s]) / 50;
-            gated += std::abs(gate * weights[s] - truth[s]) / 50;
+            gated += std::abs(delivered - truth[s]) / 50;
         }
         if (isNeutral) {
             ++neutralCount;
