@@ -279,6 +279,17 @@ bool labelledNeutral(const synth::Dataset& d, std::uint64_t frame) {
     return d.labels(Camera::Mouth).neutral[frame] >= 0.5f;
 }
 
+// The strongest of a row's lower-face weights: what synth compares with Performance::kNeutralThreshold.
+float strongestLowerFace(const rig::LabelTable& labels, std::uint64_t row) {
+    float strongest = 0;
+    for (std::size_t c = 0; c < labels.shapes.size(); ++c) {
+        if (labels.shapes[c] < rig::kLowerFaceCount) {
+            strongest = std::max(strongest, labels.weight(row, c));
+        }
+    }
+    return strongest;
+}
+
 NeutralReport neutralReport(const LoadedNetwork& model, const synth::Dataset& d, const CameraPredictions& p) {
     NeutralReport r;
     r.file = model.file;
@@ -289,6 +300,16 @@ NeutralReport neutralReport(const LoadedNetwork& model, const synth::Dataset& d,
         r.expressiveFrames += expressive;
         r.truePositives += expressive && predicted;
         r.trueNegatives += !expressive && !predicted;
+        if (expressive) {
+            const float strength = strongestLowerFace(d.labels(Camera::Mouth), p.frames[f]);
+            for (std::size_t b = 0; b + 1 < NeutralReport::kStrengthBands.size(); ++b) {
+                if (strength < NeutralReport::kStrengthBands[b + 1]) {
+                    ++r.bandFrames[b];
+                    r.bandRecognised[b] += predicted;
+                    break;
+                }
+            }
+        }
     }
     return r;
 }

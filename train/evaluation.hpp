@@ -21,6 +21,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -124,6 +126,11 @@ struct NeutralReport {
     std::uint64_t expressiveFrames = 0; // labelled expressive
     std::uint64_t truePositives = 0;    // labelled expressive, predicted expressive
     std::uint64_t trueNegatives = 0;    // labelled neutral, predicted neutral
+    // Expressive frames by the strength of their strongest lower-face weight (bands kStrengthBands), and how many
+    // of each were recognised: a faint expression barely changes the image, so misses concentrate in the first.
+    static constexpr std::array<float, 5> kStrengthBands{0.05f, 0.1f, 0.2f, 0.4f, 1.01f};
+    std::array<std::uint64_t, kStrengthBands.size() - 1> bandFrames{};
+    std::array<std::uint64_t, kStrengthBands.size() - 1> bandRecognised{};
     double accuracy() const {
         return frames ? static_cast<double>(truePositives + trueNegatives) / static_cast<double>(frames) : 0;
     }

@@ -110,6 +110,14 @@ json toJson(const Evaluation& e) {
                         {"true_positives", n.truePositives},
                         {"true_negatives", n.trueNegatives},
                         {"accuracy", n.accuracy()}};
+        nlohmann::json bands = nlohmann::json::array();
+        for (std::size_t b = 0; b < n.bandFrames.size(); ++b) {
+            bands.push_back({{"strongest_from", NeutralReport::kStrengthBands[b]},
+                             {"strongest_below", std::min(1.0f, NeutralReport::kStrengthBands[b + 1])},
+                             {"frames", n.bandFrames[b]},
+                             {"recognised", n.bandRecognised[b]}});
+        }
+        j["neutral"]["expressive_by_strength"] = bands;
     }
     if (e.gate) {
         const GateReport& g = *e.gate;
@@ -137,6 +145,17 @@ std::string formatReport(const Evaluation& e) {
                            "neutral frames recognised)\n",
                            n.file, n.frames, 100 * n.accuracy(), n.truePositives, n.expressiveFrames, n.trueNegatives,
                            n.frames - n.expressiveFrames);
+        out += "  expressive frames recognised, by their strongest lower-face weight:";
+        for (std::size_t b = 0; b < n.bandFrames.size(); ++b) {
+            if (n.bandFrames[b]) {
+                out +=
+                    fmt::format(" [{:.2f}, {:.2f}) {:.1f}% of {};", NeutralReport::kStrengthBands[b],
+                                std::min(1.0f, NeutralReport::kStrengthBands[b + 1]),
+                                100.0 * static_cast<double>(n.bandRecognised[b]) / static_cast<double>(n.bandFrames[b]),
+                                n.bandFrames[b]);
+            }
+        }
+        out += "\n";
     }
     if (e.gate) {
         const GateReport& g = *e.gate;
