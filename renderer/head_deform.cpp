@@ -36,25 +36,27 @@ glm::vec3 HeadModel::lipDisplacement(float x, float d, float up, const Controls&
     for (int side = 0; side < 2; ++side) {
         const float sign = side == 0 ? 1.0f : -1.0f;
         const float corner = gauss2(x - sign * hw, d, 0.012f, 0.012f);
-        out += corner * (c.cornerUp[side] * glm::vec3(sign * 0.0035f, 0.0095f, -0.0050f) +
-                         c.cornerDown[side] * glm::vec3(sign * 0.0005f, -0.0060f, -0.0010f) +
-                         c.cornerOut[side] * glm::vec3(sign * 0.0065f, -0.0015f, -0.0020f) +
-                         c.cornerBack[side] * glm::vec3(sign * 0.0015f, 0.0005f, -0.0045f));
+        // Sized so that each shape at 0.7 changes the mouth camera's image more than a headset's slippage does
+        // (tests/renderer/shape_visibility_test.cpp): a shape the camera cannot see cannot be learnt from it.
+        out += corner * (c.cornerUp[side] * glm::vec3(sign * 0.0050f, 0.0110f, -0.0060f) +
+                         c.cornerDown[side] * glm::vec3(sign * 0.0010f, -0.0090f, -0.0020f) +
+                         c.cornerOut[side] * glm::vec3(sign * 0.0120f, -0.0020f, -0.0040f) +
+                         c.cornerBack[side] * glm::vec3(sign * 0.0040f, 0.0010f, -0.0090f));
         const float h = halves[side];
-        out += h * up * nearUpper * c.upperLipUp[side] * glm::vec3(0.0f, 0.0055f, 0.0012f);
-        out += h * low * nearLower * c.lowerLipDown[side] * glm::vec3(0.0f, -0.0060f, 0.0008f);
-        out += h * core * c.lipPress[side] * glm::vec3(0.0f, -toSlit * 0.0012f, -0.0018f);
-        out += h * core * c.lipTighten[side] * glm::vec3(-sign * 0.0020f * std::abs(s), -toSlit * 0.0013f, -0.0010f);
+        out += h * up * nearUpper * c.upperLipUp[side] * glm::vec3(0.0f, 0.0070f, 0.0015f);
+        out += h * low * nearLower * c.lowerLipDown[side] * glm::vec3(0.0f, -0.0075f, 0.0010f);
+        out += h * core * c.lipPress[side] * glm::vec3(0.0f, -toSlit * 0.0025f, -0.0030f);
+        out += h * core * c.lipTighten[side] * glm::vec3(-sign * 0.0040f * std::abs(s), -toSlit * 0.0028f, -0.0020f);
     }
     out += region * c.pucker * glm::vec3(-x * 0.38f, -d * 0.15f, 0.0105f * gauss(d, 0.011f));
     out += region * c.funnel * glm::vec3(-x * 0.25f, toSlit * 0.0040f * gauss(d, 0.010f), 0.0070f * gauss(d, 0.012f));
     const float roll = gauss(std::abs(d) - 0.003f, 0.005f);
-    out += up * region * roll * c.rollUpper * glm::vec3(0.0f, -0.0025f, -0.0055f);
-    out += low * region * roll * c.rollLower * glm::vec3(0.0f, 0.0025f, -0.0055f);
+    out += up * region * roll * c.rollUpper * glm::vec3(0.0f, -0.0040f, -0.0080f);
+    out += low * region * roll * c.rollLower * glm::vec3(0.0f, 0.0040f, -0.0080f);
     out += up * region * c.shrugUpper * glm::vec3(0.0f, 0.0030f, 0.0015f);
     out += low * region * c.shrugLower * glm::vec3(0.0f, 0.0040f, 0.0018f);
     out += region * c.mouthShift * glm::vec3(0.0080f, 0.0f, 0.0f);
-    out += low * core * c.lowerLipBite * glm::vec3(0.0f, 0.0050f, -0.0075f);
+    out += low * core * c.lowerLipBite * glm::vec3(0.0f, 0.0080f, -0.0100f);
     out += up * core * c.upperLipBite * glm::vec3(0.0f, -0.0045f, -0.0070f);
     out += low * region * gauss(d, 0.012f) * c.lipsClose * glm::vec3(0.0f, 0.0200f, 0.0035f);
     out += up * core * c.lipsClose * glm::vec3(0.0f, -0.0040f, 0.0f);
@@ -72,8 +74,14 @@ glm::vec3 HeadModel::faceDisplacement(const glm::vec3& p, float x, float y, cons
     const glm::vec3 n = outwardAt(p);
     out += n * (0.011f * c.cheekPuff * gauss2(ax - 0.040f, dy - 0.006f, 0.016f, 0.016f));
     out -= n * (0.006f * c.cheekSuck * gauss2(ax - 0.040f, dy - 0.010f, 0.012f, 0.013f));
-    out += n * (0.003f * c.jawClench * gauss2(ax - 0.058f, y + 0.060f, 0.010f, 0.016f));
+    out += n * (0.006f * c.jawClench * gauss2(ax - 0.058f, y + 0.060f, 0.010f, 0.016f));
     out += c.cheekRaise[side] * gauss2(ax - 0.038f, y + 0.020f, 0.014f, 0.011f) * glm::vec3(0.0f, 0.0040f, 0.0015f);
+    // A raised cheek also bunches above and beside the mouth's corner (the nasolabial fold deepens): the part of
+    // a cheek squint that a mouth camera sees.
+    out += c.cheekRaise[side] * gauss2(ax - (d.mouthHalfWidth + 0.010f), dy - 0.014f, 0.009f, 0.010f) *
+           glm::vec3(sign * 0.0010f, 0.0045f, 0.0060f);
+    // The dimple: a small dent beside the corner as it is pulled back.
+    out -= n * (0.0050f * c.cornerBack[side] * gauss2(ax - (d.mouthHalfWidth + 0.008f), dy, 0.004f, 0.005f));
     // Smiles lift the cheeks too.
     out += c.cornerUp[side] * gauss2(ax - 0.034f, dy - 0.026f, 0.012f, 0.012f) * glm::vec3(0.0f, 0.0030f, 0.0025f);
     out += c.noseSneer[side] * gauss2(ax - 0.011f, y - (d.noseTipY - 0.002f), 0.007f, 0.008f) *
