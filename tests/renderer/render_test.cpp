@@ -21,6 +21,9 @@ using testing::renderShapes;
 using testing::ShapeWeights;
 
 constexpr std::uint32_t kWidth = 160, kHeight = 120;
+// EveryLowerFaceShapeShowsInTheMouthCamera: the share of samples a shape at 0.7 must change by more than 8 levels
+// (the faintest, cheek squint, changes 2.3%; before the reference head was fixed it changed none).
+constexpr double kVisibleShare = 0.015;
 
 class HeadsetViews : public vkface::testing::DeviceTest {};
 
@@ -101,6 +104,24 @@ TEST_F(HeadsetViews, TheMouthCameraSeesEachMouthShapeDifferently) {
                 << shapes[a].first << " and " << shapes[b].first << " look alike to the mouth camera ("
                 << 100.0 * d.fractionOver << "% of samples differ)";
         }
+    }
+}
+
+// Every shape the mouth network outputs shows in the mouth camera's image, at the strength the synthetic user
+// holds an expression (0.7): a shape the camera cannot see is one no network can learn, and a neutral network
+// would call it neutral. (Cheek squint and nose sneer once changed no sample at all.)
+TEST_F(HeadsetViews, EveryLowerFaceShapeShowsInTheMouthCamera) {
+    ViewSpec view;
+    view.kind = ViewKind::Mouth;
+    auto neutral = renderShapes(device(), referenceAvatar(), {}, view, kWidth, kHeight);
+    ASSERT_TRUE(neutral) << neutral.error().message;
+    for (const rig::Blendshape& shape : rig::lowerFace()) {
+        auto image =
+            renderShapes(device(), referenceAvatar(), {{std::string(shape.name), 0.7f}}, view, kWidth, kHeight);
+        ASSERT_TRUE(image) << shape.name << ": " << image.error().message;
+        const ImageDifference d = compareImages(*neutral, *image, 8);
+        EXPECT_GT(d.fractionOver, kVisibleShare) << shape.name << " at 0.7 changes " << 100.0 * d.fractionOver
+                                                 << "% of the mouth camera's samples by more than 8 levels";
     }
 }
 
