@@ -19,7 +19,8 @@ namespace {
 namespace fs = std::filesystem;
 
 struct TrainCommandOptions {
-    fs::path dataset, validation, output, checkpoint, resume;
+    std::vector<fs::path> datasets; // trained on together
+    fs::path validation, output, checkpoint, resume;
     std::string network, config = "shipped";
     std::uint32_t epochs = 20, seed = 1;
     std::uint32_t stride = 1, validationStride = 1;
@@ -76,12 +77,26 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
         }
     }
     const bool heldOutOfTraining = o.validation.empty();
-    VKFACE_ASSIGN(const train::SampleSet training,
-                  load(o.dataset, options.kind, options.config,
-                       heldOutOfTraining ? train::SequenceFilter::Training : train::SequenceFilter::All, o.stride,
-                       "training", o.segments));
+    if (heldOutOfTraining && o.datasets.size() > 1) {
+        return makeError("with several training datasets, name the held-out one with --validation");
+    }
+    train::SampleSet training;
+    for (std::size_t d = 0; d < o.datasets.size(); ++d) {
+        VKFACE_ASSIGN(train::SampleSet part,
+                      load(o.datasets[d], options.kind, options.config,
+                           heldOutOfTraining ? train::SequenceFilter::Training : train::SequenceFilter::All, o.stride,
+                           "training", o.segments));
+        if (d == 0) {
+            training = std::move(part);
+        } else if (Result<void> r = train::appendSamples(training, std::move(part)); !r) {
+            return makeError(fmt::format("{}: {}", o.datasets[d].string(), r.error().message));
+        }
+    }
+    if (o.datasets.size() > 1) {
+        fmt::print("training: {} samples from {} datasets\n", training.size(), o.datasets.size());
+    }
     VKFACE_ASSIGN(const train::SampleSet validation,
-                  load(heldOutOfTraining ? o.dataset : o.validation, options.kind, options.config,
+                  load(heldOutOfTraining ? o.datasets.front() : o.validation, options.kind, options.config,
                        heldOutOfTraining ? train::SequenceFilter::HeldOut : train::SequenceFilter::All,
                        o.validationStride, "validation"));
 
@@ -150,7 +165,11 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
 void setupTrain(CLI::App& cmd, GlobalOptions& global) {
     auto o = std::make_shared<TrainCommandOptions>();
     cmd.description("Train a face network (mouth, neutral or eye) on a dataset with the engine");
-    cmd.add_option("--dataset", o->dataset, "The training dataset (vkface synth)")->required();
+    cmd.add_option("--dataset", o->datasets,
+                   "The training dataset (vkface synth, or vkface dataset from-session); several (repeated or "
+                   "comma-separated) are trained on together")
+        ->required()
+        ->delimiter(',');
     cmd.add_option("--network", o->network, "mouth, neutral or eye")
         ->required()
         ->check(CLI::IsMember({"mouth", "neutral", "eye"}));

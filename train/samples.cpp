@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <unordered_map>
 
 namespace vkface::train {
@@ -259,6 +260,34 @@ void BatchSource::record(Recorder& recorder) const {
         }
     }
     recorder.computeBarrier();
+}
+
+Result<void> appendSamples(SampleSet& set, SampleSet&& more) {
+    if (set.camera != more.camera || set.channels != more.channels || set.outputs != more.outputs ||
+        set.layout.width != more.layout.width || set.layout.height != more.layout.height ||
+        set.layout.fieldX != more.layout.fieldX || set.layout.fieldY != more.layout.fieldY ||
+        set.layout.fieldWidth != more.layout.fieldWidth || set.layout.fieldHeight != more.layout.fieldHeight) {
+        return makeError(fmt::format("the datasets' {} frames are not stored alike ({}x{}x{} and {}x{}x{}, {} and {} "
+                                     "outputs); train on datasets of one camera layout",
+                                     synth::cameraName(set.camera), set.layout.width, set.layout.height, set.channels,
+                                     more.layout.width, more.layout.height, more.channels, set.outputs, more.outputs));
+    }
+    const std::uint64_t base = set.frameBytes() ? set.pixels.size() / set.frameBytes() : 0;
+    const std::uint64_t added = more.frameBytes() ? more.pixels.size() / more.frameBytes() : 0;
+    if (base + added > std::numeric_limits<std::uint32_t>::max()) {
+        return makeError(fmt::format("{} frames in all are more than one training run holds; train on fewer datasets "
+                                     "or a larger --stride",
+                                     base + added));
+    }
+    set.pixels.insert(set.pixels.end(), more.pixels.begin(), more.pixels.end());
+    set.samples.reserve(set.samples.size() + more.samples.size());
+    for (const Sample& s : more.samples) {
+        set.samples.push_back(
+            {static_cast<std::uint32_t>(s.frame + base), static_cast<std::uint32_t>(s.previous + base)});
+    }
+    set.targets.insert(set.targets.end(), more.targets.begin(), more.targets.end());
+    more = {};
+    return {};
 }
 
 } // namespace vkface::train

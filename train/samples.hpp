@@ -51,6 +51,10 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
                               const std::function<void(std::uint64_t, std::uint64_t)>& progress = {},
                               std::uint32_t stride = 1, const std::vector<std::string>& segments = {});
 
+// Appends `more`'s samples to `set` (training on several datasets at once, e.g. one per recorded session); both
+// must be of the same camera, stored layout and network outputs, and `set`'s frame slots must stay within 32 bits.
+Result<void> appendSamples(SampleSet& set, SampleSet&& more);
+
 // The segment kinds a dataset's frames can lie in, for checking a --segments list.
 const std::vector<std::string>& segmentKinds();
 

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 namespace vkface::train {
@@ -62,6 +63,35 @@ TEST_F(TrainerTest, SamplesCarryTheirFramesAndTargets) {
     const SampleSet heldOut = samples(SequenceFilter::HeldOut, face::NetworkKind::Neutral);
     ASSERT_EQ(heldOut.size(), 6u);
     EXPECT_EQ(heldOut.target(0)[0], 1.0f - synth::testing::testMoment(0).neutral) << "expressive = 1 - neutral";
+}
+
+// Several datasets train together (one per recorded session): the second's samples follow the first's, pointing
+// at their own frames; datasets of another camera are refused.
+TEST_F(TrainerTest, SamplesOfSeveralDatasetsAppend) {
+    SampleSet set = samples(SequenceFilter::Training);
+    const SampleSet first = samples(SequenceFilter::Training);
+    SampleSet more = samples(SequenceFilter::HeldOut);
+    const SampleSet second = samples(SequenceFilter::HeldOut);
+    ASSERT_TRUE(appendSamples(set, std::move(more)));
+    ASSERT_EQ(set.size(), first.size() + second.size());
+    ASSERT_EQ(set.pixels.size(), first.pixels.size() + second.pixels.size());
+    const std::uint64_t bytes = set.frameBytes();
+    for (std::size_t i = 0; i < second.size(); ++i) {
+        const Sample& s = set.samples[first.size() + i];
+        for (const auto& [got, want] :
+             {std::pair{s.frame, second.samples[i].frame}, std::pair{s.previous, second.samples[i].previous}}) {
+            ASSERT_TRUE(std::equal(set.pixels.begin() + std::ptrdiff_t(got * bytes),
+                                   set.pixels.begin() + std::ptrdiff_t((got + 1) * bytes),
+                                   second.pixels.begin() + std::ptrdiff_t(want * bytes)))
+                << "sample " << i << " of the second dataset";
+        }
+        ASSERT_TRUE(std::equal(second.target(i).begin(), second.target(i).end(), set.target(first.size() + i).begin()));
+    }
+    SampleSet eye = samples(SequenceFilter::Training, face::NetworkKind::EyeExpression);
+    const Result<void> mixed = appendSamples(set, std::move(eye));
+    ASSERT_FALSE(mixed);
+    EXPECT_NE(mixed.error().message.find("not stored alike"), std::string::npos) << mixed.error().message;
+    EXPECT_EQ(set.size(), first.size() + second.size()) << "a refused append leaves the set as it was";
 }
 
 TEST_F(TrainerTest, TwoEpochsEqualOneAndAResumedOne) {
