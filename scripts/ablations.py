@@ -12,6 +12,12 @@ Variants (all in the shipped configuration unless --config says otherwise):
   conv1, conv3     one and three convolutions per tower (Figure 15)
   expressions      trained on expression and neutral frames only (Table 1)
   sentences        trained on sentence and neutral frames only (Table 1)
+Labels carried by audio alignment against true labels (`--label-transfer N`, the paper's Section 4): N + 1
+training subjects each speak the same --sentences in the same order (`vkface synth --session --sentences-only`);
+the first is the reference, whose true labels stand for the animators'; every other subject's labels are carried
+from the reference's by aligning their voices (`vkface align`); the mouth network is then trained once on the N
+sessions with their true labels and once with the carried ones (`vkface dataset from-session`, `vkface train
+--dataset A,B,...`), with the same recipe, and both are evaluated like the rest.
 Figure 14 (with and without the neutral network and the gate) comes from the base mouth network with a
 neutral network trained alongside it (`--neutral`), evaluated together: the error on neutral frames gated and
 not. Every training keeps its log and checkpoint in --out, and a variant whose model exists is not trained again,
@@ -57,11 +63,11 @@ def run(command, log):
         raise VariantFailed(f"{command[1]} exited with {code} ({last}): see {log}")
 
 
-def train(a, folder, network, extra):
+def train(a, folder, network, extra, dataset=None):
     model = os.path.join(folder, f"{network}.onnx")
     if os.path.exists(model):
         return model
-    command = [a.vkface, "train", "--dataset", a.dataset, "--validation", a.validation, "--network", network,
+    command = [a.vkface, "train", "--dataset", dataset or a.dataset, "--validation", a.validation, "--network", network,
                "-o", model, "--config", a.config, "--epochs", str(a.epochs), "--seed", str(a.seed),
                "--learning-rate", a.learning_rate, "--stride", str(a.stride),
                "--validation-stride", str(a.validation_stride), "--checkpoint", model + ".checkpoint"] + extra
@@ -69,6 +75,34 @@ def train(a, folder, network, extra):
         command += ["--resume", model + ".checkpoint"]
     run(command, os.path.join(folder, f"train-{network}.log"))
     return model
+
+
+def label_transfer(a):
+    """Builds the sessions and their two datasets each; returns the (true, aligned) dataset lists."""
+    root = os.path.join(a.out, "label-transfer")
+    os.makedirs(root, exist_ok=True)
+    log = os.path.join(root, "prepare.log")
+    common = ["--sentences-only", "--sentences", str(a.sentences), "--cameras", "mouth", "--quiet"]
+    reference = os.path.join(root, "reference")
+    if not os.path.isfile(os.path.join(reference, "manifest.json")):
+        run([a.vkface, "synth", "--session", reference, "--first", "0", "--force"] + common, log)
+    true_sets, aligned_sets = [], []
+    for i in range(1, a.label_transfer + 1):
+        session = os.path.join(root, f"subject{i}")
+        if not os.path.isfile(os.path.join(session, "manifest.json")):
+            run([a.vkface, "synth", "--session", session, "--first", str(i), "--force"] + common, log)
+        carried = os.path.join(root, f"subject{i}-aligned.csv")
+        if not os.path.isfile(carried):
+            run([a.vkface, "align", "--reference", os.path.join(reference, "voice.wav"), "--reference-labels",
+                 os.path.join(reference, "truth.csv"), "--subject", os.path.join(session, "voice.wav"), "--fps", "30",
+                 "--out", carried], log)
+        for labels, sets, name in ((os.path.join(session, "truth.csv"), true_sets, "true"),
+                                   (carried, aligned_sets, "aligned")):
+            folder = os.path.join(root, f"subject{i}-{name}")
+            if not os.path.isfile(os.path.join(folder, "dataset.json")):
+                run([a.vkface, "dataset", "from-session", session, "--labels", labels, "-o", folder], log)
+            sets.append(folder)
+    return true_sets, aligned_sets
 
 
 def evaluate(a, folder, model, networks):
@@ -98,8 +132,11 @@ def main():
                    help="held-out frames per camera evaluated, evenly spaced (0: all)")
     p.add_argument("--variants", default=",".join(v[0] for v in VARIANTS), help="which variants, comma separated")
     p.add_argument("--neutral", action="store_true", help="also train the neutral network for Figure 14")
+    p.add_argument("--label-transfer", type=int, default=0, metavar="N",
+                   help="also train on N subjects' sessions with true and with audio-aligned labels")
+    p.add_argument("--sentences", type=int, default=10, help="sentences each label-transfer subject speaks")
     a = p.parse_args()
-    wanted = a.variants.split(",")
+    wanted = [v for v in a.variants.split(",") if v]
     unknown = [v for v in wanted if v not in [name for name, _, _ in VARIANTS]]
     if unknown:
         fail(f"unknown variants {unknown}: choose from {[name for name, _, _ in VARIANTS]}")
@@ -111,13 +148,21 @@ def main():
     os.makedirs(a.out, exist_ok=True)
 
     rows, failed = [], []
-    for name, what, extra in VARIANTS:
-        if name not in wanted:
-            continue
+    runs = [(name, what, extra, None) for name, what, extra in VARIANTS if name in wanted]
+    if a.label_transfer:
+        try:
+            true_sets, aligned_sets = label_transfer(a)
+            runs += [("true-labels", f"{a.label_transfer} sessions, true labels", [], ",".join(true_sets)),
+                     ("aligned-labels", f"{a.label_transfer} sessions, labels carried by audio alignment", [],
+                      ",".join(aligned_sets))]
+        except VariantFailed as failure:
+            print(f"ablations.py: label transfer: {failure}", file=sys.stderr)
+            failed.append(("label-transfer", "sessions with true and aligned labels", str(failure)))
+    for name, what, extra, dataset in runs:
         folder = os.path.join(a.out, name)
         os.makedirs(folder, exist_ok=True)
         try:  # a variant the configuration cannot hold (three convolutions of a small input) is reported
-            mouth = train(a, folder, "mouth", extra)
+            mouth = train(a, folder, "mouth", extra, dataset)
             networks = "mouth"
             model = mouth
             if name == "base" and a.neutral:
