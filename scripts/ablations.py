@@ -84,12 +84,12 @@ def label_transfer(a):
     log = os.path.join(root, "prepare.log")
     common = ["--sentences-only", "--sentences", str(a.sentences), "--cameras", "mouth", "--quiet"]
     reference = os.path.join(root, "reference")
-    if not os.path.isfile(os.path.join(reference, "manifest.json")):
+    if not os.path.isfile(os.path.join(reference, "truth.csv")):
         run([a.vkface, "synth", "--session", reference, "--first", "0", "--force"] + common, log)
     true_sets, aligned_sets = [], []
     for i in range(1, a.label_transfer + 1):
         session = os.path.join(root, f"subject{i}")
-        if not os.path.isfile(os.path.join(session, "manifest.json")):
+        if not os.path.isfile(os.path.join(session, "truth.csv")):
             run([a.vkface, "synth", "--session", session, "--first", str(i), "--force"] + common, log)
         carried = os.path.join(root, f"subject{i}-aligned.csv")
         if not os.path.isfile(carried):

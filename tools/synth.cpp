@@ -201,13 +201,25 @@ Result<void> writeSubjectSession(const SynthOptions& o, const GlobalOptions& glo
     // the reference's order (what alignment to a reference needs).
     VKFACE_ASSIGN(const Performance performance, performAs(identity, o, o.scriptSeed));
     std::error_code ec;
-    if (fs::exists(o.session, ec)) {
-        if (!o.force) {
-            return makeError(
-                fmt::format("{} exists already: choose another folder, or give --force to replace it", o.session));
-        }
-        fs::remove_all(o.session, ec);
+    if (fs::exists(o.session, ec) && !o.force) {
+        return makeError(
+            fmt::format("{} exists already: choose another folder, or give --force to replace it", o.session));
     }
+    // Written beside its place and moved there whole: an interrupted run leaves no session without its labels
+    // (an existing one given --force stays until the new one is complete).
+    const fs::path finished = o.session;
+    const fs::path folder = finished.string() + ".partial";
+    fs::remove_all(folder, ec);
+    struct RemoveUnlessDone {
+        const fs::path& path;
+        bool done = false;
+        ~RemoveUnlessDone() {
+            if (!done) {
+                std::error_code ignored;
+                fs::remove_all(path, ignored);
+            }
+        }
+    } cleanup{folder};
     std::unique_ptr<DeviceContext> device = openDevice(global);
     if (!device) {
         return makeError("no Vulkan device");
@@ -220,15 +232,22 @@ Result<void> writeSubjectSession(const SynthOptions& o, const GlobalOptions& glo
         audio.samples.resize(
             std::min(audio.samples.size(), static_cast<std::size_t>(std::ceil(o.seconds * audio.sampleRate))));
     }
-    VKFACE_TRY(writeSession(*device, o.session, identity, conditions, take, audio));
+    VKFACE_TRY(writeSession(*device, folder, identity, conditions, take, audio));
     rig::LabelTable truth = rig::LabelTable::wholeRig();
     for (std::uint64_t k = 0; k < framesOver(Camera::Mouth, take.duration); ++k) {
         const double t = static_cast<double>(k) / kMouthFps;
         const Moment m = take.at(t);
         truth.append(static_cast<long>(k), t, m.weights, m.neutral);
     }
-    VKFACE_TRY(rig::writeLabels(fs::path(o.session) / "truth.csv", truth));
-    VKFACE_TRY(writeWav(fs::path(o.session) / "voice.wav", audio.samples, align::wavFormat(audio)));
+    VKFACE_TRY(rig::writeLabels(folder / "truth.csv", truth));
+    VKFACE_TRY(writeWav(folder / "voice.wav", audio.samples, align::wavFormat(audio)));
+    fs::remove_all(finished, ec);
+    fs::rename(folder, finished, ec);
+    if (ec) {
+        return makeError(fmt::format("could not move the finished session {} to {}: {}", folder.string(),
+                                     finished.string(), ec.message()));
+    }
+    cleanup.done = true;
     fmt::print("wrote the session {} of identity {} ({}): {:.1f} s, {} frames of labels in truth.csv, its voice in "
                "voice.wav\n",
                o.session, identity.seed, splitName(split), take.duration, truth.rows());

@@ -53,6 +53,24 @@ TEST(Conventions, TheOutputFlagIsDashODashDashOut) {
     }
 }
 
+// A synthetic subject's session is written beside its folder and moved there whole, with its labels and voice:
+// no session without truth.csv is ever left under its name, and an existing one is replaced only with --force.
+TEST(Conventions, ASynthSessionAppearsWhole) {
+    TempDir dir;
+    const std::filesystem::path session = dir / "subject";
+    const std::vector<std::string> args = {"synth",       "--session", session.string(), "--seconds", "0.5",
+                                           "--sentences", "1",         "--cameras",      "mouth",     "--quiet"};
+    const ProgramRun first = runVkface(args);
+    ASSERT_EQ(first.status, 0) << first.output;
+    EXPECT_TRUE(std::filesystem::is_regular_file(session / "truth.csv"));
+    EXPECT_TRUE(std::filesystem::is_regular_file(session / "voice.wav"));
+    EXPECT_TRUE(std::filesystem::is_regular_file(session / "manifest.json"));
+    EXPECT_FALSE(std::filesystem::exists(dir / "subject.partial")) << "the folder it was written in is left behind";
+    const std::string truth = fileBytes(session / "truth.csv");
+    expectRefused(args, kRunTimeError, "--force");
+    EXPECT_EQ(fileBytes(session / "truth.csv"), truth) << "a refused run changed the session";
+}
+
 TEST(Conventions, AMissingOutputFolderIsRefusedWithItsPath) {
     TempDir dir;
     const std::string missing = (dir / "no-such-folder").string();
