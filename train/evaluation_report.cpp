@@ -169,7 +169,11 @@ std::string formatReport(const Evaluation& e) {
         out += fmt::format("  gated weights outside [0, 1]: {} of {} ({:.2f}%)\n", g.range.outside, g.range.values,
                            100 * g.range.share());
     }
-    out += fmt::format("\nall predicted weights in [0, 1]: {}\n", e.weightsInRange() ? "yes" : "no");
+    out += fmt::format("\nall network outputs in [0, 1]: {}{}\n", e.weightsInRange() ? "yes" : "no",
+                       e.weightsInRange() ? ""
+                                          : " (the face model clamps them before any sink or the renderer reads them: "
+                                            "the gate the mouth's, a unit-range op the eye's; the MAE above is of "
+                                            "the clamped values)");
     return out;
 }
 
