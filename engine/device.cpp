@@ -353,16 +353,40 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
         extensions.push_back(name.c_str());
     }
 
-    const float priority = 1.0f;
-    VkDeviceQueueCreateInfo queueInfo{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
-    queueInfo.queueFamilyIndex = queueFamily_;
-    queueInfo.queueCount = 1;
-    queueInfo.pQueuePriorities = &priority;
+    enableFp16_ = options.enableFp16;
+    requestedBudget_ = options.memoryBudgetBytes;
+    // The second queue: another of the chosen family (GPUs have several), else the first of another family that
+    // computes; none on a device with one queue (lavapipe), where openSecondPath() makes a second device.
+    std::optional<std::uint32_t> spareFamily;
+    if (options.secondQueue) {
+        if (families[queueFamily_].queueCount > 1) {
+            spareFamily = queueFamily_;
+        } else {
+            for (std::uint32_t i = 0; i < familyCount && !spareFamily; ++i) {
+                if (i != queueFamily_ && (families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].queueCount) {
+                    spareFamily = i;
+                }
+            }
+        }
+    }
+    const float priorities[2] = {1.0f, 1.0f};
+    VkDeviceQueueCreateInfo queueInfos[2] = {{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO},
+                                             {VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO}};
+    queueInfos[0].queueFamilyIndex = queueFamily_;
+    queueInfos[0].queueCount = spareFamily == queueFamily_ ? 2 : 1;
+    queueInfos[0].pQueuePriorities = priorities;
+    std::uint32_t queueInfoCount = 1;
+    if (spareFamily && *spareFamily != queueFamily_) {
+        queueInfos[1].queueFamilyIndex = *spareFamily;
+        queueInfos[1].queueCount = 1;
+        queueInfos[1].pQueuePriorities = priorities;
+        queueInfoCount = 2;
+    }
 
     VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     info.pNext = &use;
-    info.queueCreateInfoCount = 1;
-    info.pQueueCreateInfos = &queueInfo;
+    info.queueCreateInfoCount = queueInfoCount;
+    info.pQueueCreateInfos = queueInfos;
     info.enabledExtensionCount = static_cast<std::uint32_t>(extensions.size());
     info.ppEnabledExtensionNames = extensions.data();
     VkDevice device = VK_NULL_HANDLE;
@@ -370,8 +394,13 @@ Result<void> DeviceContext::createDevice(const DeviceOptions& options) {
     device_ = UniqueDevice(device);
     deviceHandle_ = device;
     vkGetDeviceQueue(device, queueFamily_, 0, &queue_);
+    if (spareFamily) {
+        spareQueueFamily_ = *spareFamily;
+        vkGetDeviceQueue(device, spareQueueFamily_, spareQueueFamily_ == queueFamily_ ? 1 : 0, &spareQueue_);
+        setName(spareQueue_, VK_OBJECT_TYPE_QUEUE, "vkface second queue");
+    }
 
-    setName(deviceHandle_, VK_OBJECT_TYPE_DEVICE, "vkface device");
+    setName(deviceHandle_, VK_OBJECT_TYPE_DEVICE, secondPath_ ? "vkface second device" : "vkface device");
     setName(queue_, VK_OBJECT_TYPE_QUEUE, "vkface queue (compute + graphics)");
     return createOwnObjects();
 }
@@ -394,6 +423,10 @@ Result<void> DeviceContext::createOwnObjects() {
 }
 
 DeviceContext::~DeviceContext() {
+    VKFACE_CHECK(openSecondPaths_.load() == 0); // a second path outlived the context it runs beside
+    if (parent_) {
+        parent_->openSecondPaths_.fetch_sub(1);
+    }
     if (deviceHandle_) {
         if (device_) {
             vkDeviceWaitIdle(deviceHandle_);
@@ -478,6 +511,9 @@ Result<void> DeviceContext::submitAndWait(const std::function<void(VkCommandBuff
 }
 
 Result<void> DeviceContext::reserveMemory(std::uint64_t bytes, std::string_view what) {
+    if (secondPath_ == SecondPath::Queue) {
+        return parent_->reserveMemory(bytes, what); // one device, one budget
+    }
     std::uint64_t current = memoryCurrent_.load();
     do {
         if (current + bytes > memoryBudget_) {
@@ -497,12 +533,19 @@ Result<void> DeviceContext::reserveMemory(std::uint64_t bytes, std::string_view 
 }
 
 void DeviceContext::releaseMemory(std::uint64_t bytes) {
+    if (secondPath_ == SecondPath::Queue) {
+        parent_->releaseMemory(bytes);
+        return;
+    }
     VKFACE_CHECK(memoryCurrent_.load() >= bytes);
     memoryCurrent_.fetch_sub(bytes);
     memoryAllocations_.fetch_sub(1);
 }
 
 MemoryStats DeviceContext::memoryStats() const {
+    if (secondPath_ == SecondPath::Queue) {
+        return parent_->memoryStats();
+    }
     return MemoryStats{memoryCurrent_.load(), memoryPeak_.load(), memoryAllocations_.load()};
 }
 

@@ -6,6 +6,13 @@
 // Thread safety: the queue is shared by compute and graphics; submissions go through queueSubmit(), which
 // serialises them (with an adopted device, under the application's queue mutex when it gave one).
 // submitAndWait() uses one internal command pool and is for one thread at a time.
+//
+// A second submission path (openSecondPath()): work that must not wait behind this queue's submissions (the
+// live pipeline's eye network beside the avatar's render) gets a context of its own on the same physical
+// device: a second queue of this device where it has one (DeviceOptions::secondQueue), else a second VkDevice
+// (lavapipe has one queue, and executes each device's queue on a thread of its own). Either way the two
+// contexts share no buffers or pipelines: what is made through one is used only through it, and results cross
+// through host memory.
 #pragma once
 
 #include "core/result.hpp"
@@ -18,6 +25,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,6 +62,15 @@ struct DeviceOptions {
     std::vector<std::string> deviceExtensions;
     // Receives each validation warning and error; the default prints it to stderr.
     std::function<void(const ValidationMessage&)> onValidationMessage;
+    // Also creates a second queue, for openSecondPath(), when the device has one that can compute: a second
+    // queue of the chosen family, or the first of another family with compute.
+    bool secondQueue = false;
+};
+
+// How a context made by DeviceContext::openSecondPath() reaches the physical device.
+enum class SecondPath {
+    Queue,  // a second queue of the first context's VkDevice
+    Device, // a VkDevice of its own on the same physical device
 };
 
 // An application's own Vulkan objects, for DeviceContext::adopt. vkface destroys none of them (it destroys only
@@ -114,6 +131,15 @@ public:
     static Result<std::unique_ptr<DeviceContext>> adopt(const AdoptedDevice& adopted);
     // The device features an adopted device must have enabled, by their Vulkan names.
     static std::vector<std::string> requiredAdoptedFeatures();
+    // A second submission path onto this context's physical device (engine/device_second_path.cpp): on the
+    // second queue when this context has one, else on a second VkDevice. It shares this context's instance
+    // (its validation messages come to this context's callback) and must be destroyed before this context.
+    // Refused for an adopted device (the application owns its queues) and for a second path itself.
+    Result<std::unique_ptr<DeviceContext>> openSecondPath();
+    // Set on a context made by openSecondPath().
+    std::optional<SecondPath> secondPath() const { return secondPath_; }
+    // Whether openSecondPath() would give a second queue of this device (rather than a second device).
+    bool hasSecondQueue() const { return spareQueue_ != VK_NULL_HANDLE; }
 
     DeviceContext(const DeviceContext&) = delete;
     DeviceContext& operator=(const DeviceContext&) = delete;
@@ -122,10 +148,10 @@ public:
     VkInstance instance() const { return instanceHandle_; }
     VkPhysicalDevice physicalDevice() const { return physicalDevice_; }
     VkDevice device() const { return deviceHandle_; }
-    bool adopted() const { return !device_ && deviceHandle_ != VK_NULL_HANDLE; }
+    bool adopted() const { return !device_ && deviceHandle_ != VK_NULL_HANDLE && !secondPath_; }
     VkQueue queue() const { return queue_; }
     std::uint32_t queueFamily() const { return queueFamily_; }
-    VkPipelineCache pipelineCache() const { return pipelineCache_.get(); }
+    VkPipelineCache pipelineCache() const { return pipelineCache_ ? pipelineCache_.get() : borrowedPipelineCache_; }
 
     const PhysicalDeviceInfo& info() const { return info_; }
     const DeviceFeatures& features() const { return features_; }
@@ -154,13 +180,17 @@ public:
         setName(type, reinterpret_cast<std::uint64_t>(handle), name);
     }
 
-    // Device-memory accounting against the budget (memory.cpp allocates through these).
+    // Device-memory accounting against the budget (memory.cpp allocates through these); a second queue's is its
+    // device's.
     Result<void> reserveMemory(std::uint64_t bytes, std::string_view what);
     void releaseMemory(std::uint64_t bytes);
     MemoryStats memoryStats() const;
     std::uint64_t memoryBudget() const { return memoryBudget_; }
 
-    std::uint64_t validationMessageCount() const { return validationMessages_.load(); }
+    // For a second path, its first context's count: both devices' messages arrive through its messenger.
+    std::uint64_t validationMessageCount() const {
+        return parent_ ? parent_->validationMessageCount() : validationMessages_.load();
+    }
 
     // Writes the pipeline cache to disk (also done on destruction). Disk errors are reported, not fatal.
     Result<void> savePipelineCache();
@@ -194,6 +224,16 @@ private:
     UniqueDevice device_;
     VkQueue queue_ = VK_NULL_HANDLE;
     std::uint32_t queueFamily_ = 0;
+    // DeviceOptions::secondQueue's queue, given to the second path, and how the device was asked for.
+    VkQueue spareQueue_ = VK_NULL_HANDLE;
+    std::uint32_t spareQueueFamily_ = 0;
+    bool enableFp16_ = true;
+    std::uint64_t requestedBudget_ = 0;
+    // A second path's first context (which outlives it), and how many second paths a first context has open.
+    DeviceContext* parent_ = nullptr;
+    std::optional<SecondPath> secondPath_;
+    std::atomic<int> openSecondPaths_{0};
+    std::string cacheFileTag_; // a second device's pipeline cache file is its own
     PhysicalDeviceInfo info_;
     std::string driverName_;
     VkDriverId driverId_ = VkDriverId(0);
@@ -214,7 +254,8 @@ private:
     std::atomic<std::uint64_t> memoryPeak_{0};
     std::atomic<std::uint64_t> memoryAllocations_{0};
 
-    // Destroyed before the device, in reverse order of declaration.
+    // Destroyed before the device, in reverse order of declaration. A second queue uses its device's cache.
+    VkPipelineCache borrowedPipelineCache_ = VK_NULL_HANDLE;
     UniquePipelineCache pipelineCache_;
     UniqueCommandPool commandPool_;
     UniqueFence fence_;

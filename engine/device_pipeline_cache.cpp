@@ -20,7 +20,7 @@ std::string DeviceContext::cacheKey() const {
 Result<void> DeviceContext::createPipelineCache() {
     std::vector<char> data;
     if (cacheDir_ != "none") {
-        pipelineCachePath_ = cacheDir_ / ("pipelines-" + cacheKey() + ".bin");
+        pipelineCachePath_ = cacheDir_ / ("pipelines-" + cacheKey() + cacheFileTag_ + ".bin");
         std::error_code ec;
         const auto size = std::filesystem::file_size(pipelineCachePath_, ec);
         std::ifstream in(pipelineCachePath_, std::ios::binary);

@@ -9,6 +9,7 @@ namespace vkface::face {
 
 struct FaceModel::CameraState {
     std::string name;
+    DeviceContext* device = nullptr; // where this camera's step runs
     CameraInput input;
     Buffer staging;
     Buffer frame;
@@ -18,6 +19,7 @@ struct FaceModel::CameraState {
     Tensor largeInput, smallInput;   // shared towers: this frame, preprocessed
     std::unique_ptr<Network> towers; // shared towers: frame_t.* -> frame_t.*.features
     std::unique_ptr<Network> net;    // the whole network, or (shared towers) the head on the features
+    Tensor output;                   // the eye on a device of its own: its network's 7 weights
 };
 
 namespace {
@@ -62,7 +64,9 @@ Result<std::unique_ptr<FaceModel>> FaceModel::create(DeviceContext& device, Face
     VKFACE_TRY(expectKind(networks.eye, NetworkKind::EyeExpression));
     std::unique_ptr<FaceModel> model(new FaceModel());
     model->device_ = &device;
+    model->eyeDevice_ = options.eyeDevice ? options.eyeDevice : &device;
     model->options_ = options;
+    model->options_.eyeDevice = nullptr; // eyeDevice_ says it
     VKFACE_ASSIGN(model->config_, networkConfig(networks.mouth));
     VKFACE_TRY(model->setUp(std::move(networks)));
     model->options_.tunings = nullptr; // read by setUp() only; the caller's may not outlive the model
@@ -74,18 +78,19 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     const NetworkConfig& c = config_;
     const std::uint32_t slots = c.frameOffset + 1;
 
-    auto makeCamera = [&](const std::string& name, const CameraInput& input, graph::Graph g,
+    auto makeCamera = [&](DeviceContext& on, const std::string& name, const CameraInput& input, graph::Graph g,
                           std::uint32_t channels) -> Result<std::unique_ptr<CameraState>> {
         auto cam = std::make_unique<CameraState>();
         cam->name = name;
+        cam->device = &on;
         cam->input = input;
         const std::uint64_t bytes = (input.layout.byteOffset + input.layout.bytes() + 3) / 4 * 4;
         if (input.layout.width == 0 || input.layout.height == 0) {
             return makeError(fmt::format("the {} camera's frame size is empty", name));
         }
-        VKFACE_ASSIGN(cam->staging, Buffer::create(device, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload,
+        VKFACE_ASSIGN(cam->staging, Buffer::create(on, bytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload,
                                                    name + " frame upload"));
-        VKFACE_ASSIGN(cam->frame, Buffer::create(device, bytes, kStorageUsage, MemoryUse::Device, name + " frame"));
+        VKFACE_ASSIGN(cam->frame, Buffer::create(on, bytes, kStorageUsage, MemoryUse::Device, name + " frame"));
         ops::PreprocessConfig large{input.layout.format, c.largeWidth, c.largeHeight, channels, input.antialias};
         ops::PreprocessConfig small{input.layout.format, c.smallWidth, c.smallHeight, channels, input.antialias};
         // The crop is known now: both passes of each resize can run with their taps unrolled.
@@ -94,17 +99,17 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
         small.rowTaps = ops::rowTapsFor(crop.width, c.smallWidth);
         large.columnTaps = ops::rowTapsFor(crop.height, c.largeHeight);
         small.columnTaps = ops::rowTapsFor(crop.height, c.smallHeight);
-        VKFACE_ASSIGN(cam->large, ops::Preprocess::create(device, large, name + " preprocess large"));
-        VKFACE_ASSIGN(cam->small, ops::Preprocess::create(device, small, name + " preprocess small"));
+        VKFACE_ASSIGN(cam->large, ops::Preprocess::create(on, large, name + " preprocess large"));
+        VKFACE_ASSIGN(cam->small, ops::Preprocess::create(on, small, name + " preprocess small"));
         VKFACE_TRY(cam->large.check(input.layout, input.crop, bytes));
         if (!c.sharedTowers) {
             VKFACE_ASSIGN(TensorRing lr,
-                          TensorRing::create(device, cam->large.outputShape(), slots, name + " frames large"));
+                          TensorRing::create(on, cam->large.outputShape(), slots, name + " frames large"));
             VKFACE_ASSIGN(TensorRing sr,
-                          TensorRing::create(device, cam->small.outputShape(), slots, name + " frames small"));
+                          TensorRing::create(on, cam->small.outputShape(), slots, name + " frames small"));
             cam->largeRing = std::move(lr);
             cam->smallRing = std::move(sr);
-            VKFACE_ASSIGN(cam->net, compile(device, std::move(g), options_, name + " network", name));
+            VKFACE_ASSIGN(cam->net, compile(on, std::move(g), options_, name + " network", name));
             return cam;
         }
         const std::string out =
@@ -118,19 +123,19 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
                                              {towerFeatures(false, true), towerFeatures(false, false),
                                               towerFeatures(true, true), towerFeatures(true, false)},
                                              {out}, name + " head"));
-        VKFACE_ASSIGN(cam->towers, compile(device, std::move(towers), options_, name + " towers", name));
-        VKFACE_ASSIGN(cam->net, compile(device, std::move(head), options_, name + " head", name));
-        VKFACE_ASSIGN(cam->largeInput, Tensor::create(device, {cam->large.outputShape()}, name + " input large"));
-        VKFACE_ASSIGN(cam->smallInput, Tensor::create(device, {cam->small.outputShape()}, name + " input small"));
+        VKFACE_ASSIGN(cam->towers, compile(on, std::move(towers), options_, name + " towers", name));
+        VKFACE_ASSIGN(cam->net, compile(on, std::move(head), options_, name + " head", name));
+        VKFACE_ASSIGN(cam->largeInput, Tensor::create(on, {cam->large.outputShape()}, name + " input large"));
+        VKFACE_ASSIGN(cam->smallInput, Tensor::create(on, {cam->small.outputShape()}, name + " input small"));
         const Shape lf = cam->towers->output(0).shape(), sf = cam->towers->output(1).shape();
-        VKFACE_ASSIGN(TensorRing lr, TensorRing::create(device, lf, slots, name + " features large"));
-        VKFACE_ASSIGN(TensorRing sr, TensorRing::create(device, sf, slots, name + " features small"));
+        VKFACE_ASSIGN(TensorRing lr, TensorRing::create(on, lf, slots, name + " features large"));
+        VKFACE_ASSIGN(TensorRing sr, TensorRing::create(on, sf, slots, name + " features small"));
         cam->largeRing = std::move(lr);
         cam->smallRing = std::move(sr);
         return cam;
     };
-    VKFACE_ASSIGN(mouth_, makeCamera("mouth", options_.mouth, std::move(networks.mouth), 3));
-    VKFACE_ASSIGN(eye_, makeCamera("eye", options_.eye, std::move(networks.eye), 1));
+    VKFACE_ASSIGN(mouth_, makeCamera(device, "mouth", options_.mouth, std::move(networks.mouth), 3));
+    VKFACE_ASSIGN(eye_, makeCamera(*eyeDevice_, "eye", options_.eye, std::move(networks.eye), 1));
     VKFACE_ASSIGN(neutral_, compile(device, std::move(networks.neutral), options_, "neutral network", "neutral"));
     VKFACE_ASSIGN(gate_, ops::Gate::create(device, outputCount(NetworkKind::MouthExpression), "gate"));
     VKFACE_TRY(gate_.setControls(options_.gate));
@@ -140,8 +145,14 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     VKFACE_ASSIGN(weights_, Tensor::create(device, {{1, 57, 1, 1}}, "face weights"));
     VKFACE_ASSIGN(mouthOutput_, Buffer::create(device, 58 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                                MemoryUse::Readback, "mouth step output"));
-    VKFACE_ASSIGN(eyeOutput_, Buffer::create(device, 7 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+    VKFACE_ASSIGN(eyeOutput_, Buffer::create(*eyeDevice_, 7 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                                              MemoryUse::Readback, "eye step output"));
+    if (eyeApart()) {
+        VKFACE_ASSIGN(eye_->output, Tensor::create(*eyeDevice_, {{1, 7, 1, 1}}, "eye network output"));
+        VKFACE_ASSIGN(eyeToWeights_, Buffer::create(device, 7 * sizeof(float), VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                                                    MemoryUse::Upload, "eye weights to the face weights"));
+        std::memset(eyeToWeights_.mapped(), 0, 7 * sizeof(float));
+    }
     return {};
 }
 
@@ -212,22 +223,28 @@ Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, cons
     if (&cam == mouth_.get()) {
         inputs.push_back({networkOutput(NetworkKind::MouthExpression), expression_.view()});
     } else {
-        inputs.push_back({networkOutput(NetworkKind::EyeExpression), weights_.view().features(50, 7)});
+        inputs.push_back({networkOutput(NetworkKind::EyeExpression), eyeNetworkOutput()});
     }
     return inputs;
 }
 
 Result<void> FaceModel::recordFrame(Recorder& r, std::uint64_t frame) const {
+    if (eyeApart()) {
+        return makeError("this model's eye step runs on a device context of its own: a frame of both cameras is two "
+                         "submissions, not one recording");
+    }
     return recordSteps(r, frame, frame);
 }
 
 Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mouthFrame,
                                     std::optional<std::uint64_t> eyeFrame) const {
     // Work submitted before (reading the rings, the frame buffers, the weights: the renderer's vertex shader
-    // too) finishes before this one writes them.
-    r.barrier(kAllWork | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT,
-              VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT, kAllWork,
-              VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+    // too) finishes before this one writes them. An eye step on a context of its own writes nothing the
+    // renderer reads, and its queue may not do graphics.
+    const bool renderReads = mouthFrame || !eyeApart();
+    const VkPipelineStageFlags readers = renderReads ? VK_PIPELINE_STAGE_VERTEX_SHADER_BIT : 0;
+    r.barrier(kAllWork | readers, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT,
+              kAllWork, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
     struct Part {
         const CameraState* cam;
         std::uint64_t frame;
@@ -243,6 +260,12 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
     // the second: Preprocess::record), then the networks.
     for (const Part& p : parts) {
         recordUpload(r, *p.cam);
+    }
+    if (mouthFrame && eyeApart()) {
+        // The eye's latest weights, which its own context's step left on the host, into the weights the
+        // renderer reads (made visible by the barrier after the gate).
+        const VkBufferCopy eye{0, VkDeviceSize(weights_.view().offset + 50) * 4, 7 * sizeof(float)};
+        vkCmdCopyBuffer(r.commandBuffer(), eyeToWeights_.handle(), weights_.buffer().handle(), 1, &eye);
     }
     r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
               VK_ACCESS_SHADER_READ_BIT);
@@ -292,9 +315,10 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
         gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
     }
     // The weights are read next by the renderer (vertex or compute), a copy or the host.
-    r.barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-              VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT |
-                  VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_HOST_BIT,
+    r.barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+              VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
+              VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | readers | VK_PIPELINE_STAGE_TRANSFER_BIT |
+                  VK_PIPELINE_STAGE_HOST_BIT,
               VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT);
     if (mouthFrame) {
         const TensorView w = weights_.view(), l = logit_.view();
@@ -304,13 +328,17 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
         vkCmdCopyBuffer(r.commandBuffer(), logit_.buffer().handle(), mouthOutput_.handle(), 1, &logit);
     }
     if (eyeFrame) {
-        const TensorView w = weights_.view();
-        const VkBufferCopy eye{VkDeviceSize(w.offset + 50) * 4, 0, 7 * sizeof(float)};
-        vkCmdCopyBuffer(r.commandBuffer(), weights_.buffer().handle(), eyeOutput_.handle(), 1, &eye);
+        const TensorView w = eyeNetworkOutput();
+        const VkBufferCopy eye{VkDeviceSize(w.offset) * 4, 0, 7 * sizeof(float)};
+        vkCmdCopyBuffer(r.commandBuffer(), w.buffer, eyeOutput_.handle(), 1, &eye);
     }
     r.barrier(VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
               VK_ACCESS_HOST_READ_BIT);
     return {};
+}
+
+TensorView FaceModel::eyeNetworkOutput() const {
+    return eyeApart() ? eye_->output.view() : weights_.view().features(50, 7);
 }
 
 std::size_t FaceModel::commandIndex(std::uint64_t t) const {
@@ -325,7 +353,9 @@ Result<void> FaceModel::ensureCommands(std::unique_ptr<RecordedCommands>& comman
         return {};
     }
     const std::uint32_t phases = config_.frameOffset + 1;
-    VKFACE_ASSIGN(RecordedCommands recorded, RecordedCommands::create(*device_, name, phases + 1));
+    // The eye's step alone runs on the eye's context (the same as the mouth's unless it has its own).
+    DeviceContext& device = eye && !mouth ? *eyeDevice_ : *device_;
+    VKFACE_ASSIGN(RecordedCommands recorded, RecordedCommands::create(device, name, phases + 1));
     for (std::uint32_t i = 0; i <= phases; ++i) {
         const std::uint64_t frame = i == 0 ? 0 : phases + (i - 1);
         VKFACE_TRY(recorded.record(i, [&](Recorder& r) {
@@ -338,6 +368,11 @@ Result<void> FaceModel::ensureCommands(std::unique_ptr<RecordedCommands>& comman
 }
 
 Result<void> FaceModel::step() {
+    if (eyeApart()) {
+        // The eye first, so that the mouth step brings this frame's eye weights into the weight buffer.
+        VKFACE_TRY(stepEye());
+        return stepMouth();
+    }
     if (mouthFrame_ != eyeFrame_) {
         VKFACE_TRY(stepMouth());
         return stepEye();
@@ -353,6 +388,11 @@ Result<void> FaceModel::step() {
 
 Result<void> FaceModel::stepMouth() {
     VKFACE_TRY(ensureCommands(mouthCommands_, "mouth step", true, false));
+    if (eyeApart()) {
+        // No mouth step is in flight (this thread waits for each), so the buffer its copy reads is free.
+        std::lock_guard lock(eyeMutex_);
+        std::memcpy(eyeToWeights_.mapped(), latestEye_.data(), sizeof(latestEye_));
+    }
     VKFACE_TRY(mouthCommands_->submitAndWait(commandIndex(mouthFrame_)));
     ++mouthFrame_;
     ++mouthRun_;
@@ -362,6 +402,10 @@ Result<void> FaceModel::stepMouth() {
 Result<void> FaceModel::stepEye() {
     VKFACE_TRY(ensureCommands(eyeCommands_, "eye step", false, true));
     VKFACE_TRY(eyeCommands_->submitAndWait(commandIndex(eyeFrame_)));
+    if (eyeApart()) {
+        std::lock_guard lock(eyeMutex_);
+        std::memcpy(latestEye_.data(), eyeOutput_.mapped(), sizeof(latestEye_));
+    }
     ++eyeFrame_;
     ++eyeRun_;
     return {};
@@ -401,7 +445,7 @@ Result<std::map<std::string, std::vector<float>>> FaceModel::readNetworkInputs(N
     auto read = [&](const TensorRing& ring, std::uint64_t slot) -> Result<std::vector<float>> {
         const TensorView v = ring.slot(slot);
         std::vector<float> values(v.shape.elements());
-        VKFACE_TRY(downloadBytes(*device_, ring.storage().buffer(), std::uint64_t(v.offset) * 4,
+        VKFACE_TRY(downloadBytes(*cam.device, ring.storage().buffer(), std::uint64_t(v.offset) * 4,
                                  std::as_writable_bytes(std::span(values))));
         return values;
     };
@@ -431,6 +475,9 @@ FaceModelMemory FaceModel::memory() const {
     }
     m.frames += expression_.buffer().size() + logit_.buffer().size() + weights_.buffer().size() + mouthOutput_.size() +
                 eyeOutput_.size();
+    if (eyeApart()) {
+        m.frames += eye_->output.buffer().size() + eyeToWeights_.size();
+    }
     return m;
 }
 

@@ -16,10 +16,20 @@
 // Each camera's history starts at its first frame, which fills every slot of its ring, so frames 0..k-1 see
 // I^0 as their I^(t-k); resetHistory() starts it again (after a camera gap, whose frames before it are stale).
 //
+// The eye apart (FaceModelOptions::eyeDevice): the eye's step (its upload, preprocessing, ring, network and
+// readback) is made on, and submitted to, a device context of its own (DeviceContext::openSecondPath: a second
+// queue, or a second device), so that it never waits behind the mouth's step or the renderer's submissions on
+// the first. Its network then writes its own 7-weight tensor (eyeNetworkOutput()), which goes to the host
+// inside its step as always (eyeOutput()); the next mouth step copies the latest of them from the host into
+// weights 50..56 of the weight buffer that the renderer reads. So with the eye apart, weights() and
+// mouthOutput() hold the eye's part as of the latest mouth step, and step() runs the eye's step, then the
+// mouth's.
+//
 // Thread safety: the mouth calls (setMouthFrame, stepMouth, readWeights, readExpression, readLogit, setGate)
 // and the eye calls (setEyeFrame, stepEye) may run on two threads at once: each camera's step has its own
-// upload buffer, command buffers and fence, and the device's queue lock serialises their submissions. Within
-// each, and for everything else, one thread at a time.
+// upload buffer, command buffers and fence, and the device's queue lock serialises their submissions (with
+// the eye apart, its weights pass between the two under a lock of their own). Within each, and for
+// everything else, one thread at a time.
 #pragma once
 
 #include "engine/network.hpp"
@@ -32,6 +42,7 @@
 #include <array>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 namespace vkface::face {
@@ -51,6 +62,9 @@ struct FaceModelOptions {
     ops::GateControls gate; // the paper's alpha = 1, beta = 0
     CameraInput mouth{{ops::PixelFormat::Rgb8, 640, 480, 0, 0}, {}, {}, true};
     CameraInput eye{{ops::PixelFormat::Gray8, 320, 240, 0, 0}, {}, {}, true};
+    // The eye's step on this context instead of the model's (see "The eye apart" above); it must outlive the
+    // model. Null: the model's device, the eye's network writing the weight buffer directly.
+    DeviceContext* eyeDevice = nullptr;
 };
 
 struct FaceNetworks {
@@ -122,6 +136,8 @@ public:
     FaceModelMemory memory() const;
     // Every network the model runs, in the order a frame runs them.
     std::vector<const Network*> networks() const;
+    // Whether the eye's step runs on a context of its own.
+    bool eyeApart() const { return eyeDevice_ != device_; }
 
 private:
     FaceModel() = default;
@@ -140,8 +156,12 @@ private:
     // one for history frame t.
     Result<void> ensureCommands(std::unique_ptr<RecordedCommands>& commands, const char* name, bool mouth, bool eye);
     std::size_t commandIndex(std::uint64_t t) const;
+    // What the eye network writes in the eye's step, and the eye's readback copies: weights 50..56 of the weight
+    // buffer, or with the eye apart its own tensor on its context.
+    TensorView eyeNetworkOutput() const;
 
     DeviceContext* device_ = nullptr;
+    DeviceContext* eyeDevice_ = nullptr; // device_ unless the eye is apart
     FaceModelOptions options_;
     NetworkConfig config_;
     std::unique_ptr<CameraState> mouth_;
@@ -152,7 +172,12 @@ private:
     Tensor logit_;
     Tensor weights_;
     Buffer mouthOutput_; // host-readable: the weights, then the logit, copied at the end of each mouth step
-    Buffer eyeOutput_;   // host-readable: weights 50..56, copied at the end of each eye step
+    Buffer eyeOutput_;   // host-readable: weights 50..56, copied at the end of each eye step (on the eye's context)
+    // The eye apart: its latest weights, from the eye's thread to the mouth's, and the mouth step's upload of
+    // them into the weight buffer.
+    mutable std::mutex eyeMutex_;
+    std::array<float, 7> latestEye_{};
+    Buffer eyeToWeights_;
     // Frames into each camera's history (since its first frame or its last reset), and steps run.
     std::uint64_t mouthFrame_ = 0, eyeFrame_ = 0;
     std::uint64_t mouthRun_ = 0, eyeRun_ = 0;

@@ -9,7 +9,21 @@ Result<std::unique_ptr<DeviceStage>> DeviceStage::create(const DeviceOptions& de
     std::unique_ptr<DeviceStage> s(new DeviceStage);
     s->options_ = &options;
     s->avatar_ = avatar;
-    VKFACE_ASSIGN(s->opened_, openDeviceWithFallback(device));
+    DeviceOptions asked = device;
+    asked.secondQueue = asked.secondQueue || options.eyeApart;
+    VKFACE_ASSIGN(s->opened_, openDeviceWithFallback(asked));
+    s->eyePath_ = "the first device's queue, with the mouth and the render";
+    if (options.eyeApart) {
+        if (Result<std::unique_ptr<DeviceContext>> second = s->opened_.device->openSecondPath(); second) {
+            s->eyeDevice_ = std::move(*second);
+            s->eyePath_ = s->eyeDevice_->secondPath() == SecondPath::Queue
+                              ? "a second queue of the device, beside the mouth's and the render's"
+                              : "a second device on the same physical device (it has one queue), beside the "
+                                "mouth's and the render's";
+        } else {
+            s->eyePath_ += fmt::format(" (a second queue or device could not be opened: {})", second.error().message);
+        }
+    }
     if (avatar) {
         VKFACE_ASSIGN(renderer::GpuAvatar gpu,
                       renderer::GpuAvatar::create(*s->opened_.device, avatar->mesh, avatar->rig.matrix));
@@ -86,6 +100,7 @@ Result<void> DeviceStage::ensureModel(const ops::FrameLayout& mouth, const ops::
     o.precision = options_->precision;
     o.mouth.layout = mouth;
     o.eye.layout = eye;
+    o.eyeDevice = eyeDevice_.get();
     VKFACE_ASSIGN(model_, face::FaceModel::create(*opened_.device, std::move(networks), o));
     mouthLayout_ = o.mouth.layout;
     eyeLayout_ = o.eye.layout;

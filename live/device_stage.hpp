@@ -1,6 +1,16 @@
 // What `vkface run` keeps on the device: the face model and the avatar's renderer, made together on one
 // device context so that the renderer reads the model's weight buffer in place. Made again, on lavapipe,
 // when the device is lost. The model is made at the first frame, when the cameras' frame layouts are known.
+//
+// The eye's step has a submission path of its own (PipelineOptions::eyeApart): the eye camera's 60 fps period
+// (16.7 ms) is shorter than one render submission on lavapipe (15 - 35 ms), and on one queue an eye step waits
+// behind the render it arrived during. So the stage opens a second path onto the same physical device
+// (DeviceContext::openSecondPath): a second queue where the device has one (GPUs), else a second VkDevice
+// (lavapipe, whose single queue per device runs on a thread of its own: the two devices run in parallel). The
+// eye's network there writes its own 7 weights; they reach the renderer's weight buffer through the host at
+// the next mouth step (face_model.hpp, "The eye apart"). The mouth, whose weights the renderer reads in place,
+// stays on the first device. When the second path cannot be opened, the eye shares the first queue, as it does
+// when the option is off, and eyePath() says which.
 #pragma once
 
 #include "face/face_model.hpp"
@@ -46,13 +56,18 @@ public:
     Result<void> show(const glm::quat& head, const RigWeights* hostWeights);
 
     DeviceContext& device() { return *opened_.device; }
+    // Whether the eye's step runs on a submission path of its own, and in words where it runs.
+    bool eyeApart() const { return eyeDevice_ != nullptr; }
+    const std::string& eyePath() const { return eyePath_; }
     const std::optional<std::string>& fallback() const { return opened_.fallback; }
 
 private:
     DeviceStage() = default;
     static bool sameLayout(const ops::FrameLayout& layout, const capture::Frame& frame);
 
-    OpenedDevice opened_; // first: destroyed last
+    OpenedDevice opened_;                      // first: destroyed last
+    std::unique_ptr<DeviceContext> eyeDevice_; // the eye's second path, when it has one; after the model
+    std::string eyePath_;
     const PipelineOptions* options_ = nullptr;
     const renderer::Avatar* avatar_ = nullptr;
     LiveWindow* window_ = nullptr;

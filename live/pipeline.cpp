@@ -75,6 +75,8 @@ Result<void> PipelineRun::start(std::vector<std::unique_ptr<WeightSink>> sinks) 
     VKFACE_ASSIGN(stage_, DeviceStage::create(deviceOptions_, options_, avatar_ ? &*avatar_ : nullptr, window_.get()));
     renders_ = stage_->rendering();
     shows_ = stage_->showing();
+    eyeApart_ = stage_->eyeApart();
+    say("eye step on " + stage_->eyePath());
     if (stage_->fallback()) {
         notes_.push_back(*stage_->fallback());
         say(*stage_->fallback());
@@ -187,7 +189,9 @@ void PipelineRun::renderLoop() {
             // Inference first (inference_first.hpp); a newer job that came meanwhile replaces this one.
             const auto maxWait =
                 std::chrono::nanoseconds(std::int64_t(kRenderMaxWaitPeriods * 1e9 / options_.mouthFps));
-            turns_.awaitTurn(maxWait, [this] { return mouthSlot_.waiting() || eyeSlot_.waiting(); });
+            // An eye step on a path of its own does not wait behind the render, so the render need not yield to it.
+            turns_.awaitTurn(maxWait,
+                             [this] { return mouthSlot_.waiting() || (!eyeApart_.load() && eyeSlot_.waiting()); });
             if (std::optional<RenderJob> newer = renderJobs_.take(std::chrono::milliseconds(0))) {
                 job = std::move(newer);
                 ++renderReplaced_;

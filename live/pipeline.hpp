@@ -6,8 +6,10 @@
 // its stream when inference comes to it is dropped as late, and both are counted; nothing is queued. Each
 // camera has an inference thread of its own too: the mouth step (preprocessing, ring, expression and neutral
 // networks, gate: weights 0..49) per mouth frame, the eye step (preprocessing, ring, eye network: weights
-// 50..56) per eye frame, both writing the one weight buffer on the device (submissions serialised by the
-// device's queue lock). The IMU thread feeds the orientation filter.
+// 50..56) per eye frame. The eye's step runs on a second queue or device of its own where one can be opened
+// (PipelineOptions::eyeApart, device_stage.hpp), so that it does not wait behind the mouth's step or a render;
+// its weights reach the renderer's weight buffer at the next mouth step. The IMU thread feeds the orientation
+// filter.
 //
 // Per frame of either camera, its step's part of the weights (copied to the host inside the step) makes a
 // record of all 57 for the sinks (weight_output.hpp; CSV, OSC, UDP: each on its own thread, with a bounded
@@ -16,8 +18,8 @@
 // video) goes to the render thread (the calling thread, which also runs the window and the status line)
 // through a mailbox where the newest job wins: the avatar is drawn from the model's weight buffer in place,
 // and inference never waits for it: the render takes its turn on the device after inference's steps
-// (inference_first.hpp). The rendered frame goes to the video sink's queue, whose thread runs at a lower CPU
-// priority.
+// (inference_first.hpp: the mouth's, and the eye's when it shares the queue). The rendered frame goes to the video
+// sink's queue, whose thread runs at a lower CPU priority.
 //
 // With unpaced sources (--fast) every frame is read in turn on the calling thread: the eye frames captured up
 // to each mouth frame, each through the eye step, the IMU samples, then the mouth frame, rendered before the
@@ -86,6 +88,9 @@ struct PipelineOptions {
     double seconds = 0;   // stop after this much of the source's time; 0: when the sources end
     double mouthFps = 30; // the streams' rates: a frame older than one period when taken is late
     double eyeFps = 60;
+    // The eye's step on a second queue or device of its own, so that it does not wait behind renders
+    // (device_stage.hpp); false: on the one queue, with the mouth's and the render's.
+    bool eyeApart = true;
     std::size_t sinkQueue = 32;                     // items each sink may have waiting before the next is dropped
     const Clock* clock = nullptr;                   // default: systemClock()
     double statusSeconds = 1;                       // how often `status` is called
@@ -118,6 +123,7 @@ struct SinkFigures {
 
 struct RunSummary {
     std::string device;
+    std::string eyePath;            // where the eye's step ran (device_stage.hpp)
     std::vector<std::string> notes; // fallbacks and other things the user must know
     std::uint64_t deviceLosses = 0; // devices lost mid-run, each replaced by a fresh lavapipe device
     double wallSeconds = 0;

@@ -63,6 +63,7 @@ void PipelineRun::maybeStatus(bool force) {
 RunSummary PipelineRun::summarize() {
     RunSummary s;
     s.device = stage_ ? stage_->device().describe() : std::string("none");
+    s.eyePath = stage_ ? stage_->eyePath() : std::string();
     s.notes = notes_;
     s.deviceLosses = deviceLosses_;
     s.wallSeconds = double(capture::monotonicNs() - startWallNs_) * 1e-9;

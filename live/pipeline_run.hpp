@@ -88,6 +88,7 @@ private:
     std::vector<std::string> notes_; // written before the threads start and under the guard
     std::uint64_t deviceLosses_ = 0;
     std::atomic<bool> ranOnDevice_{false}; // a stage ran on the device since it was made
+    std::atomic<bool> eyeApart_{false};    // the stage's eye step has a submission path of its own
     bool renders_ = false;                 // a video
     bool shows_ = false;                   // a window
 

@@ -76,9 +76,11 @@ Result<void> PipelineRun::replaceDevice(const Error& lost) {
     // The new model's histories start with the next frames.
     mouthHistory_.restart();
     eyeHistory_.restart();
+    eyeApart_ = stage_->eyeApart();
     const std::string note =
-        fmt::format("the device {} was lost ({}); going on with a fresh lavapipe device ({}), Mesa's CPU driver", was,
-                    lost.message, stage_->device().describe());
+        fmt::format("the device {} was lost ({}); going on with a fresh lavapipe device ({}), Mesa's CPU driver; the "
+                    "eye step on {}",
+                    was, lost.message, stage_->device().describe(), stage_->eyePath());
     say(note);
     notes_.push_back(note);
     return {};
@@ -172,7 +174,11 @@ Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
     bool fits = false;
     std::int64_t t0 = 0, t1 = 0;
     std::array<float, 7> weights{};
-    std::optional<InferenceFirst::Step> turn(std::in_place, turns_);
+    // Ahead of the render only where both share a queue.
+    std::optional<InferenceFirst::Step> turn;
+    if (!eyeApart_.load()) {
+        turn.emplace(turns_);
+    }
     VKFACE_ASSIGN(const bool ran, onDevice(PipelineStage::Eye, eyeProcessed_, [&]() -> Result<void> {
                       if (!stage_->fitsEye(eye.frame)) {
                           return {};

@@ -61,6 +61,9 @@ std::string formatSummary(const RunSummary& s) {
     const bool paced = s.mouth.superseded + s.mouth.late > 0 || s.mouth.arrived != s.mouth.processed;
     std::string text =
         fmt::format("summary: {:.1f} s of input in {:.1f} s on {}\n", s.sourceSeconds, s.wallSeconds, s.device);
+    if (!s.eyePath.empty()) {
+        text += "  eye step on " + s.eyePath + "\n";
+    }
     for (const std::string& note : s.notes) {
         text += "  note: " + note + "\n";
     }
@@ -102,6 +105,7 @@ std::string formatSummary(const RunSummary& s) {
 std::string summaryJson(const RunSummary& s) {
     nlohmann::json j;
     j["device"] = s.device;
+    j["eye_path"] = s.eyePath;
     j["notes"] = s.notes;
     j["device_losses"] = s.deviceLosses;
     j["wall_seconds"] = s.wallSeconds;

@@ -46,6 +46,7 @@ struct RunOptions {
     float alpha = 1, beta = 0;
     bool smoothing = false;
     bool quiet = false;
+    bool noEyeQueue = false;
     // Network outputs, each sent only when its option is given (with or without an address).
     std::string babble, vrchat, udp, oscMapping, remap;
     CLI::Option *babbleOption = nullptr, *vrchatOption = nullptr, *udpOption = nullptr;
@@ -126,6 +127,7 @@ void printBenchmark(const live::RunSummary& s, const RunOptions& o) {
     fmt::print("  stages (median): mouth step {:.2f} ms, eye step {:.2f} ms, weights to the host {:.2f} ms, render "
                "{:.2f} ms (its own thread; {} frames superseded)\n",
                s.inference.medianMs, s.eyeStep.medianMs, s.readback.medianMs, s.render.medianMs, s.renderSuperseded);
+    fmt::print("  eye step on {}\n", s.eyePath);
     fmt::print("  cpu: {:.0f}% of the machine after the warm-up ({:.1f} s in {:.1f} s, {} cores; the machine's other "
                "load is not excluded)\n",
                100 * s.cpuShare, s.runCpuSeconds, s.runSeconds, s.cores);
@@ -222,6 +224,7 @@ Result<void> runLive(RunOptions o, const GlobalOptions& global) {
     options.video.path = o.noVideo ? std::string() : o.video;
     options.video.besideCamera = !o.noBeside;
     options.window = o.window;
+    options.eyeApart = !o.noEyeQueue;
     options.seconds = synthetic ? 0.0 : std::max(0.0, o.seconds); // the synthetic source ends by itself
     const bool tty = isatty(fileno(stderr)) != 0;
     // The status line is for a person watching a terminal; redirected output gets the summary only.
@@ -354,6 +357,9 @@ void setupRun(CLI::App& cmd, GlobalOptions& global) {
                  "benchmark: 60 s (or --seconds) of scripted cameras, video and raw UDP, checked, then the rates, "
                  "latencies and CPU share against the targets");
     cmd.add_flag("--quiet", o.quiet, "no status line");
+    cmd.add_flag("--no-eye-queue", o.noEyeQueue,
+                 "the eye's network on the renderer's queue (default: on a second queue of the device, or a second "
+                 "device where it has one queue, so that it does not wait behind renders)");
     cmd.callback([&global] {
         if (Result<void> r = runLive(o, global); !r) {
             fail(r.error().message);

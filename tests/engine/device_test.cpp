@@ -193,6 +193,56 @@ TEST(DeviceContextTest, WithoutFp16TheFeatureIsReportedMissing) {
     EXPECT_FALSE((*device)->features().fp16Arithmetic);
 }
 
+// A second submission path: its own queue (where the device has a second one) or its own device on the same
+// physical device; work made through it runs through it; one at a time, and never from a second path itself.
+TEST(DeviceContextTest, SecondPathWorksBesideTheFirst) {
+    DeviceOptions options = testing::testDeviceOptions();
+    options.secondQueue = true;
+    auto device = DeviceContext::create(options);
+    ASSERT_TRUE(device) << device.error().message;
+    DeviceContext& first = **device;
+    EXPECT_FALSE(first.secondPath());
+    {
+        auto second = first.openSecondPath();
+        ASSERT_TRUE(second) << second.error().message;
+        DeviceContext& path = **second;
+        EXPECT_EQ(path.secondPath(), first.hasSecondQueue() ? SecondPath::Queue : SecondPath::Device);
+        if (path.secondPath() == SecondPath::Device) {
+            EXPECT_NE(path.device(), first.device());
+        } else {
+            EXPECT_EQ(path.device(), first.device());
+            EXPECT_NE(path.queue(), first.queue());
+        }
+        EXPECT_EQ(path.physicalDevice(), first.physicalDevice());
+        EXPECT_EQ(path.describe(), first.describe());
+        EXPECT_FALSE(path.adopted());
+        auto a = Buffer::create(first, 256, kStorageUsage, MemoryUse::Device, "first");
+        auto b = Buffer::create(path, 256, kStorageUsage, MemoryUse::Device, "second");
+        ASSERT_TRUE(a && b);
+        ASSERT_TRUE(fillWords(first, *a, 0, 256, 0x11111111u));
+        ASSERT_TRUE(fillWords(path, *b, 0, 256, 0x22222222u));
+        std::vector<std::uint32_t> back(64);
+        ASSERT_TRUE(downloadBytes(path, *b, 0, std::as_writable_bytes(std::span(back))));
+        EXPECT_EQ(back, std::vector<std::uint32_t>(64, 0x22222222u));
+        ASSERT_TRUE(downloadBytes(first, *a, 0, std::as_writable_bytes(std::span(back))));
+        EXPECT_EQ(back, std::vector<std::uint32_t>(64, 0x11111111u));
+
+        auto again = first.openSecondPath();
+        ASSERT_FALSE(again);
+        EXPECT_NE(again.error().message.find("already"), std::string::npos) << again.error().message;
+        auto nested = path.openSecondPath();
+        ASSERT_FALSE(nested);
+        EXPECT_NE(nested.error().message.find("from the first"), std::string::npos) << nested.error().message;
+        // Both devices' validation messages come through the first context's messenger.
+        EXPECT_EQ(path.validationMessageCount(), first.validationMessageCount());
+    }
+    // Closed, it can be opened again.
+    auto reopened = first.openSecondPath();
+    ASSERT_TRUE(reopened) << reopened.error().message;
+    reopened.value().reset();
+    EXPECT_EQ(first.validationMessageCount(), 0u);
+}
+
 TEST(DeviceContextTest, PipelineCachePersistsBetweenRuns) {
     const std::filesystem::path dir = std::filesystem::temp_directory_path() / "vkface-cache-test";
     std::filesystem::remove_all(dir);

@@ -155,6 +155,38 @@ TEST_F(LivePipelineTest, ReplayedSessionToCsvAndVideo) {
     EXPECT_FALSE(summary->error); // a recording has no truth
 }
 
+// The eye's step on a device of its own (lavapipe has one queue) or, turned off, on the renderer's queue: the
+// same records, and the summary says which path it took.
+TEST_F(LivePipelineTest, EyeOnItsOwnDeviceSendsTheSameWeights) {
+    std::vector<std::vector<WeightRecord>> seen;
+    for (const bool apart : {true, false}) {
+        auto sources = replay();
+        ASSERT_TRUE(sources) << sources.error().message;
+        auto log = std::make_shared<SinkLog>();
+        std::vector<std::unique_ptr<WeightSink>> sinks;
+        sinks.push_back(std::make_unique<FakeSink>(log, false));
+        PipelineOptions o = options();
+        o.video.path = dir_ / "v.avi";
+        o.eyeApart = apart;
+        Controls controls;
+        std::atomic<bool> stop{false};
+        auto summary = runPipeline(*sources, std::move(sinks), o, controls, stop);
+        ASSERT_TRUE(summary) << summary.error().message;
+        EXPECT_EQ(summary->eyePath.find("second device") != std::string::npos, apart) << summary->eyePath;
+        EXPECT_NE(formatSummary(*summary).find("eye step on " + summary->eyePath), std::string::npos);
+        EXPECT_EQ(summary->eye.processed, std::uint64_t(2 * kMouthFrames - 1));
+        EXPECT_EQ(summary->sinks.back().written, std::uint64_t(kMouthFrames)); // the video
+        seen.push_back(log->seen());
+    }
+    ASSERT_EQ(seen[0].size(), seen[1].size());
+    for (std::size_t i = 0; i < seen[0].size(); ++i) {
+        EXPECT_EQ(seen[0][i].part, seen[1][i].part) << i;
+        for (std::size_t k = 0; k < rig::kShapeCount; ++k) {
+            ASSERT_NEAR(seen[0][i].weights[k], seen[1][i].weights[k], 1e-6) << "record " << i << " shape " << k;
+        }
+    }
+}
+
 // A sink that blocks never holds inference up: every frame still runs, and what the full queue could not
 // take is dropped and counted.
 TEST_F(LivePipelineTest, ABlockedSinkDropsAndInferenceGoesOn) {
