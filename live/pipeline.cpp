@@ -75,8 +75,7 @@ Result<void> PipelineRun::start(std::vector<std::unique_ptr<WeightSink>> sinks) 
     VKFACE_ASSIGN(stage_, DeviceStage::create(deviceOptions_, options_, avatar_ ? &*avatar_ : nullptr, window_.get()));
     renders_ = stage_->rendering();
     shows_ = stage_->showing();
-    eyeApart_ = stage_->eyeApart();
-    say("eye step on " + stage_->eyePath());
+    eyeApart_ = stage_->eyeApart(); // and where it runs is in the summary (RunSummary::eyePath)
     if (stage_->fallback()) {
         notes_.push_back(*stage_->fallback());
         say(*stage_->fallback());

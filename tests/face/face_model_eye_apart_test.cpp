@@ -61,10 +61,13 @@ TEST_F(FaceModelEyeApart, SameWeightsAsOnTheModelsDevice) {
         const std::array<float, 7> se = s.eyeOutput(), ae = a.eyeOutput();
         expectNear(std::vector<float>(se.begin(), se.end()), std::vector<float>(ae.begin(), ae.end()),
                    frame + ", eye step");
-        // Apart, the weight buffer keeps the eye's part of the last mouth step until the next one.
-        const auto before = a.readWeights().value();
-        expectNear(std::vector<float>(before.begin() + 50, before.end()),
-                   std::vector<float>(previousEye.begin(), previousEye.end()), frame + ", before the mouth step");
+        // Apart, the weight buffer keeps the eye's part of the last mouth step until the next one (before the
+        // first, it holds nothing yet).
+        if (t > 0) {
+            const auto before = a.readWeights().value();
+            expectNear(std::vector<float>(before.begin() + 50, before.end()),
+                       std::vector<float>(previousEye.begin(), previousEye.end()), frame + ", before the mouth step");
+        }
         previousEye = ae;
         if (t == 0) {
             firstEye = previousEye;
