@@ -139,7 +139,7 @@ Result<void> FaceModel::setUp(FaceNetworks networks) {
     VKFACE_ASSIGN(neutral_, compile(device, std::move(networks.neutral), options_, "neutral network", "neutral"));
     VKFACE_ASSIGN(gate_, ops::Gate::create(device, outputCount(NetworkKind::MouthExpression), "gate"));
     VKFACE_TRY(gate_.setControls(options_.gate));
-    VKFACE_ASSIGN(eyeRange_, ops::Activation::create(device, ops::ActivationKind::UnitRange,
+    VKFACE_ASSIGN(eyeRange_, ops::Activation::create(*eyeDevice_, ops::ActivationKind::UnitRange,
                                                      outputCount(NetworkKind::EyeExpression), "eye weights range"));
     VKFACE_ASSIGN(expression_,
                   Tensor::create(device, {{1, outputCount(NetworkKind::MouthExpression), 1, 1}}, "mouth expression"));
@@ -320,7 +320,7 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
     if (eyeFrame) {
         // The two ops' bindings overlap where the slices meet (the storage-buffer offset alignment).
         r.computeBarrier();
-        const TensorView eye = weights_.view().features(50, 7);
+        const TensorView eye = eyeNetworkOutput();
         eyeRange_.record(r, eye, eye);
     }
     // The weights are read next by the renderer (vertex or compute), a copy or the host.
