@@ -316,6 +316,34 @@ struct FcBackwardParams {
     X(3, uint, WG_SIZE, VKFACE_FC_BACKWARD_WG)
 VKFACE_KERNEL_CONSTANTS(FcBackwardConstants, VKFACE_FC_BACKWARD_CONSTANTS)
 
+// The fully connected layer's forward over a training batch (fully_connected_batched.comp): y[n][o] =
+// act(sum_i x[n][i] W[o][i] + b[o]) for `batch` items and `outputs` outputs over `k` inputs, i cut into `slices`
+// slices of sliceVec4s vec4s. Offsets and strides in floats from the bindings' starts (x and W in whole vec4s; W's
+// rows are k apart); partial sums at partial[(slice * batch + n) * outputs + o].
+struct FcBatchedParams {
+    uint batch;
+    uint outputs;
+    uint k;
+    uint slices;
+    uint sliceVec4s;
+    uint xOffset;
+    uint xStride;
+    uint wOffset;
+    uint bOffset;
+    uint yOffset;
+    uint yStride;
+};
+#define VKFACE_FC_BATCHED_ITEMS 8 // ITEMS: items per invocation
+#define VKFACE_FC_BATCHED_OUTS 8  // OUTS: outputs per invocation
+#define VKFACE_FC_BATCHED_WG 32
+#define VKFACE_FC_BATCHED_CONSTANTS(X)                                                                                 \
+    X(0, bool, REDUCE, false)                                                                                          \
+    X(1, bool, RELU, false)                                                                                            \
+    X(2, uint, ITEMS, VKFACE_FC_BATCHED_ITEMS)                                                                         \
+    X(3, uint, OUTS, VKFACE_FC_BATCHED_OUTS)                                                                           \
+    X(4, uint, WG_SIZE, VKFACE_FC_BATCHED_WG)
+VKFACE_KERNEL_CONSTANTS(FcBatchedConstants, VKFACE_FC_BATCHED_CONSTANTS)
+
 #define VKFACE_BIAS_GRAD_CONSTANTS(X)                                                                                  \
     X(0, uint, CHANNELS, 1)                                                                                            \
     X(1, uint, PLANE, 1)

@@ -124,6 +124,12 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
             fmt::print("epoch {}/{}: training loss {:.5f}, {:.1f} s, {:.1f} samples/s; validation {}\n", e.epoch,
                        options.epochs, e.trainLoss, e.seconds, e.samplesPerSecond,
                        e.validation ? e.validation->summary() : "(none)");
+            if (global.verbose) {
+                fmt::print("  epoch {} time: staging {:.2f} s, steps {:.2f} s, loss readback {:.2f} s; process CPU "
+                           "{:.2f} s ({:.1f} ms a batch)\n",
+                           e.epoch, e.stagingSeconds, e.stepSeconds, e.readbackSeconds, e.cpuSeconds,
+                           1e3 * e.cpuSeconds / double(trainer->state().stepsPerEpoch));
+            }
             std::fflush(stdout);
         },
         &gStop);

@@ -6,27 +6,26 @@
 
 namespace vkface::train {
 
-Result<ParamBuffer> ParamBuffer::create(DeviceContext& device, Shape shape, std::string_view name) {
-    ParamBuffer p;
-    p.shape_ = shape;
-    VKFACE_ASSIGN(p.buffer_, Buffer::create(device, shape.elements() * 4, kStorageUsage, MemoryUse::Device, name));
-    return p;
-}
+ParamBuffer::ParamBuffer(const Buffer* buffer, std::uint64_t offset, Shape shape)
+    : buffer_(buffer)
+    , offset_(offset)
+    , shape_(shape) {}
 
 Result<void> ParamBuffer::upload(DeviceContext& device, std::span<const float> values) const {
     VKFACE_CHECK(values.size() == shape_.elements());
-    return uploadBytes(device, buffer_, 0, std::as_bytes(values));
+    return uploadBytes(device, *buffer_, offset_ * 4, std::as_bytes(values));
 }
 
 Result<std::vector<float>> ParamBuffer::download(DeviceContext& device) const {
     std::vector<float> values(shape_.elements());
-    VKFACE_TRY(downloadBytes(device, buffer_, 0, std::as_writable_bytes(std::span(values))));
+    VKFACE_TRY(downloadBytes(device, *buffer_, offset_ * 4, std::as_writable_bytes(std::span(values))));
     return values;
 }
 
 TensorView ParamBuffer::view() const {
-    return TensorView{.buffer = buffer_.handle(),
-                      .bufferBytes = buffer_.allocatedSize(),
+    return TensorView{.buffer = buffer_->handle(),
+                      .bufferBytes = buffer_->allocatedSize(),
+                      .offset = static_cast<std::uint32_t>(offset_),
                       .batchStride = static_cast<std::uint32_t>(shape_.perItem()),
                       .shape = shape_};
 }
@@ -134,16 +133,18 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
     Impl& m = *net->impl_;
     const std::uint32_t n = batch, channels = face::inputChannels(net->kind_);
 
+    // Parameters get their ranges as they are met; the buffers are made and filled once all are known.
+    std::vector<std::pair<Parameter*, const graph::TensorData*>> initial;
     auto param = [&](const std::string& name, Shape shape) -> Result<const Parameter*> {
         VKFACE_ASSIGN(const graph::TensorData* init, initializer(graph, name, shape.elements()));
-        Parameter p;
+        Parameter& p = net->params_[name];
         p.name = name;
-        VKFACE_ASSIGN(p.value, ParamBuffer::create(device, shape, name));
-        VKFACE_ASSIGN(p.grad, ParamBuffer::create(device, shape, name + " gradient"));
-        VKFACE_ASSIGN(p.accum, ParamBuffer::create(device, shape, name + " accumulator"));
-        VKFACE_TRY(p.value.upload(device, init->values));
-        VKFACE_TRY(p.accum.upload(device, std::vector<float>(shape.elements(), 0.0f)));
-        return &(net->params_[name] = std::move(p));
+        p.value = ParamBuffer(&net->values_, net->paramFloats_, shape);
+        p.grad = ParamBuffer(&net->grads_, net->paramFloats_, shape);
+        p.accum = ParamBuffer(&net->accums_, net->paramFloats_, shape);
+        net->paramFloats_ += (shape.elements() + 15) / 16 * 16;
+        initial.emplace_back(&p, init);
+        return &p;
     };
 
     const std::uint32_t frames = face::usesTwoFrames(net->kind_, c) ? 2 : 1;
@@ -261,6 +262,24 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         return makeError(fmt::format("the model '{}' has {} initializers where its configuration gives {}", graph.name,
                                      graph.initializers.size(), net->params_.size()));
     }
+    if (net->paramFloats_ > UINT32_MAX) {
+        return makeError(fmt::format("the model '{}' has {} parameters, more than a training view can address; train "
+                                     "a smaller configuration",
+                                     graph.name, net->paramFloats_));
+    }
+    std::vector<float> values(net->paramFloats_, 0.0f);
+    for (auto [p, init] : initial) {
+        std::copy(init->values.begin(), init->values.end(), values.begin() + p->value.view().offset);
+    }
+    for (auto [buffer, name] : {std::pair{&net->values_, "parameters"}, std::pair{&net->grads_, "gradients"},
+                                std::pair{&net->accums_, "accumulators"}}) {
+        VKFACE_ASSIGN(*buffer, Buffer::create(device, net->paramFloats_ * 4, kStorageUsage, MemoryUse::Device, name));
+    }
+    VKFACE_TRY(uploadBytes(device, net->values_, 0, std::as_bytes(std::span(values))));
+    // The gaps' gradients stay zero, so that the update leaves the gaps as they are.
+    std::fill(values.begin(), values.end(), 0.0f);
+    VKFACE_TRY(uploadBytes(device, net->grads_, 0, std::as_bytes(std::span(values))));
+    VKFACE_TRY(uploadBytes(device, net->accums_, 0, std::as_bytes(std::span(values))));
     VKFACE_ASSIGN(m.reluHidden,
                   ops::ActivationBackward::create(device, ops::ActivationKind::Relu, c.hidden, "fc relu"));
     VKFACE_ASSIGN(m.loss, ops::Loss::create(device, net->lossKind(), net->outputs_, "loss"));
@@ -359,9 +378,13 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
 }
 
 void TrainableNetwork::recordUpdate(Recorder& r, float rate) const {
-    for (const auto& [name, p] : params_) {
-        impl_->adagrad->record(r, p.value.view(), p.grad.view(), p.accum.view(), rate);
-    }
+    auto all = [&](const Buffer& b) {
+        return TensorView{.buffer = b.handle(),
+                          .bufferBytes = b.allocatedSize(),
+                          .batchStride = static_cast<std::uint32_t>(paramFloats_),
+                          .shape = Shape{1, static_cast<std::uint32_t>(paramFloats_), 1, 1}};
+    };
+    impl_->adagrad->record(r, all(values_), all(grads_), all(accums_), rate);
     r.computeBarrier();
 }
 

@@ -28,19 +28,23 @@
 
 namespace vkface::train {
 
-// A parameter's storage: a plain buffer, since a first fully connected matrix can be larger than a Tensor may
-// be (one binding); the ops bind it in chunks.
+// A parameter's storage: its range in one of the network's three buffers (values, gradients, accumulators),
+// which hold every parameter end to end, each starting at a whole 16 floats (so that kernels may read it as vec4
+// texels), the gaps zero. One buffer of each kind lets AdaGrad update all parameters in one dispatch. A first fully
+// connected matrix can be larger than one binding may be: the ops bind their parameters in chunks.
 class ParamBuffer {
 public:
-    static Result<ParamBuffer> create(DeviceContext& device, Shape shape, std::string_view name);
+    ParamBuffer() = default;
+    ParamBuffer(const Buffer* buffer, std::uint64_t offset, Shape shape);
     Result<void> upload(DeviceContext& device, std::span<const float> values) const;
     Result<std::vector<float>> download(DeviceContext& device) const;
     TensorView view() const;
     const Shape& shape() const { return shape_; }
 
 private:
+    const Buffer* buffer_ = nullptr;
+    std::uint64_t offset_ = 0; // in floats
     Shape shape_;
-    Buffer buffer_;
 };
 
 // A parameter (a graph initializer), its gradient and AdaGrad's accumulator.
@@ -96,6 +100,8 @@ private:
     face::NetworkKind kind_ = face::NetworkKind::MouthExpression;
     face::NetworkConfig config_;
     std::uint32_t batch_ = 0, outputs_ = 0;
+    Buffer values_, grads_, accums_; // every parameter's (ParamBuffer), end to end
+    std::uint64_t paramFloats_ = 0;  // their length, gaps included
     std::map<std::string, Parameter> params_;
     Tensor y_, target_, loss_;
     std::unique_ptr<Impl> impl_;

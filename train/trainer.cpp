@@ -12,6 +12,8 @@
 #include <random>
 #include <sstream>
 
+#include <time.h>
+
 namespace vkface::train {
 
 namespace {
@@ -20,6 +22,16 @@ std::string rngText(const std::mt19937_64& rng) {
     std::ostringstream s;
     s << rng;
     return s.str();
+}
+
+double processCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 Result<std::mt19937_64> rngFromText(const std::string& text) {
@@ -199,6 +211,8 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
     std::vector<std::uint32_t> order(training_->size());
     while (state_.epochsDone < options_.epochs) {
         const auto start = std::chrono::steady_clock::now();
+        const double cpuStart = processCpuSeconds();
+        EpochReport report;
         std::iota(order.begin(), order.end(), 0u);
         std::shuffle(order.begin(), order.end(), rng);
         double lossSum = 0;
@@ -207,8 +221,11 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                 return false;
             }
             const std::size_t first = b * batch;
+            auto spanStart = std::chrono::steady_clock::now();
             VKFACE_TRY(source_->stage(
                 std::span(order).subspan(first, std::min<std::size_t>(batch, order.size() - first)), &rng));
+            report.stagingSeconds += secondsSince(spanStart);
+            spanStart = std::chrono::steady_clock::now();
             const double rate = ops::learningRateAt(state_.step, totalSteps, options_.firstRate, options_.lastRate);
             VKFACE_TRY(submit(
                 *device_, arena,
@@ -219,7 +236,10 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                     network_->recordUpdate(r, static_cast<float>(rate));
                 },
                 "a training step"));
+            report.stepSeconds += secondsSince(spanStart);
+            spanStart = std::chrono::steady_clock::now();
             VKFACE_ASSIGN(const std::vector<float> loss, network_->loss().download());
+            report.readbackSeconds += secondsSince(spanStart);
             if (!std::isfinite(loss[0])) {
                 return makeError(fmt::format("the loss became {} at step {} (epoch {}): lower the learning rate or "
                                              "check the data",
@@ -235,10 +255,10 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                         .rate = rate});
             }
         }
-        EpochReport report;
         report.epoch = ++state_.epochsDone;
         report.trainLoss = lossSum / static_cast<double>(state_.stepsPerEpoch);
-        report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        report.seconds = secondsSince(start);
+        report.cpuSeconds = processCpuSeconds() - cpuStart;
         report.samplesPerSecond = static_cast<double>(state_.stepsPerEpoch * batch) / report.seconds;
         if (validation_) {
             VKFACE_ASSIGN(report.validation, validate(*device_, *network_, *validation_));

@@ -54,6 +54,10 @@ struct EpochReport {
     double trainLoss = 0;    // mean over the epoch's batches
     double seconds = 0;
     double samplesPerSecond = 0;
+    // Where the epoch's wall time went (validation and checkpoint not included): the host's staging of the
+    // batches (gathering frames and targets, their upload, augmentation parameters), recording and running the
+    // steps, reading the loss back; and the process's CPU time over the same span (every thread, the driver's too).
+    double stagingSeconds = 0, stepSeconds = 0, readbackSeconds = 0, cpuSeconds = 0;
     std::optional<Validation> validation;
 };
 
