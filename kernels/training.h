@@ -225,7 +225,8 @@ VKFACE_KERNEL_CONSTANTS(ActivationBackwardConstants, VKFACE_ACTIVATION_BACKWARD_
 // input (ActivationBackward's ReLU fused: zero where x <= 0).
 #define VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS(X)                                                                         \
     X(13, bool, TILED, false)                                                                                          \
-    X(14, bool, RELU_INPUT, false)
+    X(14, bool, RELU_INPUT, false)                                                                                     \
+    X(15, bool, TEXEL_INPUT, false)
 VKFACE_KERNEL_CONSTANTS(MaxPool2dBackwardConstants, VKFACE_MAXPOOL2D_BACKWARD_CONSTANTS)
 
 // A convolution's weight set packed on the device for conv2d.comp (conv2d_pack.comp): offsets of the source

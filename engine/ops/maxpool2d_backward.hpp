@@ -12,8 +12,9 @@ class MaxPool2dBackward {
 public:
     // reluInput: x is a ReLU's output, and dx is to be the gradient of that ReLU's input (zero where x <= 0):
     // ActivationBackward's ReLU fused, one pass over the tensor fewer.
+    // texelInput: x and dy read through texel views where they fit one (else, and without it, storage buffers).
     static Result<MaxPool2dBackward> create(DeviceContext& device, const MaxPool2dConfig& config, std::string_view name,
-                                            bool reluInput = false);
+                                            bool reluInput = false, bool texelInput = true);
     // x: the forward's input; dy: the gradient of its output; dx: x's shape.
     void record(Recorder& recorder, const TensorView& x, const TensorView& dy, const TensorView& dx) const;
     const MaxPool2dConfig& config() const { return config_; }
@@ -21,8 +22,9 @@ public:
 private:
     MaxPool2dConfig config_;
     bool tiled_ = false; // windows that tile the input: one invocation per window (maxpool2d_backward.comp)
+    bool texelInput_ = true;
     std::string name_;
-    ComputePipeline pipeline_;
+    ComputePipeline storage_, texels_; // the same kernel, TEXEL_INPUT off and on
 };
 
 } // namespace vkface::ops

@@ -4,6 +4,8 @@
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 
+#include <cmath>
+
 namespace vkface {
 namespace {
 
@@ -14,6 +16,8 @@ struct PoolCase {
     std::uint32_t batch;
     MaxPool2dConfig config;
     bool reluInput = false; // the ReLU before the pool's gradient fused
+    bool texelInput = true; // x and dy read as texels (false: the storage-buffer form)
+    std::uint32_t skip = 0; // the op sees items [skip, batch) of the tensors: views at an offset
 };
 
 // The reference of the fused ReLU: the pool's gradient, zero where the pool's input is not positive.
@@ -49,6 +53,12 @@ const PoolCase kCases[] = {
     {"paper_2x2_relu", 3, pool(5, 13, 17, 2, 2, 0, false), true},
     {"overlapping_3x3_relu", 2, pool(3, 11, 9, 3, 2, 1, false), true},
     {"ceil_mode_3x3_relu", 2, pool(3, 10, 11, 3, 3, 0, true), true},
+    {"paper_2x2_relu_storage", 3, pool(5, 13, 17, 2, 2, 0, false), true, false},
+    {"overlapping_3x3_storage", 2, pool(3, 11, 9, 3, 2, 1, false), false, false},
+    {"ceil_mode_3x3_relu_storage", 2, pool(3, 10, 11, 3, 3, 0, true), true, false},
+    // An odd item size, so that the views start off any alignment (the texel views' offsets).
+    {"paper_2x2_relu_offset", 4, pool(5, 13, 17, 2, 2, 0, false), true, true, 1},
+    {"overlapping_3x3_offset_storage", 3, pool(3, 11, 9, 3, 2, 1, false), false, false, 1},
 };
 
 TEST(MaxPool2dBackwardReference, MatchesFiniteDifferences) {
@@ -72,14 +82,23 @@ TEST_P(MaxPool2dBackwardTest, MatchesReference) {
     const Shape in = c.inputShape(t.batch), out = c.outputShape(t.batch);
     const std::vector<float> x = testing::randomUniform(in.elements(), -1, 1, 51);
     const std::vector<float> dy = testing::randomUniform(out.elements(), -1, 1, 52);
-    auto op = ops::MaxPool2dBackward::create(device(), c, t.name, t.reluInput);
+    auto op = ops::MaxPool2dBackward::create(device(), c, t.name, t.reluInput, t.texelInput);
     ASSERT_TRUE(op) << op.error().message;
     auto tx = testing::makeTensor(device(), in, x);
     auto tdy = testing::makeTensor(device(), out, dy);
     auto tdx = testing::makePoisoned(device(), in);
-    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) { op->record(r, tx.view(), tdy.view(), tdx.view()); }));
-    testing::Reference ref = testing::maxPoolBackward(c, t.batch, testing::toDouble(x), testing::toDouble(dy));
-    EXPECT_MATCHES_REFERENCE(testing::download(tdx), t.reluInput ? withReluMask(ref, x) : ref, 1e-6);
+    const std::uint32_t n = t.batch - t.skip;
+    ASSERT_TRUE(testing::runRecorded(device(), [&](Recorder& r) {
+        op->record(r, tx.view().items(t.skip, n), tdy.view().items(t.skip, n), tdx.view().items(t.skip, n));
+    }));
+    const std::size_t inItem = in.perItem(), outItem = out.perItem();
+    const std::vector<float> xs(x.begin() + t.skip * inItem, x.end()), dys(dy.begin() + t.skip * outItem, dy.end());
+    testing::Reference ref = testing::maxPoolBackward(c, n, testing::toDouble(xs), testing::toDouble(dys));
+    const std::vector<float> got = testing::download(tdx);
+    for (std::size_t i = 0; i < t.skip * inItem; ++i) {
+        ASSERT_TRUE(std::isnan(got[i])) << "written before the view at " << i;
+    }
+    EXPECT_MATCHES_REFERENCE(std::span(got).subspan(t.skip * inItem), t.reluInput ? withReluMask(ref, xs) : ref, 1e-6);
 }
 
 // The backward's argmax is the forward kernel's: with ties (a constant input) the gradient goes where the
@@ -90,7 +109,7 @@ TEST_P(MaxPool2dBackwardTest, TiesSendEachWindowsGradientOnce) {
     const Shape in = c.inputShape(t.batch), out = c.outputShape(t.batch);
     const std::vector<float> x(in.elements(), 0.25f); // positive: a fused ReLU passes every gradient
     const std::vector<float> dy = testing::randomUniform(out.elements(), -1, 1, 53);
-    auto op = ops::MaxPool2dBackward::create(device(), c, t.name, t.reluInput);
+    auto op = ops::MaxPool2dBackward::create(device(), c, t.name, t.reluInput, t.texelInput);
     ASSERT_TRUE(op) << op.error().message;
     auto tx = testing::makeTensor(device(), in, x);
     auto tdy = testing::makeTensor(device(), out, dy);
