@@ -177,12 +177,17 @@ struct LossParams {
 
 struct AdagradParams {
     uint count;
-    uint wOffset;
+    uint wOffset; // in the storage bindings
     uint gOffset;
     uint hOffset;
     float learningRate;
     float epsilon;
+    uint wTexel; // in the texel bindings (TEXEL_INPUT)
+    uint gTexel;
+    uint hTexel;
 };
+#define VKFACE_ADAGRAD_CONSTANTS(X) X(0, bool, TEXEL_INPUT, false)
+VKFACE_KERNEL_CONSTANTS(AdagradConstants, VKFACE_ADAGRAD_CONSTANTS)
 
 // Specialization constants, as config.h declares every kernel's: X(constant_id, type, name, default).
 #define VKFACE_GEMM_CONSTANTS(X)                                                                                       \

@@ -22,17 +22,23 @@ TensorView flatRange(const TensorView& v, std::uint64_t first, std::uint32_t cou
 }
 } // namespace
 
-Result<Adagrad> Adagrad::create(DeviceContext& device, float epsilon, std::string_view name) {
+Result<Adagrad> Adagrad::create(DeviceContext& device, float epsilon, std::string_view name, bool texelInput) {
     if (!(epsilon > 0.0f)) {
         return makeError(fmt::format("{}: AdaGrad's epsilon must be positive, not {}", name, epsilon));
     }
     Adagrad op;
     op.epsilon_ = epsilon;
+    op.texelInput_ = texelInput;
     op.name_ = name;
-    VKFACE_ASSIGN(op.pipeline_, ComputePipeline::create(device, {.kernel = "adagrad",
-                                                                 .bindings = storageBindings(3),
-                                                                 .pushBytes = sizeof(kernels::AdagradParams),
-                                                                 .name = fmt::format("{} (adagrad)", name)}));
+    using enum BindingKind;
+    VKFACE_ASSIGN(op.pipeline_,
+                  ComputePipeline::create(
+                      device, {.kernel = "adagrad",
+                               .constants = kernels::AdagradConstants{.TEXEL_INPUT = texelInput}.values(),
+                               .bindings = {StorageBuffer, StorageBuffer, StorageBuffer, UniformTexelBuffer,
+                                            UniformTexelBuffer, UniformTexelBuffer},
+                               .pushBytes = sizeof(kernels::AdagradParams),
+                               .name = fmt::format("{} (adagrad{})", name, texelInput ? ", texel input" : "")}));
     return op;
 }
 
@@ -42,22 +48,39 @@ void Adagrad::record(Recorder& recorder, const TensorView& weights, const Tensor
     VKFACE_CHECK(gradient.shape.elements() == count && accumulator.shape.elements() == count);
     VKFACE_CHECK(contiguous(weights) && contiguous(gradient) && contiguous(accumulator));
     DeviceContext& device = recorder.device();
-    // Three bindings of a chunk each fit one range; chunks are disjoint, so they need no barrier between them.
+    // Three bindings of a chunk each fit one range (and one texel view); chunks are disjoint, so they need no
+    // barrier between them.
     std::uint64_t chunk = device.limits().maxStorageBufferRange / 4;
     chunk -= std::min<std::uint64_t>(chunk, device.limits().minStorageBufferOffsetAlignment);
+    if (texelInput_) {
+        const std::uint64_t slack = std::max<std::uint64_t>(device.limits().minTexelBufferOffsetAlignment, 4) / 4;
+        chunk = std::min<std::uint64_t>(chunk, device.limits().maxTexelBufferElements - slack);
+    }
     chunk = std::min<std::uint64_t>(chunk, UINT32_MAX);
     for (std::uint64_t first = 0; first < count; first += chunk) {
         const auto n = static_cast<std::uint32_t>(std::min(chunk, count - first));
-        const BoundView bw = bindView(device, flatRange(weights, first, n)),
-                        bg = bindView(device, flatRange(gradient, first, n)),
-                        bh = bindView(device, flatRange(accumulator, first, n));
+        const TensorView vw = flatRange(weights, first, n), vg = flatRange(gradient, first, n),
+                         vh = flatRange(accumulator, first, n);
+        const BoundView bw = bindView(device, vw), bg = bindView(device, vg), bh = bindView(device, vh);
+        // Without texel input the texel bindings still need views: one float of each, never read.
+        auto texels = [&](TensorView v) {
+            if (!texelInput_) {
+                v.shape = Shape{1, 1, 1, 1};
+                v.batchStride = 1;
+            }
+            return recorder.texelView(v);
+        };
+        const BoundView tw = texels(vw), tg = texels(vg), th = texels(vh);
         const kernels::AdagradParams params{.count = n,
                                             .wOffset = bw.view.offset,
                                             .gOffset = bg.view.offset,
                                             .hOffset = bh.view.offset,
                                             .learningRate = learningRate,
-                                            .epsilon = epsilon_};
-        const BufferBinding buffers[] = {bw.binding, bg.binding, bh.binding};
+                                            .epsilon = epsilon_,
+                                            .wTexel = tw.view.offset,
+                                            .gTexel = tg.view.offset,
+                                            .hTexel = th.view.offset};
+        const BufferBinding buffers[] = {bw.binding, bg.binding, bh.binding, tw.binding, tg.binding, th.binding};
         recorder.dispatch(pipeline_, buffers, params, groupsFor(n, VKFACE_WG_TRAIN),
                           {name_, "adagrad", std::to_string(n), std::uint64_t(n) * 6, std::uint64_t(n) * 20});
     }

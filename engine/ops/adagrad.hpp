@@ -1,8 +1,8 @@
 // The AdaGrad update (kernels/adagrad.comp), as PyTorch's torch.optim.Adagrad without weight decay:
 // h += g^2, w -= lr * g / (sqrt(h) + epsilon), elementwise over a parameter tensor, its gradient and its
 // accumulator (zeros at the start of training: optimizer state a checkpoint keeps). The learning rate is a
-// push constant, given per record(), so a schedule sets it per step. Tensors larger than one binding are
-// updated in chunks.
+// push constant, given per record(), so a schedule sets it per step. Tensors larger than one binding (or texel
+// view) are updated in chunks.
 #pragma once
 
 #include "engine/recorder.hpp"
@@ -11,7 +11,8 @@ namespace vkface::ops {
 
 class Adagrad {
 public:
-    static Result<Adagrad> create(DeviceContext& device, float epsilon, std::string_view name);
+    // texelInput: the three tensors read through texel views (kernels/adagrad.comp), else storage buffers only.
+    static Result<Adagrad> create(DeviceContext& device, float epsilon, std::string_view name, bool texelInput = true);
 
     // weights, gradient, accumulator: the same element count, each contiguous.
     void record(Recorder& recorder, const TensorView& weights, const TensorView& gradient,
@@ -21,6 +22,7 @@ public:
 
 private:
     float epsilon_ = 1e-10f;
+    bool texelInput_ = true;
     std::string name_;
     ComputePipeline pipeline_;
 };

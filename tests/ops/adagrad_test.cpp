@@ -12,10 +12,13 @@ class AdagradTest : public testing::DeviceTest {};
 
 // Three steps with different learning rates (a schedule) and different gradients, against the update in
 // double precision; the weights are a slice of a larger buffer, which the update must leave alone outside.
-TEST_F(AdagradTest, StepsMatchReference) {
+// In both forms: the three tensors read through texel views, and through storage buffers only.
+class AdagradFormTest : public testing::DeviceTest, public ::testing::WithParamInterface<bool> {};
+
+TEST_P(AdagradFormTest, StepsMatchReference) {
     const std::uint32_t count = 1001, pad = 7;
     const std::vector<float> w0 = testing::randomUniform(count + 2 * pad, -1, 1, 81);
-    auto op = ops::Adagrad::create(device(), 1e-6f, "adagrad");
+    auto op = ops::Adagrad::create(device(), 1e-6f, "adagrad", /*texelInput=*/GetParam());
     ASSERT_TRUE(op) << op.error().message;
     auto tw = testing::makeTensor(device(), {1, count + 2 * pad, 1, 1}, w0);
     auto th = testing::makeTensor(device(), {1, count, 1, 1}, std::vector<float>(count, 0.0f));
@@ -50,6 +53,9 @@ TEST_F(AdagradTest, StepsMatchReference) {
     testing::Reference href{h, h};
     EXPECT_MATCHES_REFERENCE(testing::download(th), href, 1e-6);
 }
+
+INSTANTIATE_TEST_SUITE_P(Forms, AdagradFormTest, ::testing::Bool(),
+                         [](const auto& p) { return std::string(p.param ? "texels" : "storage"); });
 
 TEST_F(AdagradTest, RejectsANonPositiveEpsilon) {
     auto op = ops::Adagrad::create(device(), 0.0f, "adagrad");
