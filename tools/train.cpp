@@ -125,9 +125,9 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
                        options.epochs, e.trainLoss, e.seconds, e.samplesPerSecond,
                        e.validation ? e.validation->summary() : "(none)");
             if (global.verbose) {
-                fmt::print("  epoch {} time: staging {:.2f} s, steps {:.2f} s, loss readback {:.2f} s; process CPU "
-                           "{:.2f} s ({:.1f} ms a batch)\n",
-                           e.epoch, e.stagingSeconds, e.stepSeconds, e.readbackSeconds, e.cpuSeconds,
+                fmt::print("  epoch {} time: staging {:.2f} s, steps {:.2f} s (recording {:.2f} s), loss readback "
+                           "{:.2f} s; process CPU {:.2f} s ({:.1f} ms a batch)\n",
+                           e.epoch, e.stagingSeconds, e.stepSeconds, e.recordSeconds, e.readbackSeconds, e.cpuSeconds,
                            1e3 * e.cpuSeconds / double(trainer->state().stepsPerEpoch));
             }
             std::fflush(stdout);

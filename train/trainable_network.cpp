@@ -65,6 +65,7 @@ struct TrainableNetwork::Impl {
     std::optional<ops::FullyConnectedBatched> fc[3];
     std::optional<ops::FullyConnectedBackward> fcBack[3];
     std::optional<ops::ActivationBackward> reluHidden;
+    std::optional<ops::ActivationBackward> reluFeatures; // the last convolutions' ReLU, over the concatenation
     std::optional<ops::Loss> loss;
     std::optional<ops::Adagrad> adagrad;
 };
@@ -282,6 +283,10 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
     VKFACE_TRY(uploadBytes(device, net->accums_, 0, std::as_bytes(std::span(values))));
     VKFACE_ASSIGN(m.reluHidden,
                   ops::ActivationBackward::create(device, ops::ActivationKind::Relu, c.hidden, "fc relu"));
+    if (c.convLayers > 1) {
+        VKFACE_ASSIGN(m.reluFeatures,
+                      ops::ActivationBackward::create(device, ops::ActivationKind::Relu, features, "features relu"));
+    }
     VKFACE_ASSIGN(m.loss, ops::Loss::create(device, net->lossKind(), net->outputs_, "loss"));
     VKFACE_ASSIGN(m.adagrad, ops::Adagrad::create(device, ops::kAdagradEpsilon, "adagrad"));
     const Shape hidden{n, c.hidden, 1, 1}, out{n, net->outputs_, 1, 1};
@@ -350,11 +355,12 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
         }
     }
     for (std::size_t l = config_.convLayers; l-- > 1;) {
-        // The last convolution's gradients are slices of one buffer, which the op binds whole: one tower at a time.
-        for (const Tower& t : m.towers) {
-            t.scale->relu[l - 1].record(r, t.a[l], t.ga[l], t.ga[l]);
-            if (l + 1 == config_.convLayers) {
-                r.computeBarrier();
+        if (l + 1 == config_.convLayers) {
+            // The last convolutions' ReLU'd outputs are the concatenation, all of it: one pass over its gradient.
+            m.reluFeatures->record(r, m.concat.view(), m.gConcat.view(), m.gConcat.view());
+        } else {
+            for (const Tower& t : m.towers) {
+                t.scale->relu[l - 1].record(r, t.a[l], t.ga[l], t.ga[l]);
             }
         }
         r.computeBarrier();

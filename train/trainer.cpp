@@ -44,16 +44,20 @@ Result<std::mt19937_64> rngFromText(const std::string& text) {
     return rng;
 }
 
-// Records `work` into one command buffer and runs it.
+// Records `work` into one command buffer and runs it; adds the recording's wall time to `recordSeconds`.
 Result<void> submit(DeviceContext& device, DescriptorArena& arena, const std::function<void(Recorder&)>& work,
-                    std::string_view what) {
+                    std::string_view what, double* recordSeconds = nullptr) {
     arena.reset();
     Result<void> recorded;
     VKFACE_TRY(device.submitAndWait(
         [&](VkCommandBuffer cmd) {
+            const auto start = std::chrono::steady_clock::now();
             Recorder r(device, cmd, arena);
             work(r);
             recorded = r.finish();
+            if (recordSeconds) {
+                *recordSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            }
         },
         what));
     return recorded;
@@ -235,7 +239,7 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                     network_->recordBackward(r);
                     network_->recordUpdate(r, static_cast<float>(rate));
                 },
-                "a training step"));
+                "a training step", &report.recordSeconds));
             report.stepSeconds += secondsSince(spanStart);
             spanStart = std::chrono::steady_clock::now();
             VKFACE_ASSIGN(const std::vector<float> loss, network_->loss().download());

@@ -58,6 +58,7 @@ struct EpochReport {
     // batches (gathering frames and targets, their upload, augmentation parameters), recording and running the
     // steps, reading the loss back; and the process's CPU time over the same span (every thread, the driver's too).
     double stagingSeconds = 0, stepSeconds = 0, readbackSeconds = 0, cpuSeconds = 0;
+    double recordSeconds = 0; // of stepSeconds: recording the steps' command buffers (the device idle meanwhile)
     std::optional<Validation> validation;
 };
 
