@@ -5,6 +5,7 @@
 #include "engine/onnx.hpp"
 #include "tools/commands.hpp"
 #include "tools/lib/progress.hpp"
+#include "tools/lib/step_profile.hpp"
 #include "tools/options.hpp"
 #include "train/trainer.hpp"
 
@@ -25,6 +26,7 @@ struct TrainCommandOptions {
     std::uint32_t stride = 1, validationStride = 1;
     std::uint32_t convLayers = 0; // 0: the configuration's
     bool currentFrameOnly = false;
+    bool profile = false;
     std::string augment = "on";
     std::vector<double> rates{0.01, 0.0001};
     std::vector<std::string> segments; // empty: every frame
@@ -147,6 +149,11 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
         setExitCode(130);
         return {};
     }
+    if (o.profile) {
+        VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(*device, 512, 1));
+        VKFACE_TRY(trainer->profileStep(*profiler));
+        fmt::print("{}", stepProfileTable(*profiler));
+    }
     VKFACE_ASSIGN(const graph::Graph model, trainer->network().exportGraph());
     VKFACE_TRY(saveOnnx(model, o.output));
     fmt::print("wrote {}\n", o.output.string());
@@ -198,6 +205,8 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "sentence,neutral (the paper's Table 1; default: every frame)")
         ->delimiter(',')
         ->check(CLI::IsMember(train::segmentKinds()));
+    cmd.add_flag("--profile", o->profile,
+                 "After training, time each kernel of one more step (timestamps; the weights stay as trained)");
     cmd.add_flag("--current-frame-only", o->currentFrameOnly,
                  "Expression networks on frame t alone, without t-k (the paper's Figure 13)");
     cmd.callback([o, &global] {

@@ -206,6 +206,32 @@ Result<std::unique_ptr<Trainer>> Trainer::create(DeviceContext& device, const Tr
     return t;
 }
 
+Result<void> Trainer::profileStep(Profiler& profiler) {
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, "profiled training step"));
+    std::mt19937_64 rng(state_.seed);
+    std::vector<std::uint32_t> batch(std::min<std::size_t>(network_->batch(), training_->size()));
+    std::iota(batch.begin(), batch.end(), 0u);
+    VKFACE_TRY(source_->stage(batch, &rng));
+    Result<void> recorded;
+    VKFACE_TRY(device_->submitAndWait(
+        [&](VkCommandBuffer cmd) {
+            Recorder r(*device_, cmd, arena, &profiler);
+            profiler.begin(cmd, 0);
+            source_->record(r);
+            network_->recordForward(r);
+            network_->recordBackward(r);
+            network_->recordUpdate(r, 0.0f);
+            recorded = r.finish();
+        },
+        "a profiled training step"));
+    VKFACE_TRY(recorded);
+    VKFACE_ASSIGN(const bool collected, profiler.collect(0));
+    if (!collected) {
+        return makeError("the profiled training step's timestamps are not available");
+    }
+    return {};
+}
+
 Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                           const std::function<void(const EpochReport&)>& onEpoch, const std::atomic<bool>* stop) {
     VKFACE_ASSIGN(std::mt19937_64 rng, rngFromText(state_.rng));

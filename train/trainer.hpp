@@ -6,6 +6,7 @@
 // schedule position and shuffling as if training had not stopped.
 #pragma once
 
+#include "engine/profiler.hpp"
 #include "train/checkpoint.hpp"
 #include "train/samples.hpp"
 
@@ -71,6 +72,11 @@ public:
     // once set, the epoch in progress is abandoned (the last checkpoint stays) and run() returns false.
     Result<bool> run(const std::function<void(const StepReport&)>& onStep,
                      const std::function<void(const EpochReport&)>& onEpoch, const std::atomic<bool>* stop = nullptr);
+
+    // One more step on the first batch of the training samples with `profiler` timing its dispatches (slot 0), at
+    // learning rate 0: the weights stay as trained; AdaGrad's accumulators take the step's gradients (after the
+    // last checkpoint, which keeps them as they were).
+    Result<void> profileStep(Profiler& profiler);
 
     TrainableNetwork& network() { return *network_; }
     const TrainingState& state() const { return state_; }
