@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 
 namespace vkface::train {
 namespace {
@@ -111,6 +112,41 @@ TEST_F(TrainerTest, TwoEpochsEqualOneAndAResumedOne) {
     EXPECT_EQ(last->state.epochsDone, 2u);
     EXPECT_EQ(std::distance(fs::directory_iterator(dir / "parts"), fs::directory_iterator()), 2)
         << "state.bin and the last epoch's model, nothing older";
+}
+
+// vkface train --profile: one more step with every dispatch timed, which leaves the trained weights as they were
+// (learning rate 0); the epoch's report splits its time into its parts.
+TEST_F(TrainerTest, AProfiledStepTimesEveryKernelAndKeepsTheWeights) {
+    const SampleSet training = samples(SequenceFilter::Training);
+    Result<std::unique_ptr<Trainer>> t = Trainer::create(device(), options(1, {}), training, nullptr);
+    ASSERT_TRUE(t) << t.error().message;
+    Result<bool> ran = (*t)->run({}, {});
+    ASSERT_TRUE(ran && *ran);
+    const EpochReport& e = (*t)->history().at(0);
+    EXPECT_GT(e.stepSeconds, 0.0);
+    EXPECT_LE(e.recordSeconds, e.stepSeconds);
+    EXPECT_LE(e.stagingSeconds + e.stepSeconds + e.readbackSeconds, e.seconds);
+    EXPECT_GT(e.cpuSeconds, 0.0);
+
+    Result<graph::Graph> before = (*t)->network().exportGraph();
+    ASSERT_TRUE(before);
+    Result<std::unique_ptr<Profiler>> profiler = Profiler::create(device(), 512, 1);
+    ASSERT_TRUE(profiler) << profiler.error().message;
+    const Result<void> profiled = (*t)->profileStep(**profiler);
+    ASSERT_TRUE(profiled) << profiled.error().message;
+    std::set<std::string> kernels;
+    for (const KernelStats& k : (*profiler)->stats(0)) {
+        kernels.insert(k.info.kernel);
+    }
+    for (const char* k : {"augment", "conv2d", "conv2d_weight_grad", "maxpool2d", "maxpool2d_backward",
+                          "fully_connected_batched", "fully_connected_backward", "loss", "adagrad"}) {
+        EXPECT_TRUE(kernels.count(k)) << k << " not timed";
+    }
+    Result<graph::Graph> after = (*t)->network().exportGraph();
+    ASSERT_TRUE(after);
+    for (const auto& [name, tensor] : before->initializers) {
+        EXPECT_EQ(tensor.values, after->initializers.at(name).values) << name;
+    }
 }
 
 TEST_F(TrainerTest, ADamagedOrForeignCheckpointIsRefusedNamingTheFile) {
