@@ -5,6 +5,7 @@
 #include "engine/onnx.hpp"
 #include "tools/commands.hpp"
 #include "tools/lib/progress.hpp"
+#include "tools/lib/step_profile.hpp"
 #include "tools/options.hpp"
 #include "train/trainer.hpp"
 
@@ -26,6 +27,7 @@ struct TrainCommandOptions {
     std::uint32_t stride = 1, validationStride = 1;
     std::uint32_t convLayers = 0; // 0: the configuration's
     bool currentFrameOnly = false;
+    bool profile = false;
     std::string augment = "on";
     std::vector<double> rates{0.01, 0.0001};
     std::vector<std::string> segments; // empty: every frame
@@ -139,6 +141,12 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
             fmt::print("epoch {}/{}: training loss {:.5f}, {:.1f} s, {:.1f} samples/s; validation {}\n", e.epoch,
                        options.epochs, e.trainLoss, e.seconds, e.samplesPerSecond,
                        e.validation ? e.validation->summary() : "(none)");
+            if (global.verbose) {
+                fmt::print("  epoch {} time: staging {:.2f} s, steps {:.2f} s (recording {:.2f} s), loss readback "
+                           "{:.2f} s; process CPU {:.2f} s ({:.1f} ms a batch)\n",
+                           e.epoch, e.stagingSeconds, e.stepSeconds, e.recordSeconds, e.readbackSeconds, e.cpuSeconds,
+                           1e3 * e.cpuSeconds / double(trainer->state().stepsPerEpoch));
+            }
             std::fflush(stdout);
         },
         &gStop);
@@ -155,6 +163,11 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
                                            done, options.checkpoint.string(), options.checkpoint.string()));
         setExitCode(130);
         return {};
+    }
+    if (o.profile) {
+        VKFACE_ASSIGN(std::unique_ptr<Profiler> profiler, Profiler::create(*device, 512, 1));
+        VKFACE_TRY(trainer->profileStep(*profiler));
+        fmt::print("{}", stepProfileTable(*profiler));
     }
     VKFACE_ASSIGN(const graph::Graph model, trainer->network().exportGraph());
     VKFACE_TRY(saveOnnx(model, o.output));
@@ -211,6 +224,8 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "sentence,neutral (the paper's Table 1; default: every frame)")
         ->delimiter(',')
         ->check(CLI::IsMember(train::segmentKinds()));
+    cmd.add_flag("--profile", o->profile,
+                 "After training, time each kernel of one more step (timestamps; the weights stay as trained)");
     cmd.add_flag("--current-frame-only", o->currentFrameOnly,
                  "Expression networks on frame t alone, without t-k (the paper's Figure 13)");
     cmd.callback([o, &global] {

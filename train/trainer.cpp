@@ -12,6 +12,8 @@
 #include <random>
 #include <sstream>
 
+#include <time.h>
+
 namespace vkface::train {
 
 namespace {
@@ -20,6 +22,16 @@ std::string rngText(const std::mt19937_64& rng) {
     std::ostringstream s;
     s << rng;
     return s.str();
+}
+
+double processCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 Result<std::mt19937_64> rngFromText(const std::string& text) {
@@ -32,16 +44,20 @@ Result<std::mt19937_64> rngFromText(const std::string& text) {
     return rng;
 }
 
-// Records `work` into one command buffer and runs it.
+// Records `work` into one command buffer and runs it; adds the recording's wall time to `recordSeconds`.
 Result<void> submit(DeviceContext& device, DescriptorArena& arena, const std::function<void(Recorder&)>& work,
-                    std::string_view what) {
+                    std::string_view what, double* recordSeconds = nullptr) {
     arena.reset();
     Result<void> recorded;
     VKFACE_TRY(device.submitAndWait(
         [&](VkCommandBuffer cmd) {
+            const auto start = std::chrono::steady_clock::now();
             Recorder r(device, cmd, arena);
             work(r);
             recorded = r.finish();
+            if (recordSeconds) {
+                *recordSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+            }
         },
         what));
     return recorded;
@@ -190,6 +206,32 @@ Result<std::unique_ptr<Trainer>> Trainer::create(DeviceContext& device, const Tr
     return t;
 }
 
+Result<void> Trainer::profileStep(Profiler& profiler) {
+    VKFACE_ASSIGN(DescriptorArena arena, DescriptorArena::create(*device_, "profiled training step"));
+    std::mt19937_64 rng(state_.seed);
+    std::vector<std::uint32_t> batch(std::min<std::size_t>(network_->batch(), training_->size()));
+    std::iota(batch.begin(), batch.end(), 0u);
+    VKFACE_TRY(source_->stage(batch, &rng));
+    Result<void> recorded;
+    VKFACE_TRY(device_->submitAndWait(
+        [&](VkCommandBuffer cmd) {
+            Recorder r(*device_, cmd, arena, &profiler);
+            profiler.begin(cmd, 0);
+            source_->record(r);
+            network_->recordForward(r);
+            network_->recordBackward(r);
+            network_->recordUpdate(r, 0.0f);
+            recorded = r.finish();
+        },
+        "a profiled training step"));
+    VKFACE_TRY(recorded);
+    VKFACE_ASSIGN(const bool collected, profiler.collect(0));
+    if (!collected) {
+        return makeError("the profiled training step's timestamps are not available");
+    }
+    return {};
+}
+
 Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                           const std::function<void(const EpochReport&)>& onEpoch, const std::atomic<bool>* stop) {
     VKFACE_ASSIGN(std::mt19937_64 rng, rngFromText(state_.rng));
@@ -199,6 +241,8 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
     std::vector<std::uint32_t> order(training_->size());
     while (state_.epochsDone < options_.epochs) {
         const auto start = std::chrono::steady_clock::now();
+        const double cpuStart = processCpuSeconds();
+        EpochReport report;
         std::iota(order.begin(), order.end(), 0u);
         std::shuffle(order.begin(), order.end(), rng);
         double lossSum = 0;
@@ -207,8 +251,11 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                 return false;
             }
             const std::size_t first = b * batch;
+            auto spanStart = std::chrono::steady_clock::now();
             VKFACE_TRY(source_->stage(
                 std::span(order).subspan(first, std::min<std::size_t>(batch, order.size() - first)), &rng));
+            report.stagingSeconds += secondsSince(spanStart);
+            spanStart = std::chrono::steady_clock::now();
             const double rate = ops::learningRateAt(state_.step, totalSteps, options_.firstRate, options_.lastRate);
             VKFACE_TRY(submit(
                 *device_, arena,
@@ -218,8 +265,11 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                     network_->recordBackward(r);
                     network_->recordUpdate(r, static_cast<float>(rate));
                 },
-                "a training step"));
+                "a training step", &report.recordSeconds));
+            report.stepSeconds += secondsSince(spanStart);
+            spanStart = std::chrono::steady_clock::now();
             VKFACE_ASSIGN(const std::vector<float> loss, network_->loss().download());
+            report.readbackSeconds += secondsSince(spanStart);
             if (!std::isfinite(loss[0])) {
                 return makeError(fmt::format("the loss became {} at step {} (epoch {}): lower the learning rate or "
                                              "check the data",
@@ -235,10 +285,10 @@ Result<bool> Trainer::run(const std::function<void(const StepReport&)>& onStep,
                         .rate = rate});
             }
         }
-        EpochReport report;
         report.epoch = ++state_.epochsDone;
         report.trainLoss = lossSum / static_cast<double>(state_.stepsPerEpoch);
-        report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        report.seconds = secondsSince(start);
+        report.cpuSeconds = processCpuSeconds() - cpuStart;
         report.samplesPerSecond = static_cast<double>(state_.stepsPerEpoch * batch) / report.seconds;
         if (validation_) {
             VKFACE_ASSIGN(report.validation, validate(*device_, *network_, *validation_));

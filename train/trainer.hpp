@@ -6,6 +6,7 @@
 // schedule position and shuffling as if training had not stopped.
 #pragma once
 
+#include "engine/profiler.hpp"
 #include "train/checkpoint.hpp"
 #include "train/samples.hpp"
 
@@ -54,6 +55,11 @@ struct EpochReport {
     double trainLoss = 0;    // mean over the epoch's batches
     double seconds = 0;
     double samplesPerSecond = 0;
+    // Where the epoch's wall time went (validation and checkpoint not included): the host's staging of the
+    // batches (gathering frames and targets, their upload, augmentation parameters), recording and running the
+    // steps, reading the loss back; and the process's CPU time over the same span (every thread, the driver's too).
+    double stagingSeconds = 0, stepSeconds = 0, readbackSeconds = 0, cpuSeconds = 0;
+    double recordSeconds = 0; // of stepSeconds: recording the steps' command buffers (the device idle meanwhile)
     std::optional<Validation> validation;
 };
 
@@ -66,6 +72,11 @@ public:
     // once set, the epoch in progress is abandoned (the last checkpoint stays) and run() returns false.
     Result<bool> run(const std::function<void(const StepReport&)>& onStep,
                      const std::function<void(const EpochReport&)>& onEpoch, const std::atomic<bool>* stop = nullptr);
+
+    // One more step on the first batch of the training samples with `profiler` timing its dispatches (slot 0), at
+    // learning rate 0: the weights stay as trained; AdaGrad's accumulators take the step's gradients (after the
+    // last checkpoint, which keeps them as they were).
+    Result<void> profileStep(Profiler& profiler);
 
     TrainableNetwork& network() { return *network_; }
     const TrainingState& state() const { return state_; }
