@@ -80,7 +80,7 @@ public:
 
     TrainableNetwork& network() { return *network_; }
     const TrainingState& state() const { return state_; }
-    std::vector<EpochReport> history() const { return history_; }
+    const std::vector<EpochReport>& history() const { return history_; }
 
 private:
     Trainer() = default;
