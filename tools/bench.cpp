@@ -13,6 +13,7 @@
 #include "tools/lib/reference_check.hpp"
 #include "tools/options.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <random>
@@ -421,11 +422,12 @@ Result<void> benchFrame(const GlobalOptions& global, const BenchOptions& o) {
     std::vector<float> expected(57);
     const ops::GateControls gate = options.gate;
     const double g = 1.0 / (1.0 + std::exp(-gate.alpha * (results[1][0] + gate.beta)));
+    // The face model delivers weights in the rig's range: the gate clamps the mouth's, a unit-range op the eye's.
     for (int i = 0; i < 50; ++i) {
-        expected[i] = static_cast<float>(g * results[0][i]);
+        expected[i] = static_cast<float>(g * std::clamp(double(results[0][i]), 0.0, 1.0));
     }
     for (int i = 0; i < 7; ++i) {
-        expected[50 + i] = results[2][i];
+        expected[50 + i] = std::clamp(results[2][i], 0.0f, 1.0f);
     }
     VKFACE_ASSIGN(std::vector<float> weights, model->readWeights());
     const double worst = scaledError(weights, expected);
