@@ -2,6 +2,7 @@
 // what it computes on the model's device, and its weights reach the weight buffer the renderer reads at the
 // next mouth step.
 #include "face/face_model.hpp"
+#include "tests/face/random_frame.hpp"
 #include "tests/support/device_fixture.hpp"
 
 #include <cmath>
@@ -10,14 +11,7 @@
 namespace vkface::face {
 namespace {
 
-std::vector<std::uint8_t> randomFrame(const ops::FrameLayout& l, std::uint32_t seed) {
-    std::vector<std::uint8_t> bytes(l.byteOffset + l.bytes());
-    std::mt19937 rng(seed);
-    for (auto& b : bytes) {
-        b = static_cast<std::uint8_t>(rng() & 0xff);
-    }
-    return bytes;
-}
+using testing::randomFrame;
 
 void expectNear(const std::vector<float>& a, const std::vector<float>& b, const std::string& what) {
     ASSERT_EQ(a.size(), b.size()) << what;

@@ -1,4 +1,5 @@
 #include "face/face_model.hpp"
+#include "tests/face/random_frame.hpp"
 #include "tests/support/device_fixture.hpp"
 #include "tests/support/ops_harness.hpp"
 #include "tests/support/reference.hpp"
@@ -11,14 +12,7 @@
 namespace vkface::face {
 namespace {
 
-std::vector<std::uint8_t> randomFrame(const ops::FrameLayout& l, std::uint32_t seed) {
-    std::vector<std::uint8_t> bytes(l.byteOffset + l.bytes());
-    std::mt19937 rng(seed);
-    for (auto& b : bytes) {
-        b = static_cast<std::uint8_t>(rng() & 0xff);
-    }
-    return bytes;
-}
+using testing::randomFrame;
 
 // Preprocesses frames of one camera the way the model does, into the network input tensors (large, small).
 // The ops are made once: making one compiles its pipeline.
