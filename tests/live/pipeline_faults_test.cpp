@@ -146,12 +146,19 @@ TEST_F(LivePipelineFaults, DeviceLostOnCamerasGoesOn) {
     Said said;
     PipelineOptions o = options(said);
     o.video.path = dir_ / "v.avi";
-    o.seconds = 1.5;
+    // The run ends once the eye has run 10 frames past its loss, not after a fixed time: replacing the device
+    // takes seconds on a loaded machine. The time limit only bounds a run that never recovers.
+    o.seconds = 30;
     LossPlan plan;
     plan.at = {{PipelineStage::Eye, 10}};
-    o.injectFault = plan.injector();
-    Controls controls;
     std::atomic<bool> stop{false};
+    o.injectFault = [&stop, inject = plan.injector()](PipelineStage stage, std::uint64_t frame) -> Result<void> {
+        if (stage == PipelineStage::Eye && frame >= 20) {
+            stop = true;
+        }
+        return inject(stage, frame);
+    };
+    Controls controls;
     auto summary = runPipeline(*sources, {}, o, controls, stop);
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_EQ(summary->deviceLosses, 1u);
