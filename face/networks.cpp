@@ -3,6 +3,7 @@
 #include "rig/rig.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -64,10 +65,16 @@ Result<void> check(const NetworkConfig& c) {
     if (c.convLayers < 1 || c.convLayers > 3) {
         return makeError(fmt::format("a tower has 1, 2 or 3 convolutions, not {}", c.convLayers));
     }
-    if (towerFeaturesCount(c, true) == 0 || towerFeaturesCount(c, false) == 0) {
-        return makeError(
-            fmt::format("a tower of {} convolutions of {}x{} with {}x{} pooling leaves nothing of a {}x{} input",
-                        c.convLayers, c.kernel, c.kernel, c.pool, c.pool, c.smallWidth, c.smallHeight));
+    for (bool large : {false, true}) {
+        if (towerFeaturesCount(c, large) == 0) {
+            // conv1 -> pool must leave 1 + (layers - 1)(kernel - 1) samples for the later convolutions.
+            const std::uint32_t least = c.pool * (1 + (c.convLayers - 1) * (c.kernel - 1)) + c.kernel - 1;
+            return makeError(fmt::format(
+                "a tower of {} convolutions of {}x{} with {}x{} pooling leaves nothing of a {}x{} input (the {} "
+                "one); each side needs at least {} (vkface train --inputs)",
+                c.convLayers, c.kernel, c.kernel, c.pool, c.pool, large ? c.largeWidth : c.smallWidth,
+                large ? c.largeHeight : c.smallHeight, large ? "large" : "small", least));
+        }
     }
     return {};
 }
@@ -112,6 +119,28 @@ Result<NetworkConfig> configByName(std::string_view name) {
         return shippedConfig();
     }
     return makeError(fmt::format("unknown network configuration '{}'; use paper, small or shipped", name));
+}
+
+Result<void> setInputSizes(NetworkConfig& config, std::string_view text) {
+    unsigned lw = 0, lh = 0, sw = 0, sh = 0;
+    char end = 0;
+    const std::string copy(text);
+    if (std::sscanf(copy.c_str(), "%ux%u,%ux%u%c", &lw, &lh, &sw, &sh, &end) != 4) {
+        return makeError(fmt::format("input sizes '{}' are not LARGExLARGE,SMALLxSMALL, e.g. 40x35,20x18", text));
+    }
+    for (unsigned side : {lw, lh, sw, sh}) {
+        if (side < 4 || side > 512) {
+            return makeError(fmt::format("input sizes '{}': each side is 4 to 512 samples", text));
+        }
+    }
+    NetworkConfig c = config;
+    c.largeWidth = lw;
+    c.largeHeight = lh;
+    c.smallWidth = sw;
+    c.smallHeight = sh;
+    VKFACE_TRY(check(c));
+    config = c;
+    return {};
 }
 
 std::string toJson(const NetworkConfig& c) {

@@ -46,6 +46,8 @@ NetworkConfig smallConfig();
 // The configuration of the models in the repository's models/: real-time on a CPU driver (models/README.md).
 NetworkConfig shippedConfig();
 Result<NetworkConfig> configByName(std::string_view name); // "paper", "small" or "shipped"
+// Sets the large and small inputs from "40x35,20x18" (width x height each), checking that the towers fit.
+Result<void> setInputSizes(NetworkConfig& config, std::string_view text);
 std::string toJson(const NetworkConfig& config);
 Result<NetworkConfig> configFromJson(const std::string& json);
 

@@ -9,7 +9,8 @@ on the same held-out identities.
 Variants (all in the shipped configuration unless --config says otherwise):
   base             frames t and t-3, two convolutions per tower, every frame of the script
   current-only     frame t alone (Figure 13: the temporal input should win on fast shapes, the tongue)
-  conv1, conv3     one and three convolutions per tower (Figure 15)
+  conv1-3          one, two and three convolutions per tower (Figure 15), all three with the inputs of
+                   --conv-inputs (the shipped small input, 20x18, is too small for three convolutions of 5x5)
   expressions      trained on expression and neutral frames only (Table 1)
   sentences        trained on sentence and neutral frames only (Table 1)
 Labels carried by audio alignment against true labels (`--label-transfer N`, the paper's Section 4): N + 1
@@ -35,6 +36,7 @@ VARIANTS = [
     ("base", "t and t-3, 2 conv, all frames", []),
     ("current-only", "frame t only (Fig. 13)", ["--current-frame-only"]),
     ("conv1", "1 conv per tower (Fig. 15)", ["--conv-layers", "1"]),
+    ("conv2", "2 conv per tower (Fig. 15)", ["--conv-layers", "2"]),
     ("conv3", "3 conv per tower (Fig. 15)", ["--conv-layers", "3"]),
     ("expressions", "expressions only (Table 1)", ["--segments", "expression,eye-expression,neutral"]),
     ("sentences", "sentences only (Table 1)", ["--segments", "sentence,neutral"]),
@@ -71,6 +73,8 @@ def train(a, folder, network, extra, dataset=None):
                "-o", model, "--config", a.config, "--epochs", str(a.epochs), "--seed", str(a.seed),
                "--learning-rate", a.learning_rate, "--stride", str(a.stride),
                "--validation-stride", str(a.validation_stride), "--checkpoint", model + ".checkpoint"] + extra
+    if "--conv-layers" in extra and a.conv_inputs:  # Figure 15's rows compare like with like
+        command += ["--inputs", a.conv_inputs]
     if os.path.isdir(model + ".checkpoint"):  # an interrupted training goes on
         command += ["--resume", model + ".checkpoint"]
     run(command, os.path.join(folder, f"train-{network}.log"))
@@ -131,11 +135,16 @@ def main():
     p.add_argument("--eval-frames", type=int, default=6000,
                    help="held-out frames per camera evaluated, evenly spaced (0: all)")
     p.add_argument("--variants", default=",".join(v[0] for v in VARIANTS), help="which variants, comma separated")
+    p.add_argument("--conv-inputs", default=None,
+                   help="large and small input sizes of Figure 15's rows, WxH,WxH (default: 40x35,22x22 in the "
+                        "shipped configuration, the configuration's own otherwise)")
     p.add_argument("--neutral", action="store_true", help="also train the neutral network for Figure 14")
     p.add_argument("--label-transfer", type=int, default=0, metavar="N",
                    help="also train on N subjects' sessions with true and with audio-aligned labels")
     p.add_argument("--sentences", type=int, default=10, help="sentences each label-transfer subject speaks")
     a = p.parse_args()
+    if a.conv_inputs is None and a.config == "shipped":
+        a.conv_inputs = "40x35,22x22"
     wanted = [v for v in a.variants.split(",") if v]
     unknown = [v for v in wanted if v not in [name for name, _, _ in VARIANTS]]
     if unknown:

@@ -26,6 +26,7 @@ struct TrainCommandOptions {
     std::uint32_t epochs = 20, seed = 1;
     std::uint32_t stride = 1, validationStride = 1;
     std::uint32_t convLayers = 0; // 0: the configuration's
+    std::string inputs;           // empty: the configuration's
     bool currentFrameOnly = false;
     bool profile = false;
     std::string augment = "on";
@@ -59,6 +60,9 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
     VKFACE_ASSIGN(options.config, face::configByName(o.config));
     if (o.convLayers) {
         options.config.convLayers = o.convLayers;
+    }
+    if (!o.inputs.empty()) {
+        VKFACE_TRY(face::setInputSizes(options.config, o.inputs));
     }
     options.config.temporal = !o.currentFrameOnly;
     options.epochs = o.epochs;
@@ -219,6 +223,9 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                    "Convolutions per tower, 1 to 3 (the paper's Figure 15; default: "
                    "the configuration's)")
         ->check(CLI::Range(1, 3));
+    cmd.add_option("--inputs", o->inputs,
+                   "The large and small inputs' sizes, WxH,WxH (default: the configuration's, e.g. 40x35,20x18 "
+                   "for shipped); three convolutions per tower need larger ones");
     cmd.add_option("--segments", o->segments,
                    "Train only on frames in script segments of these kinds, e.g. expression,neutral or "
                    "sentence,neutral (the paper's Table 1; default: every frame)")

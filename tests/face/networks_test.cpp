@@ -77,6 +77,35 @@ TEST(FaceNetworks, ImpossibleConfigurationIsAnError) {
     EXPECT_FALSE(configFromJson("{\"preset\": 3}"));
 }
 
+// Three convolutions per tower do not fit the shipped 20x18 small input (Figure 15's third row): the error names
+// the smallest side that does, and --inputs' sizes are checked before they are taken.
+TEST(FaceNetworks, InputSizesForThreeConvolutions) {
+    NetworkConfig c = shippedConfig();
+    c.convLayers = 3;
+    auto g = buildNetwork(NetworkKind::MouthExpression, c, 1);
+    ASSERT_FALSE(g);
+    EXPECT_NE(g.error().message.find("20x18 input (the small one); each side needs at least 22"), std::string::npos)
+        << g.error().message;
+    auto refused = setInputSizes(c, "40x35,21x22");
+    ASSERT_FALSE(refused);
+    EXPECT_NE(refused.error().message.find("at least 22"), std::string::npos) << refused.error().message;
+    EXPECT_EQ(c.smallWidth, 20u); // unchanged by a refused size
+    for (const char* bad : {"40x35", "40x35,22", "40x35,22x22,1x1", "0x35,22x22", "40x35,22x22x"}) {
+        EXPECT_FALSE(setInputSizes(c, bad)) << bad;
+    }
+    ASSERT_TRUE(setInputSizes(c, "40x35,22x22"));
+    g = buildNetwork(NetworkKind::MouthExpression, c, 1);
+    ASSERT_TRUE(g) << g.error().message;
+    auto back = networkConfig(*g);
+    ASSERT_TRUE(back) << back.error().message;
+    EXPECT_EQ(back->smallWidth, 22u);
+    EXPECT_EQ(back->smallHeight, 22u);
+    EXPECT_EQ(back->largeWidth, 40u);
+    // Per frame: large 40x35 -> 36x31, pooled 18x15, then 14x11 and 10x7 of 16 filters (1120); small 22x22 ->
+    // 18x18, pooled 9x9, then 5x5 and 1x1 of 16 (16). Frames t and t-k: 2 x 1136 features into fc1.
+    EXPECT_EQ(g->initializers.at("fc1.weight").dims, (std::vector<std::int64_t>{192, 2272}));
+}
+
 // The paper's ablations: 1 to 3 convolutions per tower (Figure 15), expression networks on frame t alone
 // (Figure 13); the metadata says which, and models written before these fields read as the paper's towers.
 TEST(FaceNetworks, AblationsAreConfigurations) {
