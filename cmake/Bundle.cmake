@@ -105,9 +105,10 @@ function(vkface_bundle_program name)
                                           ${CMAKE_DL_LIBS} Threads::Threads m)
 endfunction()
 
-# vkface with the commands the GPU check runs (devices, bench, model, render-bench).
+# vkface with the commands the GPU check runs (devices, bench, model, render-bench, train-bench: the training
+# step needs the engine's training ops and face/'s configurations, not train/'s datasets).
 vkface_bundle_program(vkface_bundle_cli FROM vkface ARCHIVES ${bundle_cli} OBJECTS
-    "$<FILTER:$<TARGET_OBJECTS:vkface>,INCLUDE,/(main|commands|devices|bench|model|render_bench)[.]cpp[.]o$>")
+    "$<FILTER:$<TARGET_OBJECTS:vkface>,INCLUDE,/(main|commands|devices|bench|model|render_bench|train_bench)[.]cpp[.]o$>")
 set_target_properties(vkface_bundle_cli PROPERTIES OUTPUT_NAME vkface)
 # The kernel tests (tests/ops), the engine's (device, graphs, profiler, tuning: not the ONNX files, which need
 # Debian's ONNX checker and OpenCV) and the networks' (not the OpenCV comparison).

@@ -8,7 +8,7 @@
 #                   per-kernel tables and Chrome traces (bench/); outputs checked against the CPU reference
 #                   (the bundle has no OpenCV, so no OpenCV peer is timed: the tables say so)
 #   4. render       the renderer's offscreen frame rate (render-bench.txt)
-#   5. train        one training epoch on a fixed small dataset: a hook, skipped until `vkface train` exists
+#   5. train        training steps (`vkface train-bench`), shipped and paper configurations, checked then timed
 # summary.txt has one line per step; the last line says what failed. Exit status: 0 when every step passed,
 # 1 when one failed, 2 when there is no usable Vulkan device (one line says what to do).
 set -uo pipefail
@@ -185,16 +185,19 @@ else
 fi
 run "render: offscreen" "$limit_render" "$out/render-bench.txt" "$vkface" render-bench "${render[@]}"
 
-# 5. train: the hook for one training epoch on a fixed small dataset. Skipped until vkface has a train
-# command; then this step runs it here, under its own time limit, and writes train.txt.
-train_epoch() {
-    if ! "$vkface" --help 2>/dev/null | grep -qE '^  train '; then
-        record "train: one epoch" SKIP 0 "vkface has no train command yet (hook: train_epoch in gpu-check.sh)"
-        return 0
-    fi
-    run "train: one epoch" 120 "$out/train.txt" "$vkface" train --epochs 1 --out "$out/train"
-}
-train_epoch
+# 5. train: training steps of the mouth network (forward, L2 loss, backward, AdaGrad at batch 64) on this device,
+# each checked first (the loss of a repeated batch must fall), then timed: the shipped configuration and the
+# paper's, with the per-kernel profile (`vkface train-bench`; an epoch of 36,000 samples is 562 steps).
+# --quick: the small configuration, a few steps.
+if ((quick)); then
+    run "train: step small" "$limit_bench" "$out/train-small.txt" \
+        "$vkface" train-bench --shapes small --filters 4 --hidden 48 --outputs 50 --steps 3
+else
+    run "train: step shipped" "$limit_bench" "$out/train-shipped.txt" \
+        "$vkface" train-bench --shapes shipped --filters 16 --hidden 192 --outputs 50 --steps 20 --profile
+    run "train: step paper" "$limit_bench" "$out/train-paper.txt" \
+        "$vkface" train-bench --shapes paper --steps 10 --profile
+fi
 
 total=$((SECONDS - start))
 if ((${#failed[@]})); then

@@ -41,7 +41,8 @@ if ((status != 0)); then
     cat "$work/check.log" >&2
 fi
 expect "$out/summary.txt" '^PASSED in [0-9]+s$' "summary"
-expect "$out/summary.txt" '^SKIP +train: one epoch' "training hook"
+expect "$out/summary.txt" '^PASS +train: step small' "training step"
+expect "$out/train-small.txt" 'training step .*median [0-9.]+ ms.*checked first: the loss of a repeated batch fell' "training step's figure"
 expect "$out/icd.txt" "^loader: $work/bundle/lib/libvulkan.so.1$" "the bundle's own loader"
 expect "$out/devices.txt" '^device: ' "devices"
 expect "$out/devices.txt" 'subgroup [0-9]+' "devices"
