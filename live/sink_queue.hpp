@@ -9,6 +9,7 @@
 
 #include "core/result.hpp"
 #include "live/clock.hpp"
+#include "live/thread_priority.hpp"
 
 #include <condition_variable>
 #include <cstdint>
@@ -96,6 +97,7 @@ public:
 
 private:
     void drain() {
+        nameThread("vkface-sink");
         std::unique_lock lock(mutex_);
         for (;;) {
             wake_.wait(lock, [this] { return closed_ || !queue_.empty(); });

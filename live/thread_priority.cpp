@@ -1,6 +1,7 @@
 #include "live/thread_priority.hpp"
 
 #include <cerrno>
+#include <pthread.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -15,6 +16,10 @@ void lowerThreadPriority(int steps) {
         return;
     }
     (void)::setpriority(PRIO_PROCESS, tid, now + steps);
+}
+
+void nameThread(const char* name) {
+    (void)::pthread_setname_np(::pthread_self(), name);
 }
 
 } // namespace vkface::live

@@ -8,4 +8,8 @@ namespace vkface::live {
 // allowed; on failure the thread keeps its priority, which costs only speed.
 void lowerThreadPriority(int steps);
 
+// Names the calling thread (Linux shows 15 characters), so that `top -H` and /proc/<pid>/task tell the pipeline's
+// threads from the device driver's.
+void nameThread(const char* name);
+
 } // namespace vkface::live
