@@ -109,6 +109,7 @@ Result<void> PipelineRun::start(std::vector<std::unique_ptr<WeightSink>> sinks) 
             "video " + options_.video.path.string(), options_.sinkQueue,
             [v, lowered = false](VideoFrame& f) mutable {
                 if (!lowered) {
+                    nameThread("vkface-video");
                     lowerThreadPriority(kVideoNiceSteps);
                     lowered = true;
                 }
@@ -141,6 +142,7 @@ Result<void> PipelineRun::warmUp(const capture::Frame& mouth, const capture::Fra
 }
 
 void PipelineRun::mouthLoop() {
+    nameThread("vkface-mouth");
     ArrivedFrame mouth;
     while (!stopping()) {
         const TakeResult taken = mouthSlot_.take(mouth, std::chrono::milliseconds(100));
@@ -164,6 +166,7 @@ void PipelineRun::mouthLoop() {
 }
 
 void PipelineRun::eyeLoop() {
+    nameThread("vkface-eye");
     ArrivedFrame eye;
     while (!stopping() && !mouthDone_.load()) {
         const TakeResult taken = eyeSlot_.take(eye, std::chrono::milliseconds(100));
@@ -188,7 +191,8 @@ void PipelineRun::renderLoop() {
             // Inference first (inference_first.hpp); a newer job that came meanwhile replaces this one.
             const auto maxWait =
                 std::chrono::nanoseconds(std::int64_t(kRenderMaxWaitPeriods * 1e9 / options_.mouthFps));
-            // An eye step on a path of its own does not wait behind the render, so the render need not yield to it.
+            // A running step (mouth or eye) holds the render back on either path (pipeline_steps.cpp); a waiting eye
+            // frame only where the eye shares the render's queue: on a path of its own it does not wait behind one.
             turns_.awaitTurn(maxWait,
                              [this] { return mouthSlot_.waiting() || (!eyeApart_.load() && eyeSlot_.waiting()); });
             if (std::optional<RenderJob> newer = renderJobs_.take(std::chrono::milliseconds(0))) {
@@ -220,15 +224,20 @@ Result<void> PipelineRun::runPaced() {
     std::vector<std::thread> sourceThreads;
     auto sayFn = [this](const std::string& text) { say(text); };
     sourceThreads.emplace_back([this, sayFn] {
+        nameThread("vkface-mouthcam");
         readCamera(*sources_.mouth, mouthSlot_, mouthThread_, mouthHistory_, "mouth", sourcesStop_, sayFn);
     });
     if (sources_.eye) {
         sourceThreads.emplace_back([this, sayFn] {
+            nameThread("vkface-eyecam");
             readCamera(*sources_.eye, eyeSlot_, eyeThread_, eyeHistory_, "eye", sourcesStop_, sayFn);
         });
     }
     if (sources_.imu) {
-        sourceThreads.emplace_back([this] { imuError_ = readImu(*sources_.imu, head_, sourcesStop_); });
+        sourceThreads.emplace_back([this] {
+            nameThread("vkface-imu");
+            imuError_ = readImu(*sources_.imu, head_, sourcesStop_);
+        });
     }
     Result<void> outcome;
     bool sourcesOver = false;

@@ -174,11 +174,11 @@ Result<void> PipelineRun::eyeFrame(const ArrivedFrame& eye) {
     bool fits = false;
     std::int64_t t0 = 0, t1 = 0;
     std::array<float, 7> weights{};
-    // Ahead of the render only where both share a queue.
-    std::optional<InferenceFirst::Step> turn;
-    if (!eyeApart_.load()) {
-        turn.emplace(turns_);
-    }
+    // Ahead of the render: on a shared queue so that the step does not wait behind a render; on a path of its own
+    // so that a render starts after a running eye step rather than beside it (on lavapipe both run on the CPU
+    // driver's threads and the 2 cores: beside a render an eye step's p99 was 15 ms against 4 - 5, BENCHMARKS.md).
+    // Only a running step holds the render back, not a waiting eye frame: the render must still fit between them.
+    std::optional<InferenceFirst::Step> turn(std::in_place, turns_);
     VKFACE_ASSIGN(const bool ran, onDevice(PipelineStage::Eye, eyeProcessed_, [&]() -> Result<void> {
                       if (!stage_->fitsEye(eye.frame)) {
                           return {};
