@@ -62,29 +62,6 @@ def join(parts):
     return out
 
 
-def augment(inputs, g, shift, angle_deg, scale, photometric):
-    """train_torch.augment with its geometry's ranges as parameters."""
-    n = inputs[0].shape[0]
-
-    def u(lo, hi):
-        return torch.rand(n, generator=g) * (hi - lo) + lo
-    sx, sy = u(-shift, shift), u(-shift, shift)
-    angle = u(-math.radians(angle_deg), math.radians(angle_deg))
-    s = torch.exp(u(-math.log(scale), math.log(scale)))
-    brightness, contrast, noise = u(-0.06, 0.06), u(0.85, 1.15), u(0.0, 0.02)
-    cos, sin = torch.cos(angle) * s, torch.sin(angle) * s
-    theta = torch.stack([torch.stack([cos, -sin, 2 * sx], 1), torch.stack([sin, cos, 2 * sy], 1)], 1)
-    out = []
-    for x in inputs:
-        grid = torch.nn.functional.affine_grid(theta, list(x.shape), align_corners=False)
-        y = torch.nn.functional.grid_sample(x, grid, mode="bilinear", padding_mode="border", align_corners=False)
-        if photometric:
-            y = (y - 0.5) * contrast.view(n, 1, 1, 1) + 0.5 + brightness.view(n, 1, 1, 1)
-            y = y + noise.view(n, 1, 1, 1) * torch.randn(y.shape, generator=g)
-        out.append(y.clamp(0, 1))
-    return out
-
-
 def run(v, train, val, names):
     torch.manual_seed(1)
     preset = tt.PRESETS["shipped"]
@@ -114,7 +91,8 @@ def run(v, train, val, names):
     epochs = v.get("epochs", 3)
     per_epoch = len(train_idx) // 64
     steps, step = per_epoch * epochs, 0
-    geometry = (v.get("shift", 0.05), v.get("angle", 5.0), v.get("scale", 1.05), v.get("photometric", True))
+    ranges = {"shift": v.get("shift", 0.05), "angle": math.radians(v.get("angle", 5.0)), "scale": v.get("scale", 1.05),
+              "photometric": v.get("photometric", True)}
     result = {"variant": v, "training_samples": int(len(train_idx)), "epochs": []}
     for epoch in range(epochs):
         order, start, total = rng.permutation(train_idx), time.time(), 0.0
@@ -124,7 +102,7 @@ def run(v, train, val, names):
             for group in optimizer.param_groups:
                 group["lr"] = lr
             i = np.sort(order[b:b + 64])
-            y = model(*augment([train.large[i], train.small[i]], g, *geometry))
+            y = model(*tt.augment([train.large[i], train.small[i]], g, **ranges))
             loss = loss_fn(y[:, :1], tt.targets(train, "neutral", i))
             if aux:
                 loss = loss + aux * torch.nn.functional.mse_loss(y[:, 1:], torch.from_numpy(train.weights[i, :50]))

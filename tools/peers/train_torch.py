@@ -207,20 +207,22 @@ def network_inputs(frames, kind, config, idx):
     return t + [frames.large[p], frames.small[p]]
 
 
-def augment(inputs, generator):
+def augment(inputs, generator, shift=0.05, angle=0.0873, scale=1.05, photometric=True):
     """The paper's augmentation as `vkface train --augment on` draws it (engine/ops/augment.hpp's AugmentRanges):
     per sample a shift of up to 5% of the field, a rotation of up to 5 degrees, a scale in [1/1.05, 1.05]
     (uniform in its logarithm), brightness +-0.06, contrast in [0.85, 1.15], Gaussian noise of a standard
     deviation up to 0.02; never a mirror. The frames of one sample share the geometry and photometry. Applied
     to the resampled inputs with the edge repeated, where the engine resamples the stored frame with its
-    margin: the same distribution of images, not the same pixels."""
+    margin: the same distribution of images, not the same pixels. The geometry's ranges are parameters (shift as a
+    fraction of the field, angle in radians, scale as a factor) for tools/peers/neutral_experiments.py; without
+    photometric, brightness, contrast and noise are left out."""
     n = inputs[0].shape[0]
 
     def uniform(lo, hi):
         return torch.rand(n, generator=generator) * (hi - lo) + lo
-    shift = uniform(-0.05, 0.05), uniform(-0.05, 0.05)
-    angle = uniform(-0.0873, 0.0873)
-    scale = torch.exp(uniform(-math.log(1.05), math.log(1.05)))
+    shift = uniform(-shift, shift), uniform(-shift, shift)
+    angle = uniform(-angle, angle)
+    scale = torch.exp(uniform(-math.log(scale), math.log(scale)))
     brightness, contrast = uniform(-0.06, 0.06), uniform(0.85, 1.15)
     noise = uniform(0.0, 0.02)
     cos, sin = torch.cos(angle) * scale, torch.sin(angle) * scale
@@ -229,8 +231,9 @@ def augment(inputs, generator):
     for x in inputs:
         grid = torch.nn.functional.affine_grid(theta, list(x.shape), align_corners=False)
         y = torch.nn.functional.grid_sample(x, grid, mode="bilinear", padding_mode="border", align_corners=False)
-        y = (y - 0.5) * contrast.view(n, 1, 1, 1) + 0.5 + brightness.view(n, 1, 1, 1)
-        y = y + noise.view(n, 1, 1, 1) * torch.randn(y.shape, generator=generator)
+        if photometric:
+            y = (y - 0.5) * contrast.view(n, 1, 1, 1) + 0.5 + brightness.view(n, 1, 1, 1)
+            y = y + noise.view(n, 1, 1, 1) * torch.randn(y.shape, generator=generator)
         out.append(y.clamp(0.0, 1.0))
     return out
 
