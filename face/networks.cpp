@@ -40,6 +40,9 @@ private:
     std::mt19937 rng_;
 };
 
+// The scalar -1 that turns rest.* into its negation for the difference's Add.
+const char* const kRestNegate = "rest.negate";
+
 std::uint32_t convOut(std::uint32_t in, std::uint32_t kernel) {
     return in >= kernel ? in - kernel + 1 : 0;
 }
@@ -155,7 +158,8 @@ std::string toJson(const NetworkConfig& c) {
                         {"small", {c.smallWidth, c.smallHeight}},
                         {"shared_towers", c.sharedTowers},
                         {"conv_layers", c.convLayers},
-                        {"temporal", c.temporal}};
+                        {"temporal", c.temporal},
+                        {"rest", c.rest}};
     return j.dump();
 }
 
@@ -178,6 +182,7 @@ Result<NetworkConfig> configFromJson(const std::string& text) {
         // Models written before the ablations were configurations have the paper's towers.
         c.convLayers = j.value("conv_layers", 2u);
         c.temporal = j.value("temporal", true);
+        c.rest = j.value("rest", false);
         VKFACE_TRY(check(c));
         return c;
     } catch (const nlohmann::json::exception& e) {
@@ -230,6 +235,22 @@ bool usesTwoFrames(NetworkKind kind, const NetworkConfig& config) {
     return usesTwoFrames(kind) && config.temporal;
 }
 
+bool usesRest(NetworkKind kind, const NetworkConfig& config) {
+    return kind == NetworkKind::Neutral && config.rest;
+}
+
+std::uint32_t framePairs(NetworkKind kind, const NetworkConfig& config) {
+    return usesTwoFrames(kind, config) || usesRest(kind, config) ? 2 : 1;
+}
+
+std::string restInput(bool large) {
+    return large ? "rest.large" : "rest.small";
+}
+
+std::string restDifference(bool large) {
+    return large ? "rest_diff.large" : "rest_diff.small";
+}
+
 std::string frameInput(bool previous, bool large) {
     return fmt::format("{}.{}", previous ? "frame_tk" : "frame_t", large ? "large" : "small");
 }
@@ -244,6 +265,13 @@ std::string networkOutput(NetworkKind kind) {
 
 Result<graph::Graph> buildNetwork(NetworkKind kind, const NetworkConfig& c, std::uint32_t seed) {
     VKFACE_TRY(check(c));
+    if (c.rest && kind != NetworkKind::Neutral) {
+        return makeError(fmt::format("only the neutral network takes the rest reference (rest), not the {} network",
+                                     kindName(kind)));
+    }
+    if (c.rest && c.sharedTowers) {
+        return makeError("a neutral network with the rest reference has separate towers (shared_towers off)");
+    }
     Weights rng(seed);
     graph::Graph g;
     g.name = fmt::format("vkface {} network", kindName(kind));
@@ -255,12 +283,27 @@ Result<graph::Graph> buildNetwork(NetworkKind kind, const NetworkConfig& c, std:
                                                    {"strides", Ints{c.pool, c.pool}}};
     std::vector<std::string> features;
     std::uint64_t featureCount = 0;
-    const std::vector<bool> frames = usesTwoFrames(kind, c) ? std::vector<bool>{false, true} : std::vector<bool>{false};
+    const bool rest = usesRest(kind, c);
+    const std::vector<bool> frames = framePairs(kind, c) == 2 ? std::vector<bool>{false, true} : std::vector<bool>{false};
+    if (rest) {
+        g.initializers[kRestNegate].dims = {1};
+        g.initializers[kRestNegate].values = {-1.0f};
+    }
     for (bool previous : frames) {
         for (bool large : {true, false}) {
-            const std::string in = frameInput(previous, large);
-            g.inputs.push_back(
-                {in, {1, channels, large ? c.largeHeight : c.smallHeight, large ? c.largeWidth : c.smallWidth}});
+            const std::vector<std::int64_t> dims{1, channels, large ? c.largeHeight : c.smallHeight,
+                                                 large ? c.largeWidth : c.smallWidth};
+            // The second pair of a rest network: its towers read frame t - rest, made here in the graph.
+            const bool difference = rest && previous;
+            const std::string in = difference ? restDifference(large) : frameInput(previous, large);
+            if (difference) {
+                const std::string negated = restInput(large) + ".negated";
+                g.inputs.push_back({restInput(large), dims});
+                g.nodes.push_back({negated, "Mul", {restInput(large), kRestNegate}, {negated}, {}});
+                g.nodes.push_back({in, "Add", {frameInput(false, large), negated}, {in}, {}});
+            } else {
+                g.inputs.push_back({in, dims});
+            }
             const std::string tower = c.sharedTowers ? std::string(large ? "large" : "small") : in;
             std::string x = in;
             std::uint32_t inChannels = channels;

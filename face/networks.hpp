@@ -10,7 +10,9 @@
 // Channel counts are parameters; the "paper" configuration uses 32 filters in both convolutions. The paper's
 // ablations are configurations too: 1, 2 or 3 convolutions per tower (Figure 15; the pool follows the first,
 // a third convolution has conv2Filters), and expression networks on the current frame only (Figure 13:
-// temporal false, inputs frame_t.* alone). With
+// temporal false, inputs frame_t.* alone). A neutral network with `rest` has a second pair of towers on
+// rest_diff.* = frame_t.* - rest.* (ONNX Mul by -1 and Add, in the graph), where rest.* is the wearer's rest
+// reference that the caller keeps (face/rest_reference.hpp). With
 // sharedTowers, frame t and frame t-k go through the same tower weights, so a frame's tower output can be
 // computed once and reused k frames later (face_model.hpp).
 //
@@ -38,6 +40,10 @@ struct NetworkConfig {
     bool sharedTowers = false;
     std::uint32_t convLayers = 2; // per tower: 1, 2 or 3
     bool temporal = true;         // expression networks also take I^(t-k); neutral networks never do
+    // Neutral networks only: also the difference between frame t and the wearer's rest reference (inputs
+    // rest.large, rest.small), a running mean of the frames the network itself called neutral
+    // (face/rest_reference.hpp). Not in the paper: models/README.md, "The neutral network".
+    bool rest = false;
 };
 
 NetworkConfig paperConfig();
@@ -59,8 +65,15 @@ bool usesTwoFrames(NetworkKind kind);
 // Whether the network of this kind and configuration takes frame t-k (config.temporal for expressions).
 bool usesTwoFrames(NetworkKind kind, const NetworkConfig& config);
 
+// Whether the network takes the wearer's rest reference (a neutral network with config.rest).
+bool usesRest(NetworkKind kind, const NetworkConfig& config);
+// Frames a network's towers read: 2 (t and t-k, or t and the rest reference) or 1.
+std::uint32_t framePairs(NetworkKind kind, const NetworkConfig& config);
+
 // Input and output tensor names.
 std::string frameInput(bool previous, bool large);    // "frame_t.large", "frame_tk.small", ...
+std::string restInput(bool large);                    // "rest.large", "rest.small"
+std::string restDifference(bool large);               // "rest_diff.large": frame_t.large - rest.large, in the graph
 std::string towerFeatures(bool previous, bool large); // the flattened tower outputs, e.g. "frame_t.large.features"
 std::string networkOutput(NetworkKind kind);          // "weights" or "expressive_logit"
 

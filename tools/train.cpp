@@ -28,6 +28,7 @@ struct TrainCommandOptions {
     std::uint32_t convLayers = 0; // 0: the configuration's
     std::string inputs;           // empty: the configuration's
     bool currentFrameOnly = false;
+    bool rest = false;
     bool profile = false;
     std::string augment = "on";
     std::vector<double> rates{0.01, 0.0001};
@@ -65,6 +66,10 @@ Result<void> runTrain(const GlobalOptions& global, const TrainCommandOptions& o)
         VKFACE_TRY(face::setInputSizes(options.config, o.inputs));
     }
     options.config.temporal = !o.currentFrameOnly;
+    if (o.rest && options.kind != face::NetworkKind::Neutral) {
+        return makeError(fmt::format("--rest is for the neutral network, not the {} network", o.network));
+    }
+    options.config.rest = o.rest;
     options.epochs = o.epochs;
     options.augment = o.augment == "on";
     options.firstRate = o.rates.at(0);
@@ -235,6 +240,9 @@ void setupTrain(CLI::App& cmd, GlobalOptions& global) {
                  "After training, time each kernel of one more step (timestamps; the weights stay as trained)");
     cmd.add_flag("--current-frame-only", o->currentFrameOnly,
                  "Expression networks on frame t alone, without t-k (the paper's Figure 13)");
+    cmd.add_flag("--rest", o->rest,
+                 "The neutral network also on frame t minus the wearer's rest (a neutral frame of the same "
+                 "sequence near t while training; live, a running mean of the frames it calls neutral)");
     cmd.callback([o, &global] {
         if (Result<void> r = runTrain(global, *o); !r) {
             fail(r.error().message);

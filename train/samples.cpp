@@ -46,6 +46,40 @@ Result<std::vector<std::size_t>> targetColumns(const rig::LabelTable& labels, fa
     return columns;
 }
 
+// The rest reference a training sample of frame `frame` is paired with: one of its sequence's neutral frames
+// (`neutral`, in order) within kRestWindow frames of it, not itself, picked by a hash of the frame so that the
+// samples are the same on every run; the nearest neutral frame where none is that near. Live, the reference is
+// a running mean of recent frames called neutral (face/rest_reference.hpp): a neutral frame of the same session
+// from a few seconds around t is what it stands for.
+constexpr std::uint64_t kRestWindow = 300;
+
+std::uint64_t restFrameFor(const std::vector<std::uint64_t>& neutral, std::uint64_t frame) {
+    const auto lo = std::lower_bound(neutral.begin(), neutral.end(), frame > kRestWindow ? frame - kRestWindow : 0);
+    const auto hi = std::upper_bound(neutral.begin(), neutral.end(), frame + kRestWindow);
+    std::vector<std::uint64_t> near;
+    for (auto it = lo; it != hi; ++it) {
+        if (*it != frame) {
+            near.push_back(*it);
+        }
+    }
+    if (near.empty()) {
+        const auto after = std::lower_bound(neutral.begin(), neutral.end(), frame);
+        if (after == neutral.end()) {
+            return neutral.back();
+        }
+        if (after == neutral.begin()) {
+            return *after;
+        }
+        return *after - frame < frame - *(after - 1) ? *after : *(after - 1);
+    }
+    // splitmix64 of the frame index
+    std::uint64_t z = frame + 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    return near[z % near.size()];
+}
+
 } // namespace
 
 const std::vector<std::string>& segmentKinds() {
@@ -73,16 +107,35 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
     }
     VKFACE_ASSIGN(const std::vector<std::size_t> columns, targetColumns(labels, kind));
     const bool twoFrames = face::usesTwoFrames(kind, config);
-    std::vector<std::uint64_t> frames; // dataset frame of each sample
+    const bool rest = face::usesRest(kind, config);
+    std::vector<std::uint64_t> frames;     // dataset frame of each sample
+    std::vector<std::uint64_t> references; // with the rest reference: each sample's neutral frame
     for (const synth::Sequence& s : dataset.sequences()) {
         if (!passes(s, filter)) {
             continue;
         }
         const int c = static_cast<int>(set.camera);
+        std::vector<std::uint64_t> neutral; // the sequence's frames labelled neutral, in order
+        if (rest) {
+            for (std::uint64_t i = s.first[c]; i < s.first[c] + s.frames[c]; ++i) {
+                if (labels.neutral[i] >= 0.5f) {
+                    neutral.push_back(i);
+                }
+            }
+            if (neutral.empty()) {
+                return makeError(fmt::format(
+                    "a {} sequence of identity {} (frames {} to {}) has no frame labelled neutral; a neutral network "
+                    "with the rest reference (--rest) learns from neutral frames of each sequence",
+                    synth::cameraName(set.camera), s.identity, s.first[c], s.first[c] + s.frames[c] - 1));
+            }
+        }
         for (std::uint64_t i = s.first[c]; i < s.first[c] + s.frames[c]; i += stride) {
             if (segments.empty() ||
                 std::find(segments.begin(), segments.end(), dataset.segmentOf(set.camera, i)) != segments.end()) {
                 frames.push_back(i);
+                if (rest) {
+                    references.push_back(restFrameFor(neutral, i));
+                }
             }
         }
     }
@@ -108,7 +161,12 @@ Result<SampleSet> loadSamples(const synth::Dataset& dataset, face::NetworkKind k
     for (std::uint64_t frame : frames) {
         Sample sample;
         sample.frame = slotOf(frame);
-        sample.previous = twoFrames ? slotOf(dataset.previous(set.camera, frame, config.frameOffset)) : sample.frame;
+        if (rest) {
+            sample.previous = slotOf(references[set.samples.size()]);
+        } else {
+            sample.previous =
+                twoFrames ? slotOf(dataset.previous(set.camera, frame, config.frameOffset)) : sample.frame;
+        }
         set.samples.push_back(sample);
         if (kind == face::NetworkKind::Neutral) {
             set.targets.push_back(1.0f - labels.neutral[frame]);

@@ -20,7 +20,8 @@ namespace vkface::train {
 
 struct Sample {
     std::uint32_t frame = 0;    // slot of frame t in SampleSet::pixels
-    std::uint32_t previous = 0; // slot of frame t-k (frame t's own for networks on one frame)
+    std::uint32_t previous = 0; // slot of frame t-k, or of the rest reference's neutral frame (a neutral network
+                                // with config.rest); frame t's own for networks on one frame
 };
 
 struct SampleSet {

@@ -1,6 +1,7 @@
 #include "train/trainable_network.hpp"
 
 #include "engine/ops/concat_backward.hpp"
+#include "engine/ops/elementwise.hpp"
 
 #include <fmt/format.h>
 
@@ -40,11 +41,18 @@ struct ScaleOps {
     std::vector<ops::ActivationBackward> relu; // of conv2 on (conv1's ReLU is fused into the pool's gradient)
     std::optional<ops::MaxPool2d> poolOp;
     std::optional<ops::MaxPool2dBackward> poolBack;
+    // A rest network's difference, frame t - rest reference: rest * -1, then + frame t.
+    std::optional<ops::Elementwise> restNegate, restAdd;
 };
 
 struct Tower {
     const ScaleOps* scale = nullptr;
     Tensor x;
+    // A rest network's second pair: x is the rest reference, diff (what its convolution reads) frame t - x, with
+    // frame t the input of tower `frameTower`.
+    std::optional<Tensor> diff, negated;
+    std::size_t frameTower = 0;
+    TensorView input() const { return diff ? diff->view() : x.view(); }
     // Per convolution: its (ReLU'd) output and that output's gradient; the last convolution's are the tower's
     // slices of the concatenation, unless the tower is one convolution (then the pool's are).
     std::vector<Tensor> own;
@@ -148,7 +156,8 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         return &p;
     };
 
-    const std::uint32_t frames = face::usesTwoFrames(net->kind_, c) ? 2 : 1;
+    const std::uint32_t frames = face::framePairs(net->kind_, c);
+    const bool rest = face::usesRest(net->kind_, c);
     for (bool large : {true, false}) {
         auto s = std::make_unique<ScaleOps>();
         std::uint32_t h = large ? c.largeHeight : c.smallHeight, w = large ? c.largeWidth : c.smallWidth;
@@ -205,9 +214,12 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
     const std::vector<TensorView> outs = ops::concatGradients(m.concat.view(), towerShapes);
     const std::vector<TensorView> gOuts = ops::concatGradients(m.gConcat.view(), towerShapes);
     for (std::uint32_t t = 0; t < 2 * frames; ++t) {
-        const ScaleOps& s = *m.scales[t % 2];
+        ScaleOps& s = *m.scales[t % 2];
         const bool large = t % 2 == 0;
-        const std::string in = face::frameInput(t >= 2, large);
+        const bool difference = rest && t >= 2;
+        const std::string in = difference ? face::restInput(large) : face::frameInput(t >= 2, large);
+        // Parameters are named by what the tower reads: rest_diff.* for a rest network's second pair.
+        const std::string towerName = difference ? face::restDifference(large) : in;
         if (graph.inputs[t].name != in) {
             return makeError(fmt::format("the model '{}' has input '{}' where a vkface network has '{}'", graph.name,
                                          graph.inputs[t].name, in));
@@ -216,9 +228,21 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         tw.scale = &s;
         tw.set = t / 2;
         VKFACE_ASSIGN(tw.x, Tensor::create(device, {s.convs[0].inputShape(n)}, in));
+        if (difference) {
+            VKFACE_ASSIGN(tw.diff, Tensor::create(device, {s.convs[0].inputShape(n)}, towerName));
+            VKFACE_ASSIGN(tw.negated, Tensor::create(device, {s.convs[0].inputShape(n)}, in + ".negated"));
+            tw.frameTower = t - 2;
+            const std::uint32_t perItem = static_cast<std::uint32_t>(s.convs[0].inputShape(1).perItem());
+            VKFACE_ASSIGN(s.restNegate, ops::Elementwise::create(device, ops::BinaryOp::Mul, ops::Broadcast::Scalar,
+                                                                 perItem, towerName + " negate"));
+            const float minusOne[] = {-1.0f};
+            VKFACE_TRY(s.restNegate->uploadConstant(minusOne));
+            VKFACE_ASSIGN(s.restAdd, ops::Elementwise::create(device, ops::BinaryOp::Add, ops::Broadcast::Same,
+                                                              perItem, towerName));
+        }
         for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
             const ops::Conv2dConfig& conv = s.convs[layer - 1];
-            const std::string prefix = fmt::format("{}.conv{}", in, layer);
+            const std::string prefix = fmt::format("{}.conv{}", towerName, layer);
             VKFACE_ASSIGN(const Parameter* w,
                           param(prefix + ".weight", {conv.outChannels, conv.inChannels, conv.kernelH, conv.kernelW}));
             VKFACE_ASSIGN(const Parameter* b, param(prefix + ".bias", {1, conv.outChannels, 1, 1}));
@@ -259,9 +283,11 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
         VKFACE_ASSIGN(m.fcBack[i], ops::FullyConnectedBackward::create(
                                        device, {.inFeatures = widths[i], .outFeatures = outsOf[i]}, name));
     }
-    if (net->params_.size() != graph.initializers.size()) {
+    // A rest network's one constant (the -1 of its difference) is not a parameter.
+    const std::size_t constants = rest ? 1 : 0;
+    if (net->params_.size() + constants != graph.initializers.size()) {
         return makeError(fmt::format("the model '{}' has {} initializers where its configuration gives {}", graph.name,
-                                     graph.initializers.size(), net->params_.size()));
+                                     graph.initializers.size(), net->params_.size() + constants));
     }
     if (net->paramFloats_ > UINT32_MAX) {
         return makeError(fmt::format("the model '{}' has {} parameters, more than a training view can address; train "
@@ -315,9 +341,25 @@ void TrainableNetwork::recordForward(Recorder& r) const {
             s->conv[l].recordPack(r, sets);
         }
     }
+    // A rest network's difference towers read frame t - rest: the negation, then the sum.
+    bool differences = false;
+    for (const Tower& t : m.towers) {
+        if (t.diff) {
+            t.scale->restNegate->record(r, t.x.view(), t.negated->view());
+            differences = true;
+        }
+    }
+    if (differences) {
+        r.computeBarrier();
+        for (const Tower& t : m.towers) {
+            if (t.diff) {
+                t.scale->restAdd->record(r, m.towers[t.frameTower].x.view(), t.negated->view(), t.diff->view());
+            }
+        }
+    }
     r.computeBarrier();
     for (const Tower& t : m.towers) {
-        t.scale->conv[0].recordForward(r, t.x.view(), t.set, t.a[0]);
+        t.scale->conv[0].recordForward(r, t.input(), t.set, t.a[0]);
     }
     r.computeBarrier();
     for (const Tower& t : m.towers) {
@@ -378,7 +420,7 @@ void TrainableNetwork::recordBackward(Recorder& r) const {
     }
     r.computeBarrier();
     for (const Tower& t : m.towers) {
-        t.scale->conv[0].recordWeightGrad(r, t.x.view(), t.ga[0], t.set, t.w[0]->grad.view(), t.b[0]->grad.view());
+        t.scale->conv[0].recordWeightGrad(r, t.input(), t.ga[0], t.set, t.w[0]->grad.view(), t.b[0]->grad.view());
     }
     r.computeBarrier();
 }
