@@ -3,6 +3,7 @@
 #include "engine/network.hpp"
 #include "engine/recorded_commands.hpp"
 #include "train/frame_inputs.hpp"
+#include "train/rest_evaluation.hpp"
 
 #include <fmt/format.h>
 
@@ -53,6 +54,11 @@ struct CameraRun {
         std::unique_ptr<Network> network;
     };
     std::vector<Net> nets;
+    // A neutral network with the rest reference runs apart (rest_evaluation.hpp: whole sequences, frame by
+    // frame); its logits reach the gate through restLogit, uploaded batch by batch.
+    const LoadedNetwork* restNeutral = nullptr;
+    std::map<std::uint64_t, float> restLogits;
+    Tensor restLogit;
     std::optional<ops::Gate> gate;
     Tensor gated;
     RecordedCommands commands;
@@ -84,7 +90,7 @@ struct CameraRun {
             VKFACE_TRY(Network::recordAll(r, runs));
             r.computeBarrier();
             if (gate) {
-                gate->record(r, find(NetworkKind::Neutral)->network->output(0).view(),
+                gate->record(r, restNeutral ? restLogit.view() : find(NetworkKind::Neutral)->network->output(0).view(),
                              find(NetworkKind::MouthExpression)->network->output(0).view(), gated.view());
             }
             r.barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
@@ -100,6 +106,10 @@ Result<std::unique_ptr<CameraRun>> makeRun(DeviceContext& device, const synth::D
                                            const EvaluationOptions& options) {
     auto run = std::make_unique<CameraRun>();
     for (const LoadedNetwork* m : models) {
+        if (face::usesRest(m->kind, m->config)) {
+            run->restNeutral = m;
+            continue;
+        }
         CameraRun::Net n;
         n.model = m;
         Result<FrameInputs> inputs =
@@ -120,7 +130,10 @@ Result<std::unique_ptr<CameraRun>> makeRun(DeviceContext& device, const synth::D
         n.network = std::move(*network);
         run->nets.push_back(std::move(n));
     }
-    if (run->find(NetworkKind::MouthExpression) && run->find(NetworkKind::Neutral)) {
+    if (run->restNeutral) {
+        VKFACE_ASSIGN(run->restLogit, Tensor::create(device, {{options.batch, 1, 1, 1}}, "eval rest neutral logits"));
+    }
+    if (run->find(NetworkKind::MouthExpression) && (run->find(NetworkKind::Neutral) || run->restNeutral)) {
         VKFACE_ASSIGN(ops::Gate gate, ops::Gate::create(device, kMouthOutputs, "eval gate"));
         VKFACE_TRY(gate.setControls(options.gate));
         run->gate = std::move(gate);
@@ -150,7 +163,18 @@ Result<void> predict(CameraRun& run, const std::vector<std::uint64_t>& frames, s
         for (const CameraRun::Net& n : run.nets) {
             VKFACE_TRY(n.inputs->load(chunk));
         }
-        VKFACE_TRY(run.commands.submitAndWait(0));
+        std::vector<float> restLogits;
+        if (run.restNeutral) {
+            restLogits.assign(batch, 0.0f);
+            for (std::size_t i = 0; i < count; ++i) {
+                restLogits[i] = run.restLogits.at(chunk[i]);
+            }
+            VKFACE_TRY(run.restLogit.upload(restLogits));
+            out.logits.insert(out.logits.end(), restLogits.begin(), restLogits.begin() + count);
+        }
+        if (!run.nets.empty()) {
+            VKFACE_TRY(run.commands.submitAndWait(0));
+        }
         if (expression) {
             VKFACE_ASSIGN(const std::vector<float> values, expression->network->output(0).download());
             out.expression.insert(out.expression.end(), values.begin(), values.begin() + count * out.outputs);
@@ -399,6 +423,11 @@ Result<Evaluation> evaluate(DeviceContext& device, const ModelSet& models, const
                                          synth::cameraName(camera)));
         }
         total += frames[camera].size();
+        for (const LoadedNetwork* n : nets) {
+            if (face::usesRest(n->kind, n->config)) {
+                total += restFrames(dataset, frames[camera]);
+            }
+        }
     }
     std::uint64_t done = 0;
     if (options.progress) {
@@ -407,6 +436,15 @@ Result<Evaluation> evaluate(DeviceContext& device, const ModelSet& models, const
     for (const auto& [camera, nets] : byCamera) {
         VKFACE_ASSIGN(std::unique_ptr<CameraRun> run, makeRun(device, dataset, camera, nets, options));
         CameraPredictions& p = camera == Camera::Mouth ? ev.mouthFrames : ev.eyeFrames;
+        if (run->restNeutral) {
+            VKFACE_ASSIGN(run->restLogits, restLogits(device, dataset, *run->restNeutral, frames[camera],
+                                                      options.batch, options.rest, [&](std::uint64_t n) {
+                                                          done += n;
+                                                          if (options.progress) {
+                                                              options.progress(done, total);
+                                                          }
+                                                      }));
+        }
         VKFACE_TRY(predict(*run, frames[camera], options.batch, p, [&](std::uint64_t n) {
             done += n;
             if (options.progress) {
@@ -422,6 +460,8 @@ Result<Evaluation> evaluate(DeviceContext& device, const ModelSet& models, const
         }
         if (const CameraRun::Net* n = run->find(NetworkKind::Neutral)) {
             ev.neutral = neutralReport(*n->model, dataset, p);
+        } else if (run->restNeutral) {
+            ev.neutral = neutralReport(*run->restNeutral, dataset, p);
         }
         if (run->gate) {
             ev.gate = gateReport(dataset, p, truth, options.gate);

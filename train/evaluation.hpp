@@ -16,6 +16,7 @@
 #include "engine/graph.hpp"
 #include "engine/ops/gate.hpp"
 #include "face/networks.hpp"
+#include "face/rest_reference.hpp"
 #include "rig/rig.hpp"
 #include "synth/dataset.hpp"
 
@@ -64,6 +65,7 @@ struct EvaluationOptions {
     std::uint32_t batch = 16;
     std::uint64_t maxFrames = 0; // per camera, evenly spaced through the split's frames; 0: all of them
     ops::GateControls gate;      // the paper's alpha = 1, beta = 0
+    face::RestReferenceOptions rest; // a neutral network with the rest reference: the live model's rule
     Precision precision = Precision::Fp32;
     // Called once the frames are chosen (with 0 done), then after each batch, with the total of all cameras.
     std::function<void(std::uint64_t done, std::uint64_t total)> progress;

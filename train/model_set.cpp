@@ -53,12 +53,14 @@ Result<LoadedNetwork> checkNetwork(graph::Graph graph, std::string file) {
                            std::any_of(graph.inputs.begin(), graph.inputs.end(), [](const graph::ValueInfo& v) {
                                return v.name == face::frameInput(true, true) || v.name == face::frameInput(true, false);
                            });
+    const bool rest = face::usesRest(*kind, c);
     for (bool previous : {false, true}) {
-        if (previous && !twoFrames) {
+        if (previous && !twoFrames && !rest) {
             continue;
         }
         for (bool large : {true, false}) {
-            const std::string name = face::frameInput(previous, large);
+            // A rest network's second pair of inputs is the wearer's rest reference.
+            const std::string name = previous && rest ? face::restInput(large) : face::frameInput(previous, large);
             const std::vector<std::int64_t> expected = {1, channels, large ? c.largeHeight : c.smallHeight,
                                                         large ? c.largeWidth : c.smallWidth};
             const auto it = std::find_if(graph.inputs.begin(), graph.inputs.end(),
