@@ -1,6 +1,7 @@
 #include "face/face_model.hpp"
 
 #include "engine/subgraph.hpp"
+#include "face/face_model_rest.hpp"
 
 #include <cstring>
 #include <fmt/format.h>
@@ -45,6 +46,24 @@ Result<void> expectKind(const graph::Graph& g, NetworkKind kind) {
     return {};
 }
 
+// Whether the neutral network takes the wearer's rest reference, as its configuration says (a model without one
+// takes none), and never an input rest.* that nothing would bind.
+Result<bool> takesRest(const graph::Graph& neutral) {
+    bool rest = false;
+    if (neutral.metadata.contains(graph::kMetaConfig)) {
+        VKFACE_ASSIGN(const NetworkConfig config, networkConfig(neutral));
+        rest = usesRest(NetworkKind::Neutral, config);
+    }
+    for (const graph::ValueInfo& in : neutral.inputs) {
+        if (!rest && (in.name == restInput(true) || in.name == restInput(false))) {
+            return makeError(fmt::format("the neutral network takes {} but its configuration says it takes no rest "
+                                         "reference (rest off): its metadata does not match its graph",
+                                         in.name));
+        }
+    }
+    return rest;
+}
+
 } // namespace
 
 Result<FaceNetworks> buildFaceNetworks(const NetworkConfig& config, std::uint32_t seed) {
@@ -68,15 +87,19 @@ Result<std::unique_ptr<FaceModel>> FaceModel::create(DeviceContext& device, Face
     model->options_ = options;
     model->options_.eyeDevice = nullptr; // eyeDevice_ says it
     VKFACE_ASSIGN(model->config_, networkConfig(networks.mouth));
-    VKFACE_TRY(model->setUp(std::move(networks)));
+    VKFACE_ASSIGN(const bool rest, takesRest(networks.neutral));
+    VKFACE_TRY(model->setUp(std::move(networks), rest));
     model->options_.tunings = nullptr; // read by setUp() only; the caller's may not outlive the model
     return model;
 }
 
-Result<void> FaceModel::setUp(FaceNetworks networks) {
+Result<void> FaceModel::setUp(FaceNetworks networks, bool rest) {
     DeviceContext& device = *device_;
     const NetworkConfig& c = config_;
     const std::uint32_t slots = c.frameOffset + 1;
+    if (rest) {
+        VKFACE_TRY(setUpRest(networks.neutral));
+    }
 
     auto makeCamera = [&](DeviceContext& on, const std::string& name, const CameraInput& input, graph::Graph g,
                           std::uint32_t channels) -> Result<std::unique_ptr<CameraState>> {
@@ -198,6 +221,13 @@ void FaceModel::preprocessJobs(const CameraState& cam, std::uint64_t slot,
                     cam.frame.allocatedSize()});
 }
 
+TensorView FaceModel::mouthFrameView(std::uint64_t t, bool large) const {
+    if (config_.sharedTowers) {
+        return large ? mouth_->largeInput.view() : mouth_->smallInput.view();
+    }
+    return large ? mouth_->largeRing->slot(t) : mouth_->smallRing->slot(t);
+}
+
 Result<std::vector<NetworkBinding>> FaceModel::networkBindings(Recorder& r, const CameraState& cam,
                                                                std::uint64_t frame) const {
     const std::uint32_t slots = config_.frameOffset + 1;
@@ -289,6 +319,14 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
         }
     }
     ops::Preprocess::record(r, jobs);
+    if (mouthFrame && rest_) {
+        // This frame's reference (the frame itself on a restart) into the neutral network's rest.*, after the
+        // preprocessing and before the networks (whose first barrier separates them).
+        r.computeBarrier();
+        for (const bool large : {true, false}) {
+            rest_->op.recordStart(r, rest_->views(large, mouthFrameView(*mouthFrame, large)));
+        }
+    }
     std::vector<std::vector<NetworkBinding>> io;
     std::vector<NetworkRun> runs;
     io.reserve(3);
@@ -298,13 +336,11 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
         runs.push_back({p.cam->net.get(), io.back()});
     }
     if (mouthFrame) {
-        std::vector<NetworkBinding> neutralIo;
-        if (!config_.sharedTowers) {
-            neutralIo = {{frameInput(false, true), mouth_->largeRing->slot(*mouthFrame)},
-                         {frameInput(false, false), mouth_->smallRing->slot(*mouthFrame)}};
-        } else {
-            neutralIo = {{frameInput(false, true), mouth_->largeInput.view()},
-                         {frameInput(false, false), mouth_->smallInput.view()}};
+        std::vector<NetworkBinding> neutralIo = {{frameInput(false, true), mouthFrameView(*mouthFrame, true)},
+                                                 {frameInput(false, false), mouthFrameView(*mouthFrame, false)}};
+        if (rest_) {
+            neutralIo.push_back({restInput(true), rest_->input[0].view()});
+            neutralIo.push_back({restInput(false), rest_->input[1].view()});
         }
         neutralIo.push_back({networkOutput(NetworkKind::Neutral), logit_.view()});
         io.push_back(std::move(neutralIo));
@@ -316,6 +352,12 @@ Result<void> FaceModel::recordSteps(Recorder& r, std::optional<std::uint64_t> mo
     r.computeBarrier();
     if (mouthFrame) {
         gate_.record(r, logit_.view(), expression_.view(), weights_.view().features(0, 50));
+        if (rest_) {
+            // After the neutral network wrote its logit (the barrier above): the running reference from its input.
+            for (const bool large : {true, false}) {
+                rest_->op.recordMove(r, logit_.view(), rest_->views(large, mouthFrameView(*mouthFrame, large)));
+            }
+        }
     }
     if (eyeFrame) {
         // The two ops' bindings overlap where the slices meet (the storage-buffer offset alignment).
@@ -387,7 +429,9 @@ Result<void> FaceModel::step() {
         return stepEye();
     }
     VKFACE_TRY(ensureCommands(bothCommands_, "face frame", true, true));
+    VKFACE_ASSIGN(const bool restarted, beforeMouthStep());
     VKFACE_TRY(bothCommands_->submitAndWait(commandIndex(mouthFrame_)));
+    afterMouthStep(restarted);
     ++mouthFrame_;
     ++eyeFrame_;
     ++mouthRun_;
@@ -402,7 +446,9 @@ Result<void> FaceModel::stepMouth() {
         std::lock_guard lock(eyeMutex_);
         std::memcpy(eyeToWeights_.mapped(), latestEye_.data(), sizeof(latestEye_));
     }
+    VKFACE_ASSIGN(const bool restarted, beforeMouthStep());
     VKFACE_TRY(mouthCommands_->submitAndWait(commandIndex(mouthFrame_)));
+    afterMouthStep(restarted);
     ++mouthFrame_;
     ++mouthRun_;
     return {};
@@ -422,6 +468,9 @@ Result<void> FaceModel::stepEye() {
 
 void FaceModel::resetHistory(Camera camera) {
     (camera == Camera::Mouth ? mouthFrame_ : eyeFrame_) = 0;
+    if (camera == Camera::Mouth && rest_) {
+        rest_->state = {};
+    }
 }
 
 FaceModel::MouthOutput FaceModel::mouthOutput() const {
@@ -465,6 +514,9 @@ Result<std::map<std::string, std::vector<float>>> FaceModel::readNetworkInputs(N
         VKFACE_ASSIGN(out[frameInput(previous, true)], read(*cam.largeRing, slot));
         VKFACE_ASSIGN(out[frameInput(previous, false)], read(*cam.smallRing, slot));
     }
+    if (kind == NetworkKind::Neutral) {
+        VKFACE_TRY(readRestInputs(out));
+    }
     return out;
 }
 
@@ -487,6 +539,7 @@ FaceModelMemory FaceModel::memory() const {
     if (eyeApart()) {
         m.frames += eye_->output.buffer().size() + eyeToWeights_.size();
     }
+    m.rest = restMemory();
     return m;
 }
 

@@ -13,6 +13,16 @@
 // With shared tower weights (NetworkConfig::sharedTowers), the rings hold tower outputs instead of frames:
 // each frame's towers run once, and k frames later the head reads them again.
 //
+// The wearer's rest reference (a neutral network with NetworkConfig::rest; face/rest_reference.hpp has the
+// rule): the model keeps the running reference at both of the mouth's preprocessed scales on the device, and
+// the mouth step runs the rule around the networks (engine/ops/rest_reference.hpp): after the preprocessing,
+// "start" copies this frame's reference into the neutral network's rest.* inputs (the frame itself on a
+// history's first frame, resetHistory(Mouth), or after FaceModelOptions::rest.restartAfter frames that moved
+// nothing); the neutral network reads frame t and them; after the networks, "move" sets the running reference
+// from them, moved toward the frame by rate if the logit called it neutral. The host sets the restart in a
+// small buffer before each mouth submission and reads the logit after it (RestReferenceState), so the commands
+// are recorded once. Without a rest network the model has none of it (no dispatch, no memory).
+//
 // Each camera's history starts at its first frame, which fills every slot of its ring, so frames 0..k-1 see
 // I^0 as their I^(t-k); resetHistory() starts it again (after a camera gap, whose frames before it are stale).
 //
@@ -25,19 +35,21 @@
 // mouthOutput() hold the eye's part as of the latest mouth step, and step() runs the eye's step, then the
 // mouth's.
 //
-// Thread safety: the mouth calls (setMouthFrame, stepMouth, readWeights, readExpression, readLogit, setGate)
-// and the eye calls (setEyeFrame, stepEye) may run on two threads at once: each camera's step has its own
-// upload buffer, command buffers and fence, and the device's queue lock serialises their submissions (with
-// the eye apart, its weights pass between the two under a lock of their own). Within each, and for
-// everything else, one thread at a time.
+// Thread safety: the mouth calls (setMouthFrame, stepMouth, readWeights, readExpression, readLogit, setGate,
+// setRest, readRestReference) and the eye calls (setEyeFrame, stepEye) may run on two threads at once: each
+// camera's step has its own upload buffer, command buffers and fence, and the device's queue lock serialises
+// their submissions (with the eye apart, its weights pass between the two under a lock of their own). Within
+// each, and for everything else, one thread at a time.
 #pragma once
 
 #include "engine/network.hpp"
 #include "engine/ops/activation.hpp"
 #include "engine/ops/gate.hpp"
 #include "engine/ops/preprocess.hpp"
+#include "engine/ops/rest_reference.hpp"
 #include "engine/recorded_commands.hpp"
 #include "face/networks.hpp"
+#include "face/rest_reference.hpp"
 #include "face/tensor_ring.hpp"
 
 #include <array>
@@ -61,6 +73,8 @@ struct FaceModelOptions {
     // while the model is created.
     const Tunings* tunings = nullptr;
     ops::GateControls gate; // the paper's alpha = 1, beta = 0
+    // The wearer's rest reference's rule, for a neutral network with config.rest (see above).
+    RestReferenceOptions rest;
     CameraInput mouth{{ops::PixelFormat::Rgb8, 640, 480, 0, 0}, {}, {}, true};
     CameraInput eye{{ops::PixelFormat::Gray8, 320, 240, 0, 0}, {}, {}, true};
     // The eye's step on this context instead of the model's (see "The eye apart" above); it must outlive the
@@ -79,7 +93,8 @@ struct FaceModelMemory {
     NetworkMemory networks;
     std::uint64_t rings = 0;  // frame or feature history
     std::uint64_t frames = 0; // upload and frame buffers, gate and outputs
-    std::uint64_t total() const { return networks.total() + rings + frames; }
+    std::uint64_t rest = 0;   // the wearer's rest reference and its controls (a neutral network with config.rest)
+    std::uint64_t total() const { return networks.total() + rings + frames + rest; }
 };
 
 class FaceModel {
@@ -103,7 +118,7 @@ public:
     Result<void> stepMouth();
     Result<void> stepEye();
     // The camera's next step starts its history afresh, as its first frame did: every ring slot gets that
-    // frame, so no frame from before is taken as I^(t-k).
+    // frame, so no frame from before is taken as I^(t-k); for the mouth, the rest reference restarts from it too.
     void resetHistory(Camera camera);
     // Records frame `frame`'s work (as step() runs it) into a recorder, e.g. one with a profiler attached.
     Result<void> recordFrame(Recorder& recorder, std::uint64_t frame) const;
@@ -126,10 +141,19 @@ public:
     Result<std::vector<float>> readExpression() const { return expression_.download(); }
     Result<float> readLogit() const;
     // The preprocessed inputs network `kind` read for the latest frame, by input name (for checking the model
-    // against another implementation). Not available with shared towers, where the rings hold features.
+    // against another implementation); with a rest neutral network, its rest.* too. Not available with shared towers,
+    // where the rings hold features.
     Result<std::map<std::string, std::vector<float>>> readNetworkInputs(NetworkKind kind) const;
 
+    // The wearer's rest reference (rest.large, rest.small) as the latest mouth step left it, after its move (what
+    // the neutral network read is in readNetworkInputs(Neutral)). An error without a rest network or before the
+    // first mouth step.
+    Result<std::map<std::string, std::vector<float>>> readRestReference() const;
+    bool usesRestReference() const { return rest_ != nullptr; }
+
     Result<void> setGate(ops::GateControls controls) { return gate_.setControls(controls); }
+    // The rest reference's rule from the next mouth step on (for the mouth's thread, between its steps).
+    Result<void> setRest(const RestReferenceOptions& options);
     std::uint64_t framesRun() const { return mouthRun_; } // mouth steps, by step() or stepMouth()
     std::uint64_t eyeFramesRun() const { return eyeRun_; }
     std::uint32_t frameOffset() const { return config_.frameOffset; }
@@ -143,7 +167,16 @@ public:
 private:
     FaceModel() = default;
     struct CameraState; // one camera's upload, preprocessing, history and networks
-    Result<void> setUp(FaceNetworks networks);
+    struct Rest;        // the wearer's rest reference, with a rest neutral network
+    Result<void> setUp(FaceNetworks networks, bool rest);
+    Result<void> setUpRest(const graph::Graph& neutral);
+    Result<void> readRestInputs(std::map<std::string, std::vector<float>>& inputs) const; // rest.*, as read
+    std::uint64_t restMemory() const;
+    // The mouth's preprocessed frame t at one scale, as the networks read it.
+    TensorView mouthFrameView(std::uint64_t t, bool large) const;
+    // Around each mouth submission: the rest reference's restart for it, and the rule's state after it.
+    Result<bool> beforeMouthStep();
+    void afterMouthStep(bool restarted);
     Result<void> setFrame(CameraState& c, std::span<const std::uint8_t> bytes);
     void recordUpload(Recorder& r, const CameraState& c) const;
     // The preprocessing of camera c's frame into ring slot `slot` (with shared towers, into its inputs).
@@ -168,8 +201,9 @@ private:
     std::unique_ptr<CameraState> mouth_;
     std::unique_ptr<CameraState> eye_;
     std::unique_ptr<Network> neutral_;
-    ops::Gate gate_;           // the mouth's weights, gated and clamped to [0, 1]
-    ops::Activation eyeRange_; // the eye's weights clamped to [0, 1] in place
+    std::unique_ptr<Rest> rest_; // null unless the neutral network takes the rest reference
+    ops::Gate gate_;             // the mouth's weights, gated and clamped to [0, 1]
+    ops::Activation eyeRange_;   // the eye's weights clamped to [0, 1] in place
     Tensor expression_;
     Tensor logit_;
     Tensor weights_;
