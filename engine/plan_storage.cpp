@@ -156,12 +156,23 @@ void Builder::scheduleByDepth() {
     plan_.steps = std::move(steps);
 }
 
+// A root lives from the first to the last step that touches it, widened to whole depths: Network::recordAll may
+// record a depth's steps in another order than the plan's (those that need a barrier after the others), so two
+// roots touched in one depth must never share storage, whichever step of it comes first.
 void Builder::computeLifetimes() {
-    for (int s = 0; s < static_cast<int>(plan_.steps.size()); ++s) {
+    const int n = static_cast<int>(plan_.steps.size());
+    std::vector<int> depthFirst(n), depthLast(n);
+    for (int s = 0; s < n; ++s) {
+        depthFirst[s] = s > 0 && plan_.steps[s - 1].depth == plan_.steps[s].depth ? depthFirst[s - 1] : s;
+    }
+    for (int s = n - 1; s >= 0; --s) {
+        depthLast[s] = s + 1 < n && plan_.steps[s + 1].depth == plan_.steps[s].depth ? depthLast[s + 1] : s;
+    }
+    for (int s = 0; s < n; ++s) {
         auto touch = [&](int v) {
             Root& r = plan_.roots[value(v).root];
-            r.firstStep = r.firstStep < 0 ? s : std::min(r.firstStep, s);
-            r.lastStep = std::max(r.lastStep, s);
+            r.firstStep = r.firstStep < 0 ? depthFirst[s] : std::min(r.firstStep, depthFirst[s]);
+            r.lastStep = std::max(r.lastStep, depthLast[s]);
         };
         const Step& step = plan_.steps[s];
         for (int v : step.inputs) {

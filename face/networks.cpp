@@ -284,7 +284,8 @@ Result<graph::Graph> buildNetwork(NetworkKind kind, const NetworkConfig& c, std:
     std::vector<std::string> features;
     std::uint64_t featureCount = 0;
     const bool rest = usesRest(kind, c);
-    const std::vector<bool> frames = framePairs(kind, c) == 2 ? std::vector<bool>{false, true} : std::vector<bool>{false};
+    const std::vector<bool> frames =
+        framePairs(kind, c) == 2 ? std::vector<bool>{false, true} : std::vector<bool>{false};
     if (rest) {
         g.initializers[kRestNegate].dims = {1};
         g.initializers[kRestNegate].values = {-1.0f};

@@ -21,9 +21,9 @@
 namespace vkface::face {
 
 struct RestReferenceOptions {
-    float rate = 0.02f;               // how far a frame called neutral moves the reference toward it
+    float rate = 0.2f;                // how far a frame called neutral moves the reference toward it
     float threshold = 0.0f;           // called neutral: logit < -threshold
-    std::uint32_t restartAfter = 900; // frames without a move that restart the reference (0: never); 30 s at 30 fps
+    std::uint32_t restartAfter = 150; // frames without a move that restart the reference (0: never); 5 s at 30 fps
 };
 
 // Tracks one reference's frames without a move, as the live model does.

@@ -437,8 +437,8 @@ Result<Evaluation> evaluate(DeviceContext& device, const ModelSet& models, const
         VKFACE_ASSIGN(std::unique_ptr<CameraRun> run, makeRun(device, dataset, camera, nets, options));
         CameraPredictions& p = camera == Camera::Mouth ? ev.mouthFrames : ev.eyeFrames;
         if (run->restNeutral) {
-            VKFACE_ASSIGN(run->restLogits, restLogits(device, dataset, *run->restNeutral, frames[camera],
-                                                      options.batch, options.rest, [&](std::uint64_t n) {
+            VKFACE_ASSIGN(run->restLogits, restLogits(device, dataset, *run->restNeutral, frames[camera], options.batch,
+                                                      options.rest, [&](std::uint64_t n) {
                                                           done += n;
                                                           if (options.progress) {
                                                               options.progress(done, total);

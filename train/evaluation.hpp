@@ -63,8 +63,8 @@ Result<LoadedNetwork> checkNetwork(graph::Graph graph, std::string file);
 struct EvaluationOptions {
     EvalSplit split = EvalSplit::HeldOut;
     std::uint32_t batch = 16;
-    std::uint64_t maxFrames = 0; // per camera, evenly spaced through the split's frames; 0: all of them
-    ops::GateControls gate;      // the paper's alpha = 1, beta = 0
+    std::uint64_t maxFrames = 0;     // per camera, evenly spaced through the split's frames; 0: all of them
+    ops::GateControls gate;          // the paper's alpha = 1, beta = 0
     face::RestReferenceOptions rest; // a neutral network with the rest reference: the live model's rule
     Precision precision = Precision::Fp32;
     // Called once the frames are chosen (with 0 done), then after each batch, with the total of all cameras.

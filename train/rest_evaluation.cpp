@@ -91,9 +91,9 @@ Result<std::map<std::uint64_t, float>> restLogits(DeviceContext& device, const s
     const VkDeviceSize refBytes = n * (large + small) * sizeof(float);
     VKFACE_ASSIGN(Buffer upload, Buffer::create(device, refBytes, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload,
                                                 "eval rest references upload"));
-    VKFACE_ASSIGN(Buffer readback, Buffer::create(device, refBytes + n * sizeof(float),
-                                                  VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::Readback,
-                                                  "eval rest frames and logits"));
+    VKFACE_ASSIGN(Buffer readback,
+                  Buffer::create(device, refBytes + n * sizeof(float), VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                 MemoryUse::Readback, "eval rest frames and logits"));
     auto copy = [](Recorder& r, VkBuffer from, VkDeviceSize fromOffset, VkBuffer to, VkDeviceSize toOffset,
                    VkDeviceSize bytes) {
         const VkBufferCopy region{fromOffset, toOffset, bytes};

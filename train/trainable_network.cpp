@@ -84,6 +84,11 @@ ops::LossKind TrainableNetwork::lossKind() const {
     return kind_ == face::NetworkKind::Neutral ? ops::LossKind::Logistic : ops::LossKind::L2;
 }
 
+const Tensor* TrainableNetwork::restDifference(std::size_t i) const {
+    const auto& diff = impl_->towers.at(i).diff;
+    return diff ? &*diff : nullptr;
+}
+
 std::size_t TrainableNetwork::inputCount() const {
     return impl_->towers.size();
 }
@@ -237,8 +242,8 @@ Result<std::unique_ptr<TrainableNetwork>> TrainableNetwork::create(DeviceContext
                                                                  perItem, towerName + " negate"));
             const float minusOne[] = {-1.0f};
             VKFACE_TRY(s.restNegate->uploadConstant(minusOne));
-            VKFACE_ASSIGN(s.restAdd, ops::Elementwise::create(device, ops::BinaryOp::Add, ops::Broadcast::Same,
-                                                              perItem, towerName));
+            VKFACE_ASSIGN(s.restAdd, ops::Elementwise::create(device, ops::BinaryOp::Add, ops::Broadcast::Same, perItem,
+                                                              towerName));
         }
         for (std::uint32_t layer = 1; layer <= c.convLayers; ++layer) {
             const ops::Conv2dConfig& conv = s.convs[layer - 1];

@@ -71,6 +71,9 @@ public:
     const std::string& inputName(std::size_t i) const { return graph_.inputs[i].name; }
     const Tensor& input(std::size_t i) const;
     Tensor& input(std::size_t i);
+    // A rest network's tower i >= 2: the difference frame t - rest its convolution read in the last forward
+    // (nullptr for other towers).
+    const Tensor* restDifference(std::size_t i) const;
     const Tensor& output() const { return y_; }
     const Tensor& target() const { return target_; }
     Tensor& target() { return target_; }

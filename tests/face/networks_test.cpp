@@ -139,5 +139,44 @@ TEST(FaceNetworks, AblationsAreConfigurations) {
     EXPECT_TRUE(configByName("shipped"));
 }
 
+// The neutral network with the wearer's rest reference: a second pair of towers on frame_t - rest, made in the
+// graph from the inputs rest.*; only neutral networks take it, and models written before the field have none.
+TEST(FaceNetworks, RestReferenceIsANeutralConfiguration) {
+    NetworkConfig c = smallConfig();
+    c.rest = true;
+    auto g = buildNetwork(NetworkKind::Neutral, c, 1);
+    ASSERT_TRUE(g) << g.error().message;
+    std::vector<std::string> inputs;
+    for (const graph::ValueInfo& v : g->inputs) {
+        inputs.push_back(v.name);
+    }
+    EXPECT_EQ(inputs, (std::vector<std::string>{"frame_t.large", "frame_t.small", "rest.large", "rest.small"}));
+    EXPECT_EQ(g->inputs[2].dims, g->inputs[0].dims);
+    EXPECT_TRUE(g->initializers.count("rest_diff.large.conv1.weight"));
+    EXPECT_TRUE(g->initializers.count("frame_t.small.conv2.weight"));
+    EXPECT_EQ(g->initializers.at("rest.negate").values, std::vector<float>{-1.0f});
+    const graph::Node* diff = g->producer(restDifference(true));
+    ASSERT_NE(diff, nullptr);
+    EXPECT_EQ(diff->op, "Add");
+    EXPECT_EQ(diff->inputs[0], frameInput(false, true));
+    EXPECT_TRUE(usesRest(NetworkKind::Neutral, c));
+    EXPECT_EQ(framePairs(NetworkKind::Neutral, c), 2u);
+    auto back = networkConfig(*g);
+    ASSERT_TRUE(back);
+    EXPECT_TRUE(back->rest);
+    EXPECT_FALSE(usesRest(NetworkKind::MouthExpression, c));
+    const auto mouth = buildNetwork(NetworkKind::MouthExpression, c, 1);
+    ASSERT_FALSE(mouth);
+    EXPECT_NE(mouth.error().message.find("only the neutral network"), std::string::npos) << mouth.error().message;
+    c.sharedTowers = true;
+    EXPECT_FALSE(buildNetwork(NetworkKind::Neutral, c, 1));
+    nlohmann::json old = nlohmann::json::parse(toJson(smallConfig()));
+    old.erase("rest");
+    auto read = configFromJson(old.dump());
+    ASSERT_TRUE(read) << read.error().message;
+    EXPECT_FALSE(read->rest);
+    EXPECT_EQ(framePairs(NetworkKind::Neutral, *read), 1u);
+}
+
 } // namespace
 } // namespace vkface::face

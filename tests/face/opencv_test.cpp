@@ -14,6 +14,7 @@ struct Case {
     const char* config;
     Precision precision;
     std::uint32_t batch;
+    bool rest = false; // the neutral network with the wearer's rest reference
 };
 
 class FaceNetworksMatchOpenCv : public testing::DeviceTest, public ::testing::WithParamInterface<Case> {};
@@ -22,6 +23,7 @@ TEST_P(FaceNetworksMatchOpenCv, OnRandomInputs) {
     const Case& c = GetParam();
     auto config = configByName(c.config);
     ASSERT_TRUE(config);
+    config->rest = c.rest;
     auto g = buildNetwork(c.kind, *config, 7);
     ASSERT_TRUE(g) << g.error().message;
     testing::expectMatchesOpenCv(device(), *g, c.batch, precisionInfo(c.precision).relTolerance, 3, c.precision);
@@ -29,7 +31,7 @@ TEST_P(FaceNetworksMatchOpenCv, OnRandomInputs) {
 
 std::string caseName(const ::testing::TestParamInfo<Case>& p) {
     return std::string(kindName(p.param.kind)) + "_" + p.param.config + "_" + precisionInfo(p.param.precision).name +
-           "_batch" + std::to_string(p.param.batch);
+           "_batch" + std::to_string(p.param.batch) + (p.param.rest ? "_rest" : "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Small, FaceNetworksMatchOpenCv,
@@ -42,7 +44,10 @@ INSTANTIATE_TEST_SUITE_P(Small, FaceNetworksMatchOpenCv,
                                            Case{NetworkKind::EyeExpression, "small", Precision::Fp16, 2},
                                            Case{NetworkKind::MouthExpression, "small", Precision::Int8, 1},
                                            Case{NetworkKind::Neutral, "small", Precision::Int8, 2},
-                                           Case{NetworkKind::EyeExpression, "small", Precision::Int8, 1}),
+                                           Case{NetworkKind::EyeExpression, "small", Precision::Int8, 1},
+                                           Case{NetworkKind::Neutral, "small", Precision::Fp32, 3, true},
+                                           Case{NetworkKind::Neutral, "shipped", Precision::Fp32, 1, true},
+                                           Case{NetworkKind::Neutral, "small", Precision::Int8, 1, true}),
                          caseName);
 
 // The paper configuration: 32 filters, FC 1000 -> 1000 (the first layer's fp32 weights exceed one binding).

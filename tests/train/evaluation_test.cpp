@@ -3,6 +3,7 @@
 #include "engine/network.hpp"
 #include "engine/onnx.hpp"
 #include "face/face_model.hpp"
+#include "face/rest_reference.hpp"
 #include "tests/support/cpu_reference.hpp"
 #include "tests/support/temp_dir.hpp"
 #include "tests/synth/synth_fixture.hpp"
@@ -211,6 +212,77 @@ TEST_F(EvaluationTest, ErrorsAreThoseOfTheNetworksRunFrameByFrame) {
     }
     EXPECT_NEAR(e->eye->groups[0].mae, eyeMae, kTolerance);
     EXPECT_NEAR(e->eye->mae, eyeMae, kTolerance);
+}
+
+// A neutral network with the wearer's rest reference is run as the live model runs it: through its sequence
+// frame by frame, the reference started on the first frame and moved toward the frames it calls neutral
+// (face/rest_reference.hpp), whatever frames the evaluation samples; its logits are the gate's.
+TEST_F(EvaluationTest, ARestNeutralNetworkRunsThroughItsSequenceAsTheLiveModel) {
+    face::NetworkConfig c = face::smallConfig();
+    c.rest = true;
+    const Result<graph::Graph> rest = face::buildNetwork(NetworkKind::Neutral, c, 9);
+    ASSERT_TRUE(rest) << rest.error().message;
+    fs::create_directories(dir_ / "rest");
+    ASSERT_TRUE(saveOnnx(*rest, dir_ / "rest" / "neutral.onnx"));
+    fs::copy_file(dir_ / "models" / "mouth.onnx", dir_ / "rest" / "mouth.onnx");
+    fs::copy_file(dir_ / "models" / "eye.onnx", dir_ / "rest" / "eye.onnx");
+    const synth::Dataset d = *synth::Dataset::open(dir_ / "set");
+    const std::vector<std::uint64_t> frames = heldOutFrames(d, Camera::Mouth);
+    const synth::StoredLayout l = d.layout(Camera::Mouth);
+    const ops::FrameLayout layout{ops::PixelFormat::Rgb8, l.width, l.height, 0, 0};
+    std::unique_ptr<Network> network = std::move(*Network::create(device(), *rest, {}));
+    // Threshold 0 as shipped, and one that calls every frame neutral, so that the reference moves each frame.
+    for (const float threshold : {0.0f, -1e9f}) {
+        SCOPED_TRACE(threshold);
+        EvaluationOptions options;
+        options.batch = 5;
+        options.rest.threshold = threshold;
+        const Result<Evaluation> e = run(dir_ / "rest", dir_ / "set", options);
+        ASSERT_TRUE(e) << e.error().message;
+        ASSERT_TRUE(e->neutral && e->gate);
+        ASSERT_EQ(e->mouthFrames.frames, frames);
+        std::map<std::string, std::vector<float>> reference;
+        face::RestReferenceState state;
+        std::uint64_t moved = 0;
+        for (std::size_t i = 0; i < frames.size(); ++i) {
+            const renderer::Image image = *d.image(Camera::Mouth, frames[i]);
+            std::map<std::string, std::vector<float>> x;
+            for (bool large : {true, false}) {
+                ops::PreprocessConfig pc{layout.format, large ? c.largeWidth : c.smallWidth,
+                                         large ? c.largeHeight : c.smallHeight, 3, true};
+                const testing::Reference ref = testing::preprocessReference(
+                    pc, layout, {l.fieldX, l.fieldY, l.fieldWidth, l.fieldHeight}, {}, image.pixels);
+                x[face::restInput(large)].assign(ref.value.begin(), ref.value.end());
+                if (state.restart) {
+                    reference[face::restInput(large)] = x[face::restInput(large)];
+                }
+                ASSERT_TRUE(network->setInput(face::frameInput(false, large), x[face::restInput(large)]));
+                ASSERT_TRUE(network->setInput(face::restInput(large), reference[face::restInput(large)]));
+            }
+            ASSERT_TRUE(network->run());
+            const float logit = (*network->readOutput(face::networkOutput(NetworkKind::Neutral)))[0];
+            EXPECT_NEAR(e->mouthFrames.logits[i], logit, 1e-3 + 1e-3 * std::abs(logit)) << "frame " << frames[i];
+            if (face::calledNeutral(logit, options.rest)) {
+                ++moved;
+                for (auto& [name, r] : reference) {
+                    face::moveRestReference(r, x[name], options.rest);
+                }
+            }
+            face::advanceRestState(logit, options.rest, state);
+        }
+        if (threshold < 0) {
+            EXPECT_EQ(moved, frames.size());
+        }
+        // A sample of the frames gets the logits those frames have in the whole run.
+        options.maxFrames = 4;
+        const Result<Evaluation> sampled = run(dir_ / "rest", dir_ / "set", options);
+        ASSERT_TRUE(sampled) << sampled.error().message;
+        ASSERT_EQ(sampled->mouthFrames.frames.size(), 4u);
+        for (std::size_t i = 0; i < 4; ++i) {
+            const auto at = std::find(frames.begin(), frames.end(), sampled->mouthFrames.frames[i]) - frames.begin();
+            EXPECT_FLOAT_EQ(sampled->mouthFrames.logits[i], e->mouthFrames.logits[at]);
+        }
+    }
 }
 
 TEST_F(EvaluationTest, TheJsonHoldsEveryFigure) {

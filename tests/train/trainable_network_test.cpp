@@ -40,10 +40,11 @@ std::vector<float> uniform(std::size_t n, std::uint32_t seed, float lo = 0.0f, f
     return v;
 }
 
-face::NetworkConfig tiny(std::uint32_t convLayers, bool temporal) {
+face::NetworkConfig tiny(std::uint32_t convLayers, bool temporal, bool rest = false) {
     face::NetworkConfig c = face::smallConfig();
     c.convLayers = convLayers;
     c.temporal = temporal;
+    c.rest = rest;
     return c;
 }
 
@@ -58,6 +59,7 @@ TEST_F(TrainableNetworkTest, TheExportedModelInfersWhatTheTrainerComputes) {
     vkface::testing::TempDir dir("train_export");
     const Variant variants[] = {{face::NetworkKind::MouthExpression, tiny(2, true)},
                                 {face::NetworkKind::Neutral, tiny(1, true)},
+                                {face::NetworkKind::Neutral, tiny(2, true, true)},
                                 {face::NetworkKind::EyeExpression, tiny(3, false)}};
     for (const Variant& v : variants) {
         SCOPED_TRACE(face::toJson(v.config));
@@ -83,6 +85,16 @@ TEST_F(TrainableNetworkTest, TheExportedModelInfersWhatTheTrainerComputes) {
         ASSERT_TRUE(submit([&](Recorder& r) { net.recordForward(r); }));
         const Result<std::vector<float>> trained = net.output().download();
         ASSERT_TRUE(trained);
+        for (std::size_t i = 2; i < net.inputCount() && v.config.rest; ++i) {
+            // The difference towers read frame t - rest.
+            ASSERT_NE(net.restDifference(i), nullptr);
+            const Result<std::vector<float>> d = net.restDifference(i)->download();
+            ASSERT_TRUE(d);
+            ASSERT_EQ(d->size(), inputs[i].size());
+            for (std::size_t e = 0; e < d->size(); ++e) {
+                ASSERT_FLOAT_EQ((*d)[e], inputs[i - 2][e] - inputs[i][e]) << "tower " << i << " element " << e;
+            }
+        }
 
         Result<graph::Graph> exported = net.exportGraph();
         ASSERT_TRUE(exported) << exported.error().message;
@@ -109,9 +121,12 @@ TEST_F(TrainableNetworkTest, TheExportedModelInfersWhatTheTrainerComputes) {
 
 // A small network learns a small batch by heart: the loss falls to near zero (from the recipe's AdaGrad at 0.01).
 TEST_F(TrainableNetworkTest, ASmallNetworkOverfitsASmallBatch) {
-    for (face::NetworkKind kind : {face::NetworkKind::MouthExpression, face::NetworkKind::Neutral}) {
-        SCOPED_TRACE(face::kindName(kind));
+    for (const auto& [kind, rest] :
+         {std::pair{face::NetworkKind::MouthExpression, false}, std::pair{face::NetworkKind::Neutral, false},
+          std::pair{face::NetworkKind::Neutral, true}}) {
+        SCOPED_TRACE(std::string(face::kindName(kind)) + (rest ? " with the rest reference" : ""));
         face::NetworkConfig c = face::smallConfig();
+        c.rest = rest;
         c.conv1Filters = 2;
         c.conv2Filters = 3;
         c.hidden = 32;

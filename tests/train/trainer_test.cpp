@@ -66,6 +66,33 @@ TEST_F(TrainerTest, SamplesCarryTheirFramesAndTargets) {
     EXPECT_EQ(heldOut.target(0)[0], 1.0f - synth::testing::testMoment(0).neutral) << "expressive = 1 - neutral";
 }
 
+// A neutral network with the rest reference pairs each frame with a neutral frame of its own sequence, never
+// itself: in the training take frames 0 and 1 are the neutral ones (testMoment), so each is the other's.
+TEST_F(TrainerTest, SamplesOfARestNetworkPairEachFrameWithANeutralFrameOfItsSequence) {
+    Result<synth::Dataset> d = synth::Dataset::open(dataset());
+    ASSERT_TRUE(d) << d.error().message;
+    face::NetworkConfig c = face::smallConfig();
+    c.rest = true;
+    Result<SampleSet> s = loadSamples(*d, face::NetworkKind::Neutral, c, SequenceFilter::Training);
+    ASSERT_TRUE(s) << s.error().message;
+    ASSERT_EQ(s->size(), 9u);
+    const rig::LabelTable& labels = d->labels(synth::Camera::Mouth);
+    ASSERT_GE(labels.neutral[0], 0.5f);
+    ASSERT_GE(labels.neutral[1], 0.5f);
+    EXPECT_EQ(s->samples[0].previous, s->samples[1].frame);
+    EXPECT_EQ(s->samples[1].previous, s->samples[0].frame);
+    for (std::size_t i = 2; i < s->size(); ++i) {
+        EXPECT_TRUE(s->samples[i].previous == s->samples[0].frame || s->samples[i].previous == s->samples[1].frame)
+            << "sample " << i;
+    }
+    // The same pairs on every load.
+    Result<SampleSet> again = loadSamples(*d, face::NetworkKind::Neutral, c, SequenceFilter::Training);
+    ASSERT_TRUE(again);
+    for (std::size_t i = 0; i < s->size(); ++i) {
+        EXPECT_EQ(again->samples[i].previous, s->samples[i].previous);
+    }
+}
+
 // Several datasets train together (one per recorded session): the second's samples follow the first's, pointing
 // at their own frames; datasets of another camera are refused.
 TEST_F(TrainerTest, SamplesOfSeveralDatasetsAppend) {
