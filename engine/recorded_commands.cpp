@@ -41,9 +41,10 @@ Result<RecordedCommands> RecordedCommands::create(DeviceContext& device, std::st
 }
 
 RecordedCommands::~RecordedCommands() {
-    if (device_ && fence_) {
+    if (device_ && fence_ && pending_) {
         VkFence fence = fence_.get();
-        // A submission still running uses these command buffers and descriptor sets.
+        // A submission still running uses these command buffers and descriptor sets. Only one that was made:
+        // the fence of commands never submitted is never signalled.
         vkWaitForFences(device_->device(), 1, &fence, VK_TRUE, UINT64_MAX);
     }
 }
@@ -78,7 +79,10 @@ Result<void> RecordedCommands::submitAndWait(std::size_t i) {
     submit.commandBufferCount = 1;
     submit.pCommandBuffers = &commands_[i];
     VKFACE_TRY(device_->queueSubmit(submit, fence, name_));
-    return device_->waitFence(fence, name_);
+    pending_ = true;
+    VKFACE_TRY(device_->waitFence(fence, name_));
+    pending_ = false;
+    return {};
 }
 
 } // namespace vkface

@@ -32,6 +32,7 @@ private:
     std::vector<VkCommandBuffer> commands_;
     std::vector<bool> recorded_;
     UniqueFence fence_;
+    bool pending_ = false;   // a submission whose fence was not yet waited for
     UniqueCommandPool pool_; // destroyed first: it frees the command buffers
 };
 

@@ -285,6 +285,22 @@ TEST_F(EvaluationTest, ARestNeutralNetworkRunsThroughItsSequenceAsTheLiveModel) 
     }
 }
 
+// The shipped kind of neutral network alone (vkface eval --model neutral.onnx): the rest pass is all there is to
+// run, and the evaluation returns its figure.
+TEST_F(EvaluationTest, ARestNeutralNetworkFileIsEvaluatedAlone) {
+    face::NetworkConfig c = face::smallConfig();
+    c.rest = true;
+    const Result<graph::Graph> rest = face::buildNetwork(NetworkKind::Neutral, c, 9);
+    ASSERT_TRUE(rest) << rest.error().message;
+    ASSERT_TRUE(saveOnnx(*rest, dir_ / "neutral-rest.onnx"));
+    const Result<Evaluation> e = run(dir_ / "neutral-rest.onnx", dir_ / "set");
+    ASSERT_TRUE(e) << e.error().message;
+    ASSERT_TRUE(e->neutral);
+    EXPECT_FALSE(e->mouth || e->eye || e->gate);
+    EXPECT_EQ(e->neutral->frames, e->mouthFrames.logits.size());
+    EXPECT_GT(e->neutral->frames, 0u);
+}
+
 TEST_F(EvaluationTest, TheJsonHoldsEveryFigure) {
     const Result<Evaluation> e = run(dir_ / "models", dir_ / "set");
     ASSERT_TRUE(e) << e.error().message;
